@@ -1,0 +1,336 @@
+//! Errors of the core library.
+//!
+//! Every fallible function returns [`Error`]. Variants that come from a file carry its path, so a
+//! message printed on its own says which file is wrong and how.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong while loading, building, encoding or saving a structure.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file's extension names no format this crate reads.
+    #[error("{}: unsupported input (expected .obj, .gltf, .glb, .octree or .svdag)", path.display())]
+    UnsupportedFormat {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A mesh file could not be parsed (OBJ or glTF syntax, a missing buffer, a bad accessor).
+    #[error("{}: {message}", path.display())]
+    Mesh {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, in words.
+        message: String,
+    },
+    /// A mesh has no triangles at all.
+    #[error("{}: the mesh has no triangles", path.display())]
+    EmptyMesh {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A vertex position is NaN or infinite.
+    #[error("{}: vertex {index} has a non-finite position {position:?}", path.display())]
+    NonFiniteVertex {
+        /// The file.
+        path: PathBuf,
+        /// Index of the vertex in the loaded mesh.
+        index: usize,
+        /// Its position.
+        position: [f32; 3],
+    },
+    /// A triangle refers to a vertex that does not exist.
+    #[error("{}: triangle {triangle} refers to vertex {index}, but the mesh has {vertices} vertices", path.display())]
+    VertexIndexOutOfRange {
+        /// The file.
+        path: PathBuf,
+        /// Index of the triangle.
+        triangle: usize,
+        /// The bad vertex index.
+        index: u32,
+        /// Number of vertices.
+        vertices: usize,
+    },
+    /// A depth outside [`Depth::MIN`](crate::Depth::MIN)..=[`Depth::MAX`](crate::Depth::MAX).
+    #[error("depth {depth} is outside the supported range {}..={}", crate::Depth::MIN, crate::Depth::MAX)]
+    DepthOutOfRange {
+        /// The depth asked for.
+        depth: u32,
+    },
+    /// A mesh input was given without a voxelization depth.
+    #[error("{}: a mesh needs a depth to be voxelized at", path.display())]
+    DepthRequired {
+        /// The mesh file.
+        path: PathBuf,
+    },
+    /// A depth was asked for that differs from the depth stored in the input file.
+    #[error("{}: the file has depth {found}, but depth {requested} was asked for", path.display())]
+    DepthMismatch {
+        /// The file.
+        path: PathBuf,
+        /// The depth asked for.
+        requested: u32,
+        /// The file's depth.
+        found: u32,
+    },
+    /// A voxel Morton code list is unsorted, has duplicates or codes outside the grid.
+    #[error("invalid voxel list: {0}")]
+    InvalidVoxels(String),
+    /// An ooc_svo_builder `.octree` triple is malformed.
+    #[error("{}: {problem}", path.display())]
+    Octree {
+        /// The file that is wrong (header, nodes or data file).
+        path: PathBuf,
+        /// What is wrong.
+        problem: OctreeProblem,
+    },
+    /// An `.svdag` file is malformed.
+    #[error("{}: {problem}", path.display())]
+    SvdagFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        problem: SvdagFileProblem,
+    },
+    /// A word buffer breaks the brick encoding.
+    #[error("invalid word buffer: {0}")]
+    Encoding(#[from] EncodingError),
+    /// A structure needs more words than 32-bit word pointers can address.
+    #[error("the structure needs {words} words, more than 32-bit word pointers can address (2^32)")]
+    TooLarge {
+        /// Words the structure would need.
+        words: u64,
+    },
+    /// The caller cancelled the work through its [`Progress`](crate::Progress).
+    #[error("cancelled")]
+    Cancelled,
+}
+
+/// What is wrong with an ooc_svo_builder `.octree` / `.octreenodes` / `.octreedata` triple.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum OctreeProblem {
+    /// The header is not `#octreeheader 1 ... END` with the keys it needs.
+    #[error("bad header: {0}")]
+    BadHeader(String),
+    /// The header's version is not 1.
+    #[error("unsupported octree header version {0} (expected 1)")]
+    UnsupportedVersion(String),
+    /// `gridlength` is not a power of two in the supported depth range.
+    #[error("gridlength {0} is not a power of two between 4 and 2^21")]
+    BadGridLength(u64),
+    /// The file is shorter than its header says.
+    #[error("truncated: expected {expected} bytes ({records} records), found {actual}")]
+    Truncated {
+        /// Bytes the header implies.
+        expected: u64,
+        /// Records the header announces.
+        records: u64,
+        /// Bytes found.
+        actual: u64,
+    },
+    /// The file is longer than its header says: the record count does not match.
+    #[error("size mismatch: the header announces {records} records ({expected} bytes), the file has {actual} bytes")]
+    SizeMismatch {
+        /// Bytes the header implies.
+        expected: u64,
+        /// Records the header announces.
+        records: u64,
+        /// Bytes found.
+        actual: u64,
+    },
+    /// A child index lies outside the node array.
+    #[error("node {node}: child slot {slot} points to node {child}, outside the {nodes} nodes")]
+    ChildOutOfRange {
+        /// The parent node's index.
+        node: u64,
+        /// The child slot.
+        slot: u8,
+        /// The child index it points to.
+        child: i128,
+        /// Number of nodes in the file.
+        nodes: u64,
+    },
+    /// A child index is not before its parent (a forward or cyclic reference).
+    #[error("node {node}: child slot {slot} points to node {child}, which is not written before its parent (forward or cyclic reference)")]
+    ChildNotBeforeParent {
+        /// The parent node's index.
+        node: u64,
+        /// The child slot.
+        slot: u8,
+        /// The child index.
+        child: u64,
+    },
+    /// A node is the child of more than one parent, so the file is not a tree.
+    #[error("node {node} is the child of more than one parent")]
+    SharedNode {
+        /// The node's index.
+        node: u64,
+    },
+    /// A leaf is not at the voxel level, or an interior node is.
+    #[error("node {node} at level {level}: {what} (voxels are at level {depth})")]
+    WrongLevel {
+        /// The node's index.
+        node: u64,
+        /// Its level (root = 0).
+        level: u32,
+        /// The voxel level.
+        depth: u32,
+        /// What is wrong.
+        what: &'static str,
+    },
+    /// A leaf's data index is outside the data file.
+    #[error("leaf {node}: data index {data} is outside the {n_data} data records")]
+    DataOutOfRange {
+        /// The leaf's node index.
+        node: u64,
+        /// Its data index.
+        data: u64,
+        /// Data records in the file.
+        n_data: u64,
+    },
+    /// A payload record's Morton code differs from the leaf's path from the root.
+    #[error("data record {data} has Morton code {found}, but the path of the leaf that points to it is {expected}")]
+    MortonMismatch {
+        /// The data index.
+        data: u64,
+        /// The code in the record.
+        found: u64,
+        /// The code of the path.
+        expected: u64,
+    },
+    /// Some nodes cannot be reached from the root (the last record).
+    #[error("{unreachable} of {nodes} nodes are not reachable from the root")]
+    Unreachable {
+        /// How many.
+        unreachable: u64,
+        /// Of how many.
+        nodes: u64,
+    },
+}
+
+/// What is wrong with an `.svdag` file.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SvdagFileProblem {
+    /// The file does not start with the `.svdag` magic bytes.
+    #[error("not an .svdag file (wrong magic bytes)")]
+    BadMagic,
+    /// The format version is not one this build reads.
+    #[error("unsupported .svdag version {found} (this build reads version {supported})")]
+    UnsupportedVersion {
+        /// The version in the file.
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+    },
+    /// A header field holds an impossible value.
+    #[error("bad header: {0}")]
+    BadHeader(String),
+    /// The file is shorter or longer than its header says.
+    #[error("size mismatch: the header implies {expected} bytes, the file has {actual}")]
+    SizeMismatch {
+        /// Bytes implied by the header.
+        expected: u64,
+        /// Bytes found.
+        actual: u64,
+    },
+    /// The checksum over header and body does not match: the file is corrupt.
+    #[error("checksum mismatch: stored {stored:#010x}, computed {computed:#010x} (the file is corrupt)")]
+    ChecksumMismatch {
+        /// The checksum stored in the file.
+        stored: u32,
+        /// The checksum of the bytes read.
+        computed: u32,
+    },
+    /// The body is not a valid word buffer.
+    #[error("{0}")]
+    Encoding(EncodingError),
+}
+
+/// How a word buffer breaks the brick encoding; word indices point at the offending word.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum EncodingError {
+    /// The buffer ends inside a node.
+    #[error("node at word {node} (level {level}) runs past the end of the {len}-word buffer")]
+    Truncated {
+        /// Word index of the node.
+        node: u32,
+        /// Its level.
+        level: u32,
+        /// Length of the buffer.
+        len: usize,
+    },
+    /// A header word has bits set above the child mask.
+    #[error("node at word {node} (level {level}): header {header:#010x} has reserved bits set")]
+    ReservedBits {
+        /// Word index of the node.
+        node: u32,
+        /// Its level.
+        level: u32,
+        /// The header word.
+        header: u32,
+    },
+    /// A node other than an empty root has no children or no voxels.
+    #[error("node at word {node} (level {level}) is empty (empty subtrees are never stored)")]
+    EmptyNode {
+        /// Word index of the node.
+        node: u32,
+        /// Its level.
+        level: u32,
+    },
+    /// The nodes of a level do not tile the words after the level above, in order: a pointer
+    /// leads elsewhere than to the start of a node of the next level, or a word is unreferenced.
+    #[error("level {level}: expected a node at word {expected}, but the next pointer target is word {found}")]
+    BadLayout {
+        /// The level whose layout is broken.
+        level: u32,
+        /// Where the next node must start.
+        expected: u64,
+        /// The pointer target found.
+        found: u64,
+    },
+    /// Words remain after the voxel level's bricks.
+    #[error("{extra} words follow the last brick")]
+    TrailingWords {
+        /// How many.
+        extra: usize,
+    },
+    /// An SVO node is referenced by more than one parent.
+    #[error("SVO node at word {node} (level {level}) has more than one parent")]
+    SharedSvoNode {
+        /// Word index of the node.
+        node: u32,
+        /// Its level.
+        level: u32,
+    },
+    /// A DAG level holds two identical nodes, so the DAG is not minimal.
+    #[error("DAG nodes at words {first} and {second} (level {level}) are identical: the DAG is not minimal")]
+    DuplicateDagNode {
+        /// The first node's word index.
+        first: u32,
+        /// The second node's word index.
+        second: u32,
+        /// Their level.
+        level: u32,
+    },
+}
+
+/// Result with the crate's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io { path: path.into(), source }
+    }
+}

@@ -1,0 +1,165 @@
+//! The `.svdag` file: a fixed 80-byte header and the word buffer as its body.
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 0–7 | magic `\x89SVDAG\r\n` (catches text-mode transfers like PNG's) |
+//! | 8–11 | format version, `u32` = 1 |
+//! | 12–15 | structure kind, `u32`: 0 = SVO, 1 = DAG |
+//! | 16–19 | depth `D`, `u32` |
+//! | 20–23 | reserved, 0 |
+//! | 24–47 | grid origin in world units, 3 × `f64` (corner of cell (0, 0, 0)) |
+//! | 48–55 | grid cube side in world units, `f64` |
+//! | 56–63 | voxel count, `u64` |
+//! | 64–71 | word count `W`, `u64` |
+//! | 72–75 | CRC-32 (IEEE) of bytes 0–71 followed by the body |
+//! | 76–79 | reserved, 0 |
+//! | 80– | the body: `W` little-endian `u32` words, the [brick encoding](crate::encode) |
+//!
+//! Everything is little-endian. The body is the GPU buffer as is: loading reads it in one go, with
+//! no per-node parsing, then checks the checksum and the structure. Files are written atomically.
+
+use crate::encode::WordBuffer;
+use crate::error::SvdagFileProblem;
+use crate::fsutil::write_atomically;
+use crate::voxelize::GridFrame;
+use crate::{Depth, Error, Result, StructureKind};
+use std::io::Read;
+use std::path::Path;
+
+/// The magic bytes at the start of every `.svdag` file.
+pub const MAGIC: [u8; 8] = *b"\x89SVDAG\r\n";
+/// The format version this build writes and reads.
+pub const VERSION: u32 = 1;
+/// Header size in bytes.
+pub const HEADER_BYTES: usize = 80;
+
+/// A structure with its placement, as stored in an `.svdag` file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SvdagFile {
+    /// The world cube the grid spans.
+    pub frame: GridFrame,
+    /// Number of voxels.
+    pub voxels: u64,
+    /// The word buffer (its depth and kind included).
+    pub buffer: WordBuffer,
+}
+
+fn header_bytes(file: &SvdagFile) -> [u8; HEADER_BYTES] {
+    let mut h = [0u8; HEADER_BYTES];
+    h[0..8].copy_from_slice(&MAGIC);
+    h[8..12].copy_from_slice(&VERSION.to_le_bytes());
+    let kind: u32 = match file.buffer.kind() {
+        StructureKind::Svo => 0,
+        StructureKind::Dag => 1,
+    };
+    h[12..16].copy_from_slice(&kind.to_le_bytes());
+    h[16..20].copy_from_slice(&file.buffer.depth().get().to_le_bytes());
+    for k in 0..3 {
+        h[24 + 8 * k..32 + 8 * k].copy_from_slice(&file.frame.origin[k].to_le_bytes());
+    }
+    h[48..56].copy_from_slice(&file.frame.side.to_le_bytes());
+    h[56..64].copy_from_slice(&file.voxels.to_le_bytes());
+    h[64..72].copy_from_slice(&(file.buffer.words().len() as u64).to_le_bytes());
+    h
+}
+
+/// Words converted per chunk while reading or writing (4 MiB).
+const CHUNK_WORDS: usize = 1 << 20;
+
+impl SvdagFile {
+    /// Writes the file atomically (a temporary file renamed into place).
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        let mut header = header_bytes(self);
+        let mut crc = crc32fast::Hasher::new();
+        crc.update(&header[..72]);
+        let mut bytes = Vec::with_capacity(4 * CHUNK_WORDS);
+        for chunk in self.buffer.words().chunks(CHUNK_WORDS) {
+            le_bytes(chunk, &mut bytes);
+            crc.update(&bytes);
+        }
+        header[72..76].copy_from_slice(&crc.finalize().to_le_bytes());
+        write_atomically(path, |w| {
+            w.write_all(&header)?;
+            for chunk in self.buffer.words().chunks(CHUNK_WORDS) {
+                le_bytes(chunk, &mut bytes);
+                w.write_all(&bytes)?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Reads a file: header, body in chunks, checksum, then the structural check of the words.
+    pub fn load(path: impl AsRef<Path>) -> Result<SvdagFile> {
+        let path = path.as_ref();
+        let problem = |p| Error::SvdagFile { path: path.to_owned(), problem: p };
+        let bad = |m: String| problem(SvdagFileProblem::BadHeader(m));
+        let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let len = f.metadata().map_err(|e| Error::io(path, e))?.len();
+        let mut h = [0u8; HEADER_BYTES];
+        let got = read_up_to(&mut f, &mut h).map_err(|e| Error::io(path, e))?;
+        if got < MAGIC.len() || h[0..8] != MAGIC {
+            return Err(problem(SvdagFileProblem::BadMagic));
+        }
+        let u32_at = |i: usize| u32::from_le_bytes(h[i..i + 4].try_into().expect("4 bytes"));
+        let u64_at = |i: usize| u64::from_le_bytes(h[i..i + 8].try_into().expect("8 bytes"));
+        let f64_at = |i: usize| f64::from_le_bytes(h[i..i + 8].try_into().expect("8 bytes"));
+        if got < 12 || u32_at(8) != VERSION {
+            let found = if got >= 12 { u32_at(8) } else { 0 };
+            return Err(problem(SvdagFileProblem::UnsupportedVersion { found, supported: VERSION }));
+        }
+        if got < HEADER_BYTES {
+            return Err(problem(SvdagFileProblem::SizeMismatch { expected: HEADER_BYTES as u64, actual: len }));
+        }
+        let kind = match u32_at(12) {
+            0 => StructureKind::Svo,
+            1 => StructureKind::Dag,
+            k => return Err(bad(format!("unknown structure kind {k}"))),
+        };
+        let depth = Depth::new(u32_at(16)).map_err(|_| bad(format!("depth {} out of range", u32_at(16))))?;
+        let origin = [f64_at(24), f64_at(32), f64_at(40)];
+        let side = f64_at(48);
+        if !origin.iter().all(|c| c.is_finite()) || !(side.is_finite() && side > 0.0) {
+            return Err(bad(format!("grid frame origin {origin:?} side {side} is not a finite cube")));
+        }
+        let voxels = u64_at(56);
+        let words = u64_at(64);
+        let expected = (HEADER_BYTES as u64).checked_add(words.checked_mul(4).unwrap_or(u64::MAX)).unwrap_or(u64::MAX);
+        if expected != len {
+            return Err(problem(SvdagFileProblem::SizeMismatch { expected, actual: len }));
+        }
+        let words = usize::try_from(words).map_err(|_| bad(format!("{words} words do not fit in memory")))?;
+        let mut crc = crc32fast::Hasher::new();
+        crc.update(&h[..72]);
+        let mut body: Vec<u32> = Vec::with_capacity(words);
+        let mut bytes = vec![0u8; 4 * CHUNK_WORDS];
+        while body.len() < words {
+            let n = (words - body.len()).min(CHUNK_WORDS);
+            f.read_exact(&mut bytes[..4 * n]).map_err(|e| Error::io(path, e))?;
+            crc.update(&bytes[..4 * n]);
+            body.extend(bytes[..4 * n].chunks_exact(4).map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes"))));
+        }
+        let computed = crc.finalize();
+        let stored = u32_at(72);
+        if computed != stored {
+            return Err(problem(SvdagFileProblem::ChecksumMismatch { stored, computed }));
+        }
+        let buffer = WordBuffer::from_words(depth, kind, body).map_err(|e| problem(SvdagFileProblem::Encoding(e)))?;
+        Ok(SvdagFile { frame: GridFrame { origin, side }, voxels, buffer })
+    }
+}
+
+fn le_bytes(words: &[u32], out: &mut Vec<u8>) {
+    out.clear();
+    out.extend(words.iter().flat_map(|w| w.to_le_bytes()));
+}
+
+fn read_up_to(f: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut got = 0;
+    while got < buf.len() {
+        match f.read(&mut buf[got..])? {
+            0 => break,
+            n => got += n,
+        }
+    }
+    Ok(got)
+}

@@ -1,0 +1,430 @@
+//! Interop with ooc_svo_builder: reading and writing its `.octree` file triples.
+//!
+//! A triple is `NAME.octree` (a text header: `#octreeheader 1`, then `gridlength`, `n_nodes`,
+//! `n_data` and `END`), `NAME.octreenodes` (`n_nodes` records of 24 bytes: `u64` data index,
+//! `u64` children base, 8 × `i8` child offsets, −1 = no child) and `NAME.octreedata` (`n_data`
+//! records of 32 bytes: `u64` Morton code, 3 × `f32` colour, 3 × `f32` normal; record 0 is zero).
+//! Nodes are written children before parents, so the root is the last record; leaves (all offsets
+//! −1) are the voxels. In geometry-only files every leaf points at data record 1; payload files
+//! hold one record per voxel whose Morton code is the leaf's path.
+//!
+//! The importer trusts none of this: every child must lie inside the file and before its parent
+//! (no forward or cyclic reference), every node must have one parent and be reachable from the
+//! root, leaves must sit at the voxel level and interior nodes above it.
+
+use crate::error::OctreeProblem;
+use crate::fsutil::AtomicFiles;
+use crate::tree::group_parents;
+use crate::{Depth, Error, Result, VoxelSet};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Bytes of one `.octreenodes` record.
+pub const NODE_RECORD_BYTES: u64 = 24;
+/// Bytes of one `.octreedata` record.
+pub const DATA_RECORD_BYTES: u64 = 32;
+
+/// The three paths of a triple, from the path of any of them or of the base name.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct OctreePaths {
+    /// `NAME.octree`.
+    pub header: PathBuf,
+    /// `NAME.octreenodes`.
+    pub nodes: PathBuf,
+    /// `NAME.octreedata`.
+    pub data: PathBuf,
+}
+
+impl OctreePaths {
+    /// The triple named by `path`: `NAME`, `NAME.octree`, `NAME.octreenodes` or `NAME.octreedata`.
+    pub fn new(path: impl AsRef<Path>) -> Self {
+        let path = path.as_ref();
+        let base = match crate::mesh::extension(path).as_deref() {
+            Some("octree" | "octreenodes" | "octreedata") => path.with_extension(""),
+            _ => path.to_owned(),
+        };
+        let with = |ext: &str| {
+            let mut s = base.clone().into_os_string();
+            s.push(ext);
+            PathBuf::from(s)
+        };
+        OctreePaths { header: with(".octree"), nodes: with(".octreenodes"), data: with(".octreedata") }
+    }
+}
+
+/// The header of a triple.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OctreeHeader {
+    /// Grid side.
+    pub gridlength: u64,
+    /// Node records.
+    pub n_nodes: u64,
+    /// Data records.
+    pub n_data: u64,
+}
+
+/// Per-voxel payload of a payload file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VoxelPayload {
+    /// Colour.
+    pub colour: [f32; 3],
+    /// Normal.
+    pub normal: [f32; 3],
+}
+
+/// What an import yields.
+#[derive(Clone, Debug)]
+pub struct OctreeImport {
+    /// The header.
+    pub header: OctreeHeader,
+    /// The voxels (the leaves' paths).
+    pub voxels: VoxelSet,
+    /// For payload files, each voxel's record, in the order of `voxels`.
+    pub payload: Option<Vec<VoxelPayload>>,
+}
+
+/// Parses the text header.
+pub fn read_header(path: &Path) -> Result<OctreeHeader> {
+    let text = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bad = |m: String| Error::Octree { path: path.to_owned(), problem: OctreeProblem::BadHeader(m) };
+    let text = String::from_utf8_lossy(&text);
+    let mut tokens = text.split_ascii_whitespace();
+    if tokens.next() != Some("#octreeheader") {
+        return Err(bad("the file does not start with #octreeheader".into()));
+    }
+    match tokens.next() {
+        Some("1") => {}
+        Some(v) => {
+            return Err(Error::Octree { path: path.to_owned(), problem: OctreeProblem::UnsupportedVersion(v.into()) });
+        }
+        None => return Err(bad("no version after #octreeheader".into())),
+    }
+    let (mut grid, mut nodes, mut data) = (None, None, None);
+    let mut ended = false;
+    while let Some(key) = tokens.next() {
+        if key.eq_ignore_ascii_case("end") {
+            ended = true;
+            break;
+        }
+        let value = tokens.next().ok_or_else(|| bad(format!("{key} has no value")))?;
+        let number = || value.parse::<u64>().map_err(|_| bad(format!("{key} {value:?} is not a number")));
+        match key {
+            "gridlength" => grid = Some(number()?),
+            "n_nodes" => nodes = Some(number()?),
+            "n_data" => data = Some(number()?),
+            _ => {} // unknown keys are skipped, with their value
+        }
+    }
+    if !ended {
+        return Err(bad("no END".into()));
+    }
+    let gridlength = grid.ok_or_else(|| bad("no gridlength".into()))?;
+    let n_nodes = nodes.ok_or_else(|| bad("no n_nodes".into()))?;
+    let n_data = data.ok_or_else(|| bad("no n_data".into()))?;
+    if !gridlength.is_power_of_two() || Depth::new(gridlength.trailing_zeros()).is_err() {
+        return Err(Error::Octree { path: path.to_owned(), problem: OctreeProblem::BadGridLength(gridlength) });
+    }
+    if n_nodes == 0 {
+        return Err(bad("n_nodes is 0 (there must at least be a root)".into()));
+    }
+    if n_nodes > u64::from(u32::MAX) {
+        return Err(bad(format!("n_nodes {n_nodes} exceeds 2^32")));
+    }
+    Ok(OctreeHeader { gridlength, n_nodes, n_data })
+}
+
+fn check_size(path: &Path, records: u64, record_bytes: u64) -> Result<()> {
+    let actual = std::fs::metadata(path).map_err(|e| Error::io(path, e))?.len();
+    let expected = records * record_bytes;
+    let problem = match actual.cmp(&expected) {
+        std::cmp::Ordering::Equal => return Ok(()),
+        std::cmp::Ordering::Less => OctreeProblem::Truncated { expected, records, actual },
+        std::cmp::Ordering::Greater => OctreeProblem::SizeMismatch { expected, records, actual },
+    };
+    Err(Error::Octree { path: path.to_owned(), problem })
+}
+
+/// One node record, read in place.
+#[derive(Clone, Copy)]
+struct Record<'a>(&'a [u8]);
+
+impl Record<'_> {
+    fn data(self) -> u64 {
+        u64::from_le_bytes(self.0[0..8].try_into().expect("8 bytes"))
+    }
+    fn base(self) -> u64 {
+        u64::from_le_bytes(self.0[8..16].try_into().expect("8 bytes"))
+    }
+    fn offset(self, slot: usize) -> i8 {
+        self.0[16 + slot] as i8
+    }
+    fn is_leaf(self) -> bool {
+        self.0[16..24].iter().all(|&b| b == 0xff)
+    }
+}
+
+/// The walk over a node array: checks every rule of the format on the way.
+struct Walk<'a> {
+    nodes: &'a [u8],
+    n_nodes: u64,
+    n_data: u64,
+    depth: u32,
+    visited: Vec<AtomicU64>,
+}
+
+impl Walk<'_> {
+    fn record(&self, i: u64) -> Record<'_> {
+        let s = (i * NODE_RECORD_BYTES) as usize;
+        Record(&self.nodes[s..s + NODE_RECORD_BYTES as usize])
+    }
+
+    fn visit(&self, i: u64) -> Result<(), OctreeProblem> {
+        let bit = 1u64 << (i & 63);
+        if self.visited[(i >> 6) as usize].fetch_or(bit, Ordering::Relaxed) & bit != 0 {
+            return Err(OctreeProblem::SharedNode { node: i });
+        }
+        Ok(())
+    }
+
+    /// The children `(index, slot)` of an interior node, checked.
+    fn children(&self, node: u64, level: u32, out: &mut Vec<(u64, u8)>) -> Result<(), OctreeProblem> {
+        out.clear();
+        let r = self.record(node);
+        if r.is_leaf() {
+            if level != self.depth {
+                return Err(OctreeProblem::WrongLevel {
+                    node,
+                    level,
+                    depth: self.depth,
+                    what: "a leaf above the voxel level",
+                });
+            }
+            return Ok(());
+        }
+        if level == self.depth {
+            return Err(OctreeProblem::WrongLevel {
+                node,
+                level,
+                depth: self.depth,
+                what: "a node with children at the voxel level",
+            });
+        }
+        let base = r.base();
+        for slot in 0..8u8 {
+            let off = r.offset(slot as usize);
+            if off == -1 {
+                continue;
+            }
+            let child = i128::from(base) + i128::from(off);
+            if child < 0 || child >= i128::from(self.n_nodes) {
+                return Err(OctreeProblem::ChildOutOfRange { node, slot, child, nodes: self.n_nodes });
+            }
+            let child = child as u64;
+            if child >= node {
+                return Err(OctreeProblem::ChildNotBeforeParent { node, slot, child });
+            }
+            out.push((child, slot));
+        }
+        Ok(())
+    }
+
+    /// Depth-first walk of the subtree at `start`, appending its voxels (and data indices) in
+    /// Morton order.
+    fn walk(&self, start: (u64, u32, u64), codes: &mut Vec<u64>, data: &mut Vec<u64>) -> Result<(), OctreeProblem> {
+        let mut stack = vec![start];
+        let mut kids = Vec::with_capacity(8);
+        while let Some((node, level, prefix)) = stack.pop() {
+            self.visit(node)?;
+            self.children(node, level, &mut kids)?;
+            if kids.is_empty() {
+                let d = self.record(node).data();
+                if d >= self.n_data {
+                    return Err(OctreeProblem::DataOutOfRange { node, data: d, n_data: self.n_data });
+                }
+                codes.push(prefix);
+                data.push(d);
+            } else {
+                for &(child, slot) in kids.iter().rev() {
+                    stack.push((child, level + 1, prefix << 3 | u64::from(slot)));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Imports a triple (name any of its files or its base name).
+pub fn import(path: impl AsRef<Path>) -> Result<OctreeImport> {
+    let paths = OctreePaths::new(path);
+    let header = read_header(&paths.header)?;
+    let depth = Depth::new(header.gridlength.trailing_zeros())?;
+    check_size(&paths.nodes, header.n_nodes, NODE_RECORD_BYTES)?;
+    check_size(&paths.data, header.n_data, DATA_RECORD_BYTES)?;
+    let nodes = std::fs::read(&paths.nodes).map_err(|e| Error::io(&paths.nodes, e))?;
+    // The file may have changed between the size check and the read.
+    check_len(&paths.nodes, nodes.len() as u64, header.n_nodes)?;
+    let walk = Walk {
+        nodes: &nodes,
+        n_nodes: header.n_nodes,
+        n_data: header.n_data,
+        depth: depth.get(),
+        visited: (0..header.n_nodes.div_ceil(64)).map(|_| AtomicU64::new(0)).collect(),
+    };
+    let octree_err = |problem| Error::Octree { path: paths.nodes.clone(), problem };
+    // Expand the top levels in order, then walk the subtrees below on all cores.
+    let mut frontier = vec![(header.n_nodes - 1, 0u32, 0u64)];
+    let mut kids = Vec::with_capacity(8);
+    for _ in 0..3 {
+        let mut next = Vec::new();
+        for &(node, level, prefix) in &frontier {
+            walk.children(node, level, &mut kids).map_err(octree_err)?;
+            if kids.is_empty() {
+                // A leaf this high is only right in a tiny grid; let the walk check it.
+                next.push((node, level, prefix));
+                continue;
+            }
+            walk.visit(node).map_err(octree_err)?;
+            next.extend(kids.iter().map(|&(c, s)| (c, level + 1, prefix << 3 | u64::from(s))));
+        }
+        frontier = next;
+        if frontier.iter().all(|&(n, _, _)| walk.record(n).is_leaf()) {
+            break;
+        }
+    }
+    let parts: Vec<Result<(Vec<u64>, Vec<u64>), OctreeProblem>> = frontier
+        .par_iter()
+        .map(|&start| {
+            let (mut c, mut d) = (Vec::new(), Vec::new());
+            walk.walk(start, &mut c, &mut d)?;
+            Ok((c, d))
+        })
+        .collect();
+    let mut codes = Vec::new();
+    let mut data_ix = Vec::new();
+    for p in parts {
+        let (c, d) = p.map_err(octree_err)?;
+        codes.extend_from_slice(&c);
+        data_ix.extend_from_slice(&d);
+    }
+    let reached: u64 = walk.visited.iter().map(|w| u64::from(w.load(Ordering::Relaxed).count_ones())).sum();
+    if reached != header.n_nodes {
+        return Err(octree_err(OctreeProblem::Unreachable { unreachable: header.n_nodes - reached, nodes: header.n_nodes }));
+    }
+    drop(nodes);
+    let payload = if header.n_data > 2 { Some(read_payload(&paths, &header, &codes, &data_ix)?) } else { None };
+    let voxels = VoxelSet::from_sorted(depth, codes)?;
+    Ok(OctreeImport { header, voxels, payload })
+}
+
+fn check_len(path: &Path, actual: u64, records: u64) -> Result<()> {
+    let expected = records * NODE_RECORD_BYTES;
+    if actual < expected {
+        return Err(Error::Octree { path: path.to_owned(), problem: OctreeProblem::Truncated { expected, records, actual } });
+    }
+    if actual > expected {
+        return Err(Error::Octree { path: path.to_owned(), problem: OctreeProblem::SizeMismatch { expected, records, actual } });
+    }
+    Ok(())
+}
+
+fn read_payload(
+    paths: &OctreePaths,
+    header: &OctreeHeader,
+    codes: &[u64],
+    data_ix: &[u64],
+) -> Result<Vec<VoxelPayload>> {
+    let bytes = std::fs::read(&paths.data).map_err(|e| Error::io(&paths.data, e))?;
+    if bytes.len() as u64 != header.n_data * DATA_RECORD_BYTES {
+        return Err(Error::Octree {
+            path: paths.data.clone(),
+            problem: OctreeProblem::Truncated {
+                expected: header.n_data * DATA_RECORD_BYTES,
+                records: header.n_data,
+                actual: bytes.len() as u64,
+            },
+        });
+    }
+    let f = |b: &[u8], i: usize| f32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes"));
+    let mut out = Vec::with_capacity(codes.len());
+    for (&code, &d) in codes.iter().zip(data_ix) {
+        let r = &bytes[(d * DATA_RECORD_BYTES) as usize..((d + 1) * DATA_RECORD_BYTES) as usize];
+        let found = u64::from_le_bytes(r[0..8].try_into().expect("8 bytes"));
+        if found != code {
+            return Err(Error::Octree {
+                path: paths.data.clone(),
+                problem: OctreeProblem::MortonMismatch { data: d, found, expected: code },
+            });
+        }
+        out.push(VoxelPayload { colour: [f(r, 8), f(r, 12), f(r, 16)], normal: [f(r, 20), f(r, 24), f(r, 28)] });
+    }
+    Ok(out)
+}
+
+/// Writes a geometry-only triple of the voxel set: leaves first, then each level up, the root last;
+/// every node's children consecutive in slot order. Each file is written atomically, and all three
+/// appear together or not at all. Returns the header written.
+pub fn export(voxels: &VoxelSet, base: impl AsRef<Path>) -> Result<OctreeHeader> {
+    let paths = OctreePaths::new(base.as_ref());
+    let depth = voxels.depth();
+    if voxels.is_empty() {
+        return Err(Error::InvalidVoxels("an empty voxel set has no .octree form (the root would be a leaf)".into()));
+    }
+    // `levels[i]` holds the prefixes of level D − i and the masks and first children of their
+    // parents at level D − i − 1.
+    let mut levels: Vec<(Vec<u64>, Vec<crate::ChildMask>, Vec<u32>)> = Vec::new();
+    let mut below: Vec<u64> = voxels.codes().to_vec();
+    let leaves = below.len() as u64;
+    for _ in 0..depth.get() {
+        let (parents, masks, first) = group_parents(&below);
+        levels.push((std::mem::take(&mut below), masks, first));
+        below = parents;
+    }
+    let n_nodes = leaves + levels.iter().map(|l| l.1.len() as u64).sum::<u64>();
+    let header = OctreeHeader { gridlength: depth.grid(), n_nodes, n_data: 2 };
+    let mut files = AtomicFiles::new();
+    files.write(&paths.nodes, |w| {
+        // Leaves: data record 1, no children.
+        let mut leaf = [0u8; 24];
+        leaf[0] = 1;
+        leaf[16..24].fill(0xff);
+        for _ in 0..leaves {
+            w.write_all(&leaf)?;
+        }
+        // Each level's children are the records of the level written just before it.
+        let mut children_start = 0u64;
+        let mut start = leaves;
+        for (_, masks, first) in &levels {
+            let mut rec = [0u8; 24];
+            for (m, &f) in masks.iter().zip(first) {
+                rec[8..16].copy_from_slice(&(children_start + u64::from(f)).to_le_bytes());
+                let mut rank = 0u8;
+                for k in 0..8 {
+                    rec[16 + k] = if m.0 >> k & 1 == 1 {
+                        rank += 1;
+                        rank - 1
+                    } else {
+                        0xff
+                    };
+                }
+                w.write_all(&rec)?;
+            }
+            children_start = start;
+            start += masks.len() as u64;
+        }
+        Ok(())
+    })?;
+    files.write(&paths.data, |w| {
+        w.write_all(&[0u8; 32])?;
+        let mut one = [0u8; 32];
+        for k in 0..3 {
+            one[8 + 4 * k..12 + 4 * k].copy_from_slice(&1f32.to_le_bytes());
+        }
+        w.write_all(&one)
+    })?;
+    files.write(&paths.header, |w| {
+        write!(w, "#octreeheader 1\ngridlength {}\nn_nodes {}\nn_data {}\nEND\n", header.gridlength, header.n_nodes, header.n_data)
+    })?;
+    files.commit()?;
+    Ok(header)
+}

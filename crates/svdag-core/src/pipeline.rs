@@ -1,0 +1,171 @@
+//! The whole pipeline behind one call: any supported input in, its SVO and minimal DAG out.
+//!
+//! Inputs are recognised by extension: a mesh (`.obj`, `.gltf`, `.glb`, voxelized at a depth the
+//! caller gives), an ooc_svo_builder triple (`.octree`) or an `.svdag` file. Each step is timed and
+//! reported to a [`Progress`].
+
+use crate::file::SvdagFile;
+use crate::mesh::{Mesh, extension};
+use crate::progress::{Progress, Stage};
+use crate::stats::{Stats, Timings};
+use crate::voxelize::{GridFrame, voxelize};
+use crate::{Dag, Depth, Error, Reducer, Result, StructureKind, Svo, VoxelSet, WordBuffer, ooc};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The kind of an input file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputKind {
+    /// A triangle mesh: `.obj`, `.gltf`, `.glb`.
+    Mesh,
+    /// An ooc_svo_builder triple: `.octree` (or `.octreenodes` / `.octreedata`).
+    Octree,
+    /// An `.svdag` file.
+    Svdag,
+}
+
+impl InputKind {
+    /// The kind of `path`, by extension.
+    pub fn of(path: &Path) -> Result<InputKind> {
+        match extension(path).as_deref() {
+            Some("obj" | "gltf" | "glb") => Ok(InputKind::Mesh),
+            Some("octree" | "octreenodes" | "octreedata") => Ok(InputKind::Octree),
+            Some("svdag") => Ok(InputKind::Svdag),
+            _ => Err(Error::UnsupportedFormat { path: path.to_owned() }),
+        }
+    }
+}
+
+/// How to build.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BuildOptions {
+    /// Voxelization depth for meshes; for other inputs, when given, it must match the file.
+    pub depth: Option<Depth>,
+    /// The reduction algorithm.
+    pub reducer: Reducer,
+}
+
+/// An input built into its structures.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// The input path.
+    pub input: PathBuf,
+    /// What kind of file it was.
+    pub kind: InputKind,
+    /// Where the grid sits in world space.
+    pub frame: GridFrame,
+    /// The voxels, when the input gave them directly (meshes, octrees, SVO files).
+    pub voxels: Option<VoxelSet>,
+    /// The SVO, when it was built or loaded.
+    pub svo: Option<Svo>,
+    /// The minimal DAG.
+    pub dag: Dag,
+    /// The DAG's word buffer.
+    pub dag_buffer: WordBuffer,
+    /// Step timings.
+    pub timings: Timings,
+}
+
+impl Model {
+    /// The depth.
+    pub fn depth(&self) -> Depth {
+        self.dag.depth()
+    }
+
+    /// Per-level statistics.
+    pub fn stats(&self) -> Stats {
+        Stats::of_dag(self.input.display().to_string(), &self.dag, self.timings)
+    }
+
+    /// The voxel set: given, or expanded from the DAG.
+    pub fn voxel_set(&self) -> VoxelSet {
+        match &self.voxels {
+            Some(v) => v.clone(),
+            None => self.dag_buffer.expand(),
+        }
+    }
+
+    /// The SVO: built or loaded, or rebuilt from the expanded DAG.
+    pub fn svo(&self) -> Svo {
+        match &self.svo {
+            Some(s) => s.clone(),
+            None => Svo::build(&self.voxel_set()),
+        }
+    }
+
+    /// The `.svdag` file of the chosen structure.
+    pub fn to_file(&self, kind: StructureKind) -> Result<SvdagFile> {
+        let voxels = self.stats().voxels;
+        let buffer = match kind {
+            StructureKind::Dag => self.dag_buffer.clone(),
+            StructureKind::Svo => WordBuffer::from_svo(&self.svo())?,
+        };
+        Ok(SvdagFile { frame: self.frame, voxels, buffer })
+    }
+}
+
+fn timed<T>(progress: &dyn Progress, stage: Stage, slot: &mut f64, f: impl FnOnce() -> Result<T>) -> Result<T> {
+    if progress.cancelled() {
+        return Err(Error::Cancelled);
+    }
+    let t = Instant::now();
+    if stage != Stage::Voxelize {
+        progress.begin(stage, 0);
+    }
+    let out = f()?;
+    if stage != Stage::Voxelize {
+        progress.finish(stage);
+    }
+    *slot = t.elapsed().as_secs_f64() * 1e3;
+    Ok(out)
+}
+
+/// Loads `path` and builds its SVO and minimal DAG.
+pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Progress) -> Result<Model> {
+    let path = path.as_ref();
+    let kind = InputKind::of(path)?;
+    let mut t = Timings::default();
+    let check_depth = |found: Depth| match options.depth {
+        Some(d) if d != found => {
+            Err(Error::DepthMismatch { path: path.to_owned(), requested: d.get(), found: found.get() })
+        }
+        _ => Ok(()),
+    };
+    let (frame, voxels, svo, dag) = match kind {
+        InputKind::Mesh => {
+            let depth = options.depth.ok_or_else(|| Error::DepthRequired { path: path.to_owned() })?;
+            let mesh = timed(progress, Stage::Load, &mut t.load, || Mesh::load(path))?;
+            let frame = GridFrame::enclosing(&mesh.bounds());
+            let voxels = timed(progress, Stage::Voxelize, &mut t.voxelize, || voxelize(&mesh, &frame, depth, progress))?;
+            drop(mesh);
+            let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(Svo::build(&voxels)))?;
+            let dag = timed(progress, Stage::Reduce, &mut t.reduce, || Ok(svo.reduce(options.reducer)))?;
+            (frame, Some(voxels), Some(svo), dag)
+        }
+        InputKind::Octree => {
+            let import = timed(progress, Stage::Load, &mut t.load, || ooc::import(path))?;
+            check_depth(import.voxels.depth())?;
+            let voxels = import.voxels;
+            let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(Svo::build(&voxels)))?;
+            let dag = timed(progress, Stage::Reduce, &mut t.reduce, || Ok(svo.reduce(options.reducer)))?;
+            (GridFrame::UNIT, Some(voxels), Some(svo), dag)
+        }
+        InputKind::Svdag => {
+            let file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::load(path))?;
+            check_depth(file.buffer.depth())?;
+            match file.buffer.kind() {
+                StructureKind::Dag => {
+                    let dag = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer.decode_dag()?))?;
+                    (file.frame, None, None, dag)
+                }
+                StructureKind::Svo => {
+                    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer.decode_svo()?))?;
+                    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || Ok(svo.reduce(options.reducer)))?;
+                    (file.frame, None, Some(svo), dag)
+                }
+            }
+        }
+    };
+    let dag_buffer = timed(progress, Stage::Encode, &mut t.encode, || WordBuffer::from_dag(&dag))?;
+    Ok(Model { input: path.to_owned(), kind, frame, voxels, svo, dag, dag_buffer, timings: t })
+}

@@ -1,0 +1,134 @@
+//! Statistics of an SVO and its minimal DAG, per level, in the JSON shape of the design brief.
+//!
+//! Node counts are reported per level down to the voxel level, the convention of
+//! ooc_svo_builder and the original SVDAG tool: SVO level `D` counts voxels, DAG level `D − 1`
+//! counts distinct 2³ voxel masks and DAG level `D` is 1 (the single voxel leaf) when any voxel
+//! exists. Bytes are those of the brick encoding (`4 ×` words). All SVO figures are derived from
+//! the DAG alone, through the multiplicity of each DAG node, so they cost nothing to compute even
+//! for DAGs whose SVO would not fit in memory.
+
+use crate::tree::NodeLevels;
+use serde::Serialize;
+
+/// Node counts at one level.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct LevelStats {
+    /// The level (root = 0).
+    pub level: u32,
+    /// Nodes of the SVO at this level.
+    pub svo_nodes: u64,
+    /// Nodes of the minimal DAG at this level.
+    pub dag_nodes: u64,
+}
+
+/// Totals of one structure.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct StructureStats {
+    /// Sum of the per-level node counts (voxel level included).
+    pub nodes: u64,
+    /// Bytes of the brick encoding.
+    pub bytes: u64,
+}
+
+/// Wall time of each pipeline step, in milliseconds (0 for a step the input did not need).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Timings {
+    /// Reading and parsing the input.
+    pub load: f64,
+    /// Voxelization.
+    pub voxelize: f64,
+    /// SVO build.
+    pub build_svo: f64,
+    /// DAG reduction.
+    pub reduce: f64,
+    /// Encoding the word buffers.
+    pub encode: f64,
+}
+
+/// Per-level and total figures of a voxel set's SVO and minimal DAG.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Stats {
+    /// The input file as given.
+    pub input: String,
+    /// Depth `D`.
+    pub depth: u32,
+    /// Grid side `2^D`.
+    pub grid: u64,
+    /// Number of voxels.
+    pub voxels: u64,
+    /// Levels `0..=D`.
+    pub levels: Vec<LevelStats>,
+    /// SVO totals.
+    pub svo: StructureStats,
+    /// DAG totals.
+    pub dag: StructureStats,
+    /// DAG bytes over SVO bytes.
+    pub dag_to_svo_bytes: f64,
+    /// DAG bits per voxel.
+    pub dag_bits_per_voxel: f64,
+    /// Step timings.
+    pub timings_ms: Timings,
+}
+
+impl Stats {
+    /// The figures of a minimal DAG (as built by [`Svo::reduce`](crate::Svo::reduce)); the SVO
+    /// figures follow from it.
+    pub fn of_dag(input: impl Into<String>, dag: &crate::Dag, timings: Timings) -> Stats {
+        Self::of_levels(input.into(), dag.levels(), timings)
+    }
+
+    fn of_levels(input: String, dag: &NodeLevels, timings: Timings) -> Stats {
+        let depth = dag.depth();
+        let d = depth.get();
+        let bl = depth.brick_level();
+        let mult = dag.multiplicities();
+        let mut levels = Vec::with_capacity(d as usize + 1);
+        for l in 0..=bl {
+            let svo_nodes: u64 = mult[l as usize].iter().sum();
+            levels.push(LevelStats { level: l, svo_nodes, dag_nodes: dag.level_len(l) as u64 });
+        }
+        // Levels D−1 and D live inside the bricks.
+        let bricks = dag.bricks();
+        let brick_mult = &mult[bl as usize];
+        let (mut svo_above, mut voxels) = (0u64, 0u64);
+        let mut distinct = [false; 256];
+        for (b, &m) in bricks.iter().zip(brick_mult) {
+            svo_above += m * u64::from(b.child_mask().count());
+            voxels += m * u64::from(b.voxel_count());
+            for k in 0..8 {
+                distinct[((b.0 >> (8 * k)) & 0xff) as usize] = true;
+            }
+        }
+        let dag_above = distinct[1..].iter().filter(|&&x| x).count() as u64;
+        levels.push(LevelStats { level: d - 1, svo_nodes: svo_above, dag_nodes: dag_above });
+        levels.push(LevelStats { level: d, svo_nodes: voxels, dag_nodes: u64::from(voxels > 0) });
+        // Words: interior nodes take 1 + children, bricks 2.
+        let mut svo_words = 0u64;
+        let mut dag_words = 0u64;
+        for l in 0..bl as usize {
+            svo_words += levels[l].svo_nodes + levels[l + 1].svo_nodes;
+            dag_words += dag.interior(l as u32).len() as u64 + dag.interior(l as u32).pointer_count() as u64;
+        }
+        svo_words += 2 * levels[bl as usize].svo_nodes;
+        dag_words += 2 * bricks.len() as u64;
+        let svo = StructureStats { nodes: levels.iter().map(|l| l.svo_nodes).sum(), bytes: 4 * svo_words };
+        let dag_s = StructureStats { nodes: levels.iter().map(|l| l.dag_nodes).sum(), bytes: 4 * dag_words };
+        Stats {
+            input,
+            depth: d,
+            grid: depth.grid(),
+            voxels,
+            levels,
+            svo,
+            dag: dag_s,
+            dag_to_svo_bytes: if svo.bytes > 0 { dag_s.bytes as f64 / svo.bytes as f64 } else { 0.0 },
+            dag_bits_per_voxel: if voxels > 0 { 8.0 * dag_s.bytes as f64 / voxels as f64 } else { 0.0 },
+            timings_ms: timings,
+        }
+    }
+
+    /// The JSON object, pretty-printed.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("stats serialise")
+    }
+}

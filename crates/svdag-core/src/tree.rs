@@ -1,0 +1,377 @@
+//! Level-by-level octrees: the [`Svo`] built from a voxel set and the minimal [`Dag`] it reduces to.
+//!
+//! Both are stored as [`NodeLevels`]: for each level `0..D−2` the interior nodes (a child mask and
+//! the ids of the present children in the next level, in slot order), and at level `D − 2` the 4³
+//! [`Brick`]s, which fold levels `D − 1` and `D` into one 64-bit mask. In the SVO every node has one
+//! parent and the nodes of a level are in Morton order; in the DAG each distinct subtree is stored
+//! once, in the order of its first occurrence in a depth-first walk. Because both reducers assign
+//! ids in that same canonical order, their output is identical, node for node.
+
+use crate::{Brick, ChildMask, Depth, NodeId, VoxelSet};
+use rayon::prelude::*;
+use rustc_hash::FxHashMap;
+
+/// The interior nodes of one level above the bricks.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct InteriorLevel {
+    masks: Vec<ChildMask>,
+    /// `child_start[i]..child_start[i + 1]` is node `i`'s range in `children`.
+    child_start: Vec<u32>,
+    children: Vec<NodeId>,
+}
+
+impl InteriorLevel {
+    fn new() -> Self {
+        InteriorLevel { masks: Vec::new(), child_start: vec![0], children: Vec::new() }
+    }
+
+    /// Assembles a level from its arrays (`child_start` has one entry more than `masks`).
+    pub(crate) fn from_raw(masks: Vec<ChildMask>, child_start: Vec<u32>, children: Vec<NodeId>) -> Self {
+        debug_assert_eq!(child_start.len(), masks.len() + 1);
+        InteriorLevel { masks, child_start, children }
+    }
+
+    fn push(&mut self, mask: ChildMask, children: &[NodeId]) {
+        debug_assert_eq!(mask.count() as usize, children.len());
+        self.masks.push(mask);
+        self.children.extend_from_slice(children);
+        self.child_start.push(self.children.len() as u32);
+    }
+
+    /// Number of nodes in the level.
+    pub fn len(&self) -> usize {
+        self.masks.len()
+    }
+
+    /// Whether the level has no node.
+    pub fn is_empty(&self) -> bool {
+        self.masks.is_empty()
+    }
+
+    /// The child mask of node `id`.
+    pub fn mask(&self, id: NodeId) -> ChildMask {
+        self.masks[id.index()]
+    }
+
+    /// The present children of node `id`, in slot order, as ids in the next level.
+    pub fn children(&self, id: NodeId) -> &[NodeId] {
+        let i = id.index();
+        &self.children[self.child_start[i] as usize..self.child_start[i + 1] as usize]
+    }
+
+    /// Total number of child pointers in the level.
+    pub fn pointer_count(&self) -> usize {
+        self.children.len()
+    }
+
+    /// All child masks, one a node.
+    pub fn masks(&self) -> &[ChildMask] {
+        &self.masks
+    }
+}
+
+/// An octree stored level by level; the common form of [`Svo`] and [`Dag`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct NodeLevels {
+    depth: Depth,
+    /// Levels `0..D−2`.
+    interior: Vec<InteriorLevel>,
+    /// Level `D − 2`.
+    bricks: Vec<Brick>,
+}
+
+impl NodeLevels {
+    /// Assembles levels; used by the decoder, which has checked the structure already.
+    pub(crate) fn from_parts(depth: Depth, interior: Vec<InteriorLevel>, bricks: Vec<Brick>) -> Self {
+        debug_assert_eq!(interior.len() as u32, depth.brick_level());
+        NodeLevels { depth, interior, bricks }
+    }
+
+    /// The depth `D`.
+    pub fn depth(&self) -> Depth {
+        self.depth
+    }
+
+    /// The interior level `level` (`level < D − 2`).
+    pub fn interior(&self, level: u32) -> &InteriorLevel {
+        &self.interior[level as usize]
+    }
+
+    /// All interior levels, root first.
+    pub fn interior_levels(&self) -> &[InteriorLevel] {
+        &self.interior
+    }
+
+    /// The bricks (level `D − 2`).
+    pub fn bricks(&self) -> &[Brick] {
+        &self.bricks
+    }
+
+    /// Number of stored nodes at `level` for `level <= D − 2`.
+    pub fn level_len(&self, level: u32) -> usize {
+        if level < self.depth.brick_level() { self.interior[level as usize].len() } else { self.bricks.len() }
+    }
+
+    /// Whether the structure holds no voxel.
+    pub fn is_empty(&self) -> bool {
+        self.bricks.is_empty() || self.bricks.iter().all(|b| b.0 == 0)
+    }
+
+    /// For every stored node, how many times it occurs in the tree it stands for (the number of
+    /// paths from the root to it): 1 everywhere in an SVO. Levels `0..=D−2`.
+    pub fn multiplicities(&self) -> Vec<Vec<u64>> {
+        let bl = self.depth.brick_level() as usize;
+        let mut out: Vec<Vec<u64>> = (0..=bl).map(|l| vec![0u64; self.level_len(l as u32)]).collect();
+        if let Some(root) = out[0].first_mut() {
+            *root = 1;
+        }
+        for l in 0..bl {
+            let (upper, lower) = out.split_at_mut(l + 1);
+            let (parents, kids) = (&upper[l], &mut lower[0]);
+            let level = &self.interior[l];
+            for (i, &m) in parents.iter().enumerate() {
+                for c in level.children(NodeId(i as u32)) {
+                    kids[c.index()] += m;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Groups sorted, distinct prefixes at one level into their parents one level up.
+/// Returns the parents' prefixes, their child masks and each parent's first child index.
+pub(crate) fn group_parents(prefixes: &[u64]) -> (Vec<u64>, Vec<ChildMask>, Vec<u32>) {
+    let mut parents = Vec::with_capacity(prefixes.len() / 2 + 1);
+    let mut masks = Vec::with_capacity(prefixes.len() / 2 + 1);
+    let mut first = Vec::with_capacity(prefixes.len() / 2 + 1);
+    for (i, &p) in prefixes.iter().enumerate() {
+        let parent = p >> 3;
+        let bit = 1u8 << (p & 7);
+        if parents.last() == Some(&parent) {
+            *masks.last_mut().expect("a parent was pushed") |= bit;
+        } else {
+            parents.push(parent);
+            masks.push(bit);
+            first.push(i as u32);
+        }
+    }
+    (parents, masks.into_iter().map(ChildMask).collect(), first)
+}
+
+/// A sparse voxel octree: every non-empty node stored, levels in Morton order.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Svo(NodeLevels);
+
+impl Svo {
+    /// Builds the SVO of a voxel set, level by level from the bricks up.
+    pub fn build(voxels: &VoxelSet) -> Svo {
+        let depth = voxels.depth();
+        let bl = depth.brick_level();
+        let codes = voxels.codes();
+        if codes.is_empty() {
+            return Svo(empty_levels(depth));
+        }
+        // Bricks: the codes grouped by everything above their low 6 bits.
+        let mut prefixes: Vec<u64> = Vec::with_capacity(codes.len() / 8 + 1);
+        let mut bricks: Vec<Brick> = Vec::with_capacity(codes.len() / 8 + 1);
+        for &c in codes {
+            let p = c >> 6;
+            let bit = 1u64 << (c & 63);
+            if prefixes.last() == Some(&p) {
+                bricks.last_mut().expect("a brick was pushed").0 |= bit;
+            } else {
+                prefixes.push(p);
+                bricks.push(Brick(bit));
+            }
+        }
+        let mut interior = Vec::with_capacity(bl as usize);
+        let mut below = prefixes;
+        for _ in 0..bl {
+            let (parents, masks, first) = group_parents(&below);
+            let mut level = InteriorLevel {
+                masks,
+                child_start: first,
+                children: (0..below.len() as u32).map(NodeId).collect(),
+            };
+            level.child_start.push(below.len() as u32);
+            interior.push(level);
+            below = parents;
+        }
+        interior.reverse();
+        Svo(NodeLevels { depth, interior, bricks })
+    }
+
+    /// Wraps levels known to form a tree (each node one parent).
+    pub(crate) fn from_levels(levels: NodeLevels) -> Svo {
+        Svo(levels)
+    }
+
+    /// The levels.
+    pub fn levels(&self) -> &NodeLevels {
+        &self.0
+    }
+
+    /// The depth.
+    pub fn depth(&self) -> Depth {
+        self.0.depth
+    }
+
+    /// Reduces the SVO to the minimal DAG with the chosen algorithm.
+    pub fn reduce(&self, reducer: Reducer) -> Dag {
+        Dag(reduce_levels(&self.0, reducer))
+    }
+}
+
+fn empty_levels(depth: Depth) -> NodeLevels {
+    let bl = depth.brick_level();
+    let mut interior: Vec<InteriorLevel> = (0..bl).map(|_| InteriorLevel::new()).collect();
+    let bricks = if bl == 0 {
+        vec![Brick(0)]
+    } else {
+        interior[0].push(ChildMask(0), &[]);
+        Vec::new()
+    };
+    NodeLevels { depth, interior, bricks }
+}
+
+/// The unique minimal sparse voxel DAG: each distinct subtree stored once, in first-occurrence order.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Dag(NodeLevels);
+
+impl Dag {
+    /// The levels.
+    pub fn levels(&self) -> &NodeLevels {
+        &self.0
+    }
+
+    /// The depth.
+    pub fn depth(&self) -> Depth {
+        self.0.depth
+    }
+
+    /// Wraps levels known to be minimal and in canonical order.
+    pub(crate) fn from_levels(levels: NodeLevels) -> Dag {
+        Dag(levels)
+    }
+
+    /// The minimal DAG of any octree or DAG given as levels (merges whatever is still mergeable).
+    pub fn reduce_levels(levels: &NodeLevels, reducer: Reducer) -> Dag {
+        Dag(reduce_levels(levels, reducer))
+    }
+}
+
+/// The algorithm that finds identical subtrees. Both give the same DAG, word for word.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Reducer {
+    /// Per level, sort the nodes by content and group equal neighbours (the original SVDAG tool and
+    /// Kämpe et al. 2013); parallel sort.
+    Sort,
+    /// Per level, look every node up in a hash table of the nodes seen so far.
+    #[default]
+    Hash,
+}
+
+impl std::str::FromStr for Reducer {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "sort" => Ok(Reducer::Sort),
+            "hash" => Ok(Reducer::Hash),
+            _ => Err(format!("unknown reducer {s:?} (expected sort or hash)")),
+        }
+    }
+}
+
+/// A node's identity within its level once its children are canonical: mask, then child ids.
+type NodeKey = [u32; 9];
+
+fn node_key(mask: ChildMask, children: &[NodeId], remap: &[u32]) -> NodeKey {
+    let mut key = [0u32; 9];
+    key[0] = u32::from(mask.0);
+    for (k, c) in key[1..].iter_mut().zip(children) {
+        *k = remap[c.index()];
+    }
+    key
+}
+
+/// Canonical ids from content keys: `remap[i]` is the id of node `i`'s class, where classes are
+/// numbered in the order of their first member. Returns `remap` and the first member of each class.
+fn classes_by_hash<K: std::hash::Hash + Eq + Copy>(keys: impl Iterator<Item = K>, n: usize) -> (Vec<u32>, Vec<u32>) {
+    let mut table: FxHashMap<K, u32> = FxHashMap::with_capacity_and_hasher(n / 2 + 16, Default::default());
+    let mut remap = Vec::with_capacity(n);
+    let mut firsts = Vec::new();
+    for (i, key) in keys.enumerate() {
+        let next = firsts.len() as u32;
+        let id = *table.entry(key).or_insert(next);
+        if id == next {
+            firsts.push(i as u32);
+        }
+        remap.push(id);
+    }
+    (remap, firsts)
+}
+
+/// The same classes as [`classes_by_hash`], found by sorting `(key, index)` pairs.
+fn classes_by_sort<K: Ord + Send + Copy>(mut pairs: Vec<(K, u32)>) -> (Vec<u32>, Vec<u32>) {
+    let n = pairs.len();
+    pairs.par_sort_unstable();
+    // The first member of a class is the smallest index of its run of equal keys.
+    let mut rep = vec![0u32; n];
+    let mut start = 0;
+    while start < n {
+        let mut end = start + 1;
+        while end < n && pairs[end].0 == pairs[start].0 {
+            end += 1;
+        }
+        let first = pairs[start].1;
+        for p in &pairs[start..end] {
+            rep[p.1 as usize] = first;
+        }
+        start = end;
+    }
+    drop(pairs);
+    let mut remap = vec![0u32; n];
+    let mut firsts = Vec::new();
+    for i in 0..n {
+        let r = rep[i] as usize;
+        if r == i {
+            remap[i] = firsts.len() as u32;
+            firsts.push(i as u32);
+        } else {
+            remap[i] = remap[r];
+        }
+    }
+    (remap, firsts)
+}
+
+fn reduce_levels(levels: &NodeLevels, reducer: Reducer) -> NodeLevels {
+    let depth = levels.depth;
+    let bricks = &levels.bricks;
+    let (mut remap, firsts) = match reducer {
+        Reducer::Hash => classes_by_hash(bricks.iter().copied(), bricks.len()),
+        Reducer::Sort => classes_by_sort(bricks.par_iter().enumerate().map(|(i, b)| (*b, i as u32)).collect()),
+    };
+    let dag_bricks: Vec<Brick> = firsts.iter().map(|&i| bricks[i as usize]).collect();
+    let mut interior = Vec::with_capacity(levels.interior.len());
+    for level in levels.interior.iter().rev() {
+        let n = level.len();
+        let key_of = |i: usize| node_key(level.masks[i], level.children(NodeId(i as u32)), &remap);
+        let (next_remap, firsts) = match reducer {
+            Reducer::Hash => classes_by_hash((0..n).map(key_of), n),
+            Reducer::Sort => classes_by_sort((0..n).into_par_iter().map(|i| (key_of(i), i as u32)).collect()),
+        };
+        let mut out = InteriorLevel::new();
+        let mut kids: Vec<NodeId> = Vec::with_capacity(8);
+        for &i in &firsts {
+            kids.clear();
+            kids.extend(level.children(NodeId(i)).iter().map(|c| NodeId(remap[c.index()])));
+            out.push(level.masks[i as usize], &kids);
+        }
+        interior.push(out);
+        remap = next_remap;
+    }
+    interior.reverse();
+    NodeLevels { depth, interior, bricks: dag_bricks }
+}

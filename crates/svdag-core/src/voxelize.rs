@@ -1,0 +1,306 @@
+//! Conservative surface voxelization: every grid cell that a triangle touches, exactly.
+//!
+//! - **Grid frame**: the world-space cube that the `2^D` grid spans. [`GridFrame::enclosing`] makes
+//!   it the way ooc_svo_builder does — the mesh's bounding box, padded equally on both sides of the
+//!   shorter axes to a cube, tight on the longest axis, no margin — so that a mesh voxelized here and
+//!   there gives the same voxel set.
+//! - **Overlap test**: a cell (a closed unit box in grid units) is filled when the triangle
+//!   intersects it: the exact triangle/box test in the form of Schwarz & Seidel (2010), i.e. the
+//!   triangle's plane crosses the box and, in each of the three axis-aligned projections, the box's
+//!   projection meets the triangle's (the 13 separating axes). The candidate cells of a triangle are
+//!   those from `floor(min)` to `floor(max)` of its grid-space bounds, clamped to the grid, as in
+//!   ooc_svo_builder (a vertex on the grid's max face lands in the last cell).
+//! - **Sub-cubes**: the grid is split into Morton-ordered sub-cubes of at most 128³ cells; each
+//!   triangle is binned into the sub-cubes its bounds overlap, each sub-cube is rasterised into a
+//!   small bitmap indexed by local Morton code (so it is read out already sorted), on all cores.
+//!   Nothing of the size of the whole grid is ever allocated.
+
+use crate::mesh::{Bounds, Mesh};
+use crate::progress::{Progress, Stage};
+use crate::{Depth, Error, Result, VoxelSet, morton};
+use rayon::prelude::*;
+
+/// The world-space cube the voxel grid spans: `origin` is the corner of cell `(0, 0, 0)`, `side`
+/// the cube's edge length, so cell `c` covers `origin + side * [c, c + 1) / 2^D`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GridFrame {
+    /// World position of the grid's minimum corner.
+    pub origin: [f64; 3],
+    /// World length of the cube's side.
+    pub side: f64,
+}
+
+impl GridFrame {
+    /// The unit cube `[0, 1]³`, for structures with no world placement (such as `.octree` input).
+    pub const UNIT: GridFrame = GridFrame { origin: [0.0; 3], side: 1.0 };
+
+    /// The cube of ooc_svo_builder around `bounds`: tight on the longest axis, the others padded
+    /// equally on both sides. Computed in `f32` as the peer does, so the grids line up.
+    pub fn enclosing(bounds: &Bounds) -> GridFrame {
+        let len = [0, 1, 2].map(|k| bounds.max[k] - bounds.min[k]);
+        let longest = len[0].max(len[1]).max(len[2]);
+        let mut origin = [0f64; 3];
+        for k in 0..3 {
+            let min = if len[k] == longest { bounds.min[k] } else { bounds.min[k] - (longest - len[k]) / 2.0 };
+            origin[k] = f64::from(min);
+        }
+        // A mesh collapsed to a point still gets a grid (every vertex in cell 0).
+        let side = if longest > 0.0 { f64::from(longest) } else { 1.0 };
+        GridFrame { origin, side }
+    }
+
+    /// The world edge length of one cell at `depth`.
+    pub fn voxel_size(&self, depth: Depth) -> f64 {
+        self.side / depth.grid() as f64
+    }
+
+    /// A world position in grid units (cells) at `depth`.
+    pub fn to_grid(&self, depth: Depth, p: [f32; 3]) -> [f64; 3] {
+        let scale = depth.grid() as f64 / self.side;
+        [0, 1, 2].map(|k| (f64::from(p[k]) - self.origin[k]) * scale)
+    }
+}
+
+/// Sub-cube side, as a power of two: 128³ cells, a 256 KiB bitmap.
+const SUBCUBE_BITS: u32 = 7;
+
+/// Voxelizes a mesh into the grid `frame` at `depth`. Reports [`Stage::Voxelize`] progress per
+/// sub-cube and stops with [`Error::Cancelled`] when `progress` asks.
+pub fn voxelize(mesh: &Mesh, frame: &GridFrame, depth: Depth, progress: &dyn Progress) -> Result<VoxelSet> {
+    let d = depth.get();
+    let s = d.min(SUBCUBE_BITS);
+    let grid_max = (depth.grid() - 1) as u32;
+    let tris: Vec<[[f64; 3]; 3]> = mesh
+        .triangles
+        .par_iter()
+        .map(|t| t.map(|i| frame.to_grid(depth, mesh.positions[i as usize])))
+        .collect();
+    // Bin triangles into the sub-cubes their candidate cells overlap.
+    let mut pairs: Vec<(u64, u32)> = tris
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(i, v)| {
+            let (lo, hi) = cell_bounds(v, grid_max);
+            let (lo, hi) = (lo.map(|c| c >> s), hi.map(|c| c >> s));
+            let mut out = Vec::new();
+            for z in lo[2]..=hi[2] {
+                for y in lo[1]..=hi[1] {
+                    for x in lo[0]..=hi[0] {
+                        out.push((morton::encode(x, y, z), i as u32));
+                    }
+                }
+            }
+            out.into_iter()
+        })
+        .collect();
+    pairs.par_sort_unstable();
+    let mut groups: Vec<std::ops::Range<usize>> = Vec::new();
+    let mut start = 0;
+    for i in 1..=pairs.len() {
+        if i == pairs.len() || pairs[i].0 != pairs[start].0 {
+            groups.push(start..i);
+            start = i;
+        }
+    }
+    progress.begin(Stage::Voxelize, groups.len() as u64);
+    let words = 1usize << (3 * s - 6);
+    let local_bits = 3 * s;
+    let parts: Vec<Result<Vec<u64>>> = groups
+        .par_iter()
+        .map_init(
+            || vec![0u64; words],
+            |bitmap, range| {
+                if progress.cancelled() {
+                    return Err(Error::Cancelled);
+                }
+                let sub = pairs[range.start].0;
+                let [sx, sy, sz] = morton::decode(sub);
+                let origin = [sx << s, sy << s, sz << s];
+                let last = origin.map(|o| o + (1 << s) - 1);
+                for &(_, t) in &pairs[range.clone()] {
+                    rasterize(&tris[t as usize], grid_max, origin, last, bitmap);
+                }
+                let base = sub << local_bits;
+                let mut out = Vec::new();
+                for (wi, word) in bitmap.iter_mut().enumerate() {
+                    let mut m = *word;
+                    while m != 0 {
+                        out.push(base | (wi as u64) << 6 | u64::from(m.trailing_zeros()));
+                        m &= m - 1;
+                    }
+                    *word = 0;
+                }
+                progress.advance(1);
+                Ok(out)
+            },
+        )
+        .collect();
+    let mut total = 0;
+    for p in &parts {
+        total += p.as_ref().map_err(|_| Error::Cancelled)?.len();
+    }
+    let mut codes = Vec::with_capacity(total);
+    for p in parts {
+        codes.extend_from_slice(&p?);
+    }
+    progress.finish(Stage::Voxelize);
+    VoxelSet::from_sorted(depth, codes)
+}
+
+/// Candidate cells of a triangle: `floor` of its grid bounds, clamped to the grid.
+fn cell_bounds(v: &[[f64; 3]; 3], grid_max: u32) -> ([u32; 3], [u32; 3]) {
+    let cell = |x: f64| (x.floor().max(0.0) as u64).min(u64::from(grid_max)) as u32;
+    let lo = [0, 1, 2].map(|k| cell(v[0][k].min(v[1][k]).min(v[2][k])));
+    let hi = [0, 1, 2].map(|k| cell(v[0][k].max(v[1][k]).max(v[2][k])));
+    (lo, hi)
+}
+
+/// The per-triangle constants of the Schwarz–Seidel overlap test, for unit cells.
+struct Overlap {
+    n: [f64; 3],
+    d1: f64,
+    d2: f64,
+    /// For each projection, named by the axis `w` it drops (plane `(a, b) = (w + 1, w + 2) mod 3`),
+    /// the three edge functions `(n_a, n_b, d)`: the cell's projection meets the triangle's when
+    /// `n_a * p_a + n_b * p_b + d >= 0` for all three, `p` being the cell's minimum corner.
+    edges: [[[f64; 3]; 3]; 3],
+}
+
+impl Overlap {
+    fn new(v: &[[f64; 3]; 3]) -> Overlap {
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let e = [sub(v[1], v[0]), sub(v[2], v[1]), sub(v[0], v[2])];
+        let n = [
+            e[0][1] * e[1][2] - e[0][2] * e[1][1],
+            e[0][2] * e[1][0] - e[0][0] * e[1][2],
+            e[0][0] * e[1][1] - e[0][1] * e[1][0],
+        ];
+        let c = n.map(|x| if x > 0.0 { 1.0 } else { 0.0 });
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let d1 = dot(n, sub(c, v[0]));
+        let d2 = dot(n, sub(c.map(|x| 1.0 - x), v[0]));
+        let mut edges = [[[0.0; 3]; 3]; 3];
+        for (w, plane) in edges.iter_mut().enumerate() {
+            let (a, b) = ((w + 1) % 3, (w + 2) % 3);
+            let sign = if n[w] < 0.0 { -1.0 } else { 1.0 };
+            for (i, edge) in plane.iter_mut().enumerate() {
+                let na = -e[i][b] * sign;
+                let nb = e[i][a] * sign;
+                let d = -(na * v[i][a] + nb * v[i][b]) + na.max(0.0) + nb.max(0.0);
+                *edge = [na, nb, d];
+            }
+        }
+        Overlap { n, d1, d2, edges }
+    }
+
+    #[inline]
+    fn plane(&self, p: [f64; 3]) -> bool {
+        let np = self.n[0] * p[0] + self.n[1] * p[1] + self.n[2] * p[2];
+        (np + self.d1) * (np + self.d2) <= 0.0
+    }
+
+    #[inline]
+    fn projection(&self, w: usize, p: [f64; 3]) -> bool {
+        let (a, b) = ((w + 1) % 3, (w + 2) % 3);
+        self.edges[w].iter().all(|e| e[0] * p[a] + e[1] * p[b] + e[2] >= 0.0)
+    }
+
+    #[inline]
+    fn overlaps(&self, p: [f64; 3]) -> bool {
+        self.plane(p) && self.projection(0, p) && self.projection(1, p) && self.projection(2, p)
+    }
+}
+
+/// Sets the bits of every cell of the sub-cube `[origin, last]` that the triangle touches.
+fn rasterize(v: &[[f64; 3]; 3], grid_max: u32, origin: [u32; 3], last: [u32; 3], bitmap: &mut [u64]) {
+    let (mut lo, mut hi) = cell_bounds(v, grid_max);
+    for k in 0..3 {
+        lo[k] = lo[k].max(origin[k]);
+        hi[k] = hi[k].min(last[k]);
+        if lo[k] > hi[k] {
+            return;
+        }
+    }
+    let t = Overlap::new(v);
+    let mut set = |c: [u32; 3]| {
+        let code = morton::encode(c[0] - origin[0], c[1] - origin[1], c[2] - origin[2]);
+        bitmap[(code >> 6) as usize] |= 1 << (code & 63);
+    };
+    // Walk columns along the normal's dominant axis `w`: the projection onto the plane across `w`
+    // does not depend on the position along `w`, and the plane test bounds that position to a
+    // couple of cells, so few cells are tested that are not set.
+    let w = (0..3).max_by(|&i, &j| t.n[i].abs().total_cmp(&t.n[j].abs())).expect("three axes");
+    if t.n[w] == 0.0 {
+        // Degenerate (zero-area) triangle: test every candidate cell.
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    let p = [f64::from(x), f64::from(y), f64::from(z)];
+                    if t.overlaps(p) {
+                        set([x, y, z]);
+                    }
+                }
+            }
+        }
+        return;
+    }
+    let (a, b) = ((w + 1) % 3, (w + 2) % 3);
+    let (s_lo, s_hi) = (-t.d1.max(t.d2), -t.d1.min(t.d2));
+    for ca in lo[a]..=hi[a] {
+        for cb in lo[b]..=hi[b] {
+            let mut p = [0.0; 3];
+            p[a] = f64::from(ca);
+            p[b] = f64::from(cb);
+            if !t.projection(w, p) {
+                continue;
+            }
+            // n·p must lie in [s_lo, s_hi]; solve for p[w], widened by a cell against rounding,
+            // then decide every cell with the exact predicate.
+            let rest = t.n[a] * p[a] + t.n[b] * p[b];
+            let (mut w0, mut w1) = ((s_lo - rest) / t.n[w], (s_hi - rest) / t.n[w]);
+            if w0 > w1 {
+                std::mem::swap(&mut w0, &mut w1);
+            }
+            let from = (w0.floor() - 1.0).max(f64::from(lo[w]));
+            let to = (w1.ceil() + 1.0).min(f64::from(hi[w]));
+            if from > to {
+                continue;
+            }
+            let (from, to) = (from as u32, to as u32);
+            let (o1, o2) = ((w + 1) % 3, (w + 2) % 3);
+            for cw in from..=to {
+                p[w] = f64::from(cw);
+                if t.plane(p) && t.projection(o1, p) && t.projection(o2, p) {
+                    let mut c = [0u32; 3];
+                    c[a] = ca;
+                    c[b] = cb;
+                    c[w] = cw;
+                    set(c);
+                }
+            }
+        }
+    }
+}
+
+/// Voxelizes by testing every candidate cell of every triangle (no columns, no sub-cubes):
+/// the slow, obviously exhaustive reference the fast path is tested against.
+#[doc(hidden)]
+pub fn voxelize_reference(mesh: &Mesh, frame: &GridFrame, depth: Depth) -> Result<VoxelSet> {
+    let grid_max = (depth.grid() - 1) as u32;
+    let mut codes = Vec::new();
+    for tri in &mesh.triangles {
+        let v = tri.map(|i| frame.to_grid(depth, mesh.positions[i as usize]));
+        let (lo, hi) = cell_bounds(&v, grid_max);
+        let t = Overlap::new(&v);
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    if t.overlaps([f64::from(x), f64::from(y), f64::from(z)]) {
+                        codes.push(morton::encode(x, y, z));
+                    }
+                }
+            }
+        }
+    }
+    VoxelSet::from_unsorted(depth, codes)
+}

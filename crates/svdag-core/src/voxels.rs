@@ -1,0 +1,107 @@
+//! A voxel set: the sorted, distinct Morton codes of the filled cells of a `2^D` grid.
+//!
+//! This is the interchange form of the whole pipeline: the voxelizer and the `.octree` importer
+//! produce it, the SVO is built from it, and `expand` of any word buffer gives it back, so two
+//! structures hold the same voxels exactly when their voxel sets are equal.
+
+use crate::{Depth, Error, Result};
+use rayon::prelude::*;
+
+/// The filled cells of a `2^D` grid as strictly increasing Morton codes.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct VoxelSet {
+    depth: Depth,
+    codes: Vec<u64>,
+}
+
+impl VoxelSet {
+    /// An empty set.
+    pub fn empty(depth: Depth) -> Self {
+        VoxelSet { depth, codes: Vec::new() }
+    }
+
+    /// A set from codes that must already be strictly increasing and inside the grid.
+    pub fn from_sorted(depth: Depth, codes: Vec<u64>) -> Result<Self> {
+        if let Some(i) = codes.windows(2).position(|w| w[0] >= w[1]) {
+            return Err(Error::InvalidVoxels(format!(
+                "codes {} and {} at positions {i} and {} are not strictly increasing",
+                codes[i],
+                codes[i + 1],
+                i + 1
+            )));
+        }
+        if let Some(&last) = codes.last()
+            && last >= depth.cell_count()
+        {
+            return Err(Error::InvalidVoxels(format!(
+                "code {last} lies outside the {}³ grid",
+                depth.grid()
+            )));
+        }
+        Ok(VoxelSet { depth, codes })
+    }
+
+    /// A set from codes in any order, duplicates allowed.
+    pub fn from_unsorted(depth: Depth, mut codes: Vec<u64>) -> Result<Self> {
+        codes.par_sort_unstable();
+        codes.dedup();
+        Self::from_sorted(depth, codes)
+    }
+
+    /// The grid depth.
+    pub fn depth(&self) -> Depth {
+        self.depth
+    }
+
+    /// The codes, strictly increasing.
+    pub fn codes(&self) -> &[u64] {
+        &self.codes
+    }
+
+    /// Number of voxels.
+    pub fn len(&self) -> usize {
+        self.codes.len()
+    }
+
+    /// Whether the set holds no voxel.
+    pub fn is_empty(&self) -> bool {
+        self.codes.is_empty()
+    }
+
+    /// The codes, by value.
+    pub fn into_codes(self) -> Vec<u64> {
+        self.codes
+    }
+
+    /// The codes as little-endian bytes, 8 a voxel (the `--voxels` file of the CLI).
+    pub fn to_le_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.codes.len() * 8);
+        for c in &self.codes {
+            out.extend_from_slice(&c.to_le_bytes());
+        }
+        out
+    }
+
+    /// Number of codes in exactly one of the two sets (the symmetric difference), by a merge.
+    pub fn difference_count(&self, other: &VoxelSet) -> usize {
+        let (a, b) = (&self.codes, &other.codes);
+        let (mut i, mut j, mut diff) = (0, 0, 0);
+        while i < a.len() && j < b.len() {
+            match a[i].cmp(&b[j]) {
+                std::cmp::Ordering::Less => {
+                    diff += 1;
+                    i += 1
+                }
+                std::cmp::Ordering::Greater => {
+                    diff += 1;
+                    j += 1
+                }
+                std::cmp::Ordering::Equal => {
+                    i += 1;
+                    j += 1
+                }
+            }
+        }
+        diff + (a.len() - i) + (b.len() - j)
+    }
+}

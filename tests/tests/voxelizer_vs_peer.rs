@@ -1,0 +1,55 @@
+//! The voxelizer against ooc_svo_builder: on the bunny, the voxel sets agree to ≥ 99.99 %.
+//!
+//! The peer's `.octree` files were written from `bunny.obj` by ooc_svo_builder 1.6.4 (see
+//! `../shared/octree/README.md`); both voxelize conservatively in the same cubic bounding box, so
+//! only float32 boundary cases may differ. The count of differing voxels is printed.
+
+use svdag_core::{Depth, GridFrame, Mesh, NoProgress, ooc, voxelize};
+use svdag_tests::{fixtures, shared_or_skip};
+use std::path::Path;
+
+fn compare(mesh: &Mesh, octree: &Path, label: &str) {
+    let peer = ooc::import(octree).expect("import peer octree");
+    let depth = peer.voxels.depth();
+    let frame = GridFrame::enclosing(&mesh.bounds());
+    let ours = voxelize(mesh, &frame, depth, &NoProgress).expect("voxelize");
+    let diff = ours.difference_count(&peer.voxels);
+    let agreement = 1.0 - diff as f64 / peer.voxels.len() as f64;
+    println!(
+        "{label} at {}³: ours {} voxels, peer {}, {diff} differ ({:.5} % agreement)",
+        depth.grid(),
+        ours.len(),
+        peer.voxels.len(),
+        100.0 * agreement
+    );
+    assert!(agreement >= 0.9999, "{label}: only {:.5} % of voxels agree", 100.0 * agreement);
+}
+
+#[test]
+fn bunny_matches_peer_on_bundled_octrees() {
+    let mesh = Mesh::load(fixtures().join("models/bunny.obj")).expect("bunny loads");
+    for name in ["octree/payload/bunny64_1.octree", "octree/bunny128_1.octree"] {
+        compare(&mesh, &fixtures().join(name), name);
+    }
+}
+
+#[test]
+fn bunny_matches_peer_on_shared_octrees() {
+    let Some(shared) = shared_or_skip("bunny_matches_peer_on_shared_octrees") else { return };
+    let mesh = Mesh::load(shared.join("models/bunny.obj")).expect("bunny loads");
+    for name in ["octree/payload/bunny128_1.octree", "octree/bunny256_1.octree", "octree/bunny512_1.octree"] {
+        compare(&mesh, &shared.join(name), name);
+    }
+}
+
+#[test]
+fn fast_voxelizer_equals_exhaustive_reference() {
+    let mesh = Mesh::load(fixtures().join("models/bunny.obj")).expect("bunny loads");
+    let frame = GridFrame::enclosing(&mesh.bounds());
+    for d in [2, 5, 8] {
+        let depth = Depth::new(d).expect("depth");
+        let fast = voxelize(&mesh, &frame, depth, &NoProgress).expect("voxelize");
+        let slow = svdag_core::voxelize::voxelize_reference(&mesh, &frame, depth).expect("reference");
+        assert_eq!(fast.difference_count(&slow), 0, "depth {d}: fast and exhaustive voxelizers differ");
+    }
+}
