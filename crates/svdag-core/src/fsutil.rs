@@ -35,7 +35,13 @@ impl AtomicFiles {
         };
         let io = |e| Error::io(path, e);
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let tmp = tempfile::Builder::new().prefix(&format!(".{name}.")).suffix(".tmp").tempfile_in(dir).map_err(io)?;
+        let prefix = format!(".{name}.");
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix).suffix(".tmp");
+        // Temporary files are private by default; the finished file gets the usual mode (umask applies).
+        #[cfg(unix)]
+        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+        let tmp = builder.tempfile_in(dir).map_err(io)?;
         let (file, tmp_path) = tmp.into_parts();
         let mut w = BufWriter::with_capacity(1 << 20, file);
         write(&mut w).map_err(io)?;

@@ -39,10 +39,15 @@ impl Mesh {
     /// Loads every object of a Wavefront OBJ file, triangulating polygons. Materials are ignored.
     pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh> {
         let path = path.as_ref();
-        // tobj reports a missing file as a generic open error; say which one.
-        std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        Self::load_obj_from(path, &mut std::io::BufReader::new(file))
+    }
+
+    /// Loads OBJ text from a reader (`name` goes into errors); `mtllib` references are ignored.
+    pub fn load_obj_from(name: impl AsRef<Path>, reader: &mut impl std::io::BufRead) -> Result<Mesh> {
+        let path = name.as_ref();
         let options = tobj::LoadOptions { triangulate: true, single_index: false, ..Default::default() };
-        let (models, _materials) = tobj::load_obj(path, &options)
+        let (models, _materials) = tobj::load_obj_buf(reader, &options, |_| Err(tobj::LoadError::OpenFileFailed))
             .map_err(|e| Error::Mesh { path: path.to_owned(), message: format!("OBJ: {e}") })?;
         let mut mesh = Mesh::default();
         for model in &models {

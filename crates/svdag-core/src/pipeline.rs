@@ -135,12 +135,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
         InputKind::Mesh => {
             let depth = options.depth.ok_or_else(|| Error::DepthRequired { path: path.to_owned() })?;
             let mesh = timed(progress, Stage::Load, &mut t.load, || Mesh::load(path))?;
-            let frame = GridFrame::enclosing(&mesh.bounds());
-            let voxels = timed(progress, Stage::Voxelize, &mut t.voxelize, || voxelize(&mesh, &frame, depth, progress))?;
-            drop(mesh);
-            let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(Svo::build(&voxels)))?;
-            let dag = timed(progress, Stage::Reduce, &mut t.reduce, || Ok(svo.reduce(options.reducer)))?;
-            (frame, Some(voxels), Some(svo), dag)
+            return build_mesh(path, mesh, depth, options.reducer, progress, t);
         }
         InputKind::Octree => {
             let import = timed(progress, Stage::Load, &mut t.load, || ooc::import(path))?;
@@ -168,4 +163,32 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
     };
     let dag_buffer = timed(progress, Stage::Encode, &mut t.encode, || WordBuffer::from_dag(&dag))?;
     Ok(Model { input: path.to_owned(), kind, frame, voxels, svo, dag, dag_buffer, timings: t })
+}
+
+/// Builds a mesh already in memory (its load time, if any, in `timings`); `name` labels it.
+pub fn build_mesh(
+    name: impl AsRef<Path>,
+    mesh: Mesh,
+    depth: Depth,
+    reducer: Reducer,
+    progress: &dyn Progress,
+    timings: Timings,
+) -> Result<Model> {
+    let mut t = timings;
+    let frame = GridFrame::enclosing(&mesh.bounds());
+    let voxels = timed(progress, Stage::Voxelize, &mut t.voxelize, || voxelize(&mesh, &frame, depth, progress))?;
+    drop(mesh);
+    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(Svo::build(&voxels)))?;
+    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || Ok(svo.reduce(reducer)))?;
+    let dag_buffer = timed(progress, Stage::Encode, &mut t.encode, || WordBuffer::from_dag(&dag))?;
+    Ok(Model {
+        input: name.as_ref().to_owned(),
+        kind: InputKind::Mesh,
+        frame,
+        voxels: Some(voxels),
+        svo: Some(svo),
+        dag,
+        dag_buffer,
+        timings: t,
+    })
 }

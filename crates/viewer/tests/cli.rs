@@ -1,0 +1,141 @@
+//! The real `svdag` binary, end to end: every subcommand on good input, and bad input of each
+//! kind ending in a one-line error, a non-zero status and no output file.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn svdag(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_svdag")).args(args).output().expect("run svdag")
+}
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures")
+}
+
+fn fixture(rel: &str) -> String {
+    fixtures().join(rel).display().to_string()
+}
+
+fn ok(out: &Output) -> String {
+    assert!(out.status.success(), "failed: {}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout.clone()).expect("utf-8 stdout")
+}
+
+/// Fails with a single-line message, a non-zero status, and the directory unchanged.
+fn fails(out: &Output, dir: &Path, needle: &str) {
+    assert!(!out.status.success(), "unexpected success: {}", String::from_utf8_lossy(&out.stdout));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "one-line error expected, got:\n{err}");
+    assert!(err.contains(needle), "error {err:?} should mention {needle:?}");
+    let left: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(left.iter().all(|n| !n.to_string_lossy().starts_with("out")), "output left behind: {left:?}");
+    assert!(left.iter().all(|n| !n.to_string_lossy().ends_with(".tmp")), "temporary left behind: {left:?}");
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    serde_json::from_str(&ok(out)).expect("--json prints one JSON object and nothing else")
+}
+
+#[test]
+fn default_model_stats() {
+    let out = ok(&svdag(&["stats", "--depth", "7"]));
+    assert!(out.contains("spot.obj (bundled)"), "{out}");
+    assert!(out.contains("DAG/SVO"), "{out}");
+}
+
+#[test]
+fn stats_json_matches_expected_figures() {
+    let v = json(&svdag(&["stats", &fixture("octree/bunny128_1.octree"), "--json"]));
+    let expected: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixtures().join("octree/expected.json")).unwrap()).unwrap();
+    let e = &expected["bunny128_1.octree"];
+    assert_eq!(v["depth"], 7);
+    assert_eq!(v["grid"], 128);
+    assert_eq!(v["voxels"], e["leaves_voxels"]);
+    let svo: Vec<_> = v["levels"].as_array().unwrap().iter().map(|l| l["svo_nodes"].clone()).collect();
+    let dag: Vec<_> = v["levels"].as_array().unwrap().iter().map(|l| l["dag_nodes"].clone()).collect();
+    assert_eq!(&svo, e["svo_nodes_per_level"].as_array().unwrap());
+    assert_eq!(&dag, e["dag_nodes_per_level"].as_array().unwrap());
+    assert_eq!(v["svo"]["nodes"], e["svo_nodes_total_incl_leaves"]);
+    assert_eq!(v["dag"]["nodes"], e["dag_nodes_total_incl_leaf"]);
+    assert_eq!(v["svo"]["bytes"], e["brick_encoding_bytes"]["svo"]);
+    assert_eq!(v["dag"]["bytes"], e["brick_encoding_bytes"]["dag"]);
+    for k in ["load", "voxelize", "build_svo", "reduce", "encode"] {
+        assert!(v["timings_ms"][k].is_number(), "timings_ms.{k}");
+    }
+}
+
+#[test]
+fn build_verify_stats_export_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).display().to_string();
+    let bunny = fixture("models/bunny.obj");
+    let mesh_stats = json(&svdag(&["stats", &bunny, "-d", "7", "--json", "--voxels", &d("v.bin")]));
+    let voxels = std::fs::read(d("v.bin")).unwrap();
+    assert_eq!(voxels.len() as u64, 8 * mesh_stats["voxels"].as_u64().unwrap());
+    let codes: Vec<u64> = voxels.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect();
+    assert!(codes.windows(2).all(|w| w[0] < w[1]), "voxels file is sorted");
+    for structure in ["dag", "svo"] {
+        let file = d(&format!("b-{structure}.svdag"));
+        ok(&svdag(&["build", &bunny, "-d", "7", "-o", &file, "--structure", structure]));
+        let out = ok(&svdag(&["verify", &file]));
+        assert!(out.contains("verified"), "{out}");
+        let s = json(&svdag(&["stats", &file, "--json"]));
+        assert_eq!(s["levels"], mesh_stats["levels"], "{structure} file keeps every figure");
+        assert_eq!(s["dag"], mesh_stats["dag"]);
+        assert_eq!(s["svo"], mesh_stats["svo"]);
+    }
+    ok(&svdag(&["verify", &bunny, "-d", "7", "--reducer", "sort"]));
+    ok(&svdag(&["export", &bunny, "-d", "7", "--format", "octree", "-o", &d("exp")]));
+    let back = json(&svdag(&["stats", &d("exp.octree"), "--json"]));
+    assert_eq!(back["levels"], mesh_stats["levels"], "export → import is lossless");
+    ok(&svdag(&["verify", &d("exp.octree")]));
+    // An export of an .svdag gives the same octree as an export of the mesh.
+    ok(&svdag(&["export", &d("b-dag.svdag"), "-o", &d("exp2")]));
+    assert_eq!(std::fs::read(d("exp.octreenodes")).unwrap(), std::fs::read(d("exp2.octreenodes")).unwrap());
+    // The DAG file is deterministic: the same bytes every run.
+    ok(&svdag(&["build", &bunny, "-d", "7", "-o", &d("again.svdag"), "--reducer", "sort"]));
+    assert_eq!(std::fs::read(d("again.svdag")).unwrap(), std::fs::read(d("b-dag.svdag")).unwrap());
+}
+
+#[test]
+fn bad_inputs_fail_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n);
+    let s = |n: &str| p(n).display().to_string();
+    let out = s("out.svdag");
+    // Truncated octree nodes.
+    for ext in ["octree", "octreedata"] {
+        std::fs::copy(fixtures().join(format!("octree/bunny64_1.{ext}")), p(&format!("trunc.{ext}"))).unwrap();
+    }
+    let nodes = std::fs::read(fixtures().join("octree/bunny64_1.octreenodes")).unwrap();
+    std::fs::write(p("trunc.octreenodes"), &nodes[..nodes.len() / 2]).unwrap();
+    fails(&svdag(&["build", &s("trunc.octree"), "-o", &out]), dir.path(), "truncated");
+    fails(&svdag(&["export", &s("trunc.octree"), "-o", &s("out")]), dir.path(), "truncated");
+    // A corrupt .svdag.
+    ok(&svdag(&["build", &fixture("octree/bunny64_1.octree"), "-o", &s("good.svdag")]));
+    let mut bytes = std::fs::read(p("good.svdag")).unwrap();
+    let n = bytes.len();
+    bytes[n - 3] ^= 1;
+    std::fs::write(p("bad.svdag"), &bytes).unwrap();
+    fails(&svdag(&["verify", &s("bad.svdag")]), dir.path(), "checksum");
+    fails(&svdag(&["build", &s("bad.svdag"), "-o", &out]), dir.path(), "checksum");
+    std::fs::write(p("text.svdag"), "hello").unwrap();
+    fails(&svdag(&["stats", &s("text.svdag")]), dir.path(), "magic");
+    // Meshes: NaN, empty, missing glTF buffer, unknown format, missing file.
+    std::fs::write(p("nan.obj"), "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n").unwrap();
+    fails(&svdag(&["build", &s("nan.obj"), "-o", &out]), dir.path(), "non-finite");
+    std::fs::write(p("empty.obj"), "v 0 0 0\n").unwrap();
+    fails(&svdag(&["build", &s("empty.obj"), "-o", &out]), dir.path(), "no triangles");
+    std::fs::write(p("lost.gltf"), r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":8,"uri":"gone.bin"}]}"#).unwrap();
+    fails(&svdag(&["build", &s("lost.gltf"), "-o", &out]), dir.path(), "gone.bin");
+    fails(&svdag(&["stats", &s("model.ply")]), dir.path(), "unsupported");
+    fails(&svdag(&["stats", &s("absent.obj")]), dir.path(), "absent.obj");
+    // Depth out of range, and a depth that contradicts the file.
+    let o = svdag(&["build", &fixture("models/bunny.obj"), "--depth", "30", "-o", &out]);
+    assert_eq!(o.status.code(), Some(2), "usage error");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("outside the supported range"));
+    fails(&svdag(&["stats", &fixture("octree/bunny64_1.octree"), "--depth", "7"]), dir.path(), "depth 7");
+    // An output folder that does not exist: an I/O error, nothing written.
+    fails(&svdag(&["build", &fixture("octree/bunny64_1.octree"), "-o", &s("missing/out.svdag")]), dir.path(), "missing");
+}
