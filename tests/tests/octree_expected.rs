@@ -1,9 +1,9 @@
 //! Every figure of `expected.json` (written by an independent reader of ooc_svo_builder files)
 //! reproduced exactly: SVO and DAG nodes per level and brick-encoding bytes, with both reducers.
 
+use std::path::Path;
 use svdag_core::{Reducer, Stats, Svo, Timings, WordBuffer, ooc};
 use svdag_tests::{expected, fixtures, shared_or_skip};
-use std::path::Path;
 
 fn check(octree: &Path, expected_json: &Path, name: &str) {
     let e = expected(expected_json, name);

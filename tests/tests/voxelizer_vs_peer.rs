@@ -4,9 +4,9 @@
 //! `../shared/octree/README.md`); both voxelize conservatively in the same cubic bounding box, so
 //! only float32 boundary cases may differ. The count of differing voxels is printed.
 
+use std::path::Path;
 use svdag_core::{Depth, GridFrame, Mesh, NoProgress, ooc, voxelize};
 use svdag_tests::{fixtures, shared_or_skip};
-use std::path::Path;
 
 fn compare(mesh: &Mesh, octree: &Path, label: &str) {
     let peer = ooc::import(octree).expect("import peer octree");
@@ -51,5 +51,42 @@ fn fast_voxelizer_equals_exhaustive_reference() {
         let fast = voxelize(&mesh, &frame, depth, &NoProgress).expect("voxelize");
         let slow = svdag_core::voxelize::voxelize_reference(&mesh, &frame, depth).expect("reference");
         assert_eq!(fast.difference_count(&slow), 0, "depth {d}: fast and exhaustive voxelizers differ");
+    }
+}
+
+#[test]
+fn shared_meshes_load_with_expected_counts() {
+    let Some(shared) = shared_or_skip("shared_meshes_load_with_expected_counts") else { return };
+    let m = shared.join("models");
+    // Triangle counts from ../shared/models/README.md (glTF: instanced through the node tree).
+    for (file, triangles) in [
+        ("bunny.obj", 69_451),
+        ("armadillo.obj", 52_000),
+        ("lucy.obj", 15_000),
+        ("horse.obj", 96_966),
+        ("spot.obj", 5_856),
+        ("2cylinderengine/2cylinderengine.glb", 121_496),
+        ("2cylinderengine/2cylinderengine.gltf", 121_496),
+    ] {
+        let mesh = Mesh::load(m.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(mesh.triangles.len(), triangles, "{file}");
+        if file.contains("2cylinder") {
+            let b = mesh.bounds();
+            let want_min = [-371.692, -180.972, -140.0];
+            let want_max = [371.692, 92.0416, 128.0];
+            for k in 0..3 {
+                assert!(
+                    (b.min[k] - want_min[k]).abs() < 1e-2 && (b.max[k] - want_max[k]).abs() < 1e-2,
+                    "{file} bounds {b:?}"
+                );
+            }
+        }
+        // Every model voxelizes to a lossless DAG.
+        let depth = Depth::new(7).unwrap();
+        let voxels = voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).expect("voxelize");
+        let buf = svdag_core::WordBuffer::from_dag(&svdag_core::Svo::build(&voxels).reduce(svdag_core::Reducer::Hash))
+            .unwrap();
+        assert_eq!(buf.expand(), voxels, "{file}");
+        println!("{file}: {} triangles, {} voxels at 128³", triangles, voxels.len());
     }
 }

@@ -161,7 +161,9 @@ pub enum OctreeProblem {
         nodes: u64,
     },
     /// A child index is not before its parent (a forward or cyclic reference).
-    #[error("node {node}: child slot {slot} points to node {child}, which is not written before its parent (forward or cyclic reference)")]
+    #[error(
+        "node {node}: child slot {slot} points to node {child}, which is not written before its parent (forward or cyclic reference)"
+    )]
     ChildNotBeforeParent {
         /// The parent node's index.
         node: u64,

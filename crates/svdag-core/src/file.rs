@@ -118,12 +118,12 @@ impl SvdagFile {
         let depth = Depth::new(u32_at(16)).map_err(|_| bad(format!("depth {} out of range", u32_at(16))))?;
         let origin = [f64_at(24), f64_at(32), f64_at(40)];
         let side = f64_at(48);
-        if !origin.iter().all(|c| c.is_finite()) || !(side.is_finite() && side > 0.0) {
+        if !(origin.iter().all(|c| c.is_finite()) && side.is_finite() && side > 0.0) {
             return Err(bad(format!("grid frame origin {origin:?} side {side} is not a finite cube")));
         }
         let voxels = u64_at(56);
         let words = u64_at(64);
-        let expected = (HEADER_BYTES as u64).checked_add(words.checked_mul(4).unwrap_or(u64::MAX)).unwrap_or(u64::MAX);
+        let expected = (HEADER_BYTES as u64).saturating_add(words.saturating_mul(4));
         if expected != len {
             return Err(problem(SvdagFileProblem::SizeMismatch { expected, actual: len }));
         }

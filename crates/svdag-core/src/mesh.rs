@@ -178,7 +178,9 @@ impl Mesh {
         if self.triangles.is_empty() {
             return Err(Error::EmptyMesh { path: path.to_owned() });
         }
-        if let Some((index, &position)) = self.positions.iter().enumerate().find(|(_, p)| !p.iter().all(|c| c.is_finite())) {
+        if let Some((index, &position)) =
+            self.positions.iter().enumerate().find(|(_, p)| !p.iter().all(|c| c.is_finite()))
+        {
             return Err(Error::NonFiniteVertex { path: path.to_owned(), index, position });
         }
         Ok(())
@@ -217,7 +219,8 @@ pub(crate) fn extension(path: &Path) -> Option<String> {
     path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase)
 }
 
-const IDENTITY: [[f64; 4]; 4] = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
+const IDENTITY: [[f64; 4]; 4] =
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
 
 /// Column-major 4×4 product `a * b`.
 fn mul(a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {

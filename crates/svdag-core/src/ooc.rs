@@ -254,6 +254,9 @@ impl Walk<'_> {
     }
 }
 
+/// The voxels of one subtree and their data indices, in Morton order.
+type WalkedSubtree = (Vec<u64>, Vec<u64>);
+
 /// Imports a triple (name any of its files or its base name).
 pub fn import(path: impl AsRef<Path>) -> Result<OctreeImport> {
     let paths = OctreePaths::new(path);
@@ -292,7 +295,7 @@ pub fn import(path: impl AsRef<Path>) -> Result<OctreeImport> {
             break;
         }
     }
-    let parts: Vec<Result<(Vec<u64>, Vec<u64>), OctreeProblem>> = frontier
+    let parts: Vec<Result<WalkedSubtree, OctreeProblem>> = frontier
         .par_iter()
         .map(|&start| {
             let (mut c, mut d) = (Vec::new(), Vec::new());
@@ -309,7 +312,10 @@ pub fn import(path: impl AsRef<Path>) -> Result<OctreeImport> {
     }
     let reached: u64 = walk.visited.iter().map(|w| u64::from(w.load(Ordering::Relaxed).count_ones())).sum();
     if reached != header.n_nodes {
-        return Err(octree_err(OctreeProblem::Unreachable { unreachable: header.n_nodes - reached, nodes: header.n_nodes }));
+        return Err(octree_err(OctreeProblem::Unreachable {
+            unreachable: header.n_nodes - reached,
+            nodes: header.n_nodes,
+        }));
     }
     drop(nodes);
     let payload = if header.n_data > 2 { Some(read_payload(&paths, &header, &codes, &data_ix)?) } else { None };
@@ -320,10 +326,16 @@ pub fn import(path: impl AsRef<Path>) -> Result<OctreeImport> {
 fn check_len(path: &Path, actual: u64, records: u64) -> Result<()> {
     let expected = records * NODE_RECORD_BYTES;
     if actual < expected {
-        return Err(Error::Octree { path: path.to_owned(), problem: OctreeProblem::Truncated { expected, records, actual } });
+        return Err(Error::Octree {
+            path: path.to_owned(),
+            problem: OctreeProblem::Truncated { expected, records, actual },
+        });
     }
     if actual > expected {
-        return Err(Error::Octree { path: path.to_owned(), problem: OctreeProblem::SizeMismatch { expected, records, actual } });
+        return Err(Error::Octree {
+            path: path.to_owned(),
+            problem: OctreeProblem::SizeMismatch { expected, records, actual },
+        });
     }
     Ok(())
 }
@@ -423,7 +435,11 @@ pub fn export(voxels: &VoxelSet, base: impl AsRef<Path>) -> Result<OctreeHeader>
         w.write_all(&one)
     })?;
     files.write(&paths.header, |w| {
-        write!(w, "#octreeheader 1\ngridlength {}\nn_nodes {}\nn_data {}\nEND\n", header.gridlength, header.n_nodes, header.n_data)
+        write!(
+            w,
+            "#octreeheader 1\ngridlength {}\nn_nodes {}\nn_data {}\nEND\n",
+            header.gridlength, header.n_nodes, header.n_data
+        )
     })?;
     files.commit()?;
     Ok(header)

@@ -189,11 +189,8 @@ impl Svo {
         let mut below = prefixes;
         for _ in 0..bl {
             let (parents, masks, first) = group_parents(&below);
-            let mut level = InteriorLevel {
-                masks,
-                child_start: first,
-                children: (0..below.len() as u32).map(NodeId).collect(),
-            };
+            let mut level =
+                InteriorLevel { masks, child_start: first, children: (0..below.len() as u32).map(NodeId).collect() };
             level.child_start.push(below.len() as u32);
             interior.push(level);
             below = parents;

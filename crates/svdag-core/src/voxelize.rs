@@ -70,11 +70,8 @@ pub fn voxelize(mesh: &Mesh, frame: &GridFrame, depth: Depth, progress: &dyn Pro
     let d = depth.get();
     let s = d.min(SUBCUBE_BITS);
     let grid_max = (depth.grid() - 1) as u32;
-    let tris: Vec<[[f64; 3]; 3]> = mesh
-        .triangles
-        .par_iter()
-        .map(|t| t.map(|i| frame.to_grid(depth, mesh.positions[i as usize])))
-        .collect();
+    let tris: Vec<[[f64; 3]; 3]> =
+        mesh.triangles.par_iter().map(|t| t.map(|i| frame.to_grid(depth, mesh.positions[i as usize]))).collect();
     // Bin triangles into the sub-cubes their candidate cells overlap.
     let mut pairs: Vec<(u64, u32)> = tris
         .par_iter()

@@ -33,10 +33,7 @@ impl VoxelSet {
         if let Some(&last) = codes.last()
             && last >= depth.cell_count()
         {
-            return Err(Error::InvalidVoxels(format!(
-                "code {last} lies outside the {}³ grid",
-                depth.grid()
-            )));
+            return Err(Error::InvalidVoxels(format!("code {last} lies outside the {}³ grid", depth.grid())));
         }
         Ok(VoxelSet { depth, codes })
     }

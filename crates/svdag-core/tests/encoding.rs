@@ -5,7 +5,13 @@ use svdag_core::{Depth, EncodingError, Reducer, StructureKind, Svo, VoxelSet, Wo
 fn sample() -> (VoxelSet, WordBuffer, WordBuffer) {
     // Depth 4: two equal 2-voxel bricks in root octants 0 and 7, and a 1-voxel brick in octant 7.
     let depth = Depth::new(4).unwrap();
-    let codes = vec![morton::encode(0, 0, 0), morton::encode(1, 0, 0), morton::encode(8, 8, 8), morton::encode(9, 8, 8), morton::encode(15, 15, 15)];
+    let codes = vec![
+        morton::encode(0, 0, 0),
+        morton::encode(1, 0, 0),
+        morton::encode(8, 8, 8),
+        morton::encode(9, 8, 8),
+        morton::encode(15, 15, 15),
+    ];
     let voxels = VoxelSet::from_unsorted(depth, codes).unwrap();
     let svo = Svo::build(&voxels);
     let s = WordBuffer::from_svo(&svo).unwrap();
@@ -43,7 +49,10 @@ fn every_breakage_is_reported() {
     assert!(matches!(check(4, StructureKind::Svo, w), Err(EncodingError::BadLayout { .. })));
     let mut w = s.clone();
     w[1] = 0;
-    assert!(matches!(check(4, StructureKind::Svo, w), Err(EncodingError::BadLayout { level: 1, .. })), "a pointer back to the root");
+    assert!(
+        matches!(check(4, StructureKind::Svo, w), Err(EncodingError::BadLayout { level: 1, .. })),
+        "a pointer back to the root"
+    );
     let mut w = s.clone();
     w.push(0);
     assert!(matches!(check(4, StructureKind::Svo, w), Err(EncodingError::TrailingWords { extra: 1 })));

@@ -81,7 +81,10 @@ fn empty_mesh_is_rejected() {
     assert!(matches!(Mesh::load(&p), Err(Error::EmptyMesh { .. })));
     let p = write(dir.path(), "empty.gltf", r#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[]}],"scene":0}"#);
     assert!(matches!(Mesh::load(&p), Err(Error::EmptyMesh { .. })));
-    assert!(matches!(Mesh::from_parts("x", vec![[0.0; 3]; 3], vec![[0, 1, 5]]), Err(Error::VertexIndexOutOfRange { index: 5, .. })));
+    assert!(matches!(
+        Mesh::from_parts("x", vec![[0.0; 3]; 3], vec![[0, 1, 5]]),
+        Err(Error::VertexIndexOutOfRange { index: 5, .. })
+    ));
 }
 
 #[test]
@@ -128,7 +131,9 @@ fn octree_truncated_and_size_mismatch() {
     assert!(matches!(octree_problem(ooc::import(&paths.header)), OctreeProblem::Truncated { .. }));
     std::fs::write(&paths.nodes, &full).unwrap();
     // A header whose n_nodes does not match the file size.
-    let text = std::fs::read_to_string(&paths.header).unwrap().replace(&format!("n_nodes {}", h.n_nodes), &format!("n_nodes {}", h.n_nodes - 1));
+    let text = std::fs::read_to_string(&paths.header)
+        .unwrap()
+        .replace(&format!("n_nodes {}", h.n_nodes), &format!("n_nodes {}", h.n_nodes - 1));
     std::fs::write(&paths.header, text).unwrap();
     match octree_problem(ooc::import(&paths.header)) {
         OctreeProblem::SizeMismatch { records, .. } => assert_eq!(records, h.n_nodes - 1),
@@ -168,7 +173,9 @@ fn octree_bad_child_indices() {
     let first_offset_slot = |rec: &[u8]| (16..24).find(|&k| rec[k] != 0xff).unwrap();
     // Out of range: base far beyond the node count.
     set_record(&paths.nodes, root, |r| r[8..16].copy_from_slice(&(h.n_nodes + 100).to_le_bytes()));
-    assert!(matches!(octree_problem(ooc::import(&paths.header)), OctreeProblem::ChildOutOfRange { node, .. } if node == root));
+    assert!(
+        matches!(octree_problem(ooc::import(&paths.header)), OctreeProblem::ChildOutOfRange { node, .. } if node == root)
+    );
     std::fs::write(&paths.nodes, &good).unwrap();
     // Forward: a child index after its parent. A level-1 node pointing at the root's index.
     let rec = &good[(root * 24) as usize..][..24];
@@ -185,7 +192,9 @@ fn octree_bad_child_indices() {
         r[8..16].copy_from_slice(&root.to_le_bytes());
         r[16] = 0;
     });
-    assert!(matches!(octree_problem(ooc::import(&paths.header)), OctreeProblem::ChildNotBeforeParent { node, child, .. } if node == root && child == root));
+    assert!(
+        matches!(octree_problem(ooc::import(&paths.header)), OctreeProblem::ChildNotBeforeParent { node, child, .. } if node == root && child == root)
+    );
     std::fs::write(&paths.nodes, &good).unwrap();
     // Shared: two slots of the root pointing at one child.
     set_record(&paths.nodes, root, |r| {
@@ -214,7 +223,12 @@ fn svdag_problem(r: svdag_core::Result<SvdagFile>) -> SvdagFileProblem {
 #[test]
 fn svdag_round_trip_and_corruption() {
     let dir = tempdir();
-    let mesh = Mesh::from_parts("t", vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], vec![[0, 1, 2], [1, 2, 3]]).unwrap();
+    let mesh = Mesh::from_parts(
+        "t",
+        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        vec![[0, 1, 2], [1, 2, 3]],
+    )
+    .unwrap();
     let depth = Depth::new(6).unwrap();
     let frame = GridFrame::enclosing(&mesh.bounds());
     let voxels = voxelize(&mesh, &frame, depth, &NoProgress).unwrap();
@@ -252,5 +266,8 @@ fn svdag_round_trip_and_corruption() {
     crc.update(&raw[80..]);
     raw[72..76].copy_from_slice(&crc.finalize().to_le_bytes());
     std::fs::write(&path, &raw).unwrap();
-    assert!(matches!(svdag_problem(SvdagFile::load(&path)), SvdagFileProblem::Encoding(svdag_core::EncodingError::ReservedBits { node: 0, .. })));
+    assert!(matches!(
+        svdag_problem(SvdagFile::load(&path)),
+        SvdagFileProblem::Encoding(svdag_core::EncodingError::ReservedBits { node: 0, .. })
+    ));
 }

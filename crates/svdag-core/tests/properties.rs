@@ -6,7 +6,12 @@ use svdag_core::{Depth, Reducer, StructureKind, Svo, VoxelSet, WordBuffer, morto
 /// Random voxel sets with structure worth merging: clusters of nearby voxels plus repeated
 /// copies of one random pattern at random places, so that real merges happen.
 fn voxel_sets() -> impl Strategy<Value = VoxelSet> {
-    (2u32..=7, prop::collection::vec(any::<u64>(), 0..400), prop::collection::vec((0u32..4, 0u32..4, 0u32..4), 1..20), 0usize..30)
+    (
+        2u32..=7,
+        prop::collection::vec(any::<u64>(), 0..400),
+        prop::collection::vec((0u32..4, 0u32..4, 0u32..4), 1..20),
+        0usize..30,
+    )
         .prop_map(|(d, seeds, pattern, copies)| {
             let depth = Depth::new(d).unwrap();
             let cells = depth.cell_count();

@@ -216,7 +216,13 @@ fn print_table(s: &Stats) {
         let ratio = if l.dag_nodes > 0 { l.svo_nodes as f64 / l.dag_nodes as f64 } else { 0.0 };
         println!("{:>6} {:>14} {:>14} {:>9.2}", l.level, l.svo_nodes, l.dag_nodes, ratio);
     }
-    println!("{:>6} {:>14} {:>14} {:>9.2}", "all", s.svo.nodes, s.dag.nodes, s.svo.nodes as f64 / s.dag.nodes.max(1) as f64);
+    println!(
+        "{:>6} {:>14} {:>14} {:>9.2}",
+        "all",
+        s.svo.nodes,
+        s.dag.nodes,
+        s.svo.nodes as f64 / s.dag.nodes.max(1) as f64
+    );
     println!(
         "bytes: SVO {} ({:.2} bit/voxel), DAG {} ({:.2} bit/voxel), DAG/SVO {:.3}",
         s.svo.bytes,
@@ -246,7 +252,10 @@ fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
     svo_buf.validate().context("the SVO encoding is invalid")?;
     check(&format!("SVO encoding valid ({} words, every node one parent)", svo_buf.words().len()));
     model.dag_buffer.validate().context("the DAG encoding is invalid")?;
-    check(&format!("DAG encoding valid ({} words, no two equal nodes in a level: minimal)", model.dag_buffer.words().len()));
+    check(&format!(
+        "DAG encoding valid ({} words, no two equal nodes in a level: minimal)",
+        model.dag_buffer.words().len()
+    ));
     ensure!(svo_buf.expand() == voxels, "expand(SVO) differs from the voxel set");
     check("expand(SVO) == voxel set");
     ensure!(model.dag_buffer.expand() == voxels, "expand(DAG) differs from the voxel set");
@@ -264,7 +273,12 @@ fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
     if model.kind == InputKind::Svdag {
         let path = input.input.as_ref().expect("an .svdag input has a path");
         let file = svdag_core::SvdagFile::load(path)?;
-        ensure!(file.voxels == voxels.len() as u64, "the header says {} voxels, the body holds {}", file.voxels, voxels.len());
+        ensure!(
+            file.voxels == voxels.len() as u64,
+            "the header says {} voxels, the body holds {}",
+            file.voxels,
+            voxels.len()
+        );
         let canonical = match file.buffer.kind() {
             StructureKind::Dag => model.dag_buffer.clone(),
             StructureKind::Svo => svo_buf.clone(),
@@ -274,7 +288,12 @@ fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
         }
         check("file header and body are canonical (checksum, voxel count, layout)");
     }
-    println!("{name}: verified ({} voxels, SVO {} B, DAG {} B)", voxels.len(), svo_buf.bytes(), model.dag_buffer.bytes());
+    println!(
+        "{name}: verified ({} voxels, SVO {} B, DAG {} B)",
+        voxels.len(),
+        svo_buf.bytes(),
+        model.dag_buffer.bytes()
+    );
     Ok(())
 }
 
@@ -295,4 +314,3 @@ fn export(input: &InputArgs, output: &Path, bars: &Bars) -> Result<()> {
     );
     Ok(())
 }
-

@@ -127,7 +127,8 @@ fn bad_inputs_fail_cleanly() {
     fails(&svdag(&["build", &s("nan.obj"), "-o", &out]), dir.path(), "non-finite");
     std::fs::write(p("empty.obj"), "v 0 0 0\n").unwrap();
     fails(&svdag(&["build", &s("empty.obj"), "-o", &out]), dir.path(), "no triangles");
-    std::fs::write(p("lost.gltf"), r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":8,"uri":"gone.bin"}]}"#).unwrap();
+    std::fs::write(p("lost.gltf"), r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":8,"uri":"gone.bin"}]}"#)
+        .unwrap();
     fails(&svdag(&["build", &s("lost.gltf"), "-o", &out]), dir.path(), "gone.bin");
     fails(&svdag(&["stats", &s("model.ply")]), dir.path(), "unsupported");
     fails(&svdag(&["stats", &s("absent.obj")]), dir.path(), "absent.obj");
@@ -137,5 +138,9 @@ fn bad_inputs_fail_cleanly() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("outside the supported range"));
     fails(&svdag(&["stats", &fixture("octree/bunny64_1.octree"), "--depth", "7"]), dir.path(), "depth 7");
     // An output folder that does not exist: an I/O error, nothing written.
-    fails(&svdag(&["build", &fixture("octree/bunny64_1.octree"), "-o", &s("missing/out.svdag")]), dir.path(), "missing");
+    fails(
+        &svdag(&["build", &fixture("octree/bunny64_1.octree"), "-o", &s("missing/out.svdag")]),
+        dir.path(),
+        "missing",
+    );
 }

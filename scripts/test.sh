@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# The whole test suite, on a fresh machine: installs what the GPU and window tests need when it
+# can (Debian: mesa-vulkan-drivers for the software Vulkan driver lavapipe, xvfb for the window
+# test), then checks formatting and lints and runs every test of the workspace.
+#
+#   bash scripts/test.sh            # everything
+#   SVDAG_SKIP_LINT=1 bash scripts/test.sh   # tests only
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+need=()
+# lavapipe's ICD file is what wgpu's Vulkan backend finds.
+if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then need+=(mesa-vulkan-drivers); fi
+if ! command -v xvfb-run >/dev/null 2>&1; then need+=(xvfb xauth); fi
+if [ ${#need[@]} -gt 0 ]; then
+  if command -v apt-get >/dev/null 2>&1 && { [ "$(id -u)" = 0 ] || command -v sudo >/dev/null 2>&1; }; then
+    sudo_cmd=""; [ "$(id -u)" = 0 ] || sudo_cmd="sudo"
+    echo "test.sh: installing ${need[*]}"
+    $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null || true
+    $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null \
+      || echo "test.sh: could not install ${need[*]}; GPU/window tests need them (Debian: apt-get install ${need[*]})"
+  else
+    echo "test.sh: missing ${need[*]}; install them (Debian: apt-get install ${need[*]}) for the GPU and window tests"
+  fi
+fi
+
+if [ -z "${SVDAG_SKIP_LINT:-}" ]; then
+  cargo fmt --all -- --check
+  cargo clippy --workspace --all-targets --locked -- -D warnings
+fi
+cargo test --workspace --locked
