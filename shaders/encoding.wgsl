@@ -15,11 +15,6 @@ fn child_mask(header: u32) -> u32 {
     return header & HEADER_MASK_BITS;
 }
 
-// The child slot of offsets (x, y, z), each 0 or 1.
-fn octant(x: u32, y: u32, z: u32) -> u32 {
-    return (x & 1u) | ((y & 1u) << 1u) | ((z & 1u) << 2u);
-}
-
 // Whether slot `slot` is present in `mask`.
 fn has_child(mask: u32, slot: u32) -> bool {
     return ((mask >> slot) & 1u) == 1u;
@@ -28,14 +23,6 @@ fn has_child(mask: u32, slot: u32) -> bool {
 // The rank of `slot` among the present children: the child's pointer is at word node + 1 + rank.
 fn child_rank(mask: u32, slot: u32) -> u32 {
     return countOneBits(mask & ((1u << slot) - 1u));
-}
-
-// Whether a brick (low word `lo`, high word `hi`) holds the voxel in slot `voxel` of its
-// level D-1 child in slot `upper`.
-fn brick_has_voxel(lo: u32, hi: u32, upper: u32, voxel: u32) -> bool {
-    let bit = upper * 8u + voxel;
-    let w = select(lo, hi, bit >= 32u);
-    return ((w >> (bit & 31u)) & 1u) == 1u;
 }
 
 // The 8-bit child mask of the level D-1 node in slot `upper` of a brick.

@@ -1,18 +1,52 @@
 //! # svdag-gpu
 //!
-//! The GPU side of svdag: the WGSL that reads the brick encoding of
-//! [`svdag_core::encode`]. Every WGSL file lives in the workspace's `shaders/` folder and is
-//! embedded here; the tests validate each with naga and check that the constants the WGSL defines
-//! agree with the Rust ones. (The traversal kernels, device set-up and headless rendering build on
-//! this module.)
+//! The GPU side of svdag, on wgpu: device set-up ([`Gpu`]), upload of a word buffer bound as one
+//! or several storage ranges ([`GpuWords`]), and the traversal kernel that ray-casts an SVO or a
+//! DAG — the same kernel for both, since they share the brick encoding — into an image and a
+//! per-pixel hit buffer ([`Renderer`]). No window or UI code lives here.
+//!
+//! All WGSL lives in the workspace's `shaders/` folder: [`KERNEL_WGSL`] is their concatenation in
+//! dependency order. The CPU reference tracer, [`svdag_core::trace`], mirrors it function by
+//! function, so GPU and CPU results can be compared pixel for pixel.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
-/// `shaders/encoding.wgsl`: decoding of header words, child ranks and brick bits.
-pub const ENCODING_WGSL: &str = include_str!("../../../shaders/encoding.wgsl");
+mod context;
+mod render;
 
-/// Every WGSL module, by file name.
-pub const SHADERS: &[(&str, &str)] = &[("encoding.wgsl", ENCODING_WGSL)];
+pub use context::{AdapterPreference, Gpu, GpuError};
+pub use render::{FrameTiming, GpuFrame, GpuWords, MAX_WORD_BINDINGS, Renderer, save_png};
+
+/// `shaders/encoding.wgsl`: decoding of header words, child ranks and bricks.
+pub const ENCODING_WGSL: &str = include_str!("../../../shaders/encoding.wgsl");
+/// `shaders/params.wgsl`: the uniform parameters.
+pub const PARAMS_WGSL: &str = include_str!("../../../shaders/params.wgsl");
+/// `shaders/words.wgsl`: the word buffer as up to four storage ranges.
+pub const WORDS_WGSL: &str = include_str!("../../../shaders/words.wgsl");
+/// `shaders/trace.wgsl`: the traversal.
+pub const TRACE_WGSL: &str = include_str!("../../../shaders/trace.wgsl");
+/// `shaders/shade.wgsl`: ray generation and shading modes.
+pub const SHADE_WGSL: &str = include_str!("../../../shaders/shade.wgsl");
+/// `shaders/render.wgsl`: the compute entry point.
+pub const RENDER_WGSL: &str = include_str!("../../../shaders/render.wgsl");
+
+/// Every WGSL file, by name, in the order the kernel concatenates them.
+pub const SHADERS: &[(&str, &str)] = &[
+    ("encoding.wgsl", ENCODING_WGSL),
+    ("params.wgsl", PARAMS_WGSL),
+    ("words.wgsl", WORDS_WGSL),
+    ("trace.wgsl", TRACE_WGSL),
+    ("shade.wgsl", SHADE_WGSL),
+    ("render.wgsl", RENDER_WGSL),
+];
+
+/// The traversal kernel: every WGSL module concatenated (WGSL has no imports).
+pub fn kernel_wgsl() -> String {
+    SHADERS.iter().map(|(name, src)| format!("// ---- {name} ----\n{src}\n")).collect()
+}
+
+/// Name of the kernel's entry point.
+pub const ENTRY_POINT: &str = "render";
 
 /// The mask of header bits the WGSL reads, which must equal the Rust encoder's.
 pub const HEADER_MASK_BITS: u32 = svdag_core::encode::HEADER_MASK_BITS;

@@ -1,5 +1,7 @@
-//! Every WGSL file parses and validates with naga; its constants agree with the Rust encoder's.
+//! Every WGSL file validates with naga (alone where it stands alone, and in the kernel); the
+//! constants and the `Params` layout agree with the Rust side.
 
+use svdag_core::trace::{self, Params};
 use svdag_gpu::SHADERS;
 
 fn validate(name: &str, source: &str) -> naga::Module {
@@ -22,23 +24,78 @@ fn every_shader_validates() {
     on_disk.sort();
     let mut embedded: Vec<String> = SHADERS.iter().map(|(n, _)| n.to_string()).collect();
     embedded.sort();
-    assert_eq!(on_disk, embedded, "every .wgsl file in shaders/ is embedded in svdag-gpu");
-    for (name, source) in SHADERS {
-        validate(name, source);
+    assert_eq!(on_disk, embedded, "every .wgsl file in shaders/ is part of the kernel");
+    // Files without dependencies validate on their own; all of them together as the kernel.
+    for name in ["encoding.wgsl", "params.wgsl"] {
+        let (_, src) = SHADERS.iter().find(|(n, _)| *n == name).expect("listed");
+        validate(name, src);
+    }
+    let kernel = validate("kernel", &svdag_gpu::kernel_wgsl());
+    assert!(kernel.entry_points.iter().any(|e| e.name == svdag_gpu::ENTRY_POINT));
+}
+
+fn constant(module: &naga::Module, name: &str) -> naga::Literal {
+    let (_, c) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("{name} defined in WGSL"));
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(l) => l,
+        ref e => panic!("{name}: unexpected initialiser {e:?}"),
     }
 }
 
 #[test]
 fn wgsl_constants_match_rust() {
-    let module = validate("encoding.wgsl", svdag_gpu::ENCODING_WGSL);
-    let (_, c) = module
-        .constants
-        .iter()
-        .find(|(_, c)| c.name.as_deref() == Some("HEADER_MASK_BITS"))
-        .expect("HEADER_MASK_BITS defined in WGSL");
-    let value = match module.global_expressions[c.init] {
-        naga::Expression::Literal(naga::Literal::U32(v)) => v,
-        ref e => panic!("unexpected initialiser {e:?}"),
-    };
-    assert_eq!(value, svdag_gpu::HEADER_MASK_BITS);
+    let m = validate("kernel", &svdag_gpu::kernel_wgsl());
+    use naga::Literal::{F32, U32};
+    assert_eq!(constant(&m, "HEADER_MASK_BITS"), U32(svdag_gpu::HEADER_MASK_BITS));
+    assert_eq!(constant(&m, "MISS"), U32(trace::MISS));
+    assert_eq!(constant(&m, "INSIDE"), U32(trace::INSIDE));
+    assert_eq!(constant(&m, "MAX_STEPS"), U32(trace::MAX_STEPS));
+    assert_eq!(constant(&m, "STACK_DEPTH"), U32(trace::STACK_DEPTH as u32));
+    assert_eq!(constant(&m, "MIN_DIR"), F32(trace::MIN_DIR));
+    assert_eq!(constant(&m, "ALBEDO"), F32(trace::ALBEDO));
+    assert_eq!(constant(&m, "SURFACE_OFFSET"), F32(trace::SURFACE_OFFSET));
+    for mode in trace::ShadeMode::ALL {
+        let name = format!("MODE_{}", mode.name().to_uppercase());
+        assert_eq!(constant(&m, &name), U32(mode as u32), "{name}");
+    }
+}
+
+#[test]
+fn params_layout_matches_naga() {
+    let m = validate("params.wgsl", svdag_gpu::PARAMS_WGSL);
+    let (handle, ty) = m.types.iter().find(|(_, t)| t.name.as_deref() == Some("Params")).expect("struct Params");
+    let naga::TypeInner::Struct { members, span } = &ty.inner else { panic!("Params is a struct") };
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(m.to_ctx()).expect("layout");
+    assert_eq!(layouter[handle].size, *span);
+    assert_eq!(*span as usize, std::mem::size_of::<Params>(), "size of Params");
+    let rust: [(&str, usize); 15] = [
+        ("eye", std::mem::offset_of!(Params, eye)),
+        ("forward", std::mem::offset_of!(Params, forward)),
+        ("right", std::mem::offset_of!(Params, right)),
+        ("up", std::mem::offset_of!(Params, up)),
+        ("light", std::mem::offset_of!(Params, light)),
+        ("size", std::mem::offset_of!(Params, size)),
+        ("depth", std::mem::offset_of!(Params, depth)),
+        ("max_level", std::mem::offset_of!(Params, max_level)),
+        ("mode", std::mem::offset_of!(Params, mode)),
+        ("ortho", std::mem::offset_of!(Params, ortho)),
+        ("chunk_shift", std::mem::offset_of!(Params, chunk_shift)),
+        ("ao_samples", std::mem::offset_of!(Params, ao_samples)),
+        ("ao_radius", std::mem::offset_of!(Params, ao_radius)),
+        ("seed", std::mem::offset_of!(Params, seed)),
+        ("pad", std::mem::offset_of!(Params, pad)),
+    ];
+    assert_eq!(members.len(), rust.len());
+    for (member, (name, offset)) in members.iter().zip(rust) {
+        assert_eq!(member.name.as_deref(), Some(name));
+        assert_eq!(member.offset as usize, offset, "offset of {name}");
+    }
+    // And the bytes written are exactly the struct.
+    let p = trace::View::new(trace::Camera::DEFAULT, 4, 4, trace::ShadeMode::Shaded).params(svdag_core::Depth::new(5).unwrap());
+    assert_eq!(p.to_bytes().len(), *span as usize);
 }

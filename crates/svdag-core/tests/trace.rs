@@ -1,0 +1,51 @@
+//! The CPU reference tracer against the voxel set itself: orthographic renders are exact.
+
+use svdag_core::trace::{AxisDir, Camera, ShadeMode, View, ortho_projection as projection, render};
+use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, VoxelSet, WordBuffer, voxelize};
+
+fn check_exact(voxels: &VoxelSet, label: &str) {
+    let g = voxels.depth().grid() as u32;
+    let svo = Svo::build(voxels);
+    for (kind, buffer) in
+        [("svo", WordBuffer::from_svo(&svo).unwrap()), ("dag", WordBuffer::from_dag(&svo.reduce(Reducer::Hash)).unwrap())]
+    {
+        for axis in ["+z", "-z", "+x", "-x", "+y", "-y"] {
+            let dir: AxisDir = axis.parse().unwrap();
+            let view = View::new(Camera::Ortho(dir), g, g, ShadeMode::Shaded);
+            let frame = render(&buffer, &view);
+            let got: Vec<u64> = frame.hits.iter().map(|h| h.morton(voxels.depth())).collect();
+            let want = projection(voxels, dir);
+            let bad = got.iter().zip(&want).filter(|(a, b)| a != b).count();
+            assert_eq!(bad, 0, "{label} {kind} {axis}: {bad} of {} pixels differ from the projection", want.len());
+        }
+    }
+}
+
+#[test]
+fn ortho_hits_equal_the_projection_of_the_voxels() {
+    let mesh = Mesh::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj")).unwrap();
+    for d in [2, 3, 6, 7] {
+        let depth = Depth::new(d).unwrap();
+        let voxels = voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).unwrap();
+        check_exact(&voxels, &format!("bunny {}³", depth.grid()));
+    }
+    // Sparse random voxels: long empty runs between hits.
+    let depth = Depth::new(6).unwrap();
+    let codes = (0..300u64).map(|i| (i * 2_654_435_761) % depth.cell_count()).collect();
+    check_exact(&VoxelSet::from_unsorted(depth, codes).unwrap(), "random");
+}
+
+#[test]
+fn level_of_detail_hits_the_ancestor() {
+    let mesh = Mesh::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj")).unwrap();
+    let depth = Depth::new(7).unwrap();
+    let voxels = voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).unwrap();
+    let buffer = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash)).unwrap();
+    // At level 5 the grid is 32³: the projection of the voxel set coarsened by 4.
+    let coarse = VoxelSet::from_unsorted(Depth::new(5).unwrap(), voxels.codes().iter().map(|c| c >> 6).collect()).unwrap();
+    let mut view = View::new(Camera::Ortho("+z".parse().unwrap()), 32, 32, ShadeMode::Shaded);
+    view.max_level = Some(5);
+    let frame = render(&buffer, &view);
+    let got: Vec<u64> = frame.hits.iter().map(|h| h.morton(depth)).collect();
+    assert_eq!(got, projection(&coarse, "+z".parse().unwrap()));
+}

@@ -1,0 +1,142 @@
+//! Device set-up: choosing an adapter and opening a device with the adapter's own limits.
+//!
+//! wgpu's default limits cap buffers at 256 MiB and egui-wgpu's GL defaults disable storage
+//! buffers altogether, so the device asks for exactly what the adapter offers. [`Gpu::new`]
+//! prefers a real GPU; [`Gpu::for_tests`] prefers the CPU adapter (lavapipe / llvmpipe), whose
+//! results are stable across machines.
+
+/// Which kind of adapter to pick when several exist.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AdapterPreference {
+    /// Discrete, then integrated, then virtual GPUs, then software.
+    Gpu,
+    /// Software (CPU) adapters first.
+    Cpu,
+}
+
+/// What can go wrong on the GPU side.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GpuError {
+    /// No adapter at all (no Vulkan/GL/Metal/DX12 driver).
+    #[error(
+        "no GPU adapter found (backends tried: {backends}); on Debian install the software Vulkan driver: apt-get install mesa-vulkan-drivers"
+    )]
+    NoAdapter {
+        /// The backends searched.
+        backends: String,
+    },
+    /// The adapter refused a device.
+    #[error("adapter {adapter} refused a device: {message}")]
+    Device {
+        /// Adapter name.
+        adapter: String,
+        /// wgpu's message.
+        message: String,
+    },
+    /// The word buffer exceeds what the device can hold or bind.
+    #[error(
+        "the structure needs {needed} bytes on the GPU, but {adapter} allows at most {limit} bytes ({why}); use the DAG or a smaller depth"
+    )]
+    TooLarge {
+        /// Adapter name.
+        adapter: String,
+        /// Bytes the word buffer needs.
+        needed: u64,
+        /// The limit it exceeds.
+        limit: u64,
+        /// Which limit.
+        why: String,
+    },
+    /// An image or hits buffer larger than the device allows.
+    #[error("an image of {width}×{height} is too large for {adapter}: {why}")]
+    ImageTooLarge {
+        /// Adapter name.
+        adapter: String,
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+        /// Which limit.
+        why: String,
+    },
+    /// wgpu reported an error while rendering or reading back.
+    #[error("GPU error: {0}")]
+    Wgpu(String),
+}
+
+/// An open device and its queue.
+pub struct Gpu {
+    /// The adapter.
+    pub adapter: wgpu::Adapter,
+    /// The device, with the adapter's limits.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+}
+
+impl Gpu {
+    /// A device on the best real GPU there is (else whatever adapter exists).
+    pub fn new() -> Result<Gpu, GpuError> {
+        Self::with_preference(AdapterPreference::Gpu)
+    }
+
+    /// A device on the CPU adapter when there is one, for stable test results.
+    pub fn for_tests() -> Result<Gpu, GpuError> {
+        Self::with_preference(AdapterPreference::Cpu)
+    }
+
+    /// A device on the adapter `preference` ranks first (Vulkan before GL among equals).
+    pub fn with_preference(preference: AdapterPreference) -> Result<Gpu, GpuError> {
+        let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        let backends = desc.backends;
+        let instance = wgpu::Instance::new(desc);
+        let adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        let rank = |a: &wgpu::Adapter| {
+            let info = a.get_info();
+            let kind = match (preference, info.device_type) {
+                (AdapterPreference::Cpu, wgpu::DeviceType::Cpu) => 0,
+                (_, wgpu::DeviceType::DiscreteGpu) => 1,
+                (_, wgpu::DeviceType::IntegratedGpu) => 2,
+                (_, wgpu::DeviceType::VirtualGpu) => 3,
+                (_, wgpu::DeviceType::Cpu) => 4,
+                (_, wgpu::DeviceType::Other) => 5,
+            };
+            let backend = match info.backend {
+                wgpu::Backend::Vulkan | wgpu::Backend::Metal | wgpu::Backend::Dx12 => 0,
+                _ => 1,
+            };
+            (kind, backend)
+        };
+        let adapter = adapters
+            .into_iter()
+            .min_by_key(rank)
+            .ok_or_else(|| GpuError::NoAdapter { backends: format!("{backends:?}") })?;
+        Self::open(adapter)
+    }
+
+    /// Opens a device on `adapter` with its own limits, and timestamp queries when it has them.
+    pub fn open(adapter: wgpu::Adapter) -> Result<Gpu, GpuError> {
+        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
+        let desc = wgpu::DeviceDescriptor {
+            label: Some("svdag"),
+            required_features: features,
+            required_limits: adapter.limits(),
+            ..Default::default()
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&desc))
+            .map_err(|e| GpuError::Device { adapter: adapter.get_info().name, message: e.to_string() })?;
+        Ok(Gpu { adapter, device, queue })
+    }
+
+    /// The adapter's name and backend, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan)`.
+    pub fn adapter_name(&self) -> String {
+        let info = self.adapter.get_info();
+        format!("{} ({:?})", info.name, info.backend)
+    }
+
+    /// Whether GPU timestamps are available.
+    pub fn has_timestamps(&self) -> bool {
+        self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
+    }
+}

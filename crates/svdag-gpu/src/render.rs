@@ -1,0 +1,450 @@
+//! Upload of word buffers and the traversal kernel's pipeline, dispatch and read-back.
+
+use crate::context::{Gpu, GpuError};
+use std::time::Instant;
+use svdag_core::trace::{Frame, Hit, View};
+use svdag_core::{Depth, StructureKind, WordBuffer};
+use wgpu::util::DeviceExt;
+
+/// Storage bindings the kernel reads the word buffer through (`words0..words3`).
+pub const MAX_WORD_BINDINGS: u64 = 4;
+
+/// A word buffer on the GPU, bound as up to [`MAX_WORD_BINDINGS`] ranges of `2^chunk_shift`
+/// words each.
+pub struct GpuWords {
+    buffer: wgpu::Buffer,
+    ranges: Vec<(u64, u64)>,
+    chunk_shift: u32,
+    depth: Depth,
+    kind: StructureKind,
+    words: u64,
+}
+
+impl GpuWords {
+    /// Uploads `words`, splitting it into ranges of at most the device's storage-binding size.
+    pub fn upload(gpu: &Gpu, words: &WordBuffer) -> Result<GpuWords, GpuError> {
+        Self::upload_with_binding_limit(gpu, words, gpu.device.limits().max_storage_buffer_binding_size)
+    }
+
+    /// Uploads with a binding-size limit of `binding_limit` bytes (at most the device's): tests
+    /// use a tiny one to exercise the split.
+    pub fn upload_with_binding_limit(gpu: &Gpu, words: &WordBuffer, binding_limit: u64) -> Result<GpuWords, GpuError> {
+        let limits = gpu.device.limits();
+        let adapter = gpu.adapter_name();
+        let bytes = words.bytes().max(8);
+        if bytes > limits.max_buffer_size {
+            return Err(GpuError::TooLarge {
+                adapter,
+                needed: bytes,
+                limit: limits.max_buffer_size,
+                why: "maximum buffer size".into(),
+            });
+        }
+        // Ranges are a power of two of words, aligned for binding offsets.
+        let limit = binding_limit.min(limits.max_storage_buffer_binding_size);
+        let align = u64::from(limits.min_storage_buffer_offset_alignment).max(4);
+        let mut chunk_words: u64 = 1 << 31;
+        while chunk_words * 4 > limit && chunk_words * 4 > align {
+            chunk_words >>= 1;
+        }
+        let total_words = bytes / 4;
+        let count = total_words.div_ceil(chunk_words);
+        if count > MAX_WORD_BINDINGS || chunk_words * 4 > limit {
+            return Err(GpuError::TooLarge {
+                adapter,
+                needed: bytes,
+                limit: MAX_WORD_BINDINGS * (chunk_words * 4).min(limit),
+                why: format!("{MAX_WORD_BINDINGS} storage bindings of at most {limit} bytes each"),
+            });
+        }
+        let mut contents: Vec<u8> = words.words().iter().flat_map(|w| w.to_le_bytes()).collect();
+        contents.resize(bytes as usize, 0);
+        let buffer = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("svdag words"),
+            contents: &contents,
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let ranges = (0..count)
+            .map(|k| {
+                let offset = k * chunk_words * 4;
+                (offset, (chunk_words * 4).min(bytes - offset))
+            })
+            .collect();
+        Ok(GpuWords {
+            buffer,
+            ranges,
+            chunk_shift: chunk_words.trailing_zeros(),
+            depth: words.depth(),
+            kind: words.kind(),
+            words: total_words,
+        })
+    }
+
+    /// The number of storage ranges used.
+    pub fn binding_count(&self) -> usize {
+        self.ranges.len()
+    }
+
+    /// Bytes on the GPU.
+    pub fn bytes(&self) -> u64 {
+        self.words * 4
+    }
+
+    /// SVO or DAG.
+    pub fn kind(&self) -> StructureKind {
+        self.kind
+    }
+
+    /// The depth.
+    pub fn depth(&self) -> Depth {
+        self.depth
+    }
+}
+
+/// The compute pipeline of the traversal kernel.
+pub struct Renderer {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+/// A rendered frame read back from the GPU.
+#[derive(Clone, Debug)]
+pub struct GpuFrame {
+    /// The image and hits.
+    pub frame: Frame,
+    /// GPU time of the dispatch in milliseconds, when timestamps are available.
+    pub gpu_ms: Option<f64>,
+}
+
+/// Frame times over repeated dispatches.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameTiming {
+    /// Median milliseconds per frame.
+    pub median_ms: f64,
+    /// Frames measured.
+    pub frames: u32,
+    /// Whether GPU timestamps measured them (else wall time around submit + wait).
+    pub timestamps: bool,
+}
+
+const WORKGROUP: u32 = 8;
+
+struct Targets {
+    bind_group: wgpu::BindGroup,
+    texture: wgpu::Texture,
+    hits: wgpu::Buffer,
+}
+
+impl Renderer {
+    /// Compiles the kernel for `gpu`.
+    pub fn new(gpu: &Gpu) -> Renderer {
+        let device = &gpu.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("svdag traversal"),
+            source: wgpu::ShaderSource::Wgsl(crate::kernel_wgsl().into()),
+        });
+        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("svdag traversal"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                storage(1, true),
+                storage(2, true),
+                storage(3, true),
+                storage(4, true),
+                storage(5, false),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 6,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: wgpu::TextureFormat::Rgba8Unorm,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("svdag traversal"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("svdag traversal"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(crate::ENTRY_POINT),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        Renderer { pipeline, layout }
+    }
+
+    fn targets(&self, gpu: &Gpu, words: &GpuWords, view: &View) -> Result<Targets, GpuError> {
+        let device = &gpu.device;
+        let limits = device.limits();
+        let too_large = |why: String| GpuError::ImageTooLarge {
+            adapter: gpu.adapter_name(),
+            width: view.width,
+            height: view.height,
+            why,
+        };
+        if view.width == 0 || view.height == 0 {
+            return Err(too_large("an image needs at least one pixel".into()));
+        }
+        let dim = limits.max_texture_dimension_2d;
+        if view.width > dim || view.height > dim {
+            return Err(too_large(format!("textures are limited to {dim} pixels a side")));
+        }
+        let hits_bytes = u64::from(view.width) * u64::from(view.height) * 32;
+        if hits_bytes > limits.max_storage_buffer_binding_size {
+            return Err(too_large(format!(
+                "its hits buffer ({hits_bytes} bytes) exceeds the storage binding limit ({})",
+                limits.max_storage_buffer_binding_size
+            )));
+        }
+        let mut params = view.params(words.depth);
+        params.chunk_shift = words.chunk_shift;
+        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("svdag params"),
+            contents: &params.to_bytes(),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let hits = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("svdag hits"),
+            size: hits_bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("svdag image"),
+            size: wgpu::Extent3d { width: view.width, height: view.height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let texture_view = texture.create_view(&Default::default());
+        // Bindings past the last range repeat the first (all four must be bound).
+        let range = |k: usize| {
+            let (offset, size) = words.ranges.get(k).copied().unwrap_or(words.ranges[0]);
+            wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: &words.buffer,
+                offset,
+                size: wgpu::BufferSize::new(size),
+            })
+        };
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("svdag traversal"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: range(0) },
+                wgpu::BindGroupEntry { binding: 2, resource: range(1) },
+                wgpu::BindGroupEntry { binding: 3, resource: range(2) },
+                wgpu::BindGroupEntry { binding: 4, resource: range(3) },
+                wgpu::BindGroupEntry { binding: 5, resource: hits.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(&texture_view) },
+            ],
+        });
+        Ok(Targets { bind_group, texture, hits })
+    }
+
+    fn dispatch(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &Targets,
+        view: &View,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("svdag traversal"),
+            timestamp_writes: timestamps.map(|(set, i)| wgpu::ComputePassTimestampWrites {
+                query_set: set,
+                beginning_of_pass_write_index: Some(i),
+                end_of_pass_write_index: Some(i + 1),
+            }),
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &targets.bind_group, &[]);
+        pass.dispatch_workgroups(view.width.div_ceil(WORKGROUP), view.height.div_ceil(WORKGROUP), 1);
+    }
+
+    /// Renders one frame and reads back the image and the hits.
+    pub fn render(&self, gpu: &Gpu, words: &GpuWords, view: &View) -> Result<GpuFrame, GpuError> {
+        let device = &gpu.device;
+        let targets = self.targets(gpu, words, view)?;
+        let queries = gpu.has_timestamps().then(|| Timestamps::new(gpu, 1));
+        let mut encoder = device.create_command_encoder(&Default::default());
+        self.dispatch(&mut encoder, &targets, view, queries.as_ref().map(|q| (&q.set, 0)));
+        if let Some(q) = &queries {
+            q.resolve(&mut encoder);
+        }
+        let row = (view.width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let image_read = readback(device, u64::from(row) * u64::from(view.height));
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &targets.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &image_read,
+                layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
+            },
+            wgpu::Extent3d { width: view.width, height: view.height, depth_or_array_layers: 1 },
+        );
+        let hits_read = readback(device, targets.hits.size());
+        encoder.copy_buffer_to_buffer(&targets.hits, 0, &hits_read, 0, targets.hits.size());
+        gpu.queue.submit([encoder.finish()]);
+        let image = map_read(gpu, &image_read)?;
+        let hit_bytes = map_read(gpu, &hits_read)?;
+        let mut rgba = Vec::with_capacity((view.width * view.height * 4) as usize);
+        for y in 0..view.height as usize {
+            rgba.extend_from_slice(&image[y * row as usize..y * row as usize + view.width as usize * 4]);
+        }
+        let words32: Vec<u32> = hit_bytes.chunks_exact(4).map(|b| u32::from_le_bytes(b.try_into().expect("4"))).collect();
+        let hits = words32.chunks_exact(8).map(Hit::from_words).collect();
+        let gpu_ms = match &queries {
+            Some(q) => Some(q.read(gpu)?[0]),
+            None => None,
+        };
+        Ok(GpuFrame { frame: Frame { width: view.width, height: view.height, rgba, hits }, gpu_ms })
+    }
+
+    /// Times `frames` dispatches of the same view (after one warm-up): GPU timestamps where the
+    /// adapter has them, else wall time around each submit-and-wait.
+    pub fn time_frames(&self, gpu: &Gpu, words: &GpuWords, view: &View, frames: u32) -> Result<FrameTiming, GpuError> {
+        let device = &gpu.device;
+        let targets = self.targets(gpu, words, view)?;
+        let frames = frames.max(1);
+        let mut warm = device.create_command_encoder(&Default::default());
+        self.dispatch(&mut warm, &targets, view, None);
+        gpu.queue.submit([warm.finish()]);
+        wait(gpu)?;
+        let mut times: Vec<f64> = if gpu.has_timestamps() {
+            let q = Timestamps::new(gpu, frames);
+            let mut encoder = device.create_command_encoder(&Default::default());
+            for f in 0..frames {
+                self.dispatch(&mut encoder, &targets, view, Some((&q.set, 2 * f)));
+            }
+            q.resolve(&mut encoder);
+            gpu.queue.submit([encoder.finish()]);
+            q.read(gpu)?
+        } else {
+            let mut t = Vec::new();
+            for _ in 0..frames {
+                let start = Instant::now();
+                let mut encoder = device.create_command_encoder(&Default::default());
+                self.dispatch(&mut encoder, &targets, view, None);
+                gpu.queue.submit([encoder.finish()]);
+                wait(gpu)?;
+                t.push(start.elapsed().as_secs_f64() * 1e3);
+            }
+            t
+        };
+        times.sort_by(f64::total_cmp);
+        Ok(FrameTiming { median_ms: times[times.len() / 2], frames, timestamps: gpu.has_timestamps() })
+    }
+}
+
+struct Timestamps {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+    count: u32,
+}
+
+impl Timestamps {
+    fn new(gpu: &Gpu, frames: u32) -> Timestamps {
+        let count = 2 * frames;
+        let set = gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("svdag timestamps"),
+            ty: wgpu::QueryType::Timestamp,
+            count,
+        });
+        let size = u64::from(count) * 8;
+        let resolve = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("svdag timestamps"),
+            size,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let read = readback(&gpu.device, size);
+        Timestamps { set, resolve, read, count }
+    }
+
+    fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.resolve_query_set(&self.set, 0..self.count, &self.resolve, 0);
+        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.read, 0, self.resolve.size());
+    }
+
+    /// Milliseconds of each begin/end pair.
+    fn read(&self, gpu: &Gpu) -> Result<Vec<f64>, GpuError> {
+        let bytes = map_read(gpu, &self.read)?;
+        let ticks: Vec<u64> = bytes.chunks_exact(8).map(|b| u64::from_le_bytes(b.try_into().expect("8"))).collect();
+        let period = f64::from(gpu.queue.get_timestamp_period());
+        Ok(ticks.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64 * period * 1e-6).collect())
+    }
+}
+
+fn readback(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("svdag readback"),
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+fn wait(gpu: &Gpu) -> Result<(), GpuError> {
+    gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Wgpu(e.to_string()))?;
+    Ok(())
+}
+
+fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    wait(gpu)?;
+    rx.recv()
+        .map_err(|e| GpuError::Wgpu(e.to_string()))?
+        .map_err(|e| GpuError::Wgpu(format!("mapping a read-back buffer failed: {e}")))?;
+    let data = buffer.get_mapped_range(..).map_err(|e| GpuError::Wgpu(e.to_string()))?.to_vec();
+    buffer.unmap();
+    Ok(data)
+}
+
+/// Writes an RGBA8 frame as a PNG, atomically.
+pub fn save_png(frame: &Frame, path: &std::path::Path) -> Result<(), svdag_core::Error> {
+    svdag_core::fsutil::write_atomically(path, |w| {
+        let encoder = image::codecs::png::PngEncoder::new(w);
+        image::ImageEncoder::write_image(encoder, &frame.rgba, frame.width, frame.height, image::ExtendedColorType::Rgba8)
+            .map_err(std::io::Error::other)
+    })
+}

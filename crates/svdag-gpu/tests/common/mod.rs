@@ -1,0 +1,46 @@
+//! Shared by the GPU tests: the test device (never skipped silently) and the fixtures.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, VoxelSet, WordBuffer, ooc, voxelize};
+use svdag_gpu::Gpu;
+
+/// The CPU adapter (lavapipe) when there is one. With no adapter the test fails, unless
+/// `SVDAG_SKIP_GPU=1` is set, in which case it prints that it skipped.
+pub fn gpu(test: &str) -> Option<Gpu> {
+    match Gpu::for_tests() {
+        Ok(g) => {
+            println!("{test}: adapter {}", g.adapter_name());
+            Some(g)
+        }
+        Err(e) if std::env::var_os("SVDAG_SKIP_GPU").is_some_and(|v| v == "1") => {
+            println!("SKIPPED {test} (SVDAG_SKIP_GPU=1): {e}");
+            None
+        }
+        Err(e) => panic!("{test}: {e} (set SVDAG_SKIP_GPU=1 to skip GPU tests explicitly)"),
+    }
+}
+
+pub fn fixtures() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures")
+}
+
+pub fn bunny(depth: u32) -> VoxelSet {
+    let mesh = Mesh::load(fixtures().join("models/bunny.obj")).expect("bunny");
+    voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), Depth::new(depth).unwrap(), &NoProgress).expect("voxelize")
+}
+
+pub fn spot(depth: u32) -> VoxelSet {
+    let mesh = Mesh::load(fixtures().join("../../assets/models/spot.obj")).expect("spot");
+    voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), Depth::new(depth).unwrap(), &NoProgress).expect("voxelize")
+}
+
+pub fn octree(name: &str) -> VoxelSet {
+    ooc::import(fixtures().join("octree").join(name)).expect("octree").voxels
+}
+
+/// The SVO and DAG word buffers of a voxel set.
+pub fn buffers(voxels: &VoxelSet) -> (WordBuffer, WordBuffer) {
+    let svo = Svo::build(voxels);
+    (WordBuffer::from_svo(&svo).unwrap(), WordBuffer::from_dag(&svo.reduce(Reducer::Hash)).unwrap())
+}

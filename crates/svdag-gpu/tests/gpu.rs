@@ -1,0 +1,151 @@
+//! The kernel on a real device (lavapipe in CI): exact orthographic hits, parity with the CPU
+//! reference tracer, SVO == DAG in every mode, and split bindings == one binding.
+
+mod common;
+
+use common::*;
+use svdag_core::trace::{self, AxisDir, Camera, Hit, ShadeMode, View, ortho_projection};
+use svdag_core::{Depth, VoxelSet, morton};
+use svdag_gpu::{GpuWords, Renderer};
+
+fn mortons(hits: &[Hit], depth: Depth) -> Vec<u64> {
+    hits.iter().map(|h| h.morton(depth)).collect()
+}
+
+#[test]
+fn ortho_hits_equal_the_projection() {
+    let Some(gpu) = gpu("ortho_hits_equal_the_projection") else { return };
+    let renderer = Renderer::new(&gpu);
+    let sets: Vec<(&str, VoxelSet)> = vec![
+        ("bunny.obj 64³", bunny(6)),
+        ("bunny.obj 128³", bunny(7)),
+        ("spot.obj 128³", spot(7)),
+        ("bunny64_1.octree", octree("bunny64_1.octree")),
+        ("bunny128_1.octree", octree("bunny128_1.octree")),
+    ];
+    for (name, voxels) in &sets {
+        let depth = voxels.depth();
+        let g = depth.grid() as u32;
+        let (svo, dag) = buffers(voxels);
+        for (kind, buf) in [("svo", &svo), ("dag", &dag)] {
+            let words = GpuWords::upload(&gpu, buf).unwrap();
+            for axis in ["+z", "-x", "+y"] {
+                let dir: AxisDir = axis.parse().unwrap();
+                let view = View::new(Camera::Ortho(dir), g, g, ShadeMode::Shaded);
+                let frame = renderer.render(&gpu, &words, &view).unwrap().frame;
+                let got = mortons(&frame.hits, depth);
+                let want = ortho_projection(voxels, dir);
+                let bad = got.iter().zip(&want).filter(|(a, b)| a != b).count();
+                assert_eq!(bad, 0, "{name} {kind} {axis}: {bad} pixels differ from the voxels' projection");
+            }
+        }
+        println!("{name}: SVO and DAG ortho hits exact");
+    }
+}
+
+/// A deterministic pseudo-random camera around the model.
+fn seeded_camera(seed: u32) -> Camera {
+    let r = |k: u32| trace::unit_float(trace::pcg(seed * 7919 + k));
+    let theta = 6.283 * r(1);
+    let z = 2.0 * r(2) - 1.0;
+    let dist = 1.2 + 1.5 * r(3);
+    let s = (1.0 - z * z).sqrt();
+    let eye = [0.5 + dist * s * theta.cos(), 0.5 + dist * z, 0.5 + dist * s * theta.sin()];
+    let target = [0.3 + 0.4 * r(4), 0.3 + 0.4 * r(5), 0.3 + 0.4 * r(6)];
+    Camera::Perspective { eye, target, up: [0.0, 1.0, 0.0], fov_deg: 30.0 + 40.0 * r(7) }
+}
+
+#[test]
+fn gpu_hits_match_the_cpu_tracer() {
+    let Some(gpu) = gpu("gpu_hits_match_the_cpu_tracer") else { return };
+    let renderer = Renderer::new(&gpu);
+    let (mut total, mut differ) = (0usize, 0usize);
+    for (name, voxels) in [("bunny 256³", bunny(8)), ("spot 128³", spot(7))] {
+        let depth = voxels.depth();
+        let (svo, dag) = buffers(&voxels);
+        let svo_gpu = GpuWords::upload(&gpu, &svo).unwrap();
+        let dag_gpu = GpuWords::upload(&gpu, &dag).unwrap();
+        for seed in 0..6 {
+            let view = View::new(seeded_camera(seed), 160, 120, ShadeMode::Shaded);
+            let g_dag = renderer.render(&gpu, &dag_gpu, &view).unwrap().frame;
+            let g_svo = renderer.render(&gpu, &svo_gpu, &view).unwrap().frame;
+            assert_eq!(g_svo.hits, g_dag.hits, "{name} seed {seed}: SVO and DAG hits differ on one device");
+            let cpu = trace::render(&dag, &view);
+            for (g, c) in g_dag.hits.iter().zip(&cpu.hits) {
+                total += 1;
+                if g.morton(depth) != c.morton(depth) {
+                    differ += 1;
+                    assert!(g.is_hit() && c.is_hit(), "{name} seed {seed}: GPU {g:?} vs CPU {c:?}: one missed");
+                    let near = (0..3).all(|a| g.cell[a].abs_diff(c.cell[a]) <= 1);
+                    assert!(near, "{name} seed {seed}: GPU voxel {:?} is not adjacent to CPU voxel {:?}", g.cell, c.cell);
+                }
+            }
+        }
+    }
+    let share = 1.0 - differ as f64 / total as f64;
+    println!("GPU vs CPU: {differ} of {total} pixels hit a different (adjacent) voxel; {:.4} % identical", 100.0 * share);
+    assert!(share >= 0.9999, "only {:.4} % of pixels agree", 100.0 * share);
+}
+
+#[test]
+fn svo_and_dag_images_are_identical_in_every_mode() {
+    let Some(gpu) = gpu("svo_and_dag_images_are_identical_in_every_mode") else { return };
+    let renderer = Renderer::new(&gpu);
+    let voxels = bunny(7);
+    let (svo, dag) = buffers(&voxels);
+    let svo_gpu = GpuWords::upload(&gpu, &svo).unwrap();
+    let dag_gpu = GpuWords::upload(&gpu, &dag).unwrap();
+    for mode in ShadeMode::ALL {
+        for max_level in [None, Some(5)] {
+            let mut view = View::new(Camera::DEFAULT, 96, 80, mode);
+            view.max_level = max_level;
+            let a = renderer.render(&gpu, &svo_gpu, &view).unwrap().frame;
+            let b = renderer.render(&gpu, &dag_gpu, &view).unwrap().frame;
+            assert_eq!(a.rgba, b.rgba, "{} (max level {max_level:?}): SVO and DAG images differ", mode.name());
+            assert_eq!(a.hits, b.hits);
+            assert!(a.hits.iter().any(|h| h.is_hit()), "the model is in view");
+        }
+    }
+}
+
+#[test]
+fn split_bindings_render_the_same_image() {
+    let Some(gpu) = gpu("split_bindings_render_the_same_image") else { return };
+    let renderer = Renderer::new(&gpu);
+    let (svo, _) = buffers(&bunny(7));
+    let whole = GpuWords::upload(&gpu, &svo).unwrap();
+    assert_eq!(whole.binding_count(), 1);
+    // A binding limit a third of the buffer: three or four ranges.
+    let limit = (svo.bytes() / 3).next_power_of_two();
+    let split = GpuWords::upload_with_binding_limit(&gpu, &svo, limit).unwrap();
+    assert!(split.binding_count() >= 2, "{} ranges", split.binding_count());
+    for mode in [ShadeMode::Shaded, ShadeMode::Ao] {
+        let view = View::new(Camera::DEFAULT, 96, 80, mode);
+        let a = renderer.render(&gpu, &whole, &view).unwrap().frame;
+        let b = renderer.render(&gpu, &split, &view).unwrap().frame;
+        assert_eq!(a, b, "{}: split bindings change the image", mode.name());
+    }
+    // Past four ranges of the limit: a clear error naming both sizes.
+    let err = GpuWords::upload_with_binding_limit(&gpu, &svo, 1024).err().expect("too large");
+    let msg = err.to_string();
+    assert!(msg.contains(&svo.bytes().to_string()) && msg.contains("4096"), "{msg}");
+}
+
+#[test]
+fn a_single_voxel_is_found_from_every_side() {
+    let Some(gpu) = gpu("a_single_voxel_is_found_from_every_side") else { return };
+    let renderer = Renderer::new(&gpu);
+    let depth = Depth::new(5).unwrap();
+    let voxels = VoxelSet::from_sorted(depth, vec![morton::encode(17, 3, 29)]).unwrap();
+    let (_, dag) = buffers(&voxels);
+    let words = GpuWords::upload(&gpu, &dag).unwrap();
+    for axis in ["+x", "-x", "+y", "-y", "+z", "-z"] {
+        let dir: AxisDir = axis.parse().unwrap();
+        let view = View::new(Camera::Ortho(dir), 32, 32, ShadeMode::Normals);
+        let frame = renderer.render(&gpu, &words, &view).unwrap().frame;
+        let hits: Vec<&Hit> = frame.hits.iter().filter(|h| h.is_hit()).collect();
+        assert_eq!(hits.len(), 1, "{axis}");
+        assert_eq!(hits[0].cell, [17, 3, 29], "{axis}");
+        assert_eq!(hits[0].axis, u32::from(dir.axis), "{axis}: entered through the face across the view axis");
+    }
+}
