@@ -13,6 +13,7 @@ use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use svdag_core::pipeline::{self, BuildOptions, InputKind, Model};
+use svdag_core::trace::{AxisDir, Camera, ShadeMode, View};
 use svdag_core::{Depth, Progress as _, Reducer, Stats, StructureKind, Svo, VoxelSet, WordBuffer, fsutil, ooc};
 
 /// The depth meshes are voxelized at unless `--depth` says otherwise (a 1024³ grid).
@@ -95,6 +96,8 @@ pub enum Command {
         #[command(flatten)]
         input: InputArgs,
     },
+    /// Ray-trace the SVO or the DAG into a PNG (GPU, or the CPU reference tracer with --cpu).
+    Render(Box<RenderArgs>),
     /// Export the voxel set for other tools.
     Export {
         /// The input.
@@ -107,6 +110,59 @@ pub enum Command {
         #[arg(long, short)]
         output: PathBuf,
     },
+}
+
+/// Arguments of `render`.
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    /// The input.
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Which structure to trace (the image is the same; memory and speed differ).
+    #[arg(long, value_enum, default_value = "dag")]
+    pub structure: StructureArg,
+    /// Image size, WxH or N for a square.
+    #[arg(long, default_value = "512x512", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Perspective camera in the unit cube: eye_x,eye_y,eye_z,target_x,target_y,target_z,up_x,up_y,up_z,fov_deg.
+    #[arg(long, value_parser = Camera::parse_perspective, conflicts_with = "ortho_axis", allow_hyphen_values = true)]
+    pub camera: Option<Camera>,
+    /// Orthographic camera along an axis (±x, ±y, ±z); with --size 2^D one pixel per voxel column.
+    #[arg(long, allow_hyphen_values = true)]
+    pub ortho_axis: Option<AxisDir>,
+    /// What the pixels show.
+    #[arg(long, default_value = "shaded")]
+    pub mode: ShadeMode,
+    /// Deepest level traversed (level of detail), 1..=D.
+    #[arg(long)]
+    pub max_level: Option<u32>,
+    /// Ambient-occlusion rays per pixel (mode ao).
+    #[arg(long, default_value_t = 8)]
+    pub ao_samples: u32,
+    /// The PNG to write.
+    #[arg(long, short)]
+    pub output: PathBuf,
+    /// Also write the hits file: one little-endian u64 Morton code per pixel, u64::MAX for none.
+    #[arg(long, value_name = "FILE")]
+    pub hits: Option<PathBuf>,
+    /// Render with the CPU reference tracer instead of the GPU.
+    #[arg(long)]
+    pub cpu: bool,
+    /// Print the frame time (GPU timestamps where available, else wall time over repeated frames) and MRays/s.
+    #[arg(long)]
+    pub timings: bool,
+    /// Frames timed with --timings.
+    #[arg(long, default_value_t = 10)]
+    pub frames: u32,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let parse = |x: &str| x.parse::<u32>().ok().filter(|&v| (1..=16384).contains(&v));
+    let size = match s.split_once(['x', 'X']) {
+        Some((w, h)) => parse(w).zip(parse(h)),
+        None => parse(s).map(|n| (n, n)),
+    };
+    size.ok_or_else(|| format!("{s:?}: expected WxH or N, each 1..=16384"))
 }
 
 fn parse_depth(s: &str) -> Result<Depth, String> {
@@ -134,6 +190,7 @@ pub fn run(args: impl IntoIterator<Item = impl Into<OsString> + Clone>) -> Resul
         Command::Build { input, output, structure } => build(&input, &output, structure, &bars),
         Command::Stats { input, json, voxels } => stats(&input, json, voxels.as_deref(), &bars),
         Command::Verify { input } => verify(&input, &bars),
+        Command::Render(args) => render(&args, &bars),
         Command::Export { input, format: ExportFormat::Octree, output } => export(&input, &output, &bars),
     }?;
     Ok(ExitCode::SUCCESS)
@@ -313,4 +370,93 @@ fn export(input: &InputArgs, output: &Path, bars: &Bars) -> Result<()> {
         header.gridlength
     );
     Ok(())
+}
+
+fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
+    let model = load(&args.input, bars)?;
+    let depth = model.depth();
+    if let Some(l) = args.max_level {
+        ensure!((1..=depth.get()).contains(&l), "--max-level {l} is outside 1..={}", depth.get());
+    }
+    let buffer = match args.structure {
+        StructureArg::Dag => model.dag_buffer.clone(),
+        StructureArg::Svo => WordBuffer::from_svo(&model.svo())?,
+    };
+    let camera = match (args.camera, args.ortho_axis) {
+        (Some(c), _) => c,
+        (None, Some(axis)) => Camera::Ortho(axis),
+        (None, None) => Camera::DEFAULT,
+    };
+    let mut view = View::new(camera, args.size.0, args.size.1, args.mode);
+    view.max_level = args.max_level;
+    view.ao_samples = args.ao_samples;
+    let (frame, device, ms_per_frame, timing_kind) = if args.cpu {
+        let start = std::time::Instant::now();
+        let frame = svdag_core::trace::render(&buffer, &view);
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        let ms = if args.timings && args.frames > 1 {
+            let mut times = vec![ms];
+            for _ in 1..args.frames {
+                let t = std::time::Instant::now();
+                svdag_core::trace::render(&buffer, &view);
+                times.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            times.sort_by(f64::total_cmp);
+            times[times.len() / 2]
+        } else {
+            ms
+        };
+        (frame, format!("CPU reference tracer ({} threads)", rayon_threads()), ms, "wall time")
+    } else {
+        let gpu = svdag_gpu::Gpu::new().context("no GPU for rendering (try --cpu)")?;
+        let words = svdag_gpu::GpuWords::upload(&gpu, &buffer)?;
+        let renderer = svdag_gpu::Renderer::new(&gpu);
+        let frame = renderer.render(&gpu, &words, &view)?.frame;
+        let (ms, kind) = if args.timings {
+            let t = renderer.time_frames(&gpu, &words, &view, args.frames)?;
+            (t.median_ms, if t.timestamps { "GPU timestamps" } else { "wall time" })
+        } else {
+            (0.0, "")
+        };
+        (frame, gpu.adapter_name(), ms, kind)
+    };
+    svdag_gpu::save_png(&frame, &args.output)?;
+    if let Some(path) = &args.hits {
+        let bytes = frame.hits_file_bytes(depth);
+        fsutil::write_atomically(path, |w| w.write_all(&bytes))?;
+    }
+    let hits = frame.hits.iter().filter(|h| h.is_hit()).count();
+    eprintln!(
+        "{}: {} {}×{} {} at {}³ on {device}: {hits} of {} pixels hit; wrote {}",
+        input_name(&args.input),
+        buffer.kind().to_string().to_uppercase(),
+        view.width,
+        view.height,
+        args.mode.name(),
+        depth.grid(),
+        frame.hits.len(),
+        args.output.display()
+    );
+    if args.timings {
+        let rays = frame.ray_count(args.mode, view.ao_samples);
+        println!(
+            "{} {} {}x{} {}: {:.3} ms/frame ({timing_kind}, median of {}), {} rays/frame, {:.2} MRays/s, {} bytes on {}",
+            buffer.kind(),
+            args.mode.name(),
+            view.width,
+            view.height,
+            device,
+            ms_per_frame,
+            args.frames,
+            rays,
+            rays as f64 / (ms_per_frame * 1e3),
+            buffer.bytes(),
+            if args.cpu { "the heap" } else { "the GPU" }
+        );
+    }
+    Ok(())
+}
+
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
 }

@@ -144,3 +144,65 @@ fn bad_inputs_fail_cleanly() {
         "missing",
     );
 }
+
+/// GPU runs of the binary: skipped only with SVDAG_SKIP_GPU=1, and then said so.
+fn gpu_allowed(test: &str) -> bool {
+    if std::env::var_os("SVDAG_SKIP_GPU").is_some_and(|v| v == "1") {
+        println!("SKIPPED {test} (SVDAG_SKIP_GPU=1)");
+        return false;
+    }
+    true
+}
+
+#[test]
+fn render_hits_file_is_the_projection_of_the_voxels() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).display().to_string();
+    let bunny = fixture("models/bunny.obj");
+    ok(&svdag(&["stats", &bunny, "-d", "7", "--voxels", &d("v.bin"), "--json"]));
+    let codes: Vec<u64> =
+        std::fs::read(d("v.bin")).unwrap().chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect();
+    let voxels = svdag_core::VoxelSet::from_sorted(svdag_core::Depth::new(7).unwrap(), codes).unwrap();
+    let want: Vec<u8> = svdag_core::trace::ortho_projection(&voxels, "+z".parse().unwrap())
+        .iter()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    let mut runs = vec![("cpu", vec!["--cpu"])];
+    if gpu_allowed("render_hits_file_is_the_projection_of_the_voxels (GPU part)") {
+        runs.push(("gpu", vec![]));
+    }
+    for (device, extra) in runs {
+        for structure in ["svo", "dag"] {
+            let png = d(&format!("{device}-{structure}.png"));
+            let hits = d(&format!("{device}-{structure}.hits"));
+            let mut args = vec!["render", &bunny, "-d", "7", "--structure", structure, "--ortho-axis", "+z"];
+            args.extend(["--size", "128", "-o", &png, "--hits", &hits]);
+            args.extend(extra.iter().copied());
+            ok(&svdag(&args));
+            assert_eq!(std::fs::read(&hits).unwrap(), want, "{device} {structure}: hits file equals the projection");
+            let img = std::fs::read(&png).unwrap();
+            assert_eq!(&img[1..4], b"PNG");
+        }
+        assert_eq!(
+            std::fs::read(d(&format!("{device}-svo.png"))).unwrap(),
+            std::fs::read(d(&format!("{device}-dag.png"))).unwrap(),
+            "{device}: SVO and DAG images are identical"
+        );
+    }
+}
+
+#[test]
+fn render_rejects_bad_arguments() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.png").display().to_string();
+    let oct = fixture("octree/bunny64_1.octree");
+    fails(&svdag(&["render", &oct, "--max-level", "9", "-o", &out, "--cpu"]), dir.path(), "max-level");
+    let o = svdag(&["render", &oct, "--size", "0x5", "-o", &out]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = svdag(&["render", &oct, "--camera", "1,2,3", "-o", &out]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("10 numbers"));
+    let o = svdag(&["render", &oct, "--mode", "wireframe", "-o", &out]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!dir.path().join("out.png").exists());
+}
