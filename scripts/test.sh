@@ -24,6 +24,11 @@ if [ ${#need[@]} -gt 0 ]; then
   fi
 fi
 
+# wgpu's Vulkan loader warns without a runtime directory.
+if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
+  XDG_RUNTIME_DIR=$(mktemp -d); chmod 700 "$XDG_RUNTIME_DIR"; export XDG_RUNTIME_DIR
+fi
+
 if [ -z "${SVDAG_SKIP_LINT:-}" ]; then
   cargo fmt --all -- --check
   cargo clippy --workspace --all-targets --locked -- -D warnings

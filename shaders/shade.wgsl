@@ -94,7 +94,7 @@ fn shade(x: u32, y: u32, ray: PrimaryRay, hit: Hit) -> vec3<f32> {
     if (mode == MODE_STEPS) { return heat(f32(hit.steps) / 128.0); }
     let surface = ray.o + ray.d * hit.t + n * SURFACE_OFFSET;
     var diffuse = max(dot(n, light), 0.0);
-    if (mode == MODE_SHADOWS && diffuse > 0.0) {
+    if (mode == MODE_SHADOWS) {
         let s = trace(surface, light, F32_MAX, params.depth, params.max_level);
         if (s.level != MISS) { diffuse = 0.0; }
     }

@@ -61,7 +61,8 @@ impl ShadeMode {
         }
     }
 
-    /// Rays traced per pixel that hits something (1 primary + secondary rays).
+    /// Rays traced per pixel that hits something (1 primary + secondary rays: a shadow ray from
+    /// every hit, lit or not, so the count is exact).
     pub fn rays_per_hit(self, ao_samples: u32) -> u32 {
         match self {
             ShadeMode::Shadows => 2,
@@ -74,9 +75,10 @@ impl ShadeMode {
 impl std::str::FromStr for ShadeMode {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        ShadeMode::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| {
-            format!("unknown mode {s:?} (expected shaded, normals, depth, steps, shadows or ao)")
-        })
+        ShadeMode::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown mode {s:?} (expected shaded, normals, depth, steps, shadows or ao)"))
     }
 }
 
@@ -144,10 +146,15 @@ impl Camera {
         if v.len() != 10 {
             return Err(format!("a camera is 10 numbers (eye, target, up, fov), got {}", v.len()));
         }
-        if !v.iter().all(|x| x.is_finite()) || !(v[9] > 0.0 && v[9] < 180.0) {
+        if !(v.iter().all(|x| x.is_finite()) && v[9] > 0.0 && v[9] < 180.0) {
             return Err("camera numbers must be finite and the field of view in (0, 180)".into());
         }
-        Ok(Camera::Perspective { eye: [v[0], v[1], v[2]], target: [v[3], v[4], v[5]], up: [v[6], v[7], v[8]], fov_deg: v[9] })
+        Ok(Camera::Perspective {
+            eye: [v[0], v[1], v[2]],
+            target: [v[3], v[4], v[5]],
+            up: [v[6], v[7], v[8]],
+            fov_deg: v[9],
+        })
     }
 }
 
@@ -526,7 +533,8 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
             let cc = add_u(p, scale_u(slot_offset(slot), h));
             let t1c = plane_t(&r, cc.map(|x| x + h));
             let t_exit = t1c[0].min(t1c[1]).min(t1c[2]);
-            let step = u32::from(t1c[0] == t_exit) | u32::from(t1c[1] == t_exit) << 1 | u32::from(t1c[2] == t_exit) << 2;
+            let step =
+                u32::from(t1c[0] == t_exit) | u32::from(t1c[1] == t_exit) << 1 | u32::from(t1c[2] == t_exit) << 2;
             if slot & step == 0 {
                 slot |= step;
                 t_in = t_exit;
@@ -605,7 +613,7 @@ pub fn unit_float(h: u32) -> f32 {
 pub fn ao_direction(n: [f32; 3], x: u32, y: u32, i: u32, seed: u32) -> [f32; 3] {
     let h1 = pcg(x ^ pcg(y ^ pcg(i ^ pcg(seed))));
     let h2 = pcg(h1);
-    let phi = 6.283_185_5 * unit_float(h1);
+    let phi = std::f32::consts::TAU * unit_float(h1);
     let r2 = unit_float(h2);
     let sr = r2.sqrt();
     let (lx, ly, lz) = (phi.cos() * sr, phi.sin() * sr, (1.0 - r2).sqrt());
@@ -658,7 +666,7 @@ pub fn shade(words: &[u32], p: &Params, x: u32, y: u32, ray: &PrimaryRay, hit: &
     }
     let surface = add(add(ray.o, scale(ray.d, hit.t)), scale(n, SURFACE_OFFSET));
     let mut diffuse = dot(n, light).max(0.0);
-    if mode == ShadeMode::Shadows as u32 && diffuse > 0.0 {
+    if mode == ShadeMode::Shadows as u32 {
         let s = trace(words, surface, light, f32::MAX, p.depth, p.max_level);
         if s.is_hit() {
             diffuse = 0.0;

@@ -6,9 +6,10 @@ use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, VoxelSet, Wor
 fn check_exact(voxels: &VoxelSet, label: &str) {
     let g = voxels.depth().grid() as u32;
     let svo = Svo::build(voxels);
-    for (kind, buffer) in
-        [("svo", WordBuffer::from_svo(&svo).unwrap()), ("dag", WordBuffer::from_dag(&svo.reduce(Reducer::Hash)).unwrap())]
-    {
+    for (kind, buffer) in [
+        ("svo", WordBuffer::from_svo(&svo).unwrap()),
+        ("dag", WordBuffer::from_dag(&svo.reduce(Reducer::Hash)).unwrap()),
+    ] {
         for axis in ["+z", "-z", "+x", "-x", "+y", "-y"] {
             let dir: AxisDir = axis.parse().unwrap();
             let view = View::new(Camera::Ortho(dir), g, g, ShadeMode::Shaded);
@@ -42,7 +43,8 @@ fn level_of_detail_hits_the_ancestor() {
     let voxels = voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).unwrap();
     let buffer = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash)).unwrap();
     // At level 5 the grid is 32³: the projection of the voxel set coarsened by 4.
-    let coarse = VoxelSet::from_unsorted(Depth::new(5).unwrap(), voxels.codes().iter().map(|c| c >> 6).collect()).unwrap();
+    let coarse =
+        VoxelSet::from_unsorted(Depth::new(5).unwrap(), voxels.codes().iter().map(|c| c >> 6).collect()).unwrap();
     let mut view = View::new(Camera::Ortho("+z".parse().unwrap()), 32, 32, ShadeMode::Shaded);
     view.max_level = Some(5);
     let frame = render(&buffer, &view);

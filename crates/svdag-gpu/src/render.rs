@@ -327,7 +327,8 @@ impl Renderer {
         for y in 0..view.height as usize {
             rgba.extend_from_slice(&image[y * row as usize..y * row as usize + view.width as usize * 4]);
         }
-        let words32: Vec<u32> = hit_bytes.chunks_exact(4).map(|b| u32::from_le_bytes(b.try_into().expect("4"))).collect();
+        let words32: Vec<u32> =
+            hit_bytes.chunks_exact(4).map(|b| u32::from_le_bytes(b.try_into().expect("4"))).collect();
         let hits = words32.chunks_exact(8).map(Hit::from_words).collect();
         let gpu_ms = match &queries {
             Some(q) => Some(q.read(gpu)?[0]),
@@ -444,7 +445,13 @@ fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
 pub fn save_png(frame: &Frame, path: &std::path::Path) -> Result<(), svdag_core::Error> {
     svdag_core::fsutil::write_atomically(path, |w| {
         let encoder = image::codecs::png::PngEncoder::new(w);
-        image::ImageEncoder::write_image(encoder, &frame.rgba, frame.width, frame.height, image::ExtendedColorType::Rgba8)
-            .map_err(std::io::Error::other)
+        image::ImageEncoder::write_image(
+            encoder,
+            &frame.rgba,
+            frame.width,
+            frame.height,
+            image::ExtendedColorType::Rgba8,
+        )
+        .map_err(std::io::Error::other)
     })
 }

@@ -46,7 +46,7 @@ fn ortho_hits_equal_the_projection() {
 /// A deterministic pseudo-random camera around the model.
 fn seeded_camera(seed: u32) -> Camera {
     let r = |k: u32| trace::unit_float(trace::pcg(seed * 7919 + k));
-    let theta = 6.283 * r(1);
+    let theta = std::f32::consts::TAU * r(1);
     let z = 2.0 * r(2) - 1.0;
     let dist = 1.2 + 1.5 * r(3);
     let s = (1.0 - z * z).sqrt();
@@ -77,13 +77,20 @@ fn gpu_hits_match_the_cpu_tracer() {
                     differ += 1;
                     assert!(g.is_hit() && c.is_hit(), "{name} seed {seed}: GPU {g:?} vs CPU {c:?}: one missed");
                     let near = (0..3).all(|a| g.cell[a].abs_diff(c.cell[a]) <= 1);
-                    assert!(near, "{name} seed {seed}: GPU voxel {:?} is not adjacent to CPU voxel {:?}", g.cell, c.cell);
+                    assert!(
+                        near,
+                        "{name} seed {seed}: GPU voxel {:?} is not adjacent to CPU voxel {:?}",
+                        g.cell, c.cell
+                    );
                 }
             }
         }
     }
     let share = 1.0 - differ as f64 / total as f64;
-    println!("GPU vs CPU: {differ} of {total} pixels hit a different (adjacent) voxel; {:.4} % identical", 100.0 * share);
+    println!(
+        "GPU vs CPU: {differ} of {total} pixels hit a different (adjacent) voxel; {:.4} % identical",
+        100.0 * share
+    );
     assert!(share >= 0.9999, "only {:.4} % of pixels agree", 100.0 * share);
 }
 

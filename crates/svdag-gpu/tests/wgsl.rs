@@ -96,6 +96,7 @@ fn params_layout_matches_naga() {
         assert_eq!(member.offset as usize, offset, "offset of {name}");
     }
     // And the bytes written are exactly the struct.
-    let p = trace::View::new(trace::Camera::DEFAULT, 4, 4, trace::ShadeMode::Shaded).params(svdag_core::Depth::new(5).unwrap());
+    let p = trace::View::new(trace::Camera::DEFAULT, 4, 4, trace::ShadeMode::Shaded)
+        .params(svdag_core::Depth::new(5).unwrap());
     assert_eq!(p.to_bytes().len(), *span as usize);
 }
