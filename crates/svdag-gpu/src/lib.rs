@@ -15,7 +15,7 @@ mod context;
 mod render;
 
 pub use context::{AdapterPreference, Gpu, GpuError};
-pub use render::{FrameTiming, GpuFrame, GpuWords, MAX_WORD_BINDINGS, Renderer, save_png};
+pub use render::{Compositor, FrameTiming, GpuFrame, GpuWords, MAX_WORD_BINDINGS, RenderTarget, Renderer, Timestamps, save_png};
 
 /// `shaders/encoding.wgsl`: decoding of header words, child ranks and bricks.
 pub const ENCODING_WGSL: &str = include_str!("../../../shaders/encoding.wgsl");
@@ -30,7 +30,10 @@ pub const SHADE_WGSL: &str = include_str!("../../../shaders/shade.wgsl");
 /// `shaders/render.wgsl`: the compute entry point.
 pub const RENDER_WGSL: &str = include_str!("../../../shaders/render.wgsl");
 
-/// Every WGSL file, by name, in the order the kernel concatenates them.
+/// `shaders/blit.wgsl`: composites an image into a render pass (its own module).
+pub const BLIT_WGSL: &str = include_str!("../../../shaders/blit.wgsl");
+
+/// Every WGSL file of the traversal kernel, by name, in the order it concatenates them.
 pub const SHADERS: &[(&str, &str)] = &[
     ("encoding.wgsl", ENCODING_WGSL),
     ("params.wgsl", PARAMS_WGSL),

@@ -129,10 +129,36 @@ pub struct FrameTiming {
 
 const WORKGROUP: u32 = 8;
 
-struct Targets {
+/// What one structure renders into at one size: the image texture, the hits buffer, the
+/// parameters and the bind group that ties them to the word buffer. Reused from frame to frame;
+/// only the parameters change ([`Renderer::update`]).
+pub struct RenderTarget {
     bind_group: wgpu::BindGroup,
     texture: wgpu::Texture,
+    texture_view: wgpu::TextureView,
     hits: wgpu::Buffer,
+    uniform: wgpu::Buffer,
+    chunk_shift: u32,
+    depth: Depth,
+    width: u32,
+    height: u32,
+}
+
+impl RenderTarget {
+    /// The image, `rgba8unorm`, usable as a sampled texture.
+    pub fn texture_view(&self) -> &wgpu::TextureView {
+        &self.texture_view
+    }
+
+    /// Width and height in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Bytes of GPU memory the target holds (image, hits, parameters).
+    pub fn bytes(&self) -> u64 {
+        u64::from(self.width) * u64::from(self.height) * 4 + self.hits.size() + self.uniform.size()
+    }
 }
 
 impl Renderer {
@@ -199,7 +225,8 @@ impl Renderer {
         Renderer { pipeline, layout }
     }
 
-    fn targets(&self, gpu: &Gpu, words: &GpuWords, view: &View) -> Result<Targets, GpuError> {
+    /// A target for `words` at the view's size, its parameters set from `view`.
+    pub fn create_target(&self, gpu: &Gpu, words: &GpuWords, view: &View) -> Result<RenderTarget, GpuError> {
         let device = &gpu.device;
         let limits = device.limits();
         let too_large = |why: String| GpuError::ImageTooLarge {
@@ -227,7 +254,7 @@ impl Renderer {
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("svdag params"),
             contents: &params.to_bytes(),
-            usage: wgpu::BufferUsages::UNIFORM,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
         let hits = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("svdag hits"),
@@ -270,14 +297,37 @@ impl Renderer {
                 wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(&texture_view) },
             ],
         });
-        Ok(Targets { bind_group, texture, hits })
+        Ok(RenderTarget {
+            bind_group,
+            texture,
+            texture_view,
+            hits,
+            uniform,
+            chunk_shift: words.chunk_shift,
+            depth: words.depth,
+            width: view.width,
+            height: view.height,
+        })
+    }
+
+    /// Sets the target's parameters from `view` (which must have the target's size).
+    pub fn update(&self, gpu: &Gpu, target: &RenderTarget, view: &View) {
+        debug_assert_eq!((view.width, view.height), target.size());
+        let mut params = view.params(target.depth);
+        params.chunk_shift = target.chunk_shift;
+        gpu.queue.write_buffer(&target.uniform, 0, &params.to_bytes());
+    }
+
+    /// Records the kernel's dispatch for `target` into `encoder`, with a begin/end timestamp
+    /// pair at `timestamps.1` when given.
+    pub fn encode(&self, encoder: &mut wgpu::CommandEncoder, target: &RenderTarget, timestamps: Option<(&wgpu::QuerySet, u32)>) {
+        self.dispatch(encoder, target, timestamps);
     }
 
     fn dispatch(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        targets: &Targets,
-        view: &View,
+        targets: &RenderTarget,
         timestamps: Option<(&wgpu::QuerySet, u32)>,
     ) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -290,16 +340,16 @@ impl Renderer {
         });
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &targets.bind_group, &[]);
-        pass.dispatch_workgroups(view.width.div_ceil(WORKGROUP), view.height.div_ceil(WORKGROUP), 1);
+        pass.dispatch_workgroups(targets.width.div_ceil(WORKGROUP), targets.height.div_ceil(WORKGROUP), 1);
     }
 
     /// Renders one frame and reads back the image and the hits.
     pub fn render(&self, gpu: &Gpu, words: &GpuWords, view: &View) -> Result<GpuFrame, GpuError> {
         let device = &gpu.device;
-        let targets = self.targets(gpu, words, view)?;
+        let targets = self.create_target(gpu, words, view)?;
         let queries = gpu.has_timestamps().then(|| Timestamps::new(gpu, 1));
         let mut encoder = device.create_command_encoder(&Default::default());
-        self.dispatch(&mut encoder, &targets, view, queries.as_ref().map(|q| (&q.set, 0)));
+        self.dispatch(&mut encoder, &targets, queries.as_ref().map(|q| (&q.set, 0)));
         if let Some(q) = &queries {
             q.resolve(&mut encoder);
         }
@@ -341,17 +391,17 @@ impl Renderer {
     /// adapter has them, else wall time around each submit-and-wait.
     pub fn time_frames(&self, gpu: &Gpu, words: &GpuWords, view: &View, frames: u32) -> Result<FrameTiming, GpuError> {
         let device = &gpu.device;
-        let targets = self.targets(gpu, words, view)?;
+        let targets = self.create_target(gpu, words, view)?;
         let frames = frames.max(1);
         let mut warm = device.create_command_encoder(&Default::default());
-        self.dispatch(&mut warm, &targets, view, None);
+        self.dispatch(&mut warm, &targets, None);
         gpu.queue.submit([warm.finish()]);
         wait(gpu)?;
         let mut times: Vec<f64> = if gpu.has_timestamps() {
             let q = Timestamps::new(gpu, frames);
             let mut encoder = device.create_command_encoder(&Default::default());
             for f in 0..frames {
-                self.dispatch(&mut encoder, &targets, view, Some((&q.set, 2 * f)));
+                self.dispatch(&mut encoder, &targets, Some((&q.set, 2 * f)));
             }
             q.resolve(&mut encoder);
             gpu.queue.submit([encoder.finish()]);
@@ -361,7 +411,7 @@ impl Renderer {
             for _ in 0..frames {
                 let start = Instant::now();
                 let mut encoder = device.create_command_encoder(&Default::default());
-                self.dispatch(&mut encoder, &targets, view, None);
+                self.dispatch(&mut encoder, &targets, None);
                 gpu.queue.submit([encoder.finish()]);
                 wait(gpu)?;
                 t.push(start.elapsed().as_secs_f64() * 1e3);
@@ -373,7 +423,99 @@ impl Renderer {
     }
 }
 
-struct Timestamps {
+/// Draws a [`RenderTarget`]'s image into a render pass over its whole viewport (for a window's
+/// compositor; knows nothing of any UI toolkit).
+pub struct Compositor {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+}
+
+impl Compositor {
+    /// A compositor drawing into attachments of `format`.
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Compositor {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("svdag blit"),
+            source: wgpu::ShaderSource::Wgsl(crate::BLIT_WGSL.into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("svdag blit"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("svdag blit"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("svdag blit"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("blit_vertex"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("blit_fragment"),
+                compilation_options: Default::default(),
+                targets: &[Some(format.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("svdag blit"),
+            mag_filter: wgpu::FilterMode::Nearest,
+            min_filter: wgpu::FilterMode::Nearest,
+            ..Default::default()
+        });
+        Compositor { pipeline, layout, sampler }
+    }
+
+    /// The bind group that shows `target`'s image.
+    pub fn bind(&self, device: &wgpu::Device, target: &RenderTarget) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("svdag blit"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(target.texture_view()) },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.sampler) },
+            ],
+        })
+    }
+
+    /// Draws the image bound by `bind_group` over the pass's current viewport.
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, bind_group: &wgpu::BindGroup) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}
+
+/// Timestamp queries of `frames` dispatches and their read-back.
+pub struct Timestamps {
     set: wgpu::QuerySet,
     resolve: wgpu::Buffer,
     read: wgpu::Buffer,
@@ -381,7 +523,8 @@ struct Timestamps {
 }
 
 impl Timestamps {
-    fn new(gpu: &Gpu, frames: u32) -> Timestamps {
+    /// Queries for `frames` begin/end pairs.
+    pub fn new(gpu: &Gpu, frames: u32) -> Timestamps {
         let count = 2 * frames;
         let set = gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
             label: Some("svdag timestamps"),
@@ -399,13 +542,19 @@ impl Timestamps {
         Timestamps { set, resolve, read, count }
     }
 
-    fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+    /// The query set, for [`Renderer::encode`].
+    pub fn query_set(&self) -> &wgpu::QuerySet {
+        &self.set
+    }
+
+    /// Records the resolve and the copy into the read-back buffer.
+    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
         encoder.resolve_query_set(&self.set, 0..self.count, &self.resolve, 0);
         encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.read, 0, self.resolve.size());
     }
 
-    /// Milliseconds of each begin/end pair.
-    fn read(&self, gpu: &Gpu) -> Result<Vec<f64>, GpuError> {
+    /// Milliseconds of each begin/end pair (blocks until the GPU is done).
+    pub fn read(&self, gpu: &Gpu) -> Result<Vec<f64>, GpuError> {
         let bytes = map_read(gpu, &self.read)?;
         let ticks: Vec<u64> = bytes.chunks_exact(8).map(|b| u64::from_le_bytes(b.try_into().expect("8"))).collect();
         let period = f64::from(gpu.queue.get_timestamp_period());

@@ -23,13 +23,15 @@ fn every_shader_validates() {
         .collect();
     on_disk.sort();
     let mut embedded: Vec<String> = SHADERS.iter().map(|(n, _)| n.to_string()).collect();
+    embedded.push("blit.wgsl".into());
     embedded.sort();
-    assert_eq!(on_disk, embedded, "every .wgsl file in shaders/ is part of the kernel");
+    assert_eq!(on_disk, embedded, "every .wgsl file in shaders/ is embedded (kernel or blit)");
     // Files without dependencies validate on their own; all of them together as the kernel.
     for name in ["encoding.wgsl", "params.wgsl"] {
         let (_, src) = SHADERS.iter().find(|(n, _)| *n == name).expect("listed");
         validate(name, src);
     }
+    validate("blit.wgsl", svdag_gpu::BLIT_WGSL);
     let kernel = validate("kernel", &svdag_gpu::kernel_wgsl());
     assert!(kernel.entry_points.iter().any(|e| e.name == svdag_gpu::ENTRY_POINT));
 }

@@ -23,12 +23,18 @@ pub const DEFAULT_MESH_DEPTH: u32 = 10;
 #[derive(Parser, Debug)]
 #[command(name = "svdag", version, about, long_about = None)]
 pub struct Cli {
-    /// The command.
+    /// The command; without one, the viewer opens the bundled default model.
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
     /// No progress bars.
     #[arg(long, short, global = true)]
     pub quiet: bool,
+    /// Viewer: save a screenshot of the window here after --frames frames, then exit.
+    #[arg(long, global = true, value_name = "PATH")]
+    pub screenshot: Option<PathBuf>,
+    /// Viewer: frames to render before the --screenshot.
+    #[arg(long, global = true, default_value_t = 30)]
+    pub frames: u32,
 }
 
 /// Arguments naming an input.
@@ -65,6 +71,14 @@ pub enum ExportFormat {
 /// The subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Open the viewer on a mesh, an .octree or an .svdag file (default: the bundled model).
+    View {
+        /// The file to open.
+        path: Option<PathBuf>,
+        /// Depth for meshes [default: 9].
+        #[arg(long, short, value_parser = parse_depth)]
+        depth: Option<Depth>,
+    },
     /// Build the SVO and minimal DAG of INPUT and save one as an .svdag file.
     Build {
         /// The input.
@@ -186,7 +200,15 @@ pub fn run(args: impl IntoIterator<Item = impl Into<OsString> + Clone>) -> Resul
         }
     };
     let bars = Bars::new(cli.quiet);
-    match cli.command {
+    let view = |path, depth| {
+        crate::viewer::run(crate::viewer::ViewerOptions { path, depth, screenshot: cli.screenshot.clone(), frames: cli.frames })
+    };
+    let Some(command) = cli.command else {
+        view(None, None)?;
+        return Ok(ExitCode::SUCCESS);
+    };
+    match command {
+        Command::View { path, depth } => view(path, depth),
         Command::Build { input, output, structure } => build(&input, &output, structure, &bars),
         Command::Stats { input, json, voxels } => stats(&input, json, voxels.as_deref(), &bars),
         Command::Verify { input } => verify(&input, &bars),

@@ -3,6 +3,7 @@
 
 pub mod cli;
 pub mod progress;
+pub mod viewer;
 
 /// The bundled default model: Keenan Crane's "Spot" cow (public domain), embedded in the binary.
 pub mod default_model {

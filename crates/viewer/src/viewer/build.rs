@@ -1,0 +1,145 @@
+//! Building a model on a background thread, with progress and cancellation, so the window never
+//! waits for a voxelization.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::{Arc, Mutex};
+use svdag_core::pipeline::{self, BuildOptions, InputKind};
+use svdag_core::{Depth, Progress, Reducer, Stage, Stats, WordBuffer};
+
+/// What to show.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Source {
+    /// The bundled default model.
+    Default,
+    /// A mesh, `.octree` or `.svdag` file.
+    Path(PathBuf),
+}
+
+impl Source {
+    /// The name shown in the window.
+    pub fn name(&self) -> String {
+        match self {
+            Source::Default => crate::default_model::NAME.to_owned(),
+            Source::Path(p) => p.display().to_string(),
+        }
+    }
+
+    /// Whether the depth can be chosen (meshes) or is the file's.
+    pub fn has_free_depth(&self) -> bool {
+        match self {
+            Source::Default => true,
+            Source::Path(p) => InputKind::of(p).map(|k| k == InputKind::Mesh).unwrap_or(true),
+        }
+    }
+}
+
+/// A finished build: its statistics and both encodings.
+pub struct Built {
+    /// Where it came from.
+    pub source: Source,
+    /// Per-level figures and timings.
+    pub stats: Stats,
+    /// The SVO's words.
+    pub svo: WordBuffer,
+    /// The DAG's words.
+    pub dag: WordBuffer,
+}
+
+/// Progress shared between the build thread and the window.
+struct Shared {
+    stage: Mutex<&'static str>,
+    done: AtomicU64,
+    total: AtomicU64,
+    cancel: AtomicBool,
+    ctx: egui::Context,
+}
+
+impl Progress for Shared {
+    fn begin(&self, stage: Stage, total: u64) {
+        *self.stage.lock().expect("stage lock") = stage.name();
+        self.done.store(0, Ordering::Relaxed);
+        self.total.store(total, Ordering::Relaxed);
+        self.ctx.request_repaint();
+    }
+    fn advance(&self, units: u64) {
+        self.done.fetch_add(units, Ordering::Relaxed);
+        self.ctx.request_repaint();
+    }
+    fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+}
+
+/// A build running on its own thread.
+pub struct BuildJob {
+    shared: Arc<Shared>,
+    rx: Receiver<Result<Built, String>>,
+    /// When it started.
+    pub started: std::time::Instant,
+}
+
+impl BuildJob {
+    /// Starts building `source` at `depth` (ignored for files with a depth of their own).
+    pub fn start(source: Source, depth: Depth, ctx: &egui::Context) -> BuildJob {
+        let shared = Arc::new(Shared {
+            stage: Mutex::new("load"),
+            done: AtomicU64::new(0),
+            total: AtomicU64::new(0),
+            cancel: AtomicBool::new(false),
+            ctx: ctx.clone(),
+        });
+        let (tx, rx) = std::sync::mpsc::channel();
+        let progress = Arc::clone(&shared);
+        std::thread::spawn(move || {
+            let result = build(&source, depth, &*progress).map_err(|e| format!("{e:#}"));
+            let _ = tx.send(result.map(|(stats, svo, dag)| Built { source, stats, svo, dag }));
+            progress.ctx.request_repaint();
+        });
+        BuildJob { shared, rx, started: std::time::Instant::now() }
+    }
+
+    /// The result, once there is one.
+    pub fn poll(&self) -> Option<Result<Built, String>> {
+        match self.rx.try_recv() {
+            Ok(r) => Some(r),
+            Err(TryRecvError::Empty) => None,
+            Err(TryRecvError::Disconnected) => Some(Err("the build thread stopped unexpectedly".into())),
+        }
+    }
+
+    /// The current stage and its completed fraction (`None` when unknown).
+    pub fn progress(&self) -> (&'static str, Option<f32>) {
+        let stage = *self.shared.stage.lock().expect("stage lock");
+        let total = self.shared.total.load(Ordering::Relaxed);
+        let done = self.shared.done.load(Ordering::Relaxed);
+        (stage, (total > 0).then(|| done as f32 / total as f32))
+    }
+
+    /// Asks the build to stop; it ends with a "cancelled" error.
+    pub fn cancel(&self) {
+        self.shared.cancel.store(true, Ordering::Relaxed);
+    }
+}
+
+fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> anyhow::Result<(Stats, WordBuffer, WordBuffer)> {
+    let model = match source {
+        Source::Default => pipeline::build_mesh(
+            crate::default_model::NAME,
+            crate::default_model::mesh()?,
+            depth,
+            Reducer::Hash,
+            progress,
+            Default::default(),
+        )?,
+        Source::Path(p) => {
+            let depth = source.has_free_depth().then_some(depth);
+            pipeline::build(p, &BuildOptions { depth, reducer: Reducer::Hash }, progress)?
+        }
+    };
+    let mut stats = model.stats();
+    stats.input = source.name();
+    let svo = WordBuffer::from_svo(&model.svo())?;
+    Ok((stats, svo, model.dag_buffer))
+}
