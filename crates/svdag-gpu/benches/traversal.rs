@@ -37,7 +37,10 @@ fn main() {
     let gpu = Gpu::new().expect("a GPU adapter");
     let renderer = Renderer::new(&gpu);
     println!("adapter: {}; timestamps: {}", gpu.adapter_name(), gpu.has_timestamps());
-    println!("depth {depth} ({}³), {size}×{size}, default camera, {rounds} alternating rounds of 3 frames", depth.grid());
+    println!(
+        "depth {depth} ({}³), {size}×{size}, default camera, {rounds} alternating rounds of 3 frames",
+        depth.grid()
+    );
     println!();
     println!("| model | rays | SVO ms/frame | DAG ms/frame | DAG/SVO | SVO MRays/s | DAG MRays/s | SVO MB | DAG MB |");
     println!("|---|---|---|---|---|---|---|---|---|");

@@ -15,7 +15,9 @@ mod context;
 mod render;
 
 pub use context::{AdapterPreference, Gpu, GpuError};
-pub use render::{Compositor, FrameTiming, GpuFrame, GpuWords, MAX_WORD_BINDINGS, RenderTarget, Renderer, Timestamps, save_png};
+pub use render::{
+    Compositor, FrameTiming, GpuFrame, GpuWords, MAX_WORD_BINDINGS, RenderTarget, Renderer, Timestamps, save_png,
+};
 
 /// `shaders/encoding.wgsl`: decoding of header words, child ranks and bricks.
 pub const ENCODING_WGSL: &str = include_str!("../../../shaders/encoding.wgsl");

@@ -320,7 +320,12 @@ impl Renderer {
 
     /// Records the kernel's dispatch for `target` into `encoder`, with a begin/end timestamp
     /// pair at `timestamps.1` when given.
-    pub fn encode(&self, encoder: &mut wgpu::CommandEncoder, target: &RenderTarget, timestamps: Option<(&wgpu::QuerySet, u32)>) {
+    pub fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &RenderTarget,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
         self.dispatch(encoder, target, timestamps);
     }
 
@@ -500,7 +505,10 @@ impl Compositor {
             label: Some("svdag blit"),
             layout: &self.layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(target.texture_view()) },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(target.texture_view()),
+                },
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.sampler) },
             ],
         })

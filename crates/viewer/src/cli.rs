@@ -201,7 +201,13 @@ pub fn run(args: impl IntoIterator<Item = impl Into<OsString> + Clone>) -> Resul
     };
     let bars = Bars::new(cli.quiet);
     let view = |path, depth| {
-        crate::viewer::run(crate::viewer::ViewerOptions { path, depth, screenshot: cli.screenshot.clone(), frames: cli.frames })
+        crate::viewer::run(crate::viewer::ViewerOptions {
+            path,
+            depth,
+            screenshot: cli.screenshot.clone(),
+            frames: cli.frames,
+            hide_timings: false,
+        })
     };
     let Some(command) = cli.command else {
         view(None, None)?;

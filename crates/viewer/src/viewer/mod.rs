@@ -31,6 +31,8 @@ pub struct ViewerOptions {
     pub screenshot: Option<PathBuf>,
     /// Frames before the scripted screenshot.
     pub frames: u32,
+    /// Show timings as "—" (for snapshot tests, whose pixels must not depend on the clock).
+    pub hide_timings: bool,
 }
 
 /// Where a scripted run leaves its outcome: the screenshot's path, or the error.
@@ -64,11 +66,13 @@ pub struct ViewerApp {
     ao_samples: u32,
     camera: OrbitCamera,
     error: Option<String>,
-    gpu_ms: Arc<Mutex<Option<f64>>>,
+    gpu_ms: Arc<Mutex<paint::KernelTimes>>,
     frames_shown: u32,
     screenshot_requested: bool,
     manual_screenshot: Option<PathBuf>,
     screenshot_inbox: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
+    /// When each frame of a scripted run was drawn (for its frame-time report).
+    frame_times: Vec<std::time::Instant>,
     /// Set when a scripted screenshot is done (Ok) or failed (Err): the window closes.
     pub exit: ExitSlot,
     last_size: (u32, u32),
@@ -94,7 +98,7 @@ impl ViewerApp {
             None => Source::Default,
         };
         let depth = options.depth.map(|d| d.get()).unwrap_or(crate::default_model::DEPTH - 1);
-        let gpu_ms = Arc::new(Mutex::new(None));
+        let gpu_ms = Arc::new(Mutex::new(paint::KernelTimes::default()));
         let (gpu, adapter) = match render_state {
             Some(rs) => {
                 let gpu = paint::install(rs, Arc::clone(&gpu_ms));
@@ -125,6 +129,7 @@ impl ViewerApp {
             screenshot_requested: false,
             manual_screenshot: None,
             screenshot_inbox: Arc::new(Mutex::new(None)),
+            frame_times: Vec::new(),
             exit: Arc::new(Mutex::new(None)),
             last_size: (0, 0),
         };
@@ -209,9 +214,10 @@ impl ViewerApp {
         self.handle_input(&ctx);
         self.handle_screenshot(&ctx);
         egui::Panel::left("controls").resizable(false).default_size(250.0).show(ui, |ui| self.controls(ui));
-        egui::Panel::right("counters").resizable(true).default_size(330.0).show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| self.counters(ui))
-        });
+        egui::Panel::right("counters")
+            .resizable(true)
+            .default_size(330.0)
+            .show(ui, |ui| egui::ScrollArea::vertical().show(ui, |ui| self.counters(ui)));
         egui::CentralPanel::default().show(ui, |ui| self.viewport(ui));
         if self.job.is_some() || self.options.screenshot.is_some() || self.manual_screenshot.is_some() {
             ctx.request_repaint();
@@ -219,7 +225,9 @@ impl ViewerApp {
     }
 
     fn handle_input(&mut self, ctx: &egui::Context) {
-        let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).filter(|p| !p.as_os_str().is_empty()).collect());
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).filter(|p| !p.as_os_str().is_empty()).collect()
+        });
         if let Some(p) = dropped.into_iter().next() {
             self.start_build(ctx, Source::Path(p));
         }
@@ -230,14 +238,7 @@ impl ViewerApp {
             let k = |key| i.key_down(key);
             (
                 i.stable_dt.min(0.1),
-                [
-                    k(egui::Key::W),
-                    k(egui::Key::S),
-                    k(egui::Key::D),
-                    k(egui::Key::A),
-                    k(egui::Key::E),
-                    k(egui::Key::Q),
-                ],
+                [k(egui::Key::W), k(egui::Key::S), k(egui::Key::D), k(egui::Key::A), k(egui::Key::E), k(egui::Key::Q)],
             )
         });
         let axis = |pos: bool, neg: bool| f32::from(u8::from(pos)) - f32::from(u8::from(neg));
@@ -248,20 +249,42 @@ impl ViewerApp {
             ctx.request_repaint();
         }
         ctx.input_mut(|i| {
-            if i.consume_key(egui::Modifiers::NONE, egui::Key::Tab) || i.consume_key(egui::Modifiers::NONE, egui::Key::Space)
+            if i.consume_key(egui::Modifiers::NONE, egui::Key::Tab)
+                || i.consume_key(egui::Modifiers::NONE, egui::Key::Space)
             {
                 self.toggle_structure();
             }
             if i.consume_key(egui::Modifiers::NONE, egui::Key::R) {
                 self.camera = OrbitCamera::default();
             }
-            let digits = [egui::Key::Num1, egui::Key::Num2, egui::Key::Num3, egui::Key::Num4, egui::Key::Num5, egui::Key::Num6];
+            let digits =
+                [egui::Key::Num1, egui::Key::Num2, egui::Key::Num3, egui::Key::Num4, egui::Key::Num5, egui::Key::Num6];
             for (key, mode) in digits.into_iter().zip(ShadeMode::ALL) {
                 if i.consume_key(egui::Modifiers::NONE, key) {
                     self.mode = mode;
                 }
             }
         });
+    }
+
+    /// Prints the median frame interval of a scripted run, the viewport size and the kernel time.
+    fn report_frame_times(&self) {
+        let mut d: Vec<f64> = self.frame_times.windows(2).map(|w| (w[1] - w[0]).as_secs_f64() * 1e3).collect();
+        if d.is_empty() {
+            return;
+        }
+        d.sort_by(f64::total_cmp);
+        let kernel =
+            self.gpu_ms.lock().expect("timing lock").median().map(|ms| format!("{ms:.2} ms")).unwrap_or("n/a".into());
+        eprintln!(
+            "svdag viewer: {} frames, median {:.2} ms/frame (whole frame), viewport {}×{}, {} kernel {kernel}, {}",
+            d.len(),
+            d[d.len() / 2],
+            self.last_size.0,
+            self.last_size.1,
+            self.structure.to_string().to_uppercase(),
+            self.adapter
+        );
     }
 
     /// Asks eframe for a screenshot of the window; it arrives in `screenshot_inbox`.
@@ -292,6 +315,7 @@ impl ViewerApp {
                     self.error = Some(e.clone());
                 }
                 if self.options.screenshot.as_ref() == Some(&path) {
+                    self.report_frame_times();
                     *self.exit.lock().expect("exit lock") = Some(saved);
                     ctx.send_viewport_cmd(egui::ViewportCommand::Close);
                 }
@@ -305,6 +329,7 @@ impl ViewerApp {
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             } else if self.resident.is_some() && self.job.is_none() {
                 self.frames_shown += 1;
+                self.frame_times.push(std::time::Instant::now());
                 if self.frames_shown >= self.options.frames.max(1) {
                     self.screenshot_requested = true;
                     self.request_screenshot(ctx);
@@ -319,9 +344,8 @@ impl ViewerApp {
         ui.label(format!("Model: {}", self.source.name()));
         ui.horizontal(|ui| {
             if ui.button("Open…").clicked() {
-                let picked = rfd::FileDialog::new()
-                    .add_filter("models", &["obj", "gltf", "glb", "octree", "svdag"])
-                    .pick_file();
+                let picked =
+                    rfd::FileDialog::new().add_filter("models", &["obj", "gltf", "glb", "octree", "svdag"]).pick_file();
                 if let Some(p) = picked {
                     self.start_build(&ctx, Source::Path(p));
                 }
@@ -341,7 +365,11 @@ impl ViewerApp {
         if let Some(job) = &self.job {
             let (stage, fraction) = job.progress();
             let bar = egui::ProgressBar::new(fraction.unwrap_or(0.0))
-                .text(format!("{stage} {:.1} s", job.started.elapsed().as_secs_f32()))
+                .text(if self.options.hide_timings {
+                    stage.to_owned()
+                } else {
+                    format!("{stage} {:.1} s", job.started.elapsed().as_secs_f32())
+                })
                 .animate(fraction.is_none());
             ui.add(bar);
             if ui.button("Cancel").clicked() {
@@ -433,13 +461,19 @@ impl ViewerApp {
             }
         });
         let log = |n: u64| if n > 0 { (n as f64).log10() } else { 0.0 };
-        let svo_bars: Vec<egui_plot::Bar> =
-            s.levels.iter().map(|l| egui_plot::Bar::new(f64::from(l.level) - 0.2, log(l.svo_nodes)).width(0.4)).collect();
-        let dag_bars: Vec<egui_plot::Bar> =
-            s.levels.iter().map(|l| egui_plot::Bar::new(f64::from(l.level) + 0.2, log(l.dag_nodes)).width(0.4)).collect();
+        let svo_bars: Vec<egui_plot::Bar> = s
+            .levels
+            .iter()
+            .map(|l| egui_plot::Bar::new(f64::from(l.level) - 0.2, log(l.svo_nodes)).width(0.4))
+            .collect();
+        let dag_bars: Vec<egui_plot::Bar> = s
+            .levels
+            .iter()
+            .map(|l| egui_plot::Bar::new(f64::from(l.level) + 0.2, log(l.dag_nodes)).width(0.4))
+            .collect();
         egui_plot::Plot::new("per-level")
             .height(150.0)
-            .legend(egui_plot::Legend::default())
+            .legend(egui_plot::Legend::default().position(egui_plot::Corner::LeftTop))
             .allow_drag(false)
             .allow_zoom(false)
             .allow_scroll(false)
@@ -454,30 +488,37 @@ impl ViewerApp {
             });
         ui.separator();
         let t = &s.timings_ms;
+        let hide = self.options.hide_timings;
+        let ms = |v: f64| if hide { "—".to_owned() } else { format!("{v:.0}") };
         ui.label(format!(
-            "Build (ms): load {:.0}, voxelize {:.0}, SVO {:.0}, reduce {:.0}, encode {:.0}",
-            t.load, t.voxelize, t.build_svo, t.reduce, t.encode
+            "Build (ms): load {}, voxelize {}, SVO {}, reduce {}, encode {}",
+            ms(t.load),
+            ms(t.voxelize),
+            ms(t.build_svo),
+            ms(t.reduce),
+            ms(t.encode)
         ));
         ui.label(format!("Adapter: {}", self.adapter));
-        let gpu_ms = *self.gpu_ms.lock().expect("timing lock");
+        let gpu_ms = if hide { None } else { self.gpu_ms.lock().expect("timing lock").median() };
         let pixels = f64::from(self.last_size.0) * f64::from(self.last_size.1);
         match gpu_ms {
             Some(ms) => ui.label(format!(
-                "GPU frame: {ms:.2} ms, {:.1} MRays/s (primary, {}×{})",
+                "GPU frame (kernel): {ms:.2} ms, {:.1} MRays/s (primary, {}×{})",
                 pixels / (ms * 1e3),
                 self.last_size.0,
                 self.last_size.1
             )),
-            None => ui.label("GPU frame: (no timestamps on this adapter)"),
+            None if hide => ui.label("GPU frame: —"),
+            None => ui.label("GPU frame: (no timestamps on this adapter, or none read yet)"),
         };
         let svo_bytes = r.svo.as_ref().map(|w| w.bytes()).unwrap_or(0);
         let target = pixels as u64 * (4 + 32);
         ui.label(format!(
-            "GPU memory: {:.1} MB (DAG {:.1} + SVO {:.1} + images {:.1})",
-            (r.dag.bytes() + svo_bytes + target) as f64 / 1e6,
-            r.dag.bytes() as f64 / 1e6,
-            svo_bytes as f64 / 1e6,
-            target as f64 / 1e6
+            "GPU memory: {} (DAG {} + SVO {} + images {})",
+            human_bytes(r.dag.bytes() + svo_bytes + target),
+            human_bytes(r.dag.bytes()),
+            human_bytes(svo_bytes),
+            human_bytes(target)
         ));
         ui.label(format!("Showing: {}", self.structure.to_string().to_uppercase()));
     }
@@ -515,8 +556,21 @@ impl ViewerApp {
         view.light = self.light();
         view.ao_samples = self.ao_samples;
         let words_key = r.generation * 2 + u64::from(self.structure == StructureKind::Svo);
-        ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, paint::ViewportCallback { words, view, words_key }));
+        ui.painter()
+            .add(egui_wgpu::Callback::new_paint_callback(rect, paint::ViewportCallback { words, view, words_key }));
     }
+}
+
+/// Bytes in B, KB, MB or GB (powers of 1000), three significant digits.
+fn human_bytes(b: u64) -> String {
+    let units = ["B", "KB", "MB", "GB", "TB"];
+    let mut v = b as f64;
+    let mut u = 0;
+    while v >= 1000.0 && u < units.len() - 1 {
+        v /= 1000.0;
+        u += 1;
+    }
+    if u == 0 { format!("{b} B") } else { format!("{v:.3} {}", units[u]).replace(".000 ", " ") }
 }
 
 impl eframe::App for ViewerApp {
@@ -530,10 +584,15 @@ impl eframe::App for ViewerApp {
 pub fn run(options: ViewerOptions) -> anyhow::Result<()> {
     #[cfg(target_os = "linux")]
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
-        anyhow::bail!("no display (DISPLAY is not set): the viewer needs a window; use `svdag render` for headless images");
+        anyhow::bail!(
+            "no display (DISPLAY is not set): the viewer needs a window; use `svdag render` for headless images"
+        );
     }
     let mut native = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default().with_title("svdag").with_inner_size([1280.0, 800.0]).with_drag_and_drop(true),
+        viewport: egui::ViewportBuilder::default()
+            .with_title("svdag")
+            .with_inner_size([1280.0, 800.0])
+            .with_drag_and_drop(true),
         renderer: eframe::Renderer::Wgpu,
         ..Default::default()
     };

@@ -25,7 +25,7 @@ struct Target {
 }
 
 /// Installs the renderer into the render state (once, at start-up).
-pub fn install(render_state: &egui_wgpu::RenderState, timings: Arc<Mutex<Option<f64>>>) -> Gpu {
+pub fn install(render_state: &egui_wgpu::RenderState, timings: Arc<Mutex<KernelTimes>>) -> Gpu {
     let gpu = Gpu {
         adapter: render_state.adapter.clone(),
         device: render_state.device.clone(),
@@ -99,11 +99,40 @@ impl CallbackTrait for ViewportCallback {
         Vec::new()
     }
 
-    fn paint(&self, _info: egui::PaintCallbackInfo, pass: &mut wgpu::RenderPass<'static>, resources: &CallbackResources) {
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        pass: &mut wgpu::RenderPass<'static>,
+        resources: &CallbackResources,
+    ) {
         let Some(res) = resources.get::<Resources>() else { return };
         if let Some(target) = &res.target {
             res.compositor.draw(pass, &target.blit);
         }
+    }
+}
+
+/// The latest kernel times, in milliseconds.
+#[derive(Clone, Debug, Default)]
+pub struct KernelTimes {
+    recent: std::collections::VecDeque<f64>,
+}
+
+impl KernelTimes {
+    const KEEP: usize = 31;
+
+    fn push(&mut self, ms: f64) {
+        if self.recent.len() == Self::KEEP {
+            self.recent.pop_front();
+        }
+        self.recent.push_back(ms);
+    }
+
+    /// The median of the last few frames, once any was read.
+    pub fn median(&self) -> Option<f64> {
+        let mut v: Vec<f64> = self.recent.iter().copied().collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied()
     }
 }
 
@@ -114,7 +143,7 @@ struct GpuTimer {
     resolve: wgpu::Buffer,
     reads: Vec<(wgpu::Buffer, Arc<AtomicU8>)>,
     period_ns: f64,
-    out: Arc<Mutex<Option<f64>>>,
+    out: Arc<Mutex<KernelTimes>>,
 }
 
 const FREE: u8 = 0;
@@ -123,7 +152,7 @@ const MAPPING: u8 = 2;
 const MAPPED: u8 = 3;
 
 impl GpuTimer {
-    fn new(gpu: &Gpu, out: Arc<Mutex<Option<f64>>>) -> GpuTimer {
+    fn new(gpu: &Gpu, out: Arc<Mutex<KernelTimes>>) -> GpuTimer {
         let set = gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
             label: Some("viewer timestamps"),
             ty: wgpu::QueryType::Timestamp,
@@ -178,7 +207,7 @@ impl GpuTimer {
                     let t1 = u64::from_le_bytes(view[8..16].try_into().expect("8 bytes"));
                     drop(view);
                     if t1 > t0 {
-                        *self.out.lock().expect("timing lock") = Some((t1 - t0) as f64 * self.period_ns * 1e-6);
+                        self.out.lock().expect("timing lock").push((t1 - t0) as f64 * self.period_ns * 1e-6);
                     }
                 }
                 buffer.unmap();

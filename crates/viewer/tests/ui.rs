@@ -1,0 +1,85 @@
+//! The whole viewer in egui_kittest, rendered with wgpu (lavapipe): the counters it shows equal
+//! the core's statistics for the default model, in the DAG and the SVO state, and snapshots of
+//! both states. GPU-less machines fail here unless SVDAG_SKIP_GPU=1 says to skip (and it says so).
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use std::time::{Duration, Instant};
+use svdag_core::{Depth, NoProgress, Reducer, StructureKind, pipeline};
+use svdag_viewer::viewer::{ViewerApp, ViewerOptions, device_descriptor};
+
+fn render_state() -> Option<eframe::egui_wgpu::RenderState> {
+    if std::env::var_os("SVDAG_SKIP_GPU").is_some_and(|v| v == "1") {
+        println!("SKIPPED viewer UI test (SVDAG_SKIP_GPU=1)");
+        return None;
+    }
+    let mut setup = egui_kittest::wgpu::default_wgpu_setup();
+    if let eframe::egui_wgpu::WgpuSetup::CreateNew(s) = &mut setup {
+        s.device_descriptor = std::sync::Arc::new(device_descriptor);
+    }
+    Some(egui_kittest::wgpu::create_render_state(setup, eframe::egui_wgpu::RendererOptions::PREDICTABLE))
+}
+
+#[test]
+fn counters_equal_core_statistics_in_both_states() {
+    let Some(rs) = render_state() else { return };
+    println!("adapter: {}", rs.adapter.get_info().name);
+    let depth = 6;
+    let options = ViewerOptions { depth: Some(Depth::new(depth).unwrap()), hide_timings: true, ..Default::default() };
+    let ctx = egui::Context::default();
+    let app = ViewerApp::new(&ctx, Some(&rs), options);
+    let mut harness = Harness::builder()
+        .with_size(egui::vec2(1200.0, 760.0))
+        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
+        .build_ui_state(|ui, app: &mut ViewerApp| app.show(ui), app);
+    let start = Instant::now();
+    while harness.state().is_building() || harness.state().stats().is_none() {
+        assert!(start.elapsed() < Duration::from_secs(60), "the build did not finish");
+        assert!(harness.state().error().is_none(), "{:?}", harness.state().error());
+        std::thread::sleep(Duration::from_millis(20));
+        harness.step();
+    }
+    harness.run();
+    // What the core says about the same model at the same depth.
+    let mesh = svdag_viewer::default_model::mesh().unwrap();
+    let model =
+        pipeline::build_mesh("spot", mesh, Depth::new(depth).unwrap(), Reducer::Hash, &NoProgress, Default::default())
+            .unwrap();
+    let s = model.stats();
+    for label in [
+        format!("Voxels: {}", s.voxels),
+        format!("SVO nodes: {}", s.svo.nodes),
+        format!("SVO bytes: {}", s.svo.bytes),
+        format!("DAG nodes: {}", s.dag.nodes),
+        format!("DAG bytes: {}", s.dag.bytes),
+        format!("DAG/SVO bytes: {:.3}", s.dag_to_svo_bytes),
+    ] {
+        harness.get_by_label(&label);
+    }
+    for l in &s.levels {
+        assert!(
+            !harness.query_all_by_label(&l.svo_nodes.to_string()).collect::<Vec<_>>().is_empty(),
+            "level {}",
+            l.level
+        );
+        assert!(
+            !harness.query_all_by_label(&l.dag_nodes.to_string()).collect::<Vec<_>>().is_empty(),
+            "level {}",
+            l.level
+        );
+    }
+    harness.get_by_label("Showing: DAG");
+    harness.snapshot("viewer-dag");
+    // Switch with the key: no rebuild, the counters stay, the label follows.
+    harness.key_press(egui::Key::Tab);
+    harness.run();
+    assert_eq!(harness.state().structure, StructureKind::Svo);
+    assert!(!harness.state().is_building(), "switching does not rebuild");
+    harness.get_by_label("Showing: SVO");
+    harness.get_by_label(&format!("Voxels: {}", s.voxels));
+    harness.snapshot("viewer-svo");
+    // And back with the button.
+    harness.get_by_role_and_label(egui::accesskit::Role::Button, "DAG").click();
+    harness.run();
+    assert_eq!(harness.state().structure, StructureKind::Dag);
+}

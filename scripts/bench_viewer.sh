@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Viewer overhead: the real window under Xvfb (default model, depth 9, 1280×800 window, 60 frames,
+# continuous repaint) against a headless `svdag render` of the same view at the viewport's size.
+#   bash scripts/bench_viewer.sh [RUNS]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+runs=${1:-3}
+export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
+cargo build --release -q -p svdag-viewer
+out=$(mktemp -d)
+echo "$(date -u +%F), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores"
+for i in $(seq "$runs"); do
+  xvfb-run -a -s "-screen 0 1280x800x24" target/release/svdag --screenshot "$out/v.png" --frames 60 2>&1 | grep 'svdag viewer'
+done
+size=$(xvfb-run -a -s "-screen 0 1280x800x24" target/release/svdag --screenshot "$out/v.png" --frames 5 2>&1 \
+  | sed -n 's/.*viewport \([0-9]*\)×\([0-9]*\).*/\1x\2/p')
+for i in $(seq "$runs"); do
+  target/release/svdag render -d 9 --size "$size" -o "$out/h.png" --timings --frames 20 -q 2>/dev/null
+done
