@@ -53,6 +53,7 @@ pub mod ooc;
 pub mod pipeline;
 pub mod progress;
 pub mod stats;
+pub mod stream;
 pub mod trace;
 pub mod tree;
 pub mod types;

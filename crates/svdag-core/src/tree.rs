@@ -21,7 +21,7 @@ pub struct InteriorLevel {
 }
 
 impl InteriorLevel {
-    fn new() -> Self {
+    pub(crate) fn new() -> Self {
         InteriorLevel { masks: Vec::new(), child_start: vec![0], children: Vec::new() }
     }
 
@@ -31,7 +31,7 @@ impl InteriorLevel {
         InteriorLevel { masks, child_start, children }
     }
 
-    fn push(&mut self, mask: ChildMask, children: &[NodeId]) {
+    pub(crate) fn push(&mut self, mask: ChildMask, children: &[NodeId]) {
         debug_assert_eq!(mask.count() as usize, children.len());
         self.masks.push(mask);
         self.children.extend_from_slice(children);

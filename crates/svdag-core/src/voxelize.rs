@@ -67,81 +67,129 @@ const SUBCUBE_BITS: u32 = 7;
 /// Voxelizes a mesh into the grid `frame` at `depth`. Reports [`Stage::Voxelize`] progress per
 /// sub-cube and stops with [`Error::Cancelled`] when `progress` asks.
 pub fn voxelize(mesh: &Mesh, frame: &GridFrame, depth: Depth, progress: &dyn Progress) -> Result<VoxelSet> {
-    let d = depth.get();
-    let s = d.min(SUBCUBE_BITS);
-    let grid_max = (depth.grid() - 1) as u32;
-    let tris: Vec<[[f64; 3]; 3]> =
-        mesh.triangles.par_iter().map(|t| t.map(|i| frame.to_grid(depth, mesh.positions[i as usize]))).collect();
-    // Bin triangles into the sub-cubes their candidate cells overlap.
-    let mut pairs: Vec<(u64, u32)> = tris
-        .par_iter()
-        .enumerate()
-        .flat_map_iter(|(i, v)| {
-            let (lo, hi) = cell_bounds(v, grid_max);
-            let (lo, hi) = (lo.map(|c| c >> s), hi.map(|c| c >> s));
-            let mut out = Vec::new();
-            for z in lo[2]..=hi[2] {
-                for y in lo[1]..=hi[1] {
-                    for x in lo[0]..=hi[0] {
-                        out.push((morton::encode(x, y, z), i as u32));
-                    }
-                }
-            }
-            out.into_iter()
-        })
-        .collect();
-    pairs.par_sort_unstable();
-    let mut groups: Vec<std::ops::Range<usize>> = Vec::new();
-    let mut start = 0;
-    for i in 1..=pairs.len() {
-        if i == pairs.len() || pairs[i].0 != pairs[start].0 {
-            groups.push(start..i);
-            start = i;
-        }
-    }
-    progress.begin(Stage::Voxelize, groups.len() as u64);
-    let words = 1usize << (3 * s - 6);
-    let local_bits = 3 * s;
-    let parts: Vec<Result<Vec<u64>>> = groups
-        .par_iter()
-        .map_init(
-            || vec![0u64; words],
-            |bitmap, range| {
-                if progress.cancelled() {
-                    return Err(Error::Cancelled);
-                }
-                let sub = pairs[range.start].0;
-                let [sx, sy, sz] = morton::decode(sub);
-                let origin = [sx << s, sy << s, sz << s];
-                let last = origin.map(|o| o + (1 << s) - 1);
-                for &(_, t) in &pairs[range.clone()] {
-                    rasterize(&tris[t as usize], grid_max, origin, last, bitmap);
-                }
-                let base = sub << local_bits;
-                let mut out = Vec::new();
-                for (wi, word) in bitmap.iter_mut().enumerate() {
-                    let mut m = *word;
-                    while m != 0 {
-                        out.push(base | (wi as u64) << 6 | u64::from(m.trailing_zeros()));
-                        m &= m - 1;
-                    }
-                    *word = 0;
-                }
-                progress.advance(1);
-                Ok(out)
-            },
-        )
-        .collect();
-    let mut total = 0;
-    for p in &parts {
-        total += p.as_ref().map_err(|_| Error::Cancelled)?.len();
-    }
-    let mut codes = Vec::with_capacity(total);
-    for p in parts {
-        codes.extend_from_slice(&p?);
-    }
+    let binned = Binned::new(mesh, frame, depth);
+    progress.begin(Stage::Voxelize, binned.cell_count() as u64);
+    let codes = binned.rasterize(0..binned.cell_count(), progress)?;
     progress.finish(Stage::Voxelize);
     VoxelSet::from_sorted(depth, codes)
+}
+
+/// A mesh's triangles in grid units, binned into the Morton-ordered sub-cubes ("cells" of
+/// `2^cell_bits` voxels a side) that their candidate cells overlap. Cells can then be rasterised
+/// in any contiguous run — all of them, or those of one aligned region for streaming builds.
+pub struct Binned {
+    depth: Depth,
+    cell_bits: u32,
+    grid_max: u32,
+    tris: Vec<[[f64; 3]; 3]>,
+    /// `(cell code, triangle)`, sorted.
+    pairs: Vec<(u64, u32)>,
+    /// The runs of `pairs` of each non-empty cell, in Morton order.
+    groups: Vec<std::ops::Range<usize>>,
+}
+
+impl Binned {
+    /// Bins the mesh's triangles at `depth`.
+    pub fn new(mesh: &Mesh, frame: &GridFrame, depth: Depth) -> Binned {
+        let s = depth.get().min(SUBCUBE_BITS);
+        let grid_max = (depth.grid() - 1) as u32;
+        let tris: Vec<[[f64; 3]; 3]> =
+            mesh.triangles.par_iter().map(|t| t.map(|i| frame.to_grid(depth, mesh.positions[i as usize]))).collect();
+        let mut pairs: Vec<(u64, u32)> = tris
+            .par_iter()
+            .enumerate()
+            .flat_map_iter(|(i, v)| {
+                let (lo, hi) = cell_bounds(v, grid_max);
+                let (lo, hi) = (lo.map(|c| c >> s), hi.map(|c| c >> s));
+                let mut out = Vec::new();
+                for z in lo[2]..=hi[2] {
+                    for y in lo[1]..=hi[1] {
+                        for x in lo[0]..=hi[0] {
+                            out.push((morton::encode(x, y, z), i as u32));
+                        }
+                    }
+                }
+                out.into_iter()
+            })
+            .collect();
+        pairs.par_sort_unstable();
+        let mut groups: Vec<std::ops::Range<usize>> = Vec::new();
+        let mut start = 0;
+        for i in 1..=pairs.len() {
+            if i == pairs.len() || pairs[i].0 != pairs[start].0 {
+                groups.push(start..i);
+                start = i;
+            }
+        }
+        Binned { depth, cell_bits: s, grid_max, tris, pairs, groups }
+    }
+
+    /// Number of non-empty cells.
+    pub fn cell_count(&self) -> usize {
+        self.groups.len()
+    }
+
+    /// Side of a cell, as a power of two.
+    pub fn cell_bits(&self) -> u32 {
+        self.cell_bits
+    }
+
+    /// The Morton code (at the cells' level) of non-empty cell `i`.
+    pub fn cell_code(&self, i: usize) -> u64 {
+        self.pairs[self.groups[i].start].0
+    }
+
+    /// The sorted voxel Morton codes of the cells `cells` (indices into the non-empty cells), on
+    /// all cores; one [`Progress::advance`] per cell.
+    pub fn rasterize(&self, cells: std::ops::Range<usize>, progress: &dyn Progress) -> Result<Vec<u64>> {
+        let s = self.cell_bits;
+        let words = 1usize << (3 * s - 6);
+        let local_bits = 3 * s;
+        let parts: Vec<Result<Vec<u64>>> = self.groups[cells]
+            .par_iter()
+            .map_init(
+                || vec![0u64; words],
+                |bitmap, range| {
+                    if progress.cancelled() {
+                        return Err(Error::Cancelled);
+                    }
+                    let sub = self.pairs[range.start].0;
+                    let [sx, sy, sz] = morton::decode(sub);
+                    let origin = [sx << s, sy << s, sz << s];
+                    let last = origin.map(|o| o + (1 << s) - 1);
+                    for &(_, t) in &self.pairs[range.clone()] {
+                        rasterize(&self.tris[t as usize], self.grid_max, origin, last, bitmap);
+                    }
+                    let base = sub << local_bits;
+                    let mut out = Vec::new();
+                    for (wi, word) in bitmap.iter_mut().enumerate() {
+                        let mut m = *word;
+                        while m != 0 {
+                            out.push(base | (wi as u64) << 6 | u64::from(m.trailing_zeros()));
+                            m &= m - 1;
+                        }
+                        *word = 0;
+                    }
+                    progress.advance(1);
+                    Ok(out)
+                },
+            )
+            .collect();
+        let mut total = 0;
+        for p in &parts {
+            total += p.as_ref().map_err(|_| Error::Cancelled)?.len();
+        }
+        let mut codes = Vec::with_capacity(total);
+        for p in parts {
+            codes.extend_from_slice(&p?);
+        }
+        Ok(codes)
+    }
+
+    /// The depth.
+    pub fn depth(&self) -> Depth {
+        self.depth
+    }
 }
 
 /// Candidate cells of a triangle: `floor` of its grid bounds, clamped to the grid.

@@ -1,0 +1,185 @@
+//! Streaming DAG construction: voxelize and reduce one Morton-ordered region at a time into
+//! global per-level tables, so that memory grows with the DAG plus one region, never with the SVO.
+//!
+//! - A **region** is an aligned sub-cube of `2^region_bits` voxels a side (a node at level
+//!   `S = D − region_bits`). Regions are visited in Morton order; each is rasterised (all cores),
+//!   its bricks and nodes up to level `S` are looked up in the global tables, and only its root's
+//!   id is kept. The levels above `S` (the **top tree**) are built from the regions' roots last.
+//! - Every table assigns ids in the order nodes first occur, and nodes arrive level by level in
+//!   the same global Morton order as in [`Svo::reduce`](crate::Svo::reduce) with
+//!   [`Reducer::Hash`](crate::Reducer::Hash), so the DAG is identical, word for word, to the
+//!   in-memory one whatever the region size.
+//! - While one region is reduced, the next one is rasterised on the other cores.
+
+use crate::mesh::Mesh;
+use crate::progress::{Progress, Stage};
+use crate::tree::{Dag, InteriorLevel, NodeLevels};
+use crate::voxelize::{Binned, GridFrame};
+use crate::{Brick, ChildMask, Depth, NodeId, Result};
+use rustc_hash::FxHashMap;
+
+/// How to stream.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StreamOptions {
+    /// Region side as a power of two of voxels (at least 7; clamped to the depth).
+    pub region_bits: u32,
+}
+
+impl Default for StreamOptions {
+    /// Regions of 2048³ voxels.
+    fn default() -> Self {
+        StreamOptions { region_bits: 11 }
+    }
+}
+
+/// A streamed build's DAG and what it took.
+#[derive(Clone, Debug)]
+pub struct StreamedDag {
+    /// The minimal DAG.
+    pub dag: Dag,
+    /// Voxels seen.
+    pub voxels: u64,
+    /// Non-empty regions processed.
+    pub regions: usize,
+    /// Voxels of the largest region (what one region held in memory at once).
+    pub largest_region_voxels: usize,
+}
+
+/// The global per-level tables: each distinct node once, with its id.
+struct Tables {
+    depth: Depth,
+    brick_ids: FxHashMap<u64, u32>,
+    bricks: Vec<Brick>,
+    node_ids: Vec<FxHashMap<[u32; 9], u32>>,
+    levels: Vec<InteriorLevel>,
+}
+
+impl Tables {
+    fn new(depth: Depth) -> Tables {
+        let bl = depth.brick_level() as usize;
+        Tables {
+            depth,
+            brick_ids: FxHashMap::default(),
+            bricks: Vec::new(),
+            node_ids: (0..bl).map(|_| FxHashMap::default()).collect(),
+            levels: (0..bl).map(|_| InteriorLevel::new()).collect(),
+        }
+    }
+
+    fn brick(&mut self, b: Brick) -> u32 {
+        let next = self.bricks.len() as u32;
+        let id = *self.brick_ids.entry(b.0).or_insert(next);
+        if id == next {
+            self.bricks.push(b);
+        }
+        id
+    }
+
+    fn node(&mut self, level: usize, mask: ChildMask, children: &[u32]) -> u32 {
+        let mut key = [0u32; 9];
+        key[0] = u32::from(mask.0);
+        key[1..=children.len()].copy_from_slice(children);
+        let next = self.levels[level].len() as u32;
+        let id = *self.node_ids[level].entry(key).or_insert(next);
+        if id == next {
+            let kids: Vec<NodeId> = children.iter().map(|&c| NodeId(c)).collect();
+            self.levels[level].push(mask, &kids);
+        }
+        id
+    }
+
+    /// Groups `(prefix, id)` pairs of one level into their parents at `level`, inserting them.
+    fn parents(&mut self, level: usize, below: &[(u64, u32)]) -> Vec<(u64, u32)> {
+        let mut out = Vec::with_capacity(below.len() / 4 + 1);
+        let mut i = 0;
+        let mut kids = [0u32; 8];
+        while i < below.len() {
+            let parent = below[i].0 >> 3;
+            let mut mask = 0u8;
+            let mut n = 0;
+            while i < below.len() && below[i].0 >> 3 == parent {
+                mask |= 1 << (below[i].0 & 7);
+                kids[n] = below[i].1;
+                n += 1;
+                i += 1;
+            }
+            out.push((parent, self.node(level, ChildMask(mask), &kids[..n])));
+        }
+        out
+    }
+
+    /// Reduces one region's voxels (sorted codes) up to `top_level`; returns its nodes there.
+    fn region(&mut self, codes: &[u64], top_level: u32) -> Vec<(u64, u32)> {
+        let mut cur: Vec<(u64, u32)> = Vec::with_capacity(codes.len() / 8 + 1);
+        let mut i = 0;
+        while i < codes.len() {
+            let prefix = codes[i] >> 6;
+            let mut b = 0u64;
+            while i < codes.len() && codes[i] >> 6 == prefix {
+                b |= 1 << (codes[i] & 63);
+                i += 1;
+            }
+            cur.push((prefix, self.brick(Brick(b))));
+        }
+        for level in (top_level..self.depth.brick_level()).rev() {
+            cur = self.parents(level as usize, &cur);
+        }
+        cur
+    }
+}
+
+/// Builds the minimal DAG of a mesh region by region.
+pub fn build_dag_streaming(
+    mesh: &Mesh,
+    frame: &GridFrame,
+    depth: Depth,
+    options: &StreamOptions,
+    progress: &dyn Progress,
+) -> Result<StreamedDag> {
+    let binned = Binned::new(mesh, frame, depth);
+    let d = depth.get();
+    let region_bits = options.region_bits.max(binned.cell_bits()).min(d);
+    let top = d - region_bits;
+    // Regions: runs of cells sharing the prefix at level `top`.
+    let shift = 3 * (region_bits - binned.cell_bits());
+    let mut regions: Vec<std::ops::Range<usize>> = Vec::new();
+    let mut start = 0;
+    for i in 1..=binned.cell_count() {
+        if i == binned.cell_count() || binned.cell_code(i) >> shift != binned.cell_code(start) >> shift {
+            regions.push(start..i);
+            start = i;
+        }
+    }
+    progress.begin(Stage::Voxelize, binned.cell_count() as u64);
+    let mut tables = Tables::new(depth);
+    let mut roots: Vec<(u64, u32)> = Vec::new();
+    let (mut voxels, mut largest) = (0u64, 0usize);
+    let mut pending: Option<Vec<u64>> = None;
+    for k in 0..=regions.len() {
+        let current = pending.take();
+        let (next, done) = rayon::join(
+            || regions.get(k).map(|r| binned.rasterize(r.clone(), progress)),
+            || current.map(|codes| (codes.len(), tables.region(&codes, top))),
+        );
+        if let Some((n, r)) = done {
+            voxels += n as u64;
+            largest = largest.max(n);
+            roots.extend(r);
+        }
+        pending = next.transpose()?;
+    }
+    progress.finish(Stage::Voxelize);
+    progress.begin(Stage::Reduce, 0);
+    let levels = if roots.is_empty() {
+        crate::Svo::build(&crate::VoxelSet::empty(depth)).reduce(crate::Reducer::Hash).levels().clone()
+    } else {
+        let mut cur = roots;
+        for level in (0..top).rev() {
+            cur = tables.parents(level as usize, &cur);
+        }
+        debug_assert_eq!(cur.len(), 1, "one root");
+        NodeLevels::from_parts(depth, tables.levels, tables.bricks)
+    };
+    progress.finish(Stage::Reduce);
+    Ok(StreamedDag { dag: Dag::from_levels(levels), voxels, regions: regions.len(), largest_region_voxels: largest })
+}
