@@ -110,6 +110,20 @@ pub enum Error {
         /// Words the structure would need.
         words: u64,
     },
+    /// A build would need more memory than is available (see [`stream::estimate`](crate::stream::estimate)).
+    #[error(
+        "the {path} build of {what} is estimated to need {needed_mb} MB, but only {available_mb} MB are available (use the streaming path, a smaller depth, or --force to try anyway)"
+    )]
+    MemoryEstimate {
+        /// Which path was estimated.
+        path: &'static str,
+        /// What is being built.
+        what: String,
+        /// Estimated peak, MB.
+        needed_mb: u64,
+        /// Available, MB.
+        available_mb: u64,
+    },
     /// The caller cancelled the work through its [`Progress`](crate::Progress).
     #[error("cancelled")]
     Cancelled,

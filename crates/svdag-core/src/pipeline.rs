@@ -36,13 +36,32 @@ impl InputKind {
     }
 }
 
+/// Which construction a mesh takes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BuildPath {
+    /// Streaming when the depth (≥ [`STREAMING_DEPTH`]) or the memory estimate calls for it.
+    #[default]
+    Auto,
+    /// Voxel set, SVO, then DAG, all in memory.
+    InMemory,
+    /// Region by region ([`crate::stream`]); no voxel set or SVO is kept.
+    Streaming,
+}
+
+/// From this depth on, [`BuildPath::Auto`] streams.
+pub const STREAMING_DEPTH: u32 = 13;
+
 /// How to build.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct BuildOptions {
     /// Voxelization depth for meshes; for other inputs, when given, it must match the file.
     pub depth: Option<Depth>,
-    /// The reduction algorithm.
+    /// The reduction algorithm (the streaming path always hashes; the result is the same).
     pub reducer: Reducer,
+    /// In memory, streaming, or whichever fits.
+    pub path: BuildPath,
+    /// Build even when the memory estimate exceeds the available memory.
+    pub force: bool,
 }
 
 /// An input built into its structures.
@@ -135,7 +154,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
         InputKind::Mesh => {
             let depth = options.depth.ok_or_else(|| Error::DepthRequired { path: path.to_owned() })?;
             let mesh = timed(progress, Stage::Load, &mut t.load, || Mesh::load(path))?;
-            return build_mesh(path, mesh, depth, options.reducer, progress, t);
+            return build_mesh_with(path, mesh, depth, options, progress, t);
         }
         InputKind::Octree => {
             let import = timed(progress, Stage::Load, &mut t.load, || ooc::import(path))?;
@@ -165,7 +184,8 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
     Ok(Model { input: path.to_owned(), kind, frame, voxels, svo, dag, dag_buffer, timings: t })
 }
 
-/// Builds a mesh already in memory (its load time, if any, in `timings`); `name` labels it.
+/// Builds a mesh already in memory in memory (its load time, if any, in `timings`); `name`
+/// labels it.
 pub fn build_mesh(
     name: impl AsRef<Path>,
     mesh: Mesh,
@@ -174,8 +194,60 @@ pub fn build_mesh(
     progress: &dyn Progress,
     timings: Timings,
 ) -> Result<Model> {
+    let options = BuildOptions { depth: Some(depth), reducer, path: BuildPath::InMemory, force: true };
+    build_mesh_with(name, mesh, depth, &options, progress, timings)
+}
+
+/// Builds a mesh already in memory, choosing the path as `options` say: the memory estimate is
+/// checked first, and a build that would not fit stops at once with [`Error::MemoryEstimate`]
+/// unless `options.force`.
+pub fn build_mesh_with(
+    name: impl AsRef<Path>,
+    mesh: Mesh,
+    depth: Depth,
+    options: &BuildOptions,
+    progress: &dyn Progress,
+    timings: Timings,
+) -> Result<Model> {
     let mut t = timings;
     let frame = GridFrame::enclosing(&mesh.bounds());
+    let stream_options = crate::stream::StreamOptions::default();
+    let est = crate::stream::estimate(&mesh, &frame, depth, stream_options.region_bits);
+    let available = crate::stream::available_memory();
+    let fits = |bytes: u64| available.is_none_or(|a| bytes <= a / 10 * 9);
+    let streaming = match options.path {
+        BuildPath::InMemory => false,
+        BuildPath::Streaming => true,
+        BuildPath::Auto => depth.get() >= STREAMING_DEPTH || !available.is_none_or(|a| est.in_memory_bytes <= a / 5 * 2),
+    };
+    let needed = if streaming { est.streaming_bytes } else { est.in_memory_bytes };
+    if !options.force && !fits(needed) {
+        return Err(Error::MemoryEstimate {
+            path: if streaming { "streaming" } else { "in-memory" },
+            what: format!("{} at {}³", name.as_ref().display(), depth.grid()),
+            needed_mb: needed >> 20,
+            available_mb: available.unwrap_or(0) >> 20,
+        });
+    }
+    if streaming {
+        let s = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
+            crate::stream::build_dag_streaming(&mesh, &frame, depth, &stream_options, progress)
+        })?;
+        drop(mesh);
+        let dag = s.dag;
+        let dag_buffer = timed(progress, Stage::Encode, &mut t.encode, || WordBuffer::from_dag(&dag))?;
+        return Ok(Model {
+            input: name.as_ref().to_owned(),
+            kind: InputKind::Mesh,
+            frame,
+            voxels: None,
+            svo: None,
+            dag,
+            dag_buffer,
+            timings: t,
+        });
+    }
+    let reducer = options.reducer;
     let voxels = timed(progress, Stage::Voxelize, &mut t.voxelize, || voxelize(&mesh, &frame, depth, progress))?;
     drop(mesh);
     let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(Svo::build(&voxels)))?;

@@ -34,3 +34,20 @@ fn streamed_dag_equals_in_memory_dag() {
     check(&bunny, "bunny", 10, &[7, 9]);
     check(&spot, "spot", 9, &[7, 8]);
 }
+
+#[test]
+fn estimate_is_close_above_the_voxel_count() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    for file in ["tests/fixtures/models/bunny.obj", "assets/models/spot.obj"] {
+        let mesh = Mesh::load(format!("{root}/{file}")).unwrap();
+        let frame = GridFrame::enclosing(&mesh.bounds());
+        for d in [8, 9, 10] {
+            let depth = Depth::new(d).unwrap();
+            let e = svdag_core::stream::estimate(&mesh, &frame, depth, 11);
+            let real = voxelize(&mesh, &frame, depth, &NoProgress).unwrap().len() as f64;
+            let ratio = e.voxels as f64 / real;
+            println!("{file} {}³: estimate {} voxels, real {real}, ratio {ratio:.2}", depth.grid(), e.voxels);
+            assert!((0.9..=2.0).contains(&ratio), "{file} at depth {d}: estimate off by {ratio:.2}");
+        }
+    }
+}

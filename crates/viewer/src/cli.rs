@@ -12,7 +12,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use svdag_core::pipeline::{self, BuildOptions, InputKind, Model};
+use svdag_core::pipeline::{self, BuildOptions, BuildPath, InputKind, Model};
 use svdag_core::trace::{AxisDir, Camera, ShadeMode, View};
 use svdag_core::{Depth, Progress as _, Reducer, Stats, StructureKind, Svo, VoxelSet, WordBuffer, fsutil, ooc};
 
@@ -50,6 +50,43 @@ pub struct InputArgs {
     /// DAG reduction algorithm.
     #[arg(long, default_value = "hash", value_parser = parse_reducer)]
     pub reducer: Reducer,
+    /// Build meshes region by region (taken by itself from depth 13 on, or when the in-memory
+    /// build would not fit).
+    #[arg(long, conflicts_with = "in_memory")]
+    pub streaming: bool,
+    /// Build meshes in memory (voxel set and SVO), whatever the depth.
+    #[arg(long)]
+    pub in_memory: bool,
+    /// Build even when the memory estimate says it will not fit.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl InputArgs {
+    fn options(&self) -> BuildOptions {
+        let path = if self.streaming {
+            BuildPath::Streaming
+        } else if self.in_memory {
+            BuildPath::InMemory
+        } else {
+            BuildPath::Auto
+        };
+        BuildOptions { depth: self.depth, reducer: self.reducer, path, force: self.force }
+    }
+}
+
+/// Fails when `bytes` more would not fit in the available memory (a structure too large to
+/// expand), naming both sizes.
+fn ensure_fits(what: &str, bytes: u64) -> Result<()> {
+    if let Some(available) = svdag_core::stream::available_memory() {
+        ensure!(
+            bytes <= available / 10 * 9,
+            "{what} needs {} MB, but only {} MB are available",
+            bytes >> 20,
+            available >> 20
+        );
+    }
+    Ok(())
 }
 
 /// A structure to write.
@@ -225,7 +262,7 @@ pub fn run(args: impl IntoIterator<Item = impl Into<OsString> + Clone>) -> Resul
 }
 
 fn load(input: &InputArgs, bars: &Bars) -> Result<Model> {
-    let mut options = BuildOptions { depth: input.depth, reducer: input.reducer };
+    let mut options = input.options();
     match &input.input {
         Some(path) if options.depth.is_none() && InputKind::of(path)? == InputKind::Mesh => {
             options.depth = Some(Depth::new(DEFAULT_MESH_DEPTH)?);
@@ -240,7 +277,7 @@ fn load(input: &InputArgs, bars: &Bars) -> Result<Model> {
             let t = std::time::Instant::now();
             let mesh = default_model::mesh()?;
             let timings = svdag_core::Timings { load: t.elapsed().as_secs_f64() * 1e3, ..Default::default() };
-            Ok(pipeline::build_mesh(default_model::NAME, mesh, depth, input.reducer, bars, timings)?)
+            Ok(pipeline::build_mesh_with(default_model::NAME, mesh, depth, &options, bars, timings)?)
         }
     }
 }
@@ -255,6 +292,9 @@ fn build(input: &InputArgs, output: &Path, structure: StructureArg, bars: &Bars)
         StructureArg::Dag => StructureKind::Dag,
         StructureArg::Svo => StructureKind::Svo,
     };
+    if kind == StructureKind::Svo && model.svo.is_none() {
+        ensure_fits("the SVO", model.stats().svo.bytes * 3)?;
+    }
     let file = model.to_file(kind)?;
     file.save(output)?;
     let s = model.stats();
@@ -277,6 +317,7 @@ fn stats(input: &InputArgs, json: bool, voxels_out: Option<&Path>, bars: &Bars) 
     let mut s = model.stats();
     s.input = input_name(input);
     if let Some(path) = voxels_out {
+        ensure_fits("the voxel list", s.voxels * 8)?;
         let voxels = model.voxel_set();
         fsutil::write_atomically(path, |w| {
             for chunk in voxels.codes().chunks(1 << 16) {
@@ -326,6 +367,7 @@ fn print_table(s: &Stats) {
 fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
     let model = load(input, bars)?;
     let name = input_name(input);
+    ensure_fits("verifying (voxel list, SVO and DAG)", model.stats().voxels * 24 + model.stats().svo.bytes * 2)?;
     let voxels: VoxelSet = model.voxel_set();
     let check = |what: &str| eprintln!("  ok  {what}");
     eprintln!("verifying {name}: {} voxels at {}³", voxels.len(), model.depth().grid());
@@ -384,6 +426,7 @@ fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
 
 fn export(input: &InputArgs, output: &Path, bars: &Bars) -> Result<()> {
     let model = load(input, bars)?;
+    ensure_fits("the export (voxel list and levels)", model.stats().voxels * 40)?;
     let voxels = model.voxel_set();
     bars.begin(svdag_core::Stage::Write, 0);
     let header = ooc::export(&voxels, output)?;
@@ -408,7 +451,12 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
     }
     let buffer = match args.structure {
         StructureArg::Dag => model.dag_buffer.clone(),
-        StructureArg::Svo => WordBuffer::from_svo(&model.svo())?,
+        StructureArg::Svo => {
+            if model.svo.is_none() {
+                ensure_fits("the SVO", model.stats().svo.bytes * 3)?;
+            }
+            WordBuffer::from_svo(&model.svo())?
+        }
     };
     let camera = match (args.camera, args.ortho_axis) {
         (Some(c), _) => c,

@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::{Arc, Mutex};
 use svdag_core::pipeline::{self, BuildOptions, InputKind};
-use svdag_core::{Depth, Progress, Reducer, Stage, Stats, WordBuffer};
+use svdag_core::{Depth, Progress, Stage, Stats, WordBuffer};
 
 /// What to show.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -41,8 +41,8 @@ pub struct Built {
     pub source: Source,
     /// Per-level figures and timings.
     pub stats: Stats,
-    /// The SVO's words.
-    pub svo: WordBuffer,
+    /// The SVO's words, or why there are none.
+    pub svo: Result<WordBuffer, String>,
     /// The DAG's words.
     pub dag: WordBuffer,
 }
@@ -123,23 +123,31 @@ impl BuildJob {
     }
 }
 
-fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> anyhow::Result<(Stats, WordBuffer, WordBuffer)> {
+type Structures = (Stats, Result<WordBuffer, String>, WordBuffer);
+
+fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> anyhow::Result<Structures> {
     let model = match source {
-        Source::Default => pipeline::build_mesh(
+        Source::Default => pipeline::build_mesh_with(
             crate::default_model::NAME,
             crate::default_model::mesh()?,
             depth,
-            Reducer::Hash,
+            &BuildOptions { depth: Some(depth), ..Default::default() },
             progress,
             Default::default(),
         )?,
         Source::Path(p) => {
             let depth = source.has_free_depth().then_some(depth);
-            pipeline::build(p, &BuildOptions { depth, reducer: Reducer::Hash }, progress)?
+            pipeline::build(p, &BuildOptions { depth, ..Default::default() }, progress)?
         }
     };
     let mut stats = model.stats();
     stats.input = source.name();
-    let svo = WordBuffer::from_svo(&model.svo())?;
+    // A streamed build kept no SVO: rebuild it only when it fits comfortably.
+    let available = svdag_core::stream::available_memory().unwrap_or(u64::MAX);
+    let svo = if model.svo.is_none() && stats.svo.bytes.saturating_mul(4) > available {
+        Err(format!("the SVO ({} MB) does not fit in memory ({} MB available)", stats.svo.bytes >> 20, available >> 20))
+    } else {
+        Ok(WordBuffer::from_svo(&model.svo())?)
+    };
     Ok((stats, svo, model.dag_buffer))
 }

@@ -174,7 +174,10 @@ impl ViewerApp {
                 return;
             }
         };
-        let svo = GpuWords::upload(gpu, &built.svo).map(Arc::new).map_err(|e| format!("SVO not resident: {e}"));
+        let svo = match &built.svo {
+            Ok(words) => GpuWords::upload(gpu, words).map(Arc::new).map_err(|e| format!("SVO not resident: {e}")),
+            Err(why) => Err(format!("SVO not resident: {why}")),
+        };
         if svo.is_err() {
             self.structure = StructureKind::Dag;
         }
