@@ -218,7 +218,7 @@ pub fn build_mesh_with(
     let streaming = match options.path {
         BuildPath::InMemory => false,
         BuildPath::Streaming => true,
-        BuildPath::Auto => depth.get() >= STREAMING_DEPTH || !available.is_none_or(|a| est.in_memory_bytes <= a / 5 * 2),
+        BuildPath::Auto => depth.get() >= STREAMING_DEPTH || available.is_some_and(|a| est.in_memory_bytes > a / 5 * 2),
     };
     let needed = if streaming { est.streaming_bytes } else { est.in_memory_bytes };
     if !options.force && !fits(needed) {
@@ -234,6 +234,7 @@ pub fn build_mesh_with(
             crate::stream::build_dag_streaming(&mesh, &frame, depth, &stream_options, progress)
         })?;
         drop(mesh);
+        t.reduce = s.reduce_seconds * 1e3;
         let dag = s.dag;
         let dag_buffer = timed(progress, Stage::Encode, &mut t.encode, || WordBuffer::from_dag(&dag))?;
         return Ok(Model {

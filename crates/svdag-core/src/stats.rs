@@ -35,11 +35,11 @@ pub struct StructureStats {
 pub struct Timings {
     /// Reading and parsing the input.
     pub load: f64,
-    /// Voxelization.
+    /// Voxelization (on the streaming path: the whole region loop, reduction included).
     pub voxelize: f64,
     /// SVO build.
     pub build_svo: f64,
-    /// DAG reduction.
+    /// DAG reduction (on the streaming path: the table look-ups, which overlap `voxelize`).
     pub reduce: f64,
     /// Encoding the word buffers.
     pub encode: f64,

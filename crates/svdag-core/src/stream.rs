@@ -43,6 +43,9 @@ pub struct StreamedDag {
     pub regions: usize,
     /// Voxels of the largest region (what one region held in memory at once).
     pub largest_region_voxels: usize,
+    /// Seconds spent reducing (table look-ups), overlapped with the rasterisation of the next
+    /// region on the other cores.
+    pub reduce_seconds: f64,
 }
 
 /// The global per-level tables: each distinct node once, with its id.
@@ -155,13 +158,21 @@ pub fn build_dag_streaming(
     let mut roots: Vec<(u64, u32)> = Vec::new();
     let (mut voxels, mut largest) = (0u64, 0usize);
     let mut pending: Option<Vec<u64>> = None;
+    let mut reduce_seconds = 0.0;
     for k in 0..=regions.len() {
         let current = pending.take();
         let (next, done) = rayon::join(
             || regions.get(k).map(|r| binned.rasterize(r.clone(), progress)),
-            || current.map(|codes| (codes.len(), tables.region(&codes, top))),
+            || {
+                current.map(|codes| {
+                    let t = std::time::Instant::now();
+                    let roots = tables.region(&codes, top);
+                    (codes.len(), roots, t.elapsed().as_secs_f64())
+                })
+            },
         );
-        if let Some((n, r)) = done {
+        if let Some((n, r, secs)) = done {
+            reduce_seconds += secs;
             voxels += n as u64;
             largest = largest.max(n);
             roots.extend(r);
@@ -170,6 +181,7 @@ pub fn build_dag_streaming(
     }
     progress.finish(Stage::Voxelize);
     progress.begin(Stage::Reduce, 0);
+    let top_start = std::time::Instant::now();
     let levels = if roots.is_empty() {
         crate::Svo::build(&crate::VoxelSet::empty(depth)).reduce(crate::Reducer::Hash).levels().clone()
     } else {
@@ -181,7 +193,14 @@ pub fn build_dag_streaming(
         NodeLevels::from_parts(depth, tables.levels, tables.bricks)
     };
     progress.finish(Stage::Reduce);
-    Ok(StreamedDag { dag: Dag::from_levels(levels), voxels, regions: regions.len(), largest_region_voxels: largest })
+    reduce_seconds += top_start.elapsed().as_secs_f64();
+    Ok(StreamedDag {
+        dag: Dag::from_levels(levels),
+        voxels,
+        regions: regions.len(),
+        largest_region_voxels: largest,
+        reduce_seconds,
+    })
 }
 
 /// A forecast of a build's size, made before it starts from the mesh alone.

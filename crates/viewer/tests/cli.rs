@@ -206,3 +206,39 @@ fn render_rejects_bad_arguments() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!dir.path().join("out.png").exists());
 }
+
+#[test]
+fn streaming_and_in_memory_give_the_same_figures() {
+    let bunny = fixture("models/bunny.obj");
+    let a = json(&svdag(&["stats", &bunny, "-d", "8", "--json", "--streaming"]));
+    let b = json(&svdag(&["stats", &bunny, "-d", "8", "--json", "--in-memory"]));
+    assert_eq!(a["levels"], b["levels"]);
+    assert_eq!(a["dag"], b["dag"]);
+    assert_eq!(a["svo"], b["svo"]);
+    assert_eq!(a["voxels"], b["voxels"]);
+    let dir = tempfile::tempdir().unwrap();
+    let s = |n: &str| dir.path().join(n).display().to_string();
+    ok(&svdag(&["build", &bunny, "-d", "8", "--streaming", "-o", &s("a.svdag")]));
+    ok(&svdag(&["build", &bunny, "-d", "8", "--in-memory", "-o", &s("b.svdag")]));
+    assert_eq!(std::fs::read(s("a.svdag")).unwrap(), std::fs::read(s("b.svdag")).unwrap(), "byte-identical files");
+}
+
+#[test]
+fn a_build_that_cannot_fit_stops_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.svdag").display().to_string();
+    let start = std::time::Instant::now();
+    let o = svdag(&["build", &fixture("models/bunny.obj"), "-d", "21", "--in-memory", "-o", &out]);
+    fails(&o, dir.path(), "estimated to need");
+    assert!(start.elapsed() < std::time::Duration::from_secs(20), "the estimate comes before any work");
+}
+
+#[test]
+fn the_viewer_without_a_display_points_at_render() {
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_svdag")).env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").output().unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("svdag render"), "{err}");
+}
