@@ -16,16 +16,24 @@ dragon=../shared/models/dragon.obj
 declare -A depths=([bunny]="${SVDAG_BENCH_DEPTHS_BUNNY:-11 12 13}" [dragon]="${SVDAG_BENCH_DEPTHS_DRAGON:-11 14}")
 declare -A files=([bunny]=$bunny [dragon]=$dragon)
 
-row() { # model depth
-  local m=$1 d=$2 f=${files[$1]}
-  /usr/bin/time -f "%e %M" -o "$tmp/t" $svdag stats "$f" -d "$d" -q --json > "$tmp/s.json"
-  read -r wall kb < "$tmp/t"
-  python3 - "$tmp/s.json" "$m" "$d" "$wall" "$kb" <<'PY'
+row() { # model depth: the median of 3 runs (1 run from 16K³ on)
+  local m=$1 d=$2 f=${files[$1]} reps=3
+  [ "$d" -ge 14 ] && reps=1
+  for r in $(seq $reps); do
+    /usr/bin/time -f "%e %M" -o "$tmp/t$r" $svdag stats "$f" -d "$d" -q --json > "$tmp/s$r.json"
+  done
+  python3 - "$tmp" "$reps" "$m" "$d" <<'PY'
 import json, sys
-s = json.load(open(sys.argv[1])); m, d, wall, kb = sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), int(sys.argv[5])
+tmp, reps, m, d = sys.argv[1], int(sys.argv[2]), sys.argv[3], int(sys.argv[4])
+runs = []
+for r in range(1, reps + 1):
+    wall, kb = open(f"{tmp}/t{r}").read().split()
+    runs.append((float(wall), int(kb), json.load(open(f"{tmp}/s{r}.json"))))
+runs.sort(key=lambda x: x[0])
+wall, kb, s = runs[len(runs) // 2]
 t = s["timings_ms"]; path = "streaming" if t["build_svo"] == 0 else "in memory"
 ratio = s["dag"]["nodes"] / s["svo"]["nodes"]
-print(f"| {m} | {s['grid']}³ | {path} | {wall:.2f} s | {kb/1024/1024:.2f} GB | {t['load']/1e3:.2f} / {t['voxelize']/1e3:.2f} / {t['build_svo']/1e3:.2f} / {t['reduce']/1e3:.2f} / {t['encode']/1e3:.2f} s "
+print(f"| {m} | {s['grid']}³ | {path} | {wall:.2f} s ({'median of ' + str(reps) if reps > 1 else '1 run'}) | {max(r[1] for r in runs)/1024/1024:.2f} GB | {t['load']/1e3:.2f} / {t['voxelize']/1e3:.2f} / {t['build_svo']/1e3:.2f} / {t['reduce']/1e3:.2f} / {t['encode']/1e3:.2f} s "
       f"| {s['voxels']:,} | {s['svo']['nodes']:,} | {s['dag']['nodes']:,} | {ratio:.4f} | {s['svo']['bytes']/1e6:,.1f} MB | {s['dag']['bytes']/1e6:,.1f} MB | {s['dag_bits_per_voxel']:.3f} |")
 PY
 }

@@ -49,7 +49,7 @@ pub enum BuildPath {
 }
 
 /// From this depth on, [`BuildPath::Auto`] streams.
-pub const STREAMING_DEPTH: u32 = 13;
+pub const STREAMING_DEPTH: u32 = 12;
 
 /// How to build.
 #[derive(Clone, Copy, Debug, Default)]

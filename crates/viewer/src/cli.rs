@@ -50,7 +50,7 @@ pub struct InputArgs {
     /// DAG reduction algorithm.
     #[arg(long, default_value = "hash", value_parser = parse_reducer)]
     pub reducer: Reducer,
-    /// Build meshes region by region (taken by itself from depth 13 on, or when the in-memory
+    /// Build meshes region by region (taken by itself from depth 12 on, or when the in-memory
     /// build would not fit).
     #[arg(long, conflicts_with = "in_memory")]
     pub streaming: bool,
