@@ -136,6 +136,11 @@ pub fn read_header(path: &Path) -> Result<OctreeHeader> {
 
 fn check_size(path: &Path, records: u64, record_bytes: u64) -> Result<()> {
     let actual = std::fs::metadata(path).map_err(|e| Error::io(path, e))?.len();
+    check_len(path, actual, records, record_bytes)
+}
+
+/// A file of `actual` bytes must hold exactly `records` records of `record_bytes`.
+fn check_len(path: &Path, actual: u64, records: u64, record_bytes: u64) -> Result<()> {
     let expected = records * record_bytes;
     let problem = match actual.cmp(&expected) {
         std::cmp::Ordering::Equal => return Ok(()),
@@ -266,7 +271,7 @@ pub fn import(path: impl AsRef<Path>) -> Result<OctreeImport> {
     check_size(&paths.data, header.n_data, DATA_RECORD_BYTES)?;
     let nodes = std::fs::read(&paths.nodes).map_err(|e| Error::io(&paths.nodes, e))?;
     // The file may have changed between the size check and the read.
-    check_len(&paths.nodes, nodes.len() as u64, header.n_nodes)?;
+    check_len(&paths.nodes, nodes.len() as u64, header.n_nodes, NODE_RECORD_BYTES)?;
     let walk = Walk {
         nodes: &nodes,
         n_nodes: header.n_nodes,
@@ -323,23 +328,6 @@ pub fn import(path: impl AsRef<Path>) -> Result<OctreeImport> {
     Ok(OctreeImport { header, voxels, payload })
 }
 
-fn check_len(path: &Path, actual: u64, records: u64) -> Result<()> {
-    let expected = records * NODE_RECORD_BYTES;
-    if actual < expected {
-        return Err(Error::Octree {
-            path: path.to_owned(),
-            problem: OctreeProblem::Truncated { expected, records, actual },
-        });
-    }
-    if actual > expected {
-        return Err(Error::Octree {
-            path: path.to_owned(),
-            problem: OctreeProblem::SizeMismatch { expected, records, actual },
-        });
-    }
-    Ok(())
-}
-
 fn read_payload(
     paths: &OctreePaths,
     header: &OctreeHeader,
@@ -347,16 +335,7 @@ fn read_payload(
     data_ix: &[u64],
 ) -> Result<Vec<VoxelPayload>> {
     let bytes = std::fs::read(&paths.data).map_err(|e| Error::io(&paths.data, e))?;
-    if bytes.len() as u64 != header.n_data * DATA_RECORD_BYTES {
-        return Err(Error::Octree {
-            path: paths.data.clone(),
-            problem: OctreeProblem::Truncated {
-                expected: header.n_data * DATA_RECORD_BYTES,
-                records: header.n_data,
-                actual: bytes.len() as u64,
-            },
-        });
-    }
+    check_len(&paths.data, bytes.len() as u64, header.n_data, DATA_RECORD_BYTES)?;
     let f = |b: &[u8], i: usize| f32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes"));
     let mut out = Vec::with_capacity(codes.len());
     for (&code, &d) in codes.iter().zip(data_ix) {

@@ -128,6 +128,7 @@ fn timed<T>(progress: &dyn Progress, stage: Stage, slot: &mut f64, f: impl FnOnc
         return Err(Error::Cancelled);
     }
     let t = Instant::now();
+    // Voxelization announces itself, with its number of sub-cubes; other steps have no count.
     if stage != Stage::Voxelize {
         progress.begin(stage, 0);
     }

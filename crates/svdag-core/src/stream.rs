@@ -13,7 +13,7 @@
 
 use crate::mesh::Mesh;
 use crate::progress::{Progress, Stage};
-use crate::tree::{Dag, InteriorLevel, NodeLevels};
+use crate::tree::{Dag, InteriorLevel, NodeKey, NodeLevels, node_key};
 use crate::voxelize::{Binned, GridFrame};
 use crate::{Brick, ChildMask, Depth, NodeId, Result};
 use rustc_hash::FxHashMap;
@@ -53,7 +53,7 @@ struct Tables {
     depth: Depth,
     brick_ids: FxHashMap<u64, u32>,
     bricks: Vec<Brick>,
-    node_ids: Vec<FxHashMap<[u32; 9], u32>>,
+    node_ids: Vec<FxHashMap<NodeKey, u32>>,
     levels: Vec<InteriorLevel>,
 }
 
@@ -79,9 +79,7 @@ impl Tables {
     }
 
     fn node(&mut self, level: usize, mask: ChildMask, children: &[u32]) -> u32 {
-        let mut key = [0u32; 9];
-        key[0] = u32::from(mask.0);
-        key[1..=children.len()].copy_from_slice(children);
+        let key = node_key(mask, children.iter().copied());
         let next = self.levels[level].len() as u32;
         let id = *self.node_ids[level].entry(key).or_insert(next);
         if id == next {

@@ -282,13 +282,14 @@ impl std::str::FromStr for Reducer {
 }
 
 /// A node's identity within its level once its children are canonical: mask, then child ids.
-type NodeKey = [u32; 9];
+pub(crate) type NodeKey = [u32; 9];
 
-fn node_key(mask: ChildMask, children: &[NodeId], remap: &[u32]) -> NodeKey {
+/// The key of a node with `mask` whose children have the canonical ids `children`, in slot order.
+pub(crate) fn node_key(mask: ChildMask, children: impl IntoIterator<Item = u32>) -> NodeKey {
     let mut key = [0u32; 9];
     key[0] = u32::from(mask.0);
     for (k, c) in key[1..].iter_mut().zip(children) {
-        *k = remap[c.index()];
+        *k = c;
     }
     key
 }
@@ -354,7 +355,8 @@ fn reduce_levels(levels: &NodeLevels, reducer: Reducer) -> NodeLevels {
     let mut interior = Vec::with_capacity(levels.interior.len());
     for level in levels.interior.iter().rev() {
         let n = level.len();
-        let key_of = |i: usize| node_key(level.masks[i], level.children(NodeId(i as u32)), &remap);
+        let key_of =
+            |i: usize| node_key(level.masks[i], level.children(NodeId(i as u32)).iter().map(|c| remap[c.index()]));
         let (next_remap, firsts) = match reducer {
             Reducer::Hash => classes_by_hash((0..n).map(key_of), n),
             Reducer::Sort => classes_by_sort((0..n).into_par_iter().map(|i| (key_of(i), i as u32)).collect()),
