@@ -32,5 +32,6 @@ fi
 if [ -z "${SVDAG_SKIP_LINT:-}" ]; then
   cargo fmt --all -- --check
   cargo clippy --workspace --all-targets --locked -- -D warnings
+  RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked -q
 fi
 cargo test --workspace --locked

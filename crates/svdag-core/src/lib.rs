@@ -5,7 +5,7 @@
 //! in which identical subtrees are stored once.
 //!
 //! Data flows one way:
-//! [`Mesh`] → [`voxelize`] → [`VoxelSet`] (sorted Morton codes) → [`Svo`] → [`Dag`] →
+//! [`Mesh`] → [`voxelize()`] → [`VoxelSet`] (sorted Morton codes) → [`Svo`] → [`Dag`] →
 //! [`WordBuffer`] (the GPU layout and the `.svdag` body) → [`SvdagFile`].
 //! ooc_svo_builder's `.octree` files come in and go out through [`ooc`]; [`Stats`] gives the
 //! per-level figures; [`pipeline::build`] runs everything for any input file.

@@ -5,7 +5,7 @@
 //! DAG — the same kernel for both, since they share the brick encoding — into an image and a
 //! per-pixel hit buffer ([`Renderer`]). No window or UI code lives here.
 //!
-//! All WGSL lives in the workspace's `shaders/` folder: [`KERNEL_WGSL`] is their concatenation in
+//! All WGSL lives in the workspace's `shaders/` folder: [`kernel_wgsl`] is their concatenation in
 //! dependency order. The CPU reference tracer, [`svdag_core::trace`], mirrors it function by
 //! function, so GPU and CPU results can be compared pixel for pixel.
 #![deny(missing_docs)]
