@@ -1,8 +1,8 @@
 // The entry point: one invocation per pixel; writes the colour to a storage texture and the hit
 // (8 words: cell.xyz, level, t bits, axis, steps, 0) to the hits buffer.
 
-@group(0) @binding(5) var<storage, read_write> hits: array<u32>;
-@group(0) @binding(6) var out_image: texture_storage_2d<rgba8unorm, write>;
+@group(0) @binding(13) var<storage, read_write> hits: array<u32>;
+@group(0) @binding(14) var out_image: texture_storage_2d<rgba8unorm, write>;
 
 @compute @workgroup_size(8, 8, 1)
 fn render(@builtin(global_invocation_id) id: vec3<u32>) {

@@ -35,7 +35,7 @@ fn main() {
         println!("(dragon skipped: {} is absent)", dragon.display());
     }
     let gpu = Gpu::new().expect("a GPU adapter");
-    let renderer = Renderer::new(&gpu);
+    let renderer = Renderer::new(&gpu).expect("the kernel compiles");
     println!("adapter: {}; timestamps: {}", gpu.adapter_name(), gpu.has_timestamps());
     println!(
         "depth {depth} ({}³), {size}×{size}, default camera, {rounds} alternating rounds of 3 frames",

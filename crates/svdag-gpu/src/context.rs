@@ -60,6 +60,14 @@ pub enum GpuError {
         /// Which limit.
         why: String,
     },
+    /// The adapter lacks something the kernel needs.
+    #[error("{adapter} cannot run the traversal kernel: {why}")]
+    Unsupported {
+        /// Adapter name.
+        adapter: String,
+        /// What is missing.
+        why: String,
+    },
     /// wgpu reported an error while rendering or reading back.
     #[error("GPU error: {0}")]
     Wgpu(String),

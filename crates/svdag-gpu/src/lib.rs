@@ -23,7 +23,7 @@ pub use render::{
 pub const ENCODING_WGSL: &str = include_str!("../../../shaders/encoding.wgsl");
 /// `shaders/params.wgsl`: the uniform parameters.
 pub const PARAMS_WGSL: &str = include_str!("../../../shaders/params.wgsl");
-/// `shaders/words.wgsl`: the word buffer as up to four storage ranges.
+/// `shaders/words.wgsl`: the word buffer as up to twelve storage ranges.
 pub const WORDS_WGSL: &str = include_str!("../../../shaders/words.wgsl");
 /// `shaders/trace.wgsl`: the traversal.
 pub const TRACE_WGSL: &str = include_str!("../../../shaders/trace.wgsl");

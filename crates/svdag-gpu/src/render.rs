@@ -6,8 +6,16 @@ use svdag_core::trace::{Frame, Hit, View};
 use svdag_core::{Depth, StructureKind, WordBuffer};
 use wgpu::util::DeviceExt;
 
-/// Storage bindings the kernel reads the word buffer through (`words0..words3`).
-pub const MAX_WORD_BINDINGS: u64 = 4;
+/// Storage bindings the kernel reads the word buffer through (`words0..words11`).
+pub const MAX_WORD_BINDINGS: u64 = 12;
+
+/// Binding of the hits buffer (after the word bindings).
+const HITS_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 1;
+/// Binding of the output image.
+const IMAGE_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 2;
+
+/// Storage buffers per shader stage the kernel needs: the word bindings and the hits buffer.
+pub const STORAGE_BUFFERS_NEEDED: u32 = MAX_WORD_BINDINGS as u32 + 1;
 
 /// A word buffer on the GPU, bound as up to [`MAX_WORD_BINDINGS`] ranges of `2^chunk_shift`
 /// words each.
@@ -162,8 +170,18 @@ impl RenderTarget {
 }
 
 impl Renderer {
-    /// Compiles the kernel for `gpu`.
-    pub fn new(gpu: &Gpu) -> Renderer {
+    /// Compiles the kernel for `gpu`; fails on adapters with fewer than
+    /// [`STORAGE_BUFFERS_NEEDED`] storage buffers per shader stage.
+    pub fn new(gpu: &Gpu) -> Result<Renderer, GpuError> {
+        let have = gpu.device.limits().max_storage_buffers_per_shader_stage;
+        if have < STORAGE_BUFFERS_NEEDED {
+            return Err(GpuError::Unsupported {
+                adapter: gpu.adapter_name(),
+                why: format!(
+                    "the kernel needs {STORAGE_BUFFERS_NEEDED} storage buffers per shader stage, the adapter has {have}"
+                ),
+            });
+        }
         let device = &gpu.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("svdag traversal"),
@@ -179,35 +197,31 @@ impl Renderer {
             },
             count: None,
         };
+        let mut entries = vec![wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }];
+        entries.extend((1..=MAX_WORD_BINDINGS as u32).map(|b| storage(b, true)));
+        entries.push(storage(HITS_BINDING, false));
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: IMAGE_BINDING,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::StorageTexture {
+                access: wgpu::StorageTextureAccess::WriteOnly,
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                view_dimension: wgpu::TextureViewDimension::D2,
+            },
+            count: None,
+        });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("svdag traversal"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                storage(1, true),
-                storage(2, true),
-                storage(3, true),
-                storage(4, true),
-                storage(5, false),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 6,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: wgpu::TextureFormat::Rgba8Unorm,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                    },
-                    count: None,
-                },
-            ],
+            entries: &entries,
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("svdag traversal"),
@@ -222,7 +236,7 @@ impl Renderer {
             compilation_options: Default::default(),
             cache: None,
         });
-        Renderer { pipeline, layout }
+        Ok(Renderer { pipeline, layout })
     }
 
     /// A target for `words` at the view's size, its parameters set from `view`.
@@ -275,7 +289,7 @@ impl Renderer {
             view_formats: &[],
         });
         let texture_view = texture.create_view(&Default::default());
-        // Bindings past the last range repeat the first (all four must be bound).
+        // Bindings past the last range repeat the first (all of them must be bound).
         let range = |k: usize| {
             let (offset, size) = words.ranges.get(k).copied().unwrap_or(words.ranges[0]);
             wgpu::BindingResource::Buffer(wgpu::BufferBinding {
@@ -284,18 +298,19 @@ impl Renderer {
                 size: wgpu::BufferSize::new(size),
             })
         };
+        let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() }];
+        entries.extend(
+            (0..MAX_WORD_BINDINGS as usize).map(|k| wgpu::BindGroupEntry { binding: k as u32 + 1, resource: range(k) }),
+        );
+        entries.push(wgpu::BindGroupEntry { binding: HITS_BINDING, resource: hits.as_entire_binding() });
+        entries.push(wgpu::BindGroupEntry {
+            binding: IMAGE_BINDING,
+            resource: wgpu::BindingResource::TextureView(&texture_view),
+        });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("svdag traversal"),
             layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: range(0) },
-                wgpu::BindGroupEntry { binding: 2, resource: range(1) },
-                wgpu::BindGroupEntry { binding: 3, resource: range(2) },
-                wgpu::BindGroupEntry { binding: 4, resource: range(3) },
-                wgpu::BindGroupEntry { binding: 5, resource: hits.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::TextureView(&texture_view) },
-            ],
+            entries: &entries,
         });
         Ok(RenderTarget {
             bind_group,

@@ -15,7 +15,7 @@ fn mortons(hits: &[Hit], depth: Depth) -> Vec<u64> {
 #[test]
 fn ortho_hits_equal_the_projection() {
     let Some(gpu) = gpu("ortho_hits_equal_the_projection") else { return };
-    let renderer = Renderer::new(&gpu);
+    let renderer = Renderer::new(&gpu).unwrap();
     let sets: Vec<(&str, VoxelSet)> = vec![
         ("bunny.obj 64³", bunny(6)),
         ("bunny.obj 128³", bunny(7)),
@@ -58,7 +58,7 @@ fn seeded_camera(seed: u32) -> Camera {
 #[test]
 fn gpu_hits_match_the_cpu_tracer() {
     let Some(gpu) = gpu("gpu_hits_match_the_cpu_tracer") else { return };
-    let renderer = Renderer::new(&gpu);
+    let renderer = Renderer::new(&gpu).unwrap();
     let (mut total, mut differ) = (0usize, 0usize);
     for (name, voxels) in [("bunny 256³", bunny(8)), ("spot 128³", spot(7))] {
         let depth = voxels.depth();
@@ -97,7 +97,7 @@ fn gpu_hits_match_the_cpu_tracer() {
 #[test]
 fn svo_and_dag_images_are_identical_in_every_mode() {
     let Some(gpu) = gpu("svo_and_dag_images_are_identical_in_every_mode") else { return };
-    let renderer = Renderer::new(&gpu);
+    let renderer = Renderer::new(&gpu).unwrap();
     let voxels = bunny(7);
     let (svo, dag) = buffers(&voxels);
     let svo_gpu = GpuWords::upload(&gpu, &svo).unwrap();
@@ -118,7 +118,7 @@ fn svo_and_dag_images_are_identical_in_every_mode() {
 #[test]
 fn split_bindings_render_the_same_image() {
     let Some(gpu) = gpu("split_bindings_render_the_same_image") else { return };
-    let renderer = Renderer::new(&gpu);
+    let renderer = Renderer::new(&gpu).unwrap();
     let (svo, _) = buffers(&bunny(7));
     let whole = GpuWords::upload(&gpu, &svo).unwrap();
     assert_eq!(whole.binding_count(), 1);
@@ -132,16 +132,25 @@ fn split_bindings_render_the_same_image() {
         let b = renderer.render(&gpu, &split, &view).unwrap().frame;
         assert_eq!(a, b, "{}: split bindings change the image", mode.name());
     }
-    // Past four ranges of the limit: a clear error naming both sizes.
+    // Past all the ranges the kernel binds: a clear error naming both sizes.
     let err = GpuWords::upload_with_binding_limit(&gpu, &svo, 1024).err().expect("too large");
     let msg = err.to_string();
-    assert!(msg.contains(&svo.bytes().to_string()) && msg.contains("4096"), "{msg}");
+    let limit = (svdag_gpu::MAX_WORD_BINDINGS * 1024).to_string();
+    assert!(msg.contains(&svo.bytes().to_string()) && msg.contains(&limit), "{msg}");
+    // The most ranges there are: a limit that needs all of them.
+    let many = (svo.bytes() / svdag_gpu::MAX_WORD_BINDINGS).next_power_of_two();
+    let split = GpuWords::upload_with_binding_limit(&gpu, &svo, many).unwrap();
+    assert!(split.binding_count() as u64 > svdag_gpu::MAX_WORD_BINDINGS / 2, "{} ranges", split.binding_count());
+    let view = View::new(Camera::DEFAULT, 96, 80, ShadeMode::Shaded);
+    let a = renderer.render(&gpu, &whole, &view).unwrap().frame;
+    let b = renderer.render(&gpu, &split, &view).unwrap().frame;
+    assert_eq!(a, b, "{} ranges change the image", split.binding_count());
 }
 
 #[test]
 fn a_single_voxel_is_found_from_every_side() {
     let Some(gpu) = gpu("a_single_voxel_is_found_from_every_side") else { return };
-    let renderer = Renderer::new(&gpu);
+    let renderer = Renderer::new(&gpu).unwrap();
     let depth = Depth::new(5).unwrap();
     let voxels = VoxelSet::from_sorted(depth, vec![morton::encode(17, 3, 29)]).unwrap();
     let (_, dag) = buffers(&voxels);

@@ -62,7 +62,7 @@ fn compare(name: &str, frame: &Frame) -> Result<(), String> {
 #[test]
 fn snapshots_of_every_mode() {
     let Some(gpu) = gpu("snapshots_of_every_mode") else { return };
-    let renderer = Renderer::new(&gpu);
+    let renderer = Renderer::new(&gpu).unwrap();
     let (_, dag) = buffers(&bunny(7));
     let words = GpuWords::upload(&gpu, &dag).unwrap();
     let mut failures = Vec::new();

@@ -486,7 +486,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
     } else {
         let gpu = svdag_gpu::Gpu::new().context("no GPU for rendering (try --cpu)")?;
         let words = svdag_gpu::GpuWords::upload(&gpu, &buffer)?;
-        let renderer = svdag_gpu::Renderer::new(&gpu);
+        let renderer = svdag_gpu::Renderer::new(&gpu)?;
         let frame = renderer.render(&gpu, &words, &view)?.frame;
         let (ms, kind) = if args.timings {
             let t = renderer.time_frames(&gpu, &words, &view, args.frames)?;

@@ -99,11 +99,15 @@ impl ViewerApp {
         };
         let depth = options.depth.map(|d| d.get()).unwrap_or(crate::default_model::DEPTH - 1);
         let gpu_ms = Arc::new(Mutex::new(paint::KernelTimes::default()));
-        let (gpu, adapter) = match render_state {
-            Some(rs) => {
-                let gpu = paint::install(rs, Arc::clone(&gpu_ms));
+        let mut error = None;
+        let (gpu, adapter) = match render_state.map(|rs| (rs, paint::install(rs, Arc::clone(&gpu_ms)))) {
+            Some((_, Ok(gpu))) => {
                 let name = gpu.adapter_name();
                 (Some(gpu), name)
+            }
+            Some((rs, Err(e))) => {
+                error = Some(e);
+                (None, rs.adapter.get_info().name)
             }
             None => (None, "no wgpu render state".to_owned()),
         };
@@ -123,7 +127,7 @@ impl ViewerApp {
             light_elevation: 55.0,
             ao_samples: 8,
             camera: OrbitCamera::default(),
-            error: None,
+            error,
             gpu_ms,
             frames_shown: 0,
             screenshot_requested: false,
@@ -133,7 +137,9 @@ impl ViewerApp {
             exit: Arc::new(Mutex::new(None)),
             last_size: (0, 0),
         };
-        app.start_build(ctx, source);
+        if app.error.is_none() {
+            app.start_build(ctx, source);
+        }
         app
     }
 

@@ -25,7 +25,7 @@ struct Target {
 }
 
 /// Installs the renderer into the render state (once, at start-up).
-pub fn install(render_state: &egui_wgpu::RenderState, timings: Arc<Mutex<KernelTimes>>) -> Gpu {
+pub fn install(render_state: &egui_wgpu::RenderState, timings: Arc<Mutex<KernelTimes>>) -> Result<Gpu, String> {
     let gpu = Gpu {
         adapter: render_state.adapter.clone(),
         device: render_state.device.clone(),
@@ -33,13 +33,13 @@ pub fn install(render_state: &egui_wgpu::RenderState, timings: Arc<Mutex<KernelT
     };
     let resources = Resources {
         gpu: Gpu { adapter: gpu.adapter.clone(), device: gpu.device.clone(), queue: gpu.queue.clone() },
-        renderer: Renderer::new(&gpu),
+        renderer: Renderer::new(&gpu).map_err(|e| e.to_string())?,
         compositor: Compositor::new(&gpu.device, render_state.target_format),
         target: None,
         timer: gpu.has_timestamps().then(|| GpuTimer::new(&gpu, timings)),
     };
     render_state.renderer.write().callback_resources.insert(resources);
-    gpu
+    Ok(gpu)
 }
 
 /// One frame of the viewport: which words, which view, and a key that changes whenever the
