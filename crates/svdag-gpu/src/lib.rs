@@ -16,7 +16,8 @@ mod render;
 
 pub use context::{AdapterPreference, Gpu, GpuError};
 pub use render::{
-    Compositor, FrameTiming, GpuFrame, GpuWords, MAX_WORD_BINDINGS, RenderTarget, Renderer, Timestamps, save_png,
+    Compositor, FrameTiming, GpuFrame, GpuWords, MAX_WORD_BINDINGS, RenderTarget, Renderer, STORAGE_BUFFERS_NEEDED,
+    Timestamps, save_png,
 };
 
 /// `shaders/encoding.wgsl`: decoding of header words, child ranks and bricks.

@@ -171,7 +171,7 @@ impl RenderTarget {
 
 impl Renderer {
     /// Compiles the kernel for `gpu`; fails on adapters with fewer than
-    /// [`STORAGE_BUFFERS_NEEDED`] storage buffers per shader stage.
+    /// [`STORAGE_BUFFERS_NEEDED`](crate::STORAGE_BUFFERS_NEEDED) storage buffers per shader stage.
     pub fn new(gpu: &Gpu) -> Result<Renderer, GpuError> {
         let have = gpu.device.limits().max_storage_buffers_per_shader_stage;
         if have < STORAGE_BUFFERS_NEEDED {

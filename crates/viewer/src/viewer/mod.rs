@@ -17,8 +17,9 @@ use svdag_core::trace::{Frame, ShadeMode, View};
 use svdag_core::{Depth, Stats, StructureKind};
 use svdag_gpu::GpuWords;
 
-/// Depths offered by the depth control (the in-memory pipeline; beyond needs streaming).
-pub const DEPTH_RANGE: std::ops::RangeInclusive<u32> = 6..=13;
+/// Depths offered by the depth control. From 12 on builds stream; a depth whose memory estimate
+/// exceeds what the machine has is refused with a message in the window.
+pub const DEPTH_RANGE: std::ops::RangeInclusive<u32> = 6..=16;
 
 /// Options of a viewer session.
 #[derive(Clone, Debug, Default)]
