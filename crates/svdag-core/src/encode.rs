@@ -246,7 +246,9 @@ impl WordBuffer {
         let mut interior = Vec::with_capacity(bl);
         for l in 0..bl {
             let next = &layout.node_starts[l + 1];
-            let index: FxHashMap<u32, u32> = next.iter().enumerate().map(|(i, &s)| (s, i as u32)).collect();
+            // `next` is sorted (validate lays levels out in order), so a child's id is the rank of
+            // its word index there.
+            let id_of = |ptr: u32| NodeId(next.binary_search(&ptr).expect("validated pointer") as u32);
             let mut starts = vec![0u32];
             let mut kids = Vec::new();
             let mut masks = Vec::new();
@@ -254,7 +256,7 @@ impl WordBuffer {
                 let mask = ChildMask(words[s as usize] as u8);
                 masks.push(mask);
                 for r in 0..mask.count() as usize {
-                    kids.push(NodeId(index[&words[s as usize + 1 + r]]));
+                    kids.push(id_of(words[s as usize + 1 + r]));
                 }
                 starts.push(kids.len() as u32);
             }

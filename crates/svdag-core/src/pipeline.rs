@@ -10,6 +10,7 @@ use crate::progress::{Progress, Stage};
 use crate::stats::{Stats, Timings};
 use crate::voxelize::{GridFrame, voxelize};
 use crate::{Dag, Depth, Error, Reducer, Result, StructureKind, Svo, VoxelSet, WordBuffer, ooc};
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -97,18 +98,18 @@ impl Model {
     }
 
     /// The voxel set: given, or expanded from the DAG.
-    pub fn voxel_set(&self) -> VoxelSet {
+    pub fn voxel_set(&self) -> Cow<'_, VoxelSet> {
         match &self.voxels {
-            Some(v) => v.clone(),
-            None => self.dag_buffer.expand(),
+            Some(v) => Cow::Borrowed(v),
+            None => Cow::Owned(self.dag_buffer.expand()),
         }
     }
 
     /// The SVO: built or loaded, or rebuilt from the expanded DAG.
-    pub fn svo(&self) -> Svo {
+    pub fn svo(&self) -> Cow<'_, Svo> {
         match &self.svo {
-            Some(s) => s.clone(),
-            None => Svo::build(&self.voxel_set()),
+            Some(s) => Cow::Borrowed(s),
+            None => Cow::Owned(Svo::build(&self.voxel_set())),
         }
     }
 

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use svdag_core::pipeline::{self, BuildOptions, BuildPath, InputKind, Model};
 use svdag_core::trace::{AxisDir, Camera, ShadeMode, View};
-use svdag_core::{Depth, Progress as _, Reducer, Stats, StructureKind, Svo, VoxelSet, WordBuffer, fsutil, ooc};
+use svdag_core::{Depth, Progress as _, Reducer, Stats, StructureKind, WordBuffer, fsutil, ooc};
 
 /// The depth meshes are voxelized at unless `--depth` says otherwise (a 1024³ grid).
 pub const DEFAULT_MESH_DEPTH: u32 = 10;
@@ -368,13 +368,10 @@ fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
     let model = load(input, bars)?;
     let name = input_name(input);
     ensure_fits("verifying (voxel list, SVO and DAG)", model.stats().voxels * 24 + model.stats().svo.bytes * 2)?;
-    let voxels: VoxelSet = model.voxel_set();
+    let voxels = model.voxel_set();
     let check = |what: &str| eprintln!("  ok  {what}");
     eprintln!("verifying {name}: {} voxels at {}³", voxels.len(), model.depth().grid());
-    let svo = match &model.svo {
-        Some(s) => s.clone(),
-        None => Svo::build(&voxels),
-    };
+    let svo = model.svo();
     let svo_buf = WordBuffer::from_svo(&svo)?;
     svo_buf.validate().context("the SVO encoding is invalid")?;
     check(&format!("SVO encoding valid ({} words, every node one parent)", svo_buf.words().len()));
@@ -383,9 +380,9 @@ fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
         "DAG encoding valid ({} words, no two equal nodes in a level: minimal)",
         model.dag_buffer.words().len()
     ));
-    ensure!(svo_buf.expand() == voxels, "expand(SVO) differs from the voxel set");
+    ensure!(svo_buf.expand() == *voxels, "expand(SVO) differs from the voxel set");
     check("expand(SVO) == voxel set");
-    ensure!(model.dag_buffer.expand() == voxels, "expand(DAG) differs from the voxel set");
+    ensure!(model.dag_buffer.expand() == *voxels, "expand(DAG) differs from the voxel set");
     check("expand(DAG) == voxel set");
     let other = match input.reducer {
         Reducer::Hash => Reducer::Sort,
