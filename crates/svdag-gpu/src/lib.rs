@@ -24,8 +24,10 @@ pub use render::{
 pub const ENCODING_WGSL: &str = include_str!("../../../shaders/encoding.wgsl");
 /// `shaders/params.wgsl`: the uniform parameters.
 pub const PARAMS_WGSL: &str = include_str!("../../../shaders/params.wgsl");
-/// `shaders/words.wgsl`: the word buffer as up to twelve storage ranges.
+/// `shaders/words.wgsl`: the word buffer in one storage binding.
 pub const WORDS_WGSL: &str = include_str!("../../../shaders/words.wgsl");
+/// `shaders/words_split.wgsl`: the word buffer as up to twelve storage ranges.
+pub const WORDS_SPLIT_WGSL: &str = include_str!("../../../shaders/words_split.wgsl");
 /// `shaders/trace.wgsl`: the traversal.
 pub const TRACE_WGSL: &str = include_str!("../../../shaders/trace.wgsl");
 /// `shaders/shade.wgsl`: ray generation and shading modes.
@@ -36,7 +38,8 @@ pub const RENDER_WGSL: &str = include_str!("../../../shaders/render.wgsl");
 /// `shaders/blit.wgsl`: composites an image into a render pass (its own module).
 pub const BLIT_WGSL: &str = include_str!("../../../shaders/blit.wgsl");
 
-/// Every WGSL file of the traversal kernel, by name, in the order it concatenates them.
+/// Every WGSL file of the traversal kernel, by name, in the order it concatenates them; `words`
+/// stands for `words.wgsl` or `words_split.wgsl`, whichever variant is built.
 pub const SHADERS: &[(&str, &str)] = &[
     ("encoding.wgsl", ENCODING_WGSL),
     ("params.wgsl", PARAMS_WGSL),
@@ -46,9 +49,17 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("render.wgsl", RENDER_WGSL),
 ];
 
-/// The traversal kernel: every WGSL module concatenated (WGSL has no imports).
-pub fn kernel_wgsl() -> String {
-    SHADERS.iter().map(|(name, src)| format!("// ---- {name} ----\n{src}\n")).collect()
+/// The traversal kernel: every WGSL module concatenated (WGSL has no imports), reading the word
+/// buffer through one binding, or through up to [`MAX_WORD_BINDINGS`] when `split`.
+pub fn kernel_wgsl(split: bool) -> String {
+    SHADERS
+        .iter()
+        .map(|&(name, src)| match (name, split) {
+            ("words.wgsl", true) => ("words_split.wgsl", WORDS_SPLIT_WGSL),
+            _ => (name, src),
+        })
+        .map(|(name, src)| format!("// ---- {name} ----\n{src}\n"))
+        .collect()
 }
 
 /// Name of the kernel's entry point.

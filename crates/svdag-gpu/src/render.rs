@@ -109,10 +109,18 @@ impl GpuWords {
     }
 }
 
-/// The compute pipeline of the traversal kernel.
+/// The compute pipelines of the traversal kernel: the single-binding variant, and the split one
+/// (compiled the first time a structure needs it).
 pub struct Renderer {
+    single: Kernel,
+    split: std::sync::OnceLock<Kernel>,
+}
+
+/// One variant of the kernel and the number of word bindings it reads.
+struct Kernel {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+    word_bindings: u32,
 }
 
 /// A rendered frame read back from the GPU.
@@ -141,6 +149,7 @@ const WORKGROUP: u32 = 8;
 /// parameters and the bind group that ties them to the word buffer. Reused from frame to frame;
 /// only the parameters change ([`Renderer::update`]).
 pub struct RenderTarget {
+    split: bool,
     bind_group: wgpu::BindGroup,
     texture: wgpu::Texture,
     texture_view: wgpu::TextureView,
@@ -182,61 +191,11 @@ impl Renderer {
                 ),
             });
         }
-        let device = &gpu.device;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("svdag traversal"),
-            source: wgpu::ShaderSource::Wgsl(crate::kernel_wgsl().into()),
-        });
-        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let mut entries = vec![wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        }];
-        entries.extend((1..=MAX_WORD_BINDINGS as u32).map(|b| storage(b, true)));
-        entries.push(storage(HITS_BINDING, false));
-        entries.push(wgpu::BindGroupLayoutEntry {
-            binding: IMAGE_BINDING,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::StorageTexture {
-                access: wgpu::StorageTextureAccess::WriteOnly,
-                format: wgpu::TextureFormat::Rgba8Unorm,
-                view_dimension: wgpu::TextureViewDimension::D2,
-            },
-            count: None,
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("svdag traversal"),
-            entries: &entries,
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("svdag traversal"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("svdag traversal"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some(crate::ENTRY_POINT),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        Ok(Renderer { pipeline, layout })
+        Ok(Renderer { single: Kernel::new(&gpu.device, false), split: std::sync::OnceLock::new() })
+    }
+
+    fn kernel(&self, gpu: &Gpu, words: &GpuWords) -> &Kernel {
+        if words.ranges.len() > 1 { self.split.get_or_init(|| Kernel::new(&gpu.device, true)) } else { &self.single }
     }
 
     /// A target for `words` at the view's size, its parameters set from `view`.
@@ -299,8 +258,10 @@ impl Renderer {
             })
         };
         let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() }];
+        let kernel = self.kernel(gpu, words);
         entries.extend(
-            (0..MAX_WORD_BINDINGS as usize).map(|k| wgpu::BindGroupEntry { binding: k as u32 + 1, resource: range(k) }),
+            (0..kernel.word_bindings as usize)
+                .map(|k| wgpu::BindGroupEntry { binding: k as u32 + 1, resource: range(k) }),
         );
         entries.push(wgpu::BindGroupEntry { binding: HITS_BINDING, resource: hits.as_entire_binding() });
         entries.push(wgpu::BindGroupEntry {
@@ -309,10 +270,11 @@ impl Renderer {
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("svdag traversal"),
-            layout: &self.layout,
+            layout: &kernel.layout,
             entries: &entries,
         });
         Ok(RenderTarget {
+            split: words.ranges.len() > 1,
             bind_group,
             texture,
             texture_view,
@@ -358,7 +320,8 @@ impl Renderer {
                 end_of_pass_write_index: Some(i + 1),
             }),
         });
-        pass.set_pipeline(&self.pipeline);
+        let kernel = if targets.split { self.split.get().expect("compiled with its target") } else { &self.single };
+        pass.set_pipeline(&kernel.pipeline);
         pass.set_bind_group(0, &targets.bind_group, &[]);
         pass.dispatch_workgroups(targets.width.div_ceil(WORKGROUP), targets.height.div_ceil(WORKGROUP), 1);
     }
@@ -440,6 +403,66 @@ impl Renderer {
         };
         times.sort_by(f64::total_cmp);
         Ok(FrameTiming { median_ms: times[times.len() / 2], frames, timestamps: gpu.has_timestamps() })
+    }
+}
+
+impl Kernel {
+    fn new(device: &wgpu::Device, split: bool) -> Kernel {
+        let word_bindings = if split { MAX_WORD_BINDINGS as u32 } else { 1 };
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("svdag traversal"),
+            source: wgpu::ShaderSource::Wgsl(crate::kernel_wgsl(split).into()),
+        });
+        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let mut entries = vec![wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }];
+        entries.extend((1..=word_bindings).map(|b| storage(b, true)));
+        entries.push(storage(HITS_BINDING, false));
+        entries.push(wgpu::BindGroupLayoutEntry {
+            binding: IMAGE_BINDING,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::StorageTexture {
+                access: wgpu::StorageTextureAccess::WriteOnly,
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                view_dimension: wgpu::TextureViewDimension::D2,
+            },
+            count: None,
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("svdag traversal"),
+            entries: &entries,
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("svdag traversal"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("svdag traversal"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(crate::ENTRY_POINT),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        Kernel { pipeline, layout, word_bindings }
     }
 }
 

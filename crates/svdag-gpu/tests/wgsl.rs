@@ -24,6 +24,7 @@ fn every_shader_validates() {
     on_disk.sort();
     let mut embedded: Vec<String> = SHADERS.iter().map(|(n, _)| n.to_string()).collect();
     embedded.push("blit.wgsl".into());
+    embedded.push("words_split.wgsl".into());
     embedded.sort();
     assert_eq!(on_disk, embedded, "every .wgsl file in shaders/ is embedded (kernel or blit)");
     // Files without dependencies validate on their own; all of them together as the kernel.
@@ -32,8 +33,10 @@ fn every_shader_validates() {
         validate(name, src);
     }
     validate("blit.wgsl", svdag_gpu::BLIT_WGSL);
-    let kernel = validate("kernel", &svdag_gpu::kernel_wgsl());
-    assert!(kernel.entry_points.iter().any(|e| e.name == svdag_gpu::ENTRY_POINT));
+    for split in [false, true] {
+        let kernel = validate(&format!("kernel (split {split})"), &svdag_gpu::kernel_wgsl(split));
+        assert!(kernel.entry_points.iter().any(|e| e.name == svdag_gpu::ENTRY_POINT));
+    }
 }
 
 fn constant(module: &naga::Module, name: &str) -> naga::Literal {
@@ -50,7 +53,7 @@ fn constant(module: &naga::Module, name: &str) -> naga::Literal {
 
 #[test]
 fn wgsl_constants_match_rust() {
-    let m = validate("kernel", &svdag_gpu::kernel_wgsl());
+    let m = validate("kernel", &svdag_gpu::kernel_wgsl(true));
     use naga::Literal::{F32, U32};
     assert_eq!(constant(&m, "HEADER_MASK_BITS"), U32(svdag_gpu::HEADER_MASK_BITS));
     assert_eq!(constant(&m, "MISS"), U32(trace::MISS));
