@@ -126,6 +126,13 @@ impl WordBuffer {
     /// SVO every node has one parent, for a DAG no level holds two identical nodes (so it is
     /// minimal). Returns where each level's nodes start.
     pub fn validate(&self) -> Result<Layout, EncodingError> {
+        self.walk(true)
+    }
+
+    /// The level-by-level walk behind [`validate`](Self::validate); `kind_checks` adds the SVO's
+    /// one-parent and the DAG's distinct-nodes checks, the costly part, which a buffer that was
+    /// checked when it was made does not need again.
+    fn walk(&self, kind_checks: bool) -> Result<Layout, EncodingError> {
         let words = &self.words;
         let len = words.len();
         let bl = self.depth.brick_level();
@@ -135,7 +142,8 @@ impl WordBuffer {
         for level in 0..=bl {
             // The targets of the level above, sorted, must be exactly the tiling from `cursor`.
             targets.par_sort_unstable();
-            if self.kind == StructureKind::Svo
+            if kind_checks
+                && self.kind == StructureKind::Svo
                 && let Some(w) = targets.windows(2).find(|w| w[0] == w[1])
             {
                 return Err(EncodingError::SharedSvoNode { node: w[0], level });
@@ -173,7 +181,7 @@ impl WordBuffer {
                     cursor = end as u64;
                 }
             }
-            if self.kind == StructureKind::Dag {
+            if kind_checks && self.kind == StructureKind::Dag {
                 check_distinct(words, &targets, level, level < bl)?;
             }
             node_starts.push(std::mem::replace(&mut targets, next_targets));
@@ -238,9 +246,10 @@ impl WordBuffer {
         VoxelSet::from_sorted(self.depth, codes).expect("a valid buffer expands to sorted codes")
     }
 
-    /// Decodes the buffer back into levels (validating it first).
+    /// Decodes the buffer back into levels. Every `WordBuffer` was checked when it was made
+    /// (encoded, or [`from_words`](Self::from_words)), so only the layout walk runs again.
     pub fn decode(&self) -> Result<NodeLevels, EncodingError> {
-        let layout = self.validate()?;
+        let layout = self.walk(false)?;
         let bl = self.depth.brick_level() as usize;
         let words = &self.words;
         let mut interior = Vec::with_capacity(bl);
