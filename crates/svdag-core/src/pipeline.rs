@@ -112,16 +112,6 @@ impl Model {
             None => Cow::Owned(Svo::build(&self.voxel_set())),
         }
     }
-
-    /// The `.svdag` file of the chosen structure.
-    pub fn to_file(&self, kind: StructureKind) -> Result<SvdagFile> {
-        let voxels = self.stats().voxels;
-        let buffer = match kind {
-            StructureKind::Dag => self.dag_buffer.clone(),
-            StructureKind::Svo => WordBuffer::from_svo(&self.svo())?,
-        };
-        Ok(SvdagFile { frame: self.frame, voxels, buffer })
-    }
 }
 
 fn timed<T>(progress: &dyn Progress, stage: Stage, slot: &mut f64, f: impl FnOnce() -> Result<T>) -> Result<T> {

@@ -292,12 +292,18 @@ fn build(input: &InputArgs, output: &Path, structure: StructureArg, bars: &Bars)
         StructureArg::Dag => StructureKind::Dag,
         StructureArg::Svo => StructureKind::Svo,
     };
-    if kind == StructureKind::Svo && model.svo.is_none() {
-        ensure_fits("the SVO", model.stats().svo.bytes * 3)?;
-    }
-    let file = model.to_file(kind)?;
-    file.save(output)?;
     let s = model.stats();
+    let buffer = match kind {
+        StructureKind::Dag => model.dag_buffer,
+        StructureKind::Svo => {
+            if model.svo.is_none() {
+                ensure_fits("the SVO", s.svo.bytes * 3)?;
+            }
+            WordBuffer::from_svo(&model.svo())?
+        }
+    };
+    let file = svdag_core::SvdagFile { frame: model.frame, voxels: s.voxels, buffer };
+    file.save(output)?;
     eprintln!(
         "{}: {} voxels at {}³ → {} {} ({} nodes, {} bytes) written to {}",
         input_name(input),
@@ -367,7 +373,8 @@ fn print_table(s: &Stats) {
 fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
     let model = load(input, bars)?;
     let name = input_name(input);
-    ensure_fits("verifying (voxel list, SVO and DAG)", model.stats().voxels * 24 + model.stats().svo.bytes * 2)?;
+    let stats = model.stats();
+    ensure_fits("verifying (voxel list, SVO and DAG)", stats.voxels * 24 + stats.svo.bytes * 2)?;
     let voxels = model.voxel_set();
     let check = |what: &str| eprintln!("  ok  {what}");
     eprintln!("verifying {name}: {} voxels at {}³", voxels.len(), model.depth().grid());
