@@ -73,7 +73,8 @@ pub enum GpuError {
     Wgpu(String),
 }
 
-/// An open device and its queue.
+/// An open device and its queue (cheap to clone: wgpu handles are shared).
+#[derive(Clone)]
 pub struct Gpu {
     /// The adapter.
     pub adapter: wgpu::Adapter,

@@ -32,7 +32,7 @@ pub fn install(render_state: &egui_wgpu::RenderState, timings: Arc<Mutex<KernelT
         queue: render_state.queue.clone(),
     };
     let resources = Resources {
-        gpu: Gpu { adapter: gpu.adapter.clone(), device: gpu.device.clone(), queue: gpu.queue.clone() },
+        gpu: gpu.clone(),
         renderer: Renderer::new(&gpu).map_err(|e| e.to_string())?,
         compositor: Compositor::new(&gpu.device, render_state.target_format),
         target: None,
