@@ -83,8 +83,11 @@ impl Tables {
         let next = self.levels[level].len() as u32;
         let id = *self.node_ids[level].entry(key).or_insert(next);
         if id == next {
-            let kids: Vec<NodeId> = children.iter().map(|&c| NodeId(c)).collect();
-            self.levels[level].push(mask, &kids);
+            let mut kids = [NodeId(0); 8];
+            for (k, &c) in kids.iter_mut().zip(children) {
+                *k = NodeId(c);
+            }
+            self.levels[level].push(mask, &kids[..children.len()]);
         }
         id
     }
