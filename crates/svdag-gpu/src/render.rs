@@ -65,11 +65,20 @@ impl GpuWords {
                 why: format!("{MAX_WORD_BINDINGS} storage bindings of at most {limit} bytes each"),
             });
         }
-        let mut contents: Vec<u8> = words.words().iter().flat_map(|w| w.to_le_bytes()).collect();
-        contents.resize(bytes as usize, 0);
+        // The words go up as they are (no byte copy of a buffer that may be GBs) on little-endian
+        // hosts; a buffer of fewer than two words is padded to the 8 bytes a binding needs.
+        let padded: Vec<u8>;
+        let contents: &[u8] = if cfg!(target_endian = "little") && words.bytes() == bytes {
+            bytemuck::cast_slice(words.words())
+        } else {
+            let mut c: Vec<u8> = words.words().iter().flat_map(|w| w.to_le_bytes()).collect();
+            c.resize(bytes as usize, 0);
+            padded = c;
+            &padded
+        };
         let buffer = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("svdag words"),
-            contents: &contents,
+            contents,
             usage: wgpu::BufferUsages::STORAGE,
         });
         let ranges = (0..count)
