@@ -2,12 +2,12 @@
 //! reproduced exactly: SVO and DAG nodes per level and brick-encoding bytes, with both reducers.
 
 use std::path::Path;
-use svdag_core::{Reducer, Stats, Svo, Timings, WordBuffer, ooc};
+use svdag_core::{Reducer, Stats, Svo, Timings, WordBuffer, import_octree};
 use svdag_tests::{expected, fixtures, shared_or_skip};
 
 fn check(octree: &Path, expected_json: &Path, name: &str) {
     let e = expected(expected_json, name);
-    let import = ooc::import(octree).unwrap_or_else(|err| panic!("{name}: {err}"));
+    let import = import_octree(octree).unwrap_or_else(|err| panic!("{name}: {err}"));
     assert_eq!(import.voxels.depth().get(), e.depth, "{name}: depth");
     assert_eq!(import.voxels.len() as u64, e.voxels, "{name}: voxels");
     let svo = Svo::build(&import.voxels);
@@ -59,7 +59,7 @@ fn shared_octrees_match_expected_figures() {
 
 #[test]
 fn payload_records_are_read_in_voxel_order() {
-    let import = ooc::import(fixtures().join("octree/payload/bunny64_1.octree")).expect("import");
+    let import = import_octree(fixtures().join("octree/payload/bunny64_1.octree")).expect("import");
     let payload = import.payload.expect("a payload file has payload");
     assert_eq!(payload.len(), import.voxels.len());
     // Normals written by the peer are unit vectors.
@@ -67,7 +67,7 @@ fn payload_records_are_read_in_voxel_order() {
         let len = p.normal.iter().map(|c| c * c).sum::<f32>().sqrt();
         assert!((len - 1.0).abs() < 1e-3, "normal {:?}", p.normal);
     }
-    let geometry = ooc::import(fixtures().join("octree/bunny64_1.octree")).expect("import");
+    let geometry = import_octree(fixtures().join("octree/bunny64_1.octree")).expect("import");
     assert!(geometry.payload.is_none());
     assert_eq!(geometry.voxels, import.voxels, "payload and geometry files hold the same voxels");
 }

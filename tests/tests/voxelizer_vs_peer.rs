@@ -5,11 +5,11 @@
 //! only float32 boundary cases may differ. The count of differing voxels is printed.
 
 use std::path::Path;
-use svdag_core::{Depth, GridFrame, Mesh, NoProgress, ooc, voxelize};
+use svdag_core::{Depth, GridFrame, Mesh, NoProgress, import_octree, voxelize};
 use svdag_tests::{fixtures, shared_or_skip};
 
 fn compare(mesh: &Mesh, octree: &Path, label: &str) {
-    let peer = ooc::import(octree).expect("import peer octree");
+    let peer = import_octree(octree).expect("import peer octree");
     let depth = peer.voxels.depth();
     let frame = GridFrame::enclosing(&mesh.bounds());
     let ours = voxelize(mesh, &frame, depth, &NoProgress).expect("voxelize");
@@ -49,7 +49,7 @@ fn fast_voxelizer_equals_exhaustive_reference() {
     for d in [2, 5, 8] {
         let depth = Depth::new(d).expect("depth");
         let fast = voxelize(&mesh, &frame, depth, &NoProgress).expect("voxelize");
-        let slow = svdag_core::voxelize::voxelize_reference(&mesh, &frame, depth).expect("reference");
+        let slow = svdag_core::voxelize_reference(&mesh, &frame, depth).expect("reference");
         assert_eq!(fast.difference_count(&slow), 0, "depth {d}: fast and exhaustive voxelizers differ");
     }
 }

@@ -12,8 +12,9 @@
 //! once. "Bytes" of a structure means `4 ×` its word count.
 
 use crate::error::EncodingError;
+use crate::progress::Progress;
 use crate::tree::{Dag, InteriorLevel, NodeLevels, Svo};
-use crate::{Brick, ChildMask, Depth, Error, NodeId, Octant, Result, StructureKind, VoxelSet};
+use crate::{Brick, ChildMask, Depth, Error, NodeId, Result, StructureKind, VoxelSet, morton};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
@@ -37,16 +38,26 @@ pub struct Layout {
 
 impl WordBuffer {
     /// Encodes an SVO.
+    ///
+    /// ```
+    /// use svdag_core::{Depth, StructureKind, Svo, VoxelSet, WordBuffer};
+    /// let voxels = VoxelSet::from_unsorted(Depth::new(4)?, vec![0, 7, 300])?;
+    /// let svo = WordBuffer::from_svo(&Svo::build(&voxels))?;
+    /// assert_eq!(svo.kind(), StructureKind::Svo);
+    /// assert_eq!(svo.expand(), voxels);
+    /// # Ok::<(), svdag_core::Error>(())
+    /// ```
     pub fn from_svo(svo: &Svo) -> Result<Self> {
-        Self::encode(svo.levels(), StructureKind::Svo)
+        Self::encode(svo.levels(), StructureKind::Svo, &crate::NoProgress)
     }
 
     /// Encodes a DAG.
     pub fn from_dag(dag: &Dag) -> Result<Self> {
-        Self::encode(dag.levels(), StructureKind::Dag)
+        Self::encode(dag.levels(), StructureKind::Dag, &crate::NoProgress)
     }
 
-    fn encode(levels: &NodeLevels, kind: StructureKind) -> Result<Self> {
+    /// Encodes levels, polling `progress` for cancellation at every level.
+    pub(crate) fn encode(levels: &NodeLevels, kind: StructureKind, progress: &dyn Progress) -> Result<Self> {
         let depth = levels.depth();
         let bl = depth.brick_level();
         // Word offset of every node, level by level.
@@ -70,6 +81,9 @@ impl WordBuffer {
         let mut words = vec![0u32; total as usize];
         let mut head = &mut words[..];
         for (l, level) in levels.interior_levels().iter().enumerate() {
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
             let next = &starts[l + 1];
             let len = level.len() + level.pointer_count();
             let (chunk, rest) = head.split_at_mut(len);
@@ -200,6 +214,8 @@ impl WordBuffer {
     }
 
     /// The voxel set the structure holds: every brick bit, with the path to it, in Morton order.
+    ///
+    /// This allocates 8 bytes a voxel; [`voxels`](Self::voxels) visits them without a list.
     pub fn expand(&self) -> VoxelSet {
         let words = &self.words;
         let bl = self.depth.brick_level();
@@ -211,39 +227,93 @@ impl WordBuffer {
             for &(node, prefix) in &frontier {
                 let header = words[node as usize];
                 for (rank, slot) in ChildMask(header as u8).slots().enumerate() {
-                    next.push((words[node as usize + 1 + rank], prefix << 3 | u64::from(slot.0)));
+                    next.push((words[node as usize + 1 + rank], prefix << 3 | u64::from(slot.index())));
                 }
             }
             frontier = next;
         }
         let parts: Vec<Vec<u64>> = frontier
             .par_iter()
-            .map(|&(node, prefix)| {
-                let mut out = Vec::new();
-                let mut stack = vec![(node, split, prefix)];
-                while let Some((node, level, prefix)) = stack.pop() {
-                    if level == bl {
-                        let b = Brick::from_words(words[node as usize], words[node as usize + 1]);
-                        let mut m = b.0;
-                        while m != 0 {
-                            let bit = m.trailing_zeros();
-                            out.push(prefix << 6 | u64::from(bit));
-                            m &= m - 1;
-                        }
-                    } else {
-                        let mask = ChildMask(words[node as usize] as u8);
-                        // Pushed in reverse so that slots pop in ascending (Morton) order.
-                        for slot in (0..8u8).rev().map(Octant).filter(|&s| mask.has(s)) {
-                            let child = words[node as usize + 1 + mask.rank(slot) as usize];
-                            stack.push((child, level + 1, prefix << 3 | u64::from(slot.0)));
-                        }
-                    }
-                }
-                out
-            })
+            .map(|&(node, prefix)| Voxels::below(words, split, bl, node, prefix).collect())
             .collect();
         let codes: Vec<u64> = parts.concat();
         VoxelSet::from_sorted(self.depth, codes).expect("a valid buffer expands to sorted codes")
+    }
+
+    /// The Morton codes of the voxels, ascending, visited one at a time (memory: one stack entry
+    /// a level).
+    ///
+    /// ```
+    /// use svdag_core::{Depth, Reducer, Svo, VoxelSet, WordBuffer, morton_decode};
+    /// let voxels = VoxelSet::from_unsorted(Depth::new(5)?, vec![9, 1000, 32767])?;
+    /// let dag = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash))?;
+    /// assert_eq!(dag.voxels().collect::<Vec<u64>>(), voxels.codes());
+    /// assert_eq!(dag.voxels().map(morton_decode).last(), Some([31, 31, 31]));
+    /// # Ok::<(), svdag_core::Error>(())
+    /// ```
+    pub fn voxels(&self) -> Voxels<'_> {
+        Voxels::below(&self.words, 0, self.depth.brick_level(), 0, 0)
+    }
+
+    /// Whether voxel `[x, y, z]` is set; coordinates outside the `2^D` grid are not.
+    ///
+    /// ```
+    /// use svdag_core::{Depth, Reducer, Svo, VoxelSet, WordBuffer, morton_encode};
+    /// let voxels = VoxelSet::from_unsorted(Depth::new(6)?, vec![morton_encode(3, 40, 63)])?;
+    /// let dag = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash))?;
+    /// assert!(dag.contains([3, 40, 63]));
+    /// assert!(!dag.contains([3, 40, 62]));
+    /// assert!(!dag.contains([3, 40, 64])); // outside the 64³ grid
+    /// # Ok::<(), svdag_core::Error>(())
+    /// ```
+    pub fn contains(&self, voxel: [u32; 3]) -> bool {
+        let grid = self.depth.grid();
+        if voxel.iter().any(|&c| u64::from(c) >= grid) {
+            return false;
+        }
+        let code = morton::encode(voxel[0], voxel[1], voxel[2]);
+        let d = self.depth.get();
+        let words = &self.words;
+        let mut node = 0usize;
+        for level in 0..self.depth.brick_level() {
+            let slot = ((code >> (3 * (d - 1 - level))) & 7) as u32;
+            let mask = words[node] & HEADER_MASK_BITS;
+            if mask >> slot & 1 == 0 {
+                return false;
+            }
+            node = words[node + 1 + (mask & ((1 << slot) - 1)).count_ones() as usize] as usize;
+        }
+        let bit = (code & 63) as usize;
+        words[node + bit / 32] >> (bit % 32) & 1 == 1
+    }
+
+    /// The number of voxels the structure holds, counted through the number of paths to each
+    /// stored node (no expansion: linear in the stored nodes).
+    pub fn voxel_count(&self) -> u64 {
+        let layout = self.walk(false).expect("a WordBuffer is valid");
+        let words = &self.words;
+        let bl = self.depth.brick_level() as usize;
+        let mut mult: Vec<u64> = vec![1; layout.node_starts[0].len()];
+        for l in 0..bl {
+            let next = &layout.node_starts[l + 1];
+            let mut below = vec![0u64; next.len()];
+            for (&s, &m) in layout.node_starts[l].iter().zip(&mult) {
+                let n = (words[s as usize] & HEADER_MASK_BITS).count_ones() as usize;
+                for &ptr in &words[s as usize + 1..s as usize + 1 + n] {
+                    let i = next.binary_search(&ptr).expect("validated pointer");
+                    below[i] = below[i].saturating_add(m);
+                }
+            }
+            mult = below;
+        }
+        layout.node_starts[bl]
+            .iter()
+            .zip(&mult)
+            .map(|(&s, &m)| {
+                let b = Brick::from_words(words[s as usize], words[s as usize + 1]);
+                m.saturating_mul(u64::from(b.voxel_count()))
+            })
+            .fold(0u64, u64::saturating_add)
     }
 
     /// Decodes the buffer back into levels. Every `WordBuffer` was checked when it was made
@@ -278,16 +348,20 @@ impl WordBuffer {
         Ok(NodeLevels::from_parts(self.depth, interior, bricks))
     }
 
-    /// Decodes an SVO buffer.
+    /// Decodes an SVO buffer ([`EncodingError::WrongKind`] for a DAG buffer).
     pub fn decode_svo(&self) -> Result<Svo, EncodingError> {
-        assert_eq!(self.kind, StructureKind::Svo, "decode_svo on a DAG buffer");
+        self.expect_kind(StructureKind::Svo)?;
         Ok(Svo::from_levels(self.decode()?))
     }
 
-    /// Decodes a DAG buffer.
+    /// Decodes a DAG buffer ([`EncodingError::WrongKind`] for an SVO buffer).
     pub fn decode_dag(&self) -> Result<Dag, EncodingError> {
-        assert_eq!(self.kind, StructureKind::Dag, "decode_dag on an SVO buffer");
+        self.expect_kind(StructureKind::Dag)?;
         Ok(Dag::from_levels(self.decode()?))
+    }
+
+    fn expect_kind(&self, expected: StructureKind) -> Result<(), EncodingError> {
+        if self.kind == expected { Ok(()) } else { Err(EncodingError::WrongKind { expected, found: self.kind }) }
     }
 }
 
@@ -302,4 +376,61 @@ fn check_distinct(words: &[u32], starts: &[u32], level: u32, interior: bool) -> 
         seen.insert(&words[s_us..s_us + size], s);
     }
     Ok(())
+}
+
+/// The voxels of a word buffer as ascending Morton codes, from [`WordBuffer::voxels`].
+#[derive(Clone, Debug)]
+pub struct Voxels<'a> {
+    words: &'a [u32],
+    brick_level: u32,
+    /// Interior nodes being visited: word index, level, path prefix, slots not yet visited.
+    stack: Vec<(u32, u32, u64, u8)>,
+    /// The brick being read out: its path prefix and the bits not yet yielded.
+    brick: (u64, u64),
+}
+
+impl<'a> Voxels<'a> {
+    /// The voxels below node `node` at `level`, whose path from the root is `prefix`.
+    fn below(words: &'a [u32], level: u32, brick_level: u32, node: u32, prefix: u64) -> Self {
+        let mut v = Voxels { words, brick_level, stack: Vec::with_capacity(24), brick: (0, 0) };
+        if level == brick_level {
+            v.brick = (prefix, Brick::from_words(words[node as usize], words[node as usize + 1]).0);
+        } else {
+            v.stack.push((node, level, prefix, (words[node as usize] & HEADER_MASK_BITS) as u8));
+        }
+        v
+    }
+}
+
+impl Iterator for Voxels<'_> {
+    type Item = u64;
+
+    fn next(&mut self) -> Option<u64> {
+        loop {
+            let (prefix, bits) = &mut self.brick;
+            if *bits != 0 {
+                let bit = bits.trailing_zeros();
+                *bits &= *bits - 1;
+                return Some(*prefix << 6 | u64::from(bit));
+            }
+            let top = self.stack.last_mut()?;
+            let (node, level, prefix, pending) = *top;
+            if pending == 0 {
+                self.stack.pop();
+                continue;
+            }
+            let slot = pending.trailing_zeros();
+            top.3 &= pending - 1;
+            let mask = self.words[node as usize] & HEADER_MASK_BITS;
+            let child = self.words[(node + 1 + (mask & ((1 << slot) - 1)).count_ones()) as usize];
+            let path = prefix << 3 | u64::from(slot);
+            if level + 1 == self.brick_level {
+                let c = child as usize;
+                self.brick = (path, Brick::from_words(self.words[c], self.words[c + 1]).0);
+            } else {
+                let m = (self.words[child as usize] & HEADER_MASK_BITS) as u8;
+                self.stack.push((child, level + 1, path, m));
+            }
+        }
+    }
 }

@@ -25,12 +25,13 @@ pub enum Error {
         path: PathBuf,
     },
     /// A mesh file could not be parsed (OBJ or glTF syntax, a missing buffer, a bad accessor).
-    #[error("{}: {message}", path.display())]
+    #[error("{}: {problem}", path.display())]
     Mesh {
         /// The file.
         path: PathBuf,
-        /// What is wrong, in words.
-        message: String,
+        /// What is wrong.
+        #[source]
+        problem: MeshProblem,
     },
     /// A mesh has no triangles at all.
     #[error("{}: the mesh has no triangles", path.display())]
@@ -72,6 +73,14 @@ pub enum Error {
         /// The mesh file.
         path: PathBuf,
     },
+    /// A level outside `0..=depth`.
+    #[error("level {level} is outside 0..={depth}")]
+    LevelOutOfRange {
+        /// The level asked for.
+        level: u32,
+        /// The deepest level allowed.
+        depth: u32,
+    },
     /// A depth was asked for that differs from the depth stored in the input file.
     #[error("{}: the file has depth {found}, but depth {requested} was asked for", path.display())]
     DepthMismatch {
@@ -84,7 +93,16 @@ pub enum Error {
     },
     /// A voxel Morton code list is unsorted, has duplicates or codes outside the grid.
     #[error("invalid voxel list: {0}")]
-    InvalidVoxels(String),
+    InvalidVoxels(#[from] VoxelProblem),
+    /// A voxel set that a format cannot represent.
+    #[error("{format} cannot hold an empty voxel set (its root would be a leaf)")]
+    EmptyVoxelSet {
+        /// The format.
+        format: &'static str,
+    },
+    /// A value given as text (a command-line argument, a setting) does not parse.
+    #[error(transparent)]
+    Parse(#[from] ParseError),
     /// An ooc_svo_builder `.octree` triple is malformed.
     #[error("{}: {problem}", path.display())]
     Octree {
@@ -110,23 +128,189 @@ pub enum Error {
         /// Words the structure would need.
         words: u64,
     },
-    /// A build would need more memory than is available (see [`stream::estimate`](crate::stream::estimate)).
+    /// Some work would need more memory than the [`MemoryBudget`](crate::MemoryBudget) allows.
     #[error(
-        "the {path} build of {what} is estimated to need {needed_mb} MB, but only {available_mb} MB are available (use the streaming path, a smaller depth, or --force to try anyway)"
+        "{work} of {subject} is estimated to need {} MB, but the memory budget is {} MB",
+        needed_bytes >> 20,
+        budget_bytes >> 20
     )]
-    MemoryEstimate {
-        /// Which path was estimated.
-        path: &'static str,
-        /// What is being built.
-        what: String,
-        /// Estimated peak, MB.
-        needed_mb: u64,
-        /// Available, MB.
-        available_mb: u64,
+    OverBudget {
+        /// What would run.
+        work: BudgetedWork,
+        /// What it would run on (a file name and grid, say).
+        subject: String,
+        /// Estimated peak bytes.
+        needed_bytes: u64,
+        /// Bytes the budget allows.
+        budget_bytes: u64,
     },
     /// The caller cancelled the work through its [`Progress`](crate::Progress).
     #[error("cancelled")]
     Cancelled,
+}
+
+/// The kinds of work the [`MemoryBudget`](crate::MemoryBudget) guards.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum BudgetedWork {
+    /// Voxel set, SVO and DAG built in memory.
+    InMemoryBuild,
+    /// The region-by-region DAG build.
+    StreamingBuild,
+    /// Rebuilding the SVO of a structure that kept only its DAG.
+    SvoRebuild,
+    /// Expanding a structure into its voxel list.
+    Expansion,
+    /// Verifying a structure (its voxel list, SVO and DAG together).
+    Verification,
+    /// Writing an ooc_svo_builder triple (voxel list and levels).
+    OctreeExport,
+}
+
+impl std::fmt::Display for BudgetedWork {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            BudgetedWork::InMemoryBuild => "the in-memory build",
+            BudgetedWork::StreamingBuild => "the streaming build",
+            BudgetedWork::SvoRebuild => "rebuilding the SVO",
+            BudgetedWork::Expansion => "expanding the voxels",
+            BudgetedWork::Verification => "verifying",
+            BudgetedWork::OctreeExport => "the .octree export",
+        })
+    }
+}
+
+/// What is wrong with a list of voxel Morton codes.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum VoxelProblem {
+    /// Two neighbouring codes are out of order or equal.
+    #[error("codes {first} and {second} at positions {index} and {} are not strictly increasing", index + 1)]
+    NotIncreasing {
+        /// Position of the first of the two.
+        index: usize,
+        /// The code there.
+        first: u64,
+        /// The code after it.
+        second: u64,
+    },
+    /// A code lies outside the grid.
+    #[error("code {code} lies outside the {grid}³ grid")]
+    OutsideGrid {
+        /// The code.
+        code: u64,
+        /// The grid side.
+        grid: u64,
+    },
+}
+
+/// What is wrong with a mesh file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MeshProblem {
+    /// The OBJ text does not parse.
+    #[error("OBJ: {0}")]
+    Obj(&'static str),
+    /// The glTF JSON or GLB container does not parse.
+    #[error("glTF: {0}")]
+    Gltf(#[source] Box<dyn std::error::Error + Send + Sync>),
+    /// A glTF buffer cannot be loaded.
+    #[error("glTF: buffer {index} ({uri}) cannot be loaded: {reason}")]
+    GltfBuffer {
+        /// The buffer's index.
+        index: usize,
+        /// Where it is: a path, `data URI` or `GLB chunk`.
+        uri: String,
+        /// Why.
+        reason: GltfBufferProblem,
+    },
+    /// A glTF primitive that cannot be read.
+    #[error("glTF: mesh {mesh:?} primitive {primitive}: {reason}")]
+    GltfPrimitive {
+        /// The mesh's name (empty when it has none).
+        mesh: String,
+        /// The primitive's index.
+        primitive: usize,
+        /// Why.
+        reason: GltfPrimitiveProblem,
+    },
+    /// A glTF node hierarchy that is cyclic or too large to visit.
+    #[error("glTF: the node hierarchy is cyclic or has more than {limit} node visits")]
+    GltfNodeGraph {
+        /// Visits allowed.
+        limit: usize,
+    },
+    /// A glTF file with no scene to load.
+    #[error("glTF: the file has no scene")]
+    GltfNoScene,
+    /// The mesh format was left out of this build (a Cargo feature).
+    #[error("support for {0} was not compiled in (Cargo feature of svdag-core)")]
+    FormatDisabled(&'static str),
+}
+
+/// Why a glTF buffer cannot be loaded.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GltfBufferProblem {
+    /// Reading the file failed.
+    #[error("{0}")]
+    Io(#[source] std::io::Error),
+    /// A data URI that is not base64 data.
+    #[error("bad data URI")]
+    BadDataUri,
+    /// A GLB buffer with no binary chunk.
+    #[error("the GLB file has no binary chunk")]
+    NoBinaryChunk,
+    /// The buffer is shorter than its declared byte length.
+    #[error("{actual} bytes, but the buffer declares {declared}")]
+    TooShort {
+        /// Bytes declared.
+        declared: u64,
+        /// Bytes found.
+        actual: u64,
+    },
+}
+
+/// Why a glTF primitive cannot be read.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum GltfPrimitiveProblem {
+    /// No POSITION attribute.
+    #[error("no POSITION attribute")]
+    NoPositions,
+    /// An index that names no vertex.
+    #[error("index {index} out of range for {vertices} vertices")]
+    IndexOutOfRange {
+        /// The index.
+        index: u32,
+        /// Vertices of the primitive.
+        vertices: u32,
+    },
+}
+
+/// A value given as text that does not parse.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParseError {
+    /// Not one of the names of an enum.
+    #[error("unknown {what} {found:?} (expected {expected})")]
+    UnknownName {
+        /// What was being parsed.
+        what: &'static str,
+        /// The text.
+        found: String,
+        /// The names accepted.
+        expected: &'static str,
+    },
+    /// A camera's component is not a number.
+    #[error("camera: {0:?} is not a number")]
+    CameraNumber(String),
+    /// A camera with a wrong number of components.
+    #[error("a camera is 10 numbers (eye, target, up, fov), got {0}")]
+    CameraArity(usize),
+    /// A camera with non-finite numbers or a field of view outside (0, 180).
+    #[error("camera numbers must be finite and the field of view in (0, 180)")]
+    CameraRange,
 }
 
 /// What is wrong with an ooc_svo_builder `.octree` / `.octreenodes` / `.octreedata` triple.
@@ -135,7 +319,7 @@ pub enum Error {
 pub enum OctreeProblem {
     /// The header is not `#octreeheader 1 ... END` with the keys it needs.
     #[error("bad header: {0}")]
-    BadHeader(String),
+    BadHeader(OctreeHeaderProblem),
     /// The header's version is not 1.
     #[error("unsupported octree header version {0} (expected 1)")]
     UnsupportedVersion(String),
@@ -234,8 +418,40 @@ pub enum OctreeProblem {
     },
 }
 
-/// What is wrong with an `.svdag` file.
+/// How an `.octree` text header is malformed.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum OctreeHeaderProblem {
+    /// The first word is not `#octreeheader`.
+    #[error("the file does not start with #octreeheader")]
+    NoMagic,
+    /// No version after `#octreeheader`.
+    #[error("no version after #octreeheader")]
+    NoVersion,
+    /// A key at the end of the file with no value.
+    #[error("{0} has no value")]
+    NoValue(String),
+    /// A value that is not a whole number.
+    #[error("{key} {value:?} is not a number")]
+    NotANumber {
+        /// The key.
+        key: String,
+        /// Its value.
+        value: String,
+    },
+    /// No `END`.
+    #[error("no END")]
+    NoEnd,
+    /// A required key is missing.
+    #[error("no {0}")]
+    MissingKey(&'static str),
+    /// `n_nodes` is 0 or above `2^32`.
+    #[error("n_nodes {0} is outside 1..=2^32")]
+    NodeCount(u64),
+}
+
+/// What is wrong with an `.svdag` file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum SvdagFileProblem {
     /// The file does not start with the `.svdag` magic bytes.
@@ -249,9 +465,28 @@ pub enum SvdagFileProblem {
         /// The version this build reads.
         supported: u32,
     },
-    /// A header field holds an impossible value.
-    #[error("bad header: {0}")]
-    BadHeader(String),
+    /// The structure kind is neither 0 (SVO) nor 1 (DAG).
+    #[error("bad header: unknown structure kind {0}")]
+    UnknownKind(u32),
+    /// The depth is outside the supported range.
+    #[error("bad header: depth {0} out of range")]
+    DepthOutOfRange(u32),
+    /// The grid frame is not a finite cube of positive side.
+    #[error("bad header: grid frame origin {origin:?} side {side} is not a finite cube")]
+    BadFrame {
+        /// The origin stored.
+        origin: [f64; 3],
+        /// The side stored.
+        side: f64,
+    },
+    /// The header's voxel count differs from the body's.
+    #[error("the header says {header} voxels, the body holds {body}")]
+    VoxelCountMismatch {
+        /// The count in the header.
+        header: u64,
+        /// The count of the body.
+        body: u64,
+    },
     /// The file is shorter or longer than its header says.
     #[error("size mismatch: the header implies {expected} bytes, the file has {actual}")]
     SizeMismatch {
@@ -329,6 +564,14 @@ pub enum EncodingError {
         node: u32,
         /// Its level.
         level: u32,
+    },
+    /// A buffer of one kind was given where the other was needed.
+    #[error("expected {expected} words, found {found} words")]
+    WrongKind {
+        /// The kind needed.
+        expected: crate::StructureKind,
+        /// The buffer's kind.
+        found: crate::StructureKind,
     },
     /// A DAG level holds two identical nodes, so the DAG is not minimal.
     #[error("DAG nodes at words {first} and {second} (level {level}) are identical: the DAG is not minimal")]

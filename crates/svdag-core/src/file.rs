@@ -34,14 +34,27 @@ pub const VERSION: u32 = 1;
 pub const HEADER_BYTES: usize = 80;
 
 /// A structure with its placement, as stored in an `.svdag` file.
+///
+/// The voxel count of the header is always the body's: [`SvdagFile::new`] counts it, and
+/// [`SvdagFile::load`] refuses a file whose header disagrees.
+///
+/// ```
+/// use svdag_core::{Depth, GridFrame, Reducer, SvdagFile, Svo, VoxelSet, WordBuffer};
+/// let voxels = VoxelSet::from_unsorted(Depth::new(5)?, vec![1, 2, 3, 400])?;
+/// let dag = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash))?;
+/// let file = SvdagFile::new(GridFrame::UNIT, dag);
+/// assert_eq!(file.voxels(), 4);
+/// let path = std::env::temp_dir().join(format!("svdag-file-doc-{}.svdag", std::process::id()));
+/// file.save(&path)?;
+/// assert_eq!(SvdagFile::load(&path)?, file);
+/// # std::fs::remove_file(&path).ok();
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct SvdagFile {
-    /// The world cube the grid spans.
-    pub frame: GridFrame,
-    /// Number of voxels.
-    pub voxels: u64,
-    /// The word buffer (its depth and kind included).
-    pub buffer: WordBuffer,
+    frame: GridFrame,
+    voxels: u64,
+    buffer: WordBuffer,
 }
 
 fn header_bytes(file: &SvdagFile) -> [u8; HEADER_BYTES] {
@@ -67,6 +80,32 @@ fn header_bytes(file: &SvdagFile) -> [u8; HEADER_BYTES] {
 const CHUNK_WORDS: usize = 1 << 20;
 
 impl SvdagFile {
+    /// A file of `buffer` placed in `frame`; its voxel count is counted from the buffer.
+    pub fn new(frame: GridFrame, buffer: WordBuffer) -> SvdagFile {
+        let voxels = buffer.voxel_count();
+        SvdagFile { frame, voxels, buffer }
+    }
+
+    /// The world cube the grid spans.
+    pub fn frame(&self) -> GridFrame {
+        self.frame
+    }
+
+    /// Number of voxels (the header's, which equals the body's).
+    pub fn voxels(&self) -> u64 {
+        self.voxels
+    }
+
+    /// The word buffer (its depth and kind included).
+    pub fn buffer(&self) -> &WordBuffer {
+        &self.buffer
+    }
+
+    /// The word buffer, by value.
+    pub fn into_buffer(self) -> WordBuffer {
+        self.buffer
+    }
+
     /// Writes the file atomically (a temporary file renamed into place).
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let mut header = header_bytes(self);
@@ -92,7 +131,6 @@ impl SvdagFile {
     pub fn load(path: impl AsRef<Path>) -> Result<SvdagFile> {
         let path = path.as_ref();
         let problem = |p| Error::SvdagFile { path: path.to_owned(), problem: p };
-        let bad = |m: String| problem(SvdagFileProblem::BadHeader(m));
         let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
         let len = f.metadata().map_err(|e| Error::io(path, e))?.len();
         let mut h = [0u8; HEADER_BYTES];
@@ -113,13 +151,13 @@ impl SvdagFile {
         let kind = match u32_at(12) {
             0 => StructureKind::Svo,
             1 => StructureKind::Dag,
-            k => return Err(bad(format!("unknown structure kind {k}"))),
+            k => return Err(problem(SvdagFileProblem::UnknownKind(k))),
         };
-        let depth = Depth::new(u32_at(16)).map_err(|_| bad(format!("depth {} out of range", u32_at(16))))?;
+        let depth = Depth::new(u32_at(16)).map_err(|_| problem(SvdagFileProblem::DepthOutOfRange(u32_at(16))))?;
         let origin = [f64_at(24), f64_at(32), f64_at(40)];
         let side = f64_at(48);
         if !(origin.iter().all(|c| c.is_finite()) && side.is_finite() && side > 0.0) {
-            return Err(bad(format!("grid frame origin {origin:?} side {side} is not a finite cube")));
+            return Err(problem(SvdagFileProblem::BadFrame { origin, side }));
         }
         let voxels = u64_at(56);
         let words = u64_at(64);
@@ -127,7 +165,8 @@ impl SvdagFile {
         if expected != len {
             return Err(problem(SvdagFileProblem::SizeMismatch { expected, actual: len }));
         }
-        let words = usize::try_from(words).map_err(|_| bad(format!("{words} words do not fit in memory")))?;
+        let words = usize::try_from(words)
+            .map_err(|_| problem(SvdagFileProblem::SizeMismatch { expected: words, actual: len }))?;
         let mut crc = crc32fast::Hasher::new();
         crc.update(&h[..72]);
         let mut body: Vec<u32> = Vec::with_capacity(words);
@@ -144,6 +183,10 @@ impl SvdagFile {
             return Err(problem(SvdagFileProblem::ChecksumMismatch { stored, computed }));
         }
         let buffer = WordBuffer::from_words(depth, kind, body).map_err(|e| problem(SvdagFileProblem::Encoding(e)))?;
+        let body_voxels = buffer.voxel_count();
+        if body_voxels != voxels {
+            return Err(problem(SvdagFileProblem::VoxelCountMismatch { header: voxels, body: body_voxels }));
+        }
         Ok(SvdagFile { frame: GridFrame { origin, side }, voxels, buffer })
     }
 }

@@ -7,66 +7,95 @@
 //! Data flows one way:
 //! [`Mesh`] → [`voxelize()`] → [`VoxelSet`] (sorted Morton codes) → [`Svo`] → [`Dag`] →
 //! [`WordBuffer`] (the GPU layout and the `.svdag` body) → [`SvdagFile`].
-//! ooc_svo_builder's `.octree` files come in and go out through [`ooc`]; [`Stats`] gives the
-//! per-level figures; [`pipeline::build`] runs everything for any input file.
+//! [`build`] runs all of it for any input file and returns a [`Model`]; [`verify`] checks one;
+//! [`MemoryBudget`] decides what fits; [`render`] is the CPU twin of the GPU kernel.
+//! ooc_svo_builder's `.octree` files come in and go out through [`import_octree`] and
+//! [`export_octree`]; [`Stats`] gives the per-level figures.
 //!
-//! Conventions, defined once in [`types`]: root = level 0, depth `D` means a `2^D` grid and
-//! voxels at level `D`; child slot `k = x | y << 1 | z << 2`; bricks are the 4³ nodes at level
-//! `D − 2`, stored as 64-bit masks.
+//! The re-exports below are the whole API. Conventions (`docs/conventions.md` in the repository):
+//! root = level 0, depth `D` means a `2^D` grid with voxels at level `D`; child slot
+//! `k = x | y << 1 | z << 2`; bricks are the 4³ nodes at level `D − 2`, stored as 64-bit masks.
 //!
 //! ```
-//! use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Stats, SvdagFile, Svo, Timings, WordBuffer, voxelize};
+//! use svdag_core::{BuildOptions, Depth, MemoryBudget, Mesh, NoProgress, SvdagFile, build_mesh, verify};
 //!
-//! // A tetrahedron, voxelized at 64³.
+//! // A tetrahedron, voxelized at 64³ into its minimal DAG.
 //! let positions = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 //! let mesh = Mesh::from_parts("tetrahedron", positions, vec![[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]])?;
-//! let depth = Depth::new(6)?;
-//! let frame = GridFrame::enclosing(&mesh.bounds());
-//! let voxels = voxelize(&mesh, &frame, depth, &NoProgress)?;
+//! let options = BuildOptions { depth: Some(Depth::new(6)?), ..Default::default() };
+//! let model = build_mesh("tetrahedron", mesh, &options, &NoProgress)?;
+//! assert!(model.stats().dag.nodes < model.stats().svo.nodes);
 //!
-//! // SVO, then the minimal DAG.
-//! let svo = Svo::build(&voxels);
-//! let dag = svo.reduce(Reducer::Hash);
-//! let stats = Stats::of_dag("tetrahedron", &dag, Timings::default());
-//! assert_eq!(stats.voxels, voxels.len() as u64);
-//! assert!(stats.dag.nodes < stats.svo.nodes);
+//! // Query it, walk its voxels, check it.
+//! let dag = model.dag();
+//! assert!(dag.contains([0, 0, 0]) && !dag.contains([40, 40, 40]));
+//! assert_eq!(dag.voxels().count() as u64, model.stats().voxels);
+//! assert!(verify(&model, None, &MemoryBudget::UNLIMITED)?.passed());
 //!
-//! // Encode, check it is lossless, save.
-//! let buffer = WordBuffer::from_dag(&dag)?;
-//! assert_eq!(buffer.expand(), voxels);
+//! // Save and load.
 //! let path = std::env::temp_dir().join(format!("svdag-doc-{}.svdag", std::process::id()));
-//! SvdagFile { frame, voxels: stats.voxels, buffer }.save(&path)?;
-//! assert_eq!(SvdagFile::load(&path)?.buffer, WordBuffer::from_dag(&dag)?);
+//! SvdagFile::new(model.frame(), dag.clone()).save(&path)?;
+//! assert_eq!(SvdagFile::load(&path)?.buffer(), dag);
 //! # std::fs::remove_file(&path).ok();
 //! # Ok::<(), svdag_core::Error>(())
 //! ```
+//!
+//! ## Cargo features
+//!
+//! - `obj` (default): Wavefront OBJ loading (through `tobj`).
+//! - `gltf` (default): glTF 2.0 loading (through `gltf`, without its image decoders).
+//!
+//! Without either, [`Mesh::load`] reports [`MeshProblem::FormatDisabled`] for that format;
+//! meshes can still be made with [`Mesh::from_parts`].
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
-pub mod encode;
-pub mod error;
-pub mod file;
-pub mod fsutil;
-pub mod mesh;
-pub mod morton;
-pub mod ooc;
-pub mod pipeline;
-pub mod progress;
-pub mod stats;
-pub mod stream;
-pub mod trace;
-pub mod tree;
-pub mod types;
-pub mod voxelize;
-pub mod voxels;
+mod budget;
+mod encode;
+mod error;
+mod file;
+mod fsutil;
+mod mesh;
+mod morton;
+mod ooc;
+mod pipeline;
+mod progress;
+mod stats;
+mod stream;
+mod trace;
+mod tree;
+mod types;
+mod verify;
+mod voxelize;
+mod voxels;
 
-pub use encode::WordBuffer;
-pub use error::{EncodingError, Error, OctreeProblem, Result, SvdagFileProblem};
+pub use budget::{BUDGET_ENV, BuildPlan, Estimate, HEADROOM, MemoryBudget, STREAMING_DEPTH, estimate, plan_build};
+pub use encode::{HEADER_MASK_BITS, Layout, Voxels, WordBuffer};
+pub use error::{
+    BudgetedWork, EncodingError, Error, GltfBufferProblem, GltfPrimitiveProblem, MeshProblem, OctreeHeaderProblem,
+    OctreeProblem, ParseError, Result, SvdagFileProblem, VoxelProblem,
+};
 pub use file::SvdagFile;
-pub use mesh::Mesh;
+pub use mesh::{Bounds, Mesh};
+pub use morton::{decode as morton_decode, encode as morton_encode};
+pub use ooc::{
+    DATA_RECORD_BYTES, NODE_RECORD_BYTES, OctreeHeader, OctreeImport, OctreePaths, VoxelPayload,
+    export as export_octree, import as import_octree, read_header as read_octree_header,
+};
+pub use pipeline::{BuildOptions, BuildPath, InputKind, Model, build, build_mesh};
 pub use progress::{NoProgress, Progress, Stage};
-pub use stats::{Stats, Timings};
-pub use tree::{Dag, NodeLevels, Reducer, Svo};
-pub use types::{Brick, ChildMask, Depth, NodeId, Octant, StructureKind};
+pub use stats::{LevelStats, Stats, StructureStats, Timings};
+pub use stream::{StreamOptions, StreamedDag, build_dag_streaming};
+pub use trace::{AxisDir, Camera, Frame, Hit, Params, ShadeMode, View, ortho_projection, render};
+pub use tree::{Dag, InteriorLevel, NodeLevels, Reducer, Svo};
+pub use types::{Brick, ChildMask, Depth, Level, NodeId, Octant, StructureKind};
+pub use verify::{Check, CheckKind, VerifyReport, verify};
 pub use voxelize::{GridFrame, voxelize};
 pub use voxels::VoxelSet;
+
+/// The kernel twins and constants of the CPU tracer, for tests that diff them with the WGSL.
+#[doc(hidden)]
+pub use trace::kernel;
+/// The exhaustive voxelizer the fast one is tested against.
+#[doc(hidden)]
+pub use voxelize::voxelize_reference;

@@ -12,7 +12,7 @@
 //! (no forward or cyclic reference), every node must have one parent and be reachable from the
 //! root, leaves must sit at the voxel level and interior nodes above it.
 
-use crate::error::OctreeProblem;
+use crate::error::{OctreeHeaderProblem as H, OctreeProblem};
 use crate::fsutil::AtomicFiles;
 use crate::tree::group_parents;
 use crate::{Depth, Error, Result, VoxelSet};
@@ -87,18 +87,18 @@ pub struct OctreeImport {
 /// Parses the text header.
 pub fn read_header(path: &Path) -> Result<OctreeHeader> {
     let text = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let bad = |m: String| Error::Octree { path: path.to_owned(), problem: OctreeProblem::BadHeader(m) };
+    let bad = |m: H| Error::Octree { path: path.to_owned(), problem: OctreeProblem::BadHeader(m) };
     let text = String::from_utf8_lossy(&text);
     let mut tokens = text.split_ascii_whitespace();
     if tokens.next() != Some("#octreeheader") {
-        return Err(bad("the file does not start with #octreeheader".into()));
+        return Err(bad(H::NoMagic));
     }
     match tokens.next() {
         Some("1") => {}
         Some(v) => {
             return Err(Error::Octree { path: path.to_owned(), problem: OctreeProblem::UnsupportedVersion(v.into()) });
         }
-        None => return Err(bad("no version after #octreeheader".into())),
+        None => return Err(bad(H::NoVersion)),
     }
     let (mut grid, mut nodes, mut data) = (None, None, None);
     let mut ended = false;
@@ -107,8 +107,9 @@ pub fn read_header(path: &Path) -> Result<OctreeHeader> {
             ended = true;
             break;
         }
-        let value = tokens.next().ok_or_else(|| bad(format!("{key} has no value")))?;
-        let number = || value.parse::<u64>().map_err(|_| bad(format!("{key} {value:?} is not a number")));
+        let value = tokens.next().ok_or_else(|| bad(H::NoValue(key.into())))?;
+        let number =
+            || value.parse::<u64>().map_err(|_| bad(H::NotANumber { key: key.into(), value: value.into() }));
         match key {
             "gridlength" => grid = Some(number()?),
             "n_nodes" => nodes = Some(number()?),
@@ -117,19 +118,16 @@ pub fn read_header(path: &Path) -> Result<OctreeHeader> {
         }
     }
     if !ended {
-        return Err(bad("no END".into()));
+        return Err(bad(H::NoEnd));
     }
-    let gridlength = grid.ok_or_else(|| bad("no gridlength".into()))?;
-    let n_nodes = nodes.ok_or_else(|| bad("no n_nodes".into()))?;
-    let n_data = data.ok_or_else(|| bad("no n_data".into()))?;
+    let gridlength = grid.ok_or_else(|| bad(H::MissingKey("gridlength")))?;
+    let n_nodes = nodes.ok_or_else(|| bad(H::MissingKey("n_nodes")))?;
+    let n_data = data.ok_or_else(|| bad(H::MissingKey("n_data")))?;
     if !gridlength.is_power_of_two() || Depth::new(gridlength.trailing_zeros()).is_err() {
         return Err(Error::Octree { path: path.to_owned(), problem: OctreeProblem::BadGridLength(gridlength) });
     }
-    if n_nodes == 0 {
-        return Err(bad("n_nodes is 0 (there must at least be a root)".into()));
-    }
-    if n_nodes > u64::from(u32::MAX) {
-        return Err(bad(format!("n_nodes {n_nodes} exceeds 2^32")));
+    if n_nodes == 0 || n_nodes > u64::from(u32::MAX) {
+        return Err(bad(H::NodeCount(n_nodes)));
     }
     Ok(OctreeHeader { gridlength, n_nodes, n_data })
 }
@@ -359,7 +357,7 @@ pub fn export(voxels: &VoxelSet, base: impl AsRef<Path>) -> Result<OctreeHeader>
     let paths = OctreePaths::new(base.as_ref());
     let depth = voxels.depth();
     if voxels.is_empty() {
-        return Err(Error::InvalidVoxels("an empty voxel set has no .octree form (the root would be a leaf)".into()));
+        return Err(Error::EmptyVoxelSet { format: "an .octree triple" });
     }
     // `levels[i]` holds the prefixes of level D − i and the masks and first children of their
     // parents at level D − i − 1.

@@ -4,14 +4,16 @@
 //! caller gives), an ooc_svo_builder triple (`.octree`) or an `.svdag` file. Each step is timed and
 //! reported to a [`Progress`].
 
+use crate::budget::{self, MemoryBudget};
+use crate::error::BudgetedWork;
 use crate::file::SvdagFile;
 use crate::mesh::{Mesh, extension};
 use crate::progress::{Progress, Stage};
 use crate::stats::{Stats, Timings};
-use crate::voxelize::{GridFrame, voxelize};
+use crate::voxelize::GridFrame;
 use crate::{Dag, Depth, Error, Reducer, Result, StructureKind, Svo, VoxelSet, WordBuffer, ooc};
 use std::borrow::Cow;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// The kind of an input file.
@@ -40,7 +42,8 @@ impl InputKind {
 /// Which construction a mesh takes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BuildPath {
-    /// Streaming when the depth (≥ [`STREAMING_DEPTH`]) or the memory estimate calls for it.
+    /// Streaming when the depth (≥ [`STREAMING_DEPTH`](crate::STREAMING_DEPTH)) or the memory
+    /// estimate calls for it.
     #[default]
     Auto,
     /// Voxel set, SVO, then DAG, all in memory.
@@ -48,9 +51,6 @@ pub enum BuildPath {
     /// Region by region ([`crate::stream`]); no voxel set or SVO is kept.
     Streaming,
 }
-
-/// From this depth on, [`BuildPath::Auto`] streams.
-pub const STREAMING_DEPTH: u32 = 12;
 
 /// How to build.
 #[derive(Clone, Copy, Debug, Default)]
@@ -61,56 +61,130 @@ pub struct BuildOptions {
     pub reducer: Reducer,
     /// In memory, streaming, or whichever fits.
     pub path: BuildPath,
-    /// Build even when the memory estimate exceeds the available memory.
+    /// Build even when the memory estimate exceeds the budget.
     pub force: bool,
+    /// The memory budget builds are planned against.
+    pub budget: MemoryBudget,
 }
 
-/// An input built into its structures.
+/// An input built into its minimal DAG, with what the build kept on the way.
+///
+/// The DAG is held once, as its word buffer (the GPU layout and the `.svdag` body); the
+/// statistics were taken from it when it was built.
 #[derive(Clone, Debug)]
 pub struct Model {
-    /// The input path.
-    pub input: PathBuf,
-    /// What kind of file it was.
-    pub kind: InputKind,
-    /// Where the grid sits in world space.
-    pub frame: GridFrame,
-    /// The voxels, when the input gave them directly (meshes, octrees, SVO files).
-    pub voxels: Option<VoxelSet>,
-    /// The SVO, when it was built or loaded.
-    pub svo: Option<Svo>,
-    /// The minimal DAG.
-    pub dag: Dag,
-    /// The DAG's word buffer.
-    pub dag_buffer: WordBuffer,
-    /// Step timings.
-    pub timings: Timings,
+    kind: InputKind,
+    frame: GridFrame,
+    voxels: Option<VoxelSet>,
+    svo: Option<Svo>,
+    dag: WordBuffer,
+    stats: Stats,
 }
 
 impl Model {
+    fn new(
+        name: String,
+        kind: InputKind,
+        frame: GridFrame,
+        (voxels, svo): (Option<VoxelSet>, Option<Svo>),
+        dag: Dag,
+        mut timings: Timings,
+        progress: &dyn Progress,
+    ) -> Result<Model> {
+        let buffer = timed(progress, Stage::Encode, &mut timings.encode, || {
+            WordBuffer::encode(dag.levels(), StructureKind::Dag, progress)
+        })?;
+        let stats = Stats::of_dag(name, &dag, timings);
+        Ok(Model { kind, frame, voxels, svo, dag: buffer, stats })
+    }
+
+    /// The input's name, as given (the path, or the name a mesh was built under).
+    pub fn name(&self) -> &str {
+        &self.stats.input
+    }
+
+    /// What kind of input it was.
+    pub fn kind(&self) -> InputKind {
+        self.kind
+    }
+
+    /// Where the grid sits in world space.
+    pub fn frame(&self) -> GridFrame {
+        self.frame
+    }
+
     /// The depth.
     pub fn depth(&self) -> Depth {
         self.dag.depth()
     }
 
-    /// Per-level statistics.
-    pub fn stats(&self) -> Stats {
-        Stats::of_dag(self.input.display().to_string(), &self.dag, self.timings)
+    /// Per-level statistics and the build's timings.
+    pub fn stats(&self) -> &Stats {
+        &self.stats
     }
 
-    /// The voxel set: given, or expanded from the DAG.
-    pub fn voxel_set(&self) -> Cow<'_, VoxelSet> {
+    /// The minimal DAG's word buffer.
+    pub fn dag(&self) -> &WordBuffer {
+        &self.dag
+    }
+
+    /// The minimal DAG's word buffer, by value.
+    pub fn into_dag(self) -> WordBuffer {
+        self.dag
+    }
+
+    /// The voxel set, when the build kept it (in-memory mesh builds and `.octree` inputs).
+    pub fn kept_voxels(&self) -> Option<&VoxelSet> {
+        self.voxels.as_ref()
+    }
+
+    /// Whether the build kept the SVO.
+    pub fn has_svo(&self) -> bool {
+        self.svo.is_some()
+    }
+
+    /// The voxel set: kept, or expanded from the DAG when that fits `budget`.
+    pub fn voxel_set(&self, budget: &MemoryBudget) -> Result<Cow<'_, VoxelSet>> {
         match &self.voxels {
-            Some(v) => Cow::Borrowed(v),
-            None => Cow::Owned(self.dag_buffer.expand()),
+            Some(v) => Ok(Cow::Borrowed(v)),
+            None => {
+                let needed = budget::expansion_bytes(self.stats.voxels);
+                budget.check(BudgetedWork::Expansion, self.name(), needed)?;
+                Ok(Cow::Owned(self.dag.expand()))
+            }
         }
     }
 
-    /// The SVO: built or loaded, or rebuilt from the expanded DAG.
-    pub fn svo(&self) -> Cow<'_, Svo> {
+    /// The SVO: kept, or rebuilt from the DAG's voxels when that fits `budget`.
+    pub fn svo(&self, budget: &MemoryBudget) -> Result<Cow<'_, Svo>> {
         match &self.svo {
-            Some(s) => Cow::Borrowed(s),
-            None => Cow::Owned(Svo::build(&self.voxel_set())),
+            Some(s) => Ok(Cow::Borrowed(s)),
+            None => {
+                budget.check(BudgetedWork::SvoRebuild, self.name(), budget::svo_rebuild_bytes(&self.stats))?;
+                Ok(Cow::Owned(Svo::build(&*self.voxel_set(&MemoryBudget::UNLIMITED)?)))
+            }
         }
+    }
+
+    /// The SVO's word buffer (see [`Model::svo`]).
+    pub fn svo_buffer(&self, budget: &MemoryBudget) -> Result<WordBuffer> {
+        WordBuffer::from_svo(&*self.svo(budget)?)
+    }
+
+    /// Writes the voxel set as an ooc_svo_builder triple `BASE.octree`, `.octreenodes`,
+    /// `.octreedata` (see [`export_octree`](crate::export_octree)), within `budget`.
+    pub fn export_octree(&self, base: impl AsRef<Path>, budget: &MemoryBudget) -> Result<ooc::OctreeHeader> {
+        budget.check(BudgetedWork::OctreeExport, self.name(), budget::octree_export_bytes(self.stats.voxels))?;
+        ooc::export(&*self.voxel_set(&MemoryBudget::UNLIMITED)?, base)
+    }
+
+    /// The structure of `kind` as an `.svdag` file in the model's frame.
+    pub fn to_file(&self, kind: StructureKind, budget: &MemoryBudget) -> Result<SvdagFile> {
+        let buffer = match kind {
+            StructureKind::Dag => self.dag.clone(),
+            StructureKind::Svo => self.svo_buffer(budget)?,
+        };
+        Ok(SvdagFile::new(self.frame, buffer))
     }
 }
 
@@ -131,10 +205,22 @@ fn timed<T>(progress: &dyn Progress, stage: Stage, slot: &mut f64, f: impl FnOnc
     Ok(out)
 }
 
-/// Loads `path` and builds its SVO and minimal DAG.
+/// Loads `path` and builds its minimal DAG (and, on the way, its voxel set and SVO when the input
+/// and the path taken give them). Polls `progress` for cancellation in every stage.
+///
+/// ```
+/// use svdag_core::{BuildOptions, Depth, NoProgress, build};
+/// let bunny = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj");
+/// let options = BuildOptions { depth: Some(Depth::new(7)?), ..Default::default() };
+/// let model = build(bunny, &options, &NoProgress)?;
+/// assert!(model.stats().dag.bytes < model.stats().svo.bytes);
+/// assert_eq!(model.dag().voxel_count(), model.stats().voxels);
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
 pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Progress) -> Result<Model> {
     let path = path.as_ref();
     let kind = InputKind::of(path)?;
+    let name = path.display().to_string();
     let mut t = Timings::default();
     let check_depth = |found: Depth| match options.depth {
         Some(d) if d != found => {
@@ -142,118 +228,83 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
         }
         _ => Ok(()),
     };
-    let (frame, voxels, svo, dag) = match kind {
+    match kind {
         InputKind::Mesh => {
             let depth = options.depth.ok_or_else(|| Error::DepthRequired { path: path.to_owned() })?;
             let mesh = timed(progress, Stage::Load, &mut t.load, || Mesh::load(path))?;
-            return build_mesh_with(path, mesh, depth, options, progress, t);
+            let options = BuildOptions { depth: Some(depth), ..*options };
+            let mut model = build_mesh(name, mesh, &options, progress)?;
+            model.stats.timings_ms.load = t.load;
+            Ok(model)
         }
         InputKind::Octree => {
             let import = timed(progress, Stage::Load, &mut t.load, || ooc::import(path))?;
             check_depth(import.voxels.depth())?;
             let voxels = import.voxels;
-            let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(Svo::build(&voxels)))?;
-            let dag = timed(progress, Stage::Reduce, &mut t.reduce, || Ok(svo.reduce(options.reducer)))?;
-            (GridFrame::UNIT, Some(voxels), Some(svo), dag)
+            let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
+            let dag =
+                timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
+            Model::new(name, kind, GridFrame::UNIT, (Some(voxels), Some(svo)), dag, t, progress)
         }
         InputKind::Svdag => {
             let file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::load(path))?;
-            check_depth(file.buffer.depth())?;
-            match file.buffer.kind() {
+            check_depth(file.buffer().depth())?;
+            let frame = file.frame();
+            match file.buffer().kind() {
                 StructureKind::Dag => {
-                    let dag = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer.decode_dag()?))?;
-                    (file.frame, None, None, dag)
+                    let dag = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_dag()?))?;
+                    drop(file);
+                    Model::new(name, kind, frame, (None, None), dag, t, progress)
                 }
                 StructureKind::Svo => {
-                    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer.decode_svo()?))?;
-                    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || Ok(svo.reduce(options.reducer)))?;
-                    (file.frame, None, Some(svo), dag)
+                    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_svo()?))?;
+                    drop(file);
+                    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
+                        svo.reduce_cancellable(options.reducer, progress)
+                    })?;
+                    Model::new(name, kind, frame, (None, Some(svo)), dag, t, progress)
                 }
             }
         }
-    };
-    let dag_buffer = timed(progress, Stage::Encode, &mut t.encode, || WordBuffer::from_dag(&dag))?;
-    Ok(Model { input: path.to_owned(), kind, frame, voxels, svo, dag, dag_buffer, timings: t })
+    }
 }
 
-/// Builds a mesh already in memory in memory (its load time, if any, in `timings`); `name`
-/// labels it.
+/// Builds a mesh already in memory (`name` labels it) at `options.depth`, choosing the path with
+/// [`plan_build`](crate::plan_build): the memory estimate is checked first, and a build that would
+/// not fit stops at once with [`Error::OverBudget`] unless `options.force`.
+///
+/// ```
+/// use svdag_core::{BuildOptions, Depth, Mesh, NoProgress, build_mesh};
+/// let mesh = Mesh::from_parts("tri", vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 1.0]], vec![[0, 1, 2]])?;
+/// let model = build_mesh("tri", mesh, &BuildOptions { depth: Some(Depth::new(6)?), ..Default::default() }, &NoProgress)?;
+/// assert!(model.dag().contains([0, 0, 0]));
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
 pub fn build_mesh(
-    name: impl AsRef<Path>,
+    name: impl Into<String>,
     mesh: Mesh,
-    depth: Depth,
-    reducer: Reducer,
-    progress: &dyn Progress,
-    timings: Timings,
-) -> Result<Model> {
-    let options = BuildOptions { depth: Some(depth), reducer, path: BuildPath::InMemory, force: true };
-    build_mesh_with(name, mesh, depth, &options, progress, timings)
-}
-
-/// Builds a mesh already in memory, choosing the path as `options` say: the memory estimate is
-/// checked first, and a build that would not fit stops at once with [`Error::MemoryEstimate`]
-/// unless `options.force`.
-pub fn build_mesh_with(
-    name: impl AsRef<Path>,
-    mesh: Mesh,
-    depth: Depth,
     options: &BuildOptions,
     progress: &dyn Progress,
-    timings: Timings,
 ) -> Result<Model> {
-    let mut t = timings;
+    let name = name.into();
+    let depth = options.depth.ok_or_else(|| Error::DepthRequired { path: name.clone().into() })?;
+    let mut t = Timings::default();
     let frame = GridFrame::enclosing(&mesh.bounds());
     let stream_options = crate::stream::StreamOptions::default();
-    let est = crate::stream::estimate(&mesh, &frame, depth, stream_options.region_bits);
-    let available = crate::stream::available_memory();
-    let fits = |bytes: u64| available.is_none_or(|a| bytes <= a / 10 * 9);
-    let streaming = match options.path {
-        BuildPath::InMemory => false,
-        BuildPath::Streaming => true,
-        BuildPath::Auto => depth.get() >= STREAMING_DEPTH || available.is_some_and(|a| est.in_memory_bytes > a / 5 * 2),
-    };
-    let needed = if streaming { est.streaming_bytes } else { est.in_memory_bytes };
-    if !options.force && !fits(needed) {
-        return Err(Error::MemoryEstimate {
-            path: if streaming { "streaming" } else { "in-memory" },
-            what: format!("{} at {}³", name.as_ref().display(), depth.grid()),
-            needed_mb: needed >> 20,
-            available_mb: available.unwrap_or(0) >> 20,
-        });
-    }
-    if streaming {
+    let estimate = budget::estimate(&mesh, &frame, depth, stream_options.region_bits);
+    let plan = budget::plan_build(&name, estimate, depth, options.path, &options.budget, options.force)?;
+    if plan.streaming {
         let s = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
             crate::stream::build_dag_streaming(&mesh, &frame, depth, &stream_options, progress)
         })?;
         drop(mesh);
         t.reduce = s.reduce_seconds * 1e3;
-        let dag = s.dag;
-        let dag_buffer = timed(progress, Stage::Encode, &mut t.encode, || WordBuffer::from_dag(&dag))?;
-        return Ok(Model {
-            input: name.as_ref().to_owned(),
-            kind: InputKind::Mesh,
-            frame,
-            voxels: None,
-            svo: None,
-            dag,
-            dag_buffer,
-            timings: t,
-        });
+        return Model::new(name, InputKind::Mesh, frame, (None, None), s.dag, t, progress);
     }
-    let reducer = options.reducer;
-    let voxels = timed(progress, Stage::Voxelize, &mut t.voxelize, || voxelize(&mesh, &frame, depth, progress))?;
+    let voxels =
+        timed(progress, Stage::Voxelize, &mut t.voxelize, || crate::voxelize(&mesh, &frame, depth, progress))?;
     drop(mesh);
-    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(Svo::build(&voxels)))?;
-    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || Ok(svo.reduce(reducer)))?;
-    let dag_buffer = timed(progress, Stage::Encode, &mut t.encode, || WordBuffer::from_dag(&dag))?;
-    Ok(Model {
-        input: name.as_ref().to_owned(),
-        kind: InputKind::Mesh,
-        frame,
-        voxels: Some(voxels),
-        svo: Some(svo),
-        dag,
-        dag_buffer,
-        timings: t,
-    })
+    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
+    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
+    Model::new(name, InputKind::Mesh, frame, (Some(voxels), Some(svo)), dag, t, progress)
 }

@@ -15,7 +15,7 @@ use crate::mesh::Mesh;
 use crate::progress::{Progress, Stage};
 use crate::tree::{Dag, InteriorLevel, NodeKey, NodeLevels, node_key};
 use crate::voxelize::{Binned, GridFrame};
-use crate::{Brick, ChildMask, Depth, NodeId, Result};
+use crate::{Brick, ChildMask, Depth, Error, NodeId, Result};
 use rustc_hash::FxHashMap;
 
 /// How to stream.
@@ -132,7 +132,18 @@ impl Tables {
     }
 }
 
-/// Builds the minimal DAG of a mesh region by region.
+/// Builds the minimal DAG of a mesh region by region; polls `progress` for cancellation per
+/// sub-cube and per region.
+///
+/// ```
+/// use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, StreamOptions, Svo, build_dag_streaming, voxelize};
+/// let mesh = Mesh::from_parts("triangle", vec![[0.0, 0.0, 0.0], [1.0, 0.2, 0.0], [0.3, 1.0, 0.7]], vec![[0, 1, 2]])?;
+/// let (frame, depth) = (GridFrame::enclosing(&mesh.bounds()), Depth::new(8)?);
+/// let streamed = build_dag_streaming(&mesh, &frame, depth, &StreamOptions { region_bits: 7 }, &NoProgress)?;
+/// let in_memory = Svo::build(&voxelize(&mesh, &frame, depth, &NoProgress)?).reduce(Reducer::Hash);
+/// assert_eq!(streamed.dag, in_memory);
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
 pub fn build_dag_streaming(
     mesh: &Mesh,
     frame: &GridFrame,
@@ -161,6 +172,9 @@ pub fn build_dag_streaming(
     let mut pending: Option<Vec<u64>> = None;
     let mut reduce_seconds = 0.0;
     for k in 0..=regions.len() {
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
         let current = pending.take();
         let (next, done) = rayon::join(
             || regions.get(k).map(|r| binned.rasterize(r.clone(), progress)),
@@ -188,6 +202,9 @@ pub fn build_dag_streaming(
     } else {
         let mut cur = roots;
         for level in (0..top).rev() {
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
             cur = tables.parents(level as usize, &cur);
         }
         debug_assert_eq!(cur.len(), 1, "one root");
@@ -202,57 +219,4 @@ pub fn build_dag_streaming(
         largest_region_voxels: largest,
         reduce_seconds,
     })
-}
-
-/// A forecast of a build's size, made before it starts from the mesh alone.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Estimate {
-    /// Voxels expected (surface area in voxel units, times the conservative-voxelization factor).
-    pub voxels: u64,
-    /// Peak bytes of the in-memory path (voxel codes, SVO, DAG).
-    pub in_memory_bytes: u64,
-    /// Peak bytes of the streaming path (DAG tables, one region, the binned triangles).
-    pub streaming_bytes: u64,
-}
-
-/// Voxels per unit of surface area (voxel units) that conservative voxelization sets: measured
-/// 1.42–1.45 on the bundled meshes (bunny, spot) at 256³–1024³; a margin above that is used.
-const VOXELS_PER_AREA: f64 = 1.6;
-
-/// Estimates the size of a build of `mesh` at `depth` with regions of `region_bits`.
-pub fn estimate(mesh: &Mesh, frame: &GridFrame, depth: Depth, region_bits: u32) -> Estimate {
-    let scale = depth.grid() as f64 / frame.side;
-    let area: f64 = mesh
-        .triangles
-        .iter()
-        .map(|t| {
-            let p = t.map(|i| mesh.positions[i as usize].map(f64::from));
-            let a = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
-            let b = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
-            let c = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-            0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
-        })
-        .sum::<f64>()
-        * scale
-        * scale;
-    // Small triangles still set at least one voxel each.
-    let voxels = (area * VOXELS_PER_AREA).max(mesh.triangles.len() as f64) as u64;
-    let triangles = mesh.triangles.len() as u64 * (72 + 16);
-    // In memory: codes twice while concatenating (16 B), bricks and interior levels (~3 B),
-    // DAG tables (~2 B) per voxel.
-    let in_memory_bytes = voxels * 21 + triangles;
-    // Streaming: the DAG (a few % of the voxels' nodes, ~60 B each in its tables) plus one
-    // region's codes twice; a region holds at most a share of the surface.
-    let regions_per_axis = (depth.grid() >> region_bits.min(depth.get())).max(1) as f64;
-    let region_voxels = (voxels as f64 / regions_per_axis.powi(2)).min(voxels as f64) * 2.0;
-    let streaming_bytes = (voxels as f64 * 1.5 + region_voxels * 16.0) as u64 + triangles;
-    Estimate { voxels, in_memory_bytes, streaming_bytes }
-}
-
-/// Memory the operating system says is available (Linux `MemAvailable`), in bytes.
-pub fn available_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
 }

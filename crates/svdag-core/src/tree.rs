@@ -7,7 +7,8 @@
 //! once, in the order of its first occurrence in a depth-first walk. Because both reducers assign
 //! ids in that same canonical order, their output is identical, node for node.
 
-use crate::{Brick, ChildMask, Depth, NodeId, VoxelSet};
+use crate::progress::Progress;
+use crate::{Brick, ChildMask, Depth, Error, NodeId, NoProgress, Result, VoxelSet};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
@@ -165,17 +166,34 @@ pub struct Svo(NodeLevels);
 
 impl Svo {
     /// Builds the SVO of a voxel set, level by level from the bricks up.
+    ///
+    /// ```
+    /// use svdag_core::{Depth, Svo, VoxelSet};
+    /// let voxels = VoxelSet::from_unsorted(Depth::new(4)?, vec![0, 1, 64, 4095])?;
+    /// let svo = Svo::build(&voxels);
+    /// assert_eq!(svo.levels().level_len(0), 1);
+    /// assert_eq!(svo.levels().bricks().len(), 3);
+    /// # Ok::<(), svdag_core::Error>(())
+    /// ```
     pub fn build(voxels: &VoxelSet) -> Svo {
+        Self::build_cancellable(voxels, &NoProgress).unwrap_or_else(|_| unreachable!("NoProgress never cancels"))
+    }
+
+    /// [`Svo::build`], polling `progress` for cancellation every level and every 2^16 voxels.
+    pub(crate) fn build_cancellable(voxels: &VoxelSet, progress: &dyn Progress) -> Result<Svo> {
         let depth = voxels.depth();
         let bl = depth.brick_level();
         let codes = voxels.codes();
         if codes.is_empty() {
-            return Svo(empty_levels(depth));
+            return Ok(Svo(empty_levels(depth)));
         }
         // Bricks: the codes grouped by everything above their low 6 bits.
         let mut prefixes: Vec<u64> = Vec::with_capacity(codes.len() / 8 + 1);
         let mut bricks: Vec<Brick> = Vec::with_capacity(codes.len() / 8 + 1);
-        for &c in codes {
+        for (i, &c) in codes.iter().enumerate() {
+            if i & 0xffff == 0 && progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
             let p = c >> 6;
             let bit = 1u64 << (c & 63);
             if prefixes.last() == Some(&p) {
@@ -188,6 +206,9 @@ impl Svo {
         let mut interior = Vec::with_capacity(bl as usize);
         let mut below = prefixes;
         for _ in 0..bl {
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
             let (parents, masks, first) = group_parents(&below);
             let mut level =
                 InteriorLevel { masks, child_start: first, children: (0..below.len() as u32).map(NodeId).collect() };
@@ -196,7 +217,7 @@ impl Svo {
             below = parents;
         }
         interior.reverse();
-        Svo(NodeLevels { depth, interior, bricks })
+        Ok(Svo(NodeLevels { depth, interior, bricks }))
     }
 
     /// Wraps levels known to form a tree (each node one parent).
@@ -215,8 +236,24 @@ impl Svo {
     }
 
     /// Reduces the SVO to the minimal DAG with the chosen algorithm.
+    ///
+    /// ```
+    /// use svdag_core::{Depth, Reducer, Svo, VoxelSet};
+    /// // Two identical 4³ bricks in an 8³ grid: the DAG stores the brick once.
+    /// let voxels = VoxelSet::from_unsorted(Depth::new(3)?, vec![5, 64 + 5])?;
+    /// let svo = Svo::build(&voxels);
+    /// let dag = svo.reduce(Reducer::Hash);
+    /// assert_eq!((svo.levels().bricks().len(), dag.levels().bricks().len()), (2, 1));
+    /// assert_eq!(dag, svo.reduce(Reducer::Sort));
+    /// # Ok::<(), svdag_core::Error>(())
+    /// ```
     pub fn reduce(&self, reducer: Reducer) -> Dag {
-        Dag(reduce_levels(&self.0, reducer))
+        self.reduce_cancellable(reducer, &NoProgress).unwrap_or_else(|_| unreachable!("NoProgress never cancels"))
+    }
+
+    /// [`Svo::reduce`], polling `progress` for cancellation every level and every 2^16 nodes.
+    pub(crate) fn reduce_cancellable(&self, reducer: Reducer, progress: &dyn Progress) -> Result<Dag> {
+        Ok(Dag(reduce_levels(&self.0, reducer, progress)?))
     }
 }
 
@@ -254,7 +291,7 @@ impl Dag {
 
     /// The minimal DAG of any octree or DAG given as levels (merges whatever is still mergeable).
     pub fn reduce_levels(levels: &NodeLevels, reducer: Reducer) -> Dag {
-        Dag(reduce_levels(levels, reducer))
+        Dag(reduce_levels(levels, reducer, &NoProgress).unwrap_or_else(|_| unreachable!("NoProgress never cancels")))
     }
 }
 
@@ -271,12 +308,12 @@ pub enum Reducer {
 }
 
 impl std::str::FromStr for Reducer {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
+    type Err = crate::ParseError;
+    fn from_str(s: &str) -> std::result::Result<Self, crate::ParseError> {
         match s {
             "sort" => Ok(Reducer::Sort),
             "hash" => Ok(Reducer::Hash),
-            _ => Err(format!("unknown reducer {s:?} (expected sort or hash)")),
+            _ => Err(crate::ParseError::UnknownName { what: "reducer", found: s.into(), expected: "sort or hash" }),
         }
     }
 }
@@ -296,11 +333,18 @@ pub(crate) fn node_key(mask: ChildMask, children: impl IntoIterator<Item = u32>)
 
 /// Canonical ids from content keys: `remap[i]` is the id of node `i`'s class, where classes are
 /// numbered in the order of their first member. Returns `remap` and the first member of each class.
-fn classes_by_hash<K: std::hash::Hash + Eq + Copy>(keys: impl Iterator<Item = K>, n: usize) -> (Vec<u32>, Vec<u32>) {
+fn classes_by_hash<K: std::hash::Hash + Eq + Copy>(
+    keys: impl Iterator<Item = K>,
+    n: usize,
+    progress: &dyn Progress,
+) -> Result<(Vec<u32>, Vec<u32>)> {
     let mut table: FxHashMap<K, u32> = FxHashMap::with_capacity_and_hasher(n / 2 + 16, Default::default());
     let mut remap = Vec::with_capacity(n);
     let mut firsts = Vec::new();
     for (i, key) in keys.enumerate() {
+        if i & 0xffff == 0xffff && progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
         let next = firsts.len() as u32;
         let id = *table.entry(key).or_insert(next);
         if id == next {
@@ -308,7 +352,7 @@ fn classes_by_hash<K: std::hash::Hash + Eq + Copy>(keys: impl Iterator<Item = K>
         }
         remap.push(id);
     }
-    (remap, firsts)
+    Ok((remap, firsts))
 }
 
 /// The same classes as [`classes_by_hash`], found by sorting `(key, index)` pairs.
@@ -344,21 +388,27 @@ fn classes_by_sort<K: Ord + Send + Copy>(mut pairs: Vec<(K, u32)>) -> (Vec<u32>,
     (remap, firsts)
 }
 
-fn reduce_levels(levels: &NodeLevels, reducer: Reducer) -> NodeLevels {
+fn reduce_levels(levels: &NodeLevels, reducer: Reducer, progress: &dyn Progress) -> Result<NodeLevels> {
     let depth = levels.depth;
     let bricks = &levels.bricks;
+    if progress.cancelled() {
+        return Err(Error::Cancelled);
+    }
     let (mut remap, firsts) = match reducer {
-        Reducer::Hash => classes_by_hash(bricks.iter().copied(), bricks.len()),
+        Reducer::Hash => classes_by_hash(bricks.iter().copied(), bricks.len(), progress)?,
         Reducer::Sort => classes_by_sort(bricks.par_iter().enumerate().map(|(i, b)| (*b, i as u32)).collect()),
     };
     let dag_bricks: Vec<Brick> = firsts.iter().map(|&i| bricks[i as usize]).collect();
     let mut interior = Vec::with_capacity(levels.interior.len());
     for level in levels.interior.iter().rev() {
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
         let n = level.len();
         let key_of =
             |i: usize| node_key(level.masks[i], level.children(NodeId(i as u32)).iter().map(|c| remap[c.index()]));
         let (next_remap, firsts) = match reducer {
-            Reducer::Hash => classes_by_hash((0..n).map(key_of), n),
+            Reducer::Hash => classes_by_hash((0..n).map(key_of), n, progress)?,
             Reducer::Sort => classes_by_sort((0..n).into_par_iter().map(|i| (key_of(i), i as u32)).collect()),
         };
         let mut out = InteriorLevel::new();
@@ -372,5 +422,5 @@ fn reduce_levels(levels: &NodeLevels, reducer: Reducer) -> NodeLevels {
         remap = next_remap;
     }
     interior.reverse();
-    NodeLevels { depth, interior, bricks: dag_bricks }
+    Ok(NodeLevels { depth, interior, bricks: dag_bricks })
 }

@@ -56,14 +56,81 @@ impl std::fmt::Display for Depth {
     }
 }
 
-/// Which of the eight children a slot is: `x | y << 1 | z << 2`.
+/// A level of the octree: the root is level 0, the voxels of a depth-`D` structure level `D`.
+///
+/// Constructible only within `0..=`[`Depth::MAX`]; [`Depth::level`] also checks it against a
+/// structure's depth.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct Octant(pub u8);
+pub struct Level(u8);
+
+impl Level {
+    /// The root's level.
+    pub const ROOT: Level = Level(0);
+
+    /// A level, checked against `0..=`[`Depth::MAX`].
+    pub fn new(level: u32) -> Result<Self> {
+        if level <= Depth::MAX {
+            Ok(Level(level as u8))
+        } else {
+            Err(Error::LevelOutOfRange { level, depth: Depth::MAX })
+        }
+    }
+
+    /// The level as a number.
+    pub fn get(self) -> u32 {
+        u32::from(self.0)
+    }
+}
+
+impl std::fmt::Display for Level {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+impl Depth {
+    /// `level` as a [`Level`] of a structure of this depth (`0..=D`).
+    pub fn level(self, level: u32) -> Result<Level> {
+        if level <= self.get() {
+            Ok(Level(level as u8))
+        } else {
+            Err(Error::LevelOutOfRange { level, depth: self.get() })
+        }
+    }
+
+    /// The voxel level, `D`.
+    pub fn voxel_level(self) -> Level {
+        Level(self.0)
+    }
+}
+
+/// Which of the eight children a slot is: `x | y << 1 | z << 2`. Always below 8.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Octant(u8);
 
 impl Octant {
-    /// The octant holding the given offset bits (each 0 or 1).
+    /// The eight octants in slot order.
+    pub const ALL: [Octant; 8] = [Octant(0), Octant(1), Octant(2), Octant(3), Octant(4), Octant(5), Octant(6), Octant(7)];
+
+    /// Slot `slot`, or `None` when it is 8 or more.
+    pub fn new(slot: u8) -> Option<Self> {
+        (slot < 8).then_some(Octant(slot))
+    }
+
+    /// The octant holding the given offset bits (only the lowest bit of each counts).
     pub fn from_xyz(x: u32, y: u32, z: u32) -> Self {
         Octant((x & 1 | (y & 1) << 1 | (z & 1) << 2) as u8)
+    }
+
+    /// The slot number, `0..8`.
+    pub fn index(self) -> u8 {
+        self.0
+    }
+
+    /// The offset bits `[x, y, z]`, each 0 or 1.
+    pub fn xyz(self) -> [u32; 3] {
+        let k = u32::from(self.0);
+        [k & 1, (k >> 1) & 1, (k >> 2) & 1]
     }
 }
 
@@ -89,7 +156,7 @@ impl ChildMask {
 
     /// The present slots in ascending order.
     pub fn slots(self) -> impl Iterator<Item = Octant> {
-        (0..8u8).filter(move |k| self.0 >> k & 1 == 1).map(Octant)
+        Octant::ALL.into_iter().filter(move |k| self.has(*k))
     }
 }
 
@@ -169,15 +236,21 @@ mod tests {
         assert!(matches!(Depth::new(1), Err(Error::DepthOutOfRange { depth: 1 })));
         assert!(matches!(Depth::new(22), Err(Error::DepthOutOfRange { depth: 22 })));
         assert_eq!(Depth::new(11).unwrap().grid(), 2048);
+        let d = Depth::new(6).unwrap();
+        assert!(d.level(6).is_ok());
+        assert!(matches!(d.level(7), Err(Error::LevelOutOfRange { level: 7, depth: 6 })));
+        assert!(Level::new(22).is_err());
     }
 
     #[test]
     fn mask_rank() {
         let m = ChildMask(0b1011_0010);
         assert_eq!(m.count(), 4);
-        assert_eq!(m.rank(Octant(1)), 0);
-        assert_eq!(m.rank(Octant(5)), 2);
-        assert_eq!(m.slots().map(|o| o.0).collect::<Vec<_>>(), vec![1, 4, 5, 7]);
+        assert_eq!(m.rank(Octant::ALL[1]), 0);
+        assert_eq!(m.rank(Octant::ALL[5]), 2);
+        assert_eq!(m.slots().map(Octant::index).collect::<Vec<_>>(), vec![1, 4, 5, 7]);
+        assert_eq!(Octant::new(8), None);
+        assert_eq!(Octant::new(7).map(Octant::xyz), Some([1, 1, 1]));
         assert_eq!(Brick(0x0100_0000_0000_00ff).child_mask(), ChildMask(0b1000_0001));
     }
 }

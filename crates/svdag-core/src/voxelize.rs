@@ -59,6 +59,33 @@ impl GridFrame {
         let scale = depth.grid() as f64 / self.side;
         [0, 1, 2].map(|k| (f64::from(p[k]) - self.origin[k]) * scale)
     }
+
+    /// The voxel of the `2^depth` grid that contains world position `p`, or `None` outside the
+    /// grid. Cells are half-open, `[c, c + 1)`, except that the grid's maximum faces belong to the
+    /// last cell, as in the voxelizer (a vertex there lands in the last cell).
+    ///
+    /// ```
+    /// use svdag_core::{Depth, GridFrame};
+    /// let frame = GridFrame { origin: [-1.0, -1.0, -1.0], side: 2.0 };
+    /// let depth = Depth::new(3)?; // an 8³ grid of cells 0.25 wide
+    /// assert_eq!(frame.voxel_at(depth, [0.0, -1.0, 0.99]), Some([4, 0, 7]));
+    /// assert_eq!(frame.voxel_at(depth, [1.0, 1.0, 1.0]), Some([7, 7, 7]));
+    /// assert_eq!(frame.voxel_at(depth, [1.01, 0.0, 0.0]), None);
+    /// # Ok::<(), svdag_core::Error>(())
+    /// ```
+    pub fn voxel_at(&self, depth: Depth, p: [f64; 3]) -> Option<[u32; 3]> {
+        let grid = depth.grid() as f64;
+        let scale = grid / self.side;
+        let mut out = [0u32; 3];
+        for k in 0..3 {
+            let g = (p[k] - self.origin[k]) * scale;
+            if !(0.0..=grid).contains(&g) {
+                return None;
+            }
+            out[k] = (g.floor() as u64).min(depth.grid() - 1) as u32;
+        }
+        Some(out)
+    }
 }
 
 /// Sub-cube side, as a power of two: 128³ cells, a 256 KiB bitmap.
@@ -77,8 +104,7 @@ pub fn voxelize(mesh: &Mesh, frame: &GridFrame, depth: Depth, progress: &dyn Pro
 /// A mesh's triangles in grid units, binned into the Morton-ordered sub-cubes ("cells" of
 /// `2^cell_bits` voxels a side) that their candidate cells overlap. Cells can then be rasterised
 /// in any contiguous run — all of them, or those of one aligned region for streaming builds.
-pub struct Binned {
-    depth: Depth,
+pub(crate) struct Binned {
     cell_bits: u32,
     grid_max: u32,
     tris: Vec<[[f64; 3]; 3]>,
@@ -90,7 +116,7 @@ pub struct Binned {
 
 impl Binned {
     /// Bins the mesh's triangles at `depth`.
-    pub fn new(mesh: &Mesh, frame: &GridFrame, depth: Depth) -> Binned {
+    pub(crate) fn new(mesh: &Mesh, frame: &GridFrame, depth: Depth) -> Binned {
         let s = depth.get().min(SUBCUBE_BITS);
         let grid_max = (depth.grid() - 1) as u32;
         let tris: Vec<[[f64; 3]; 3]> =
@@ -121,27 +147,27 @@ impl Binned {
                 start = i;
             }
         }
-        Binned { depth, cell_bits: s, grid_max, tris, pairs, groups }
+        Binned { cell_bits: s, grid_max, tris, pairs, groups }
     }
 
     /// Number of non-empty cells.
-    pub fn cell_count(&self) -> usize {
+    pub(crate) fn cell_count(&self) -> usize {
         self.groups.len()
     }
 
     /// Side of a cell, as a power of two.
-    pub fn cell_bits(&self) -> u32 {
+    pub(crate) fn cell_bits(&self) -> u32 {
         self.cell_bits
     }
 
     /// The Morton code (at the cells' level) of non-empty cell `i`.
-    pub fn cell_code(&self, i: usize) -> u64 {
+    pub(crate) fn cell_code(&self, i: usize) -> u64 {
         self.pairs[self.groups[i].start].0
     }
 
     /// The sorted voxel Morton codes of the cells `cells` (indices into the non-empty cells), on
     /// all cores; one [`Progress::advance`] per cell.
-    pub fn rasterize(&self, cells: std::ops::Range<usize>, progress: &dyn Progress) -> Result<Vec<u64>> {
+    pub(crate) fn rasterize(&self, cells: std::ops::Range<usize>, progress: &dyn Progress) -> Result<Vec<u64>> {
         let s = self.cell_bits;
         let words = 1usize << (3 * s - 6);
         let local_bits = 3 * s;
@@ -186,10 +212,6 @@ impl Binned {
         Ok(codes)
     }
 
-    /// The depth.
-    pub fn depth(&self) -> Depth {
-        self.depth
-    }
 }
 
 /// Candidate cells of a triangle: `floor` of its grid bounds, clamped to the grid.

@@ -4,7 +4,9 @@
 //! produce it, the SVO is built from it, and `expand` of any word buffer gives it back, so two
 //! structures hold the same voxels exactly when their voxel sets are equal.
 
-use crate::{Depth, Error, Result};
+use crate::error::VoxelProblem;
+use crate::{Depth, Result};
+use std::path::Path;
 use rayon::prelude::*;
 
 /// The filled cells of a `2^D` grid as strictly increasing Morton codes.
@@ -23,17 +25,12 @@ impl VoxelSet {
     /// A set from codes that must already be strictly increasing and inside the grid.
     pub fn from_sorted(depth: Depth, codes: Vec<u64>) -> Result<Self> {
         if let Some(i) = codes.windows(2).position(|w| w[0] >= w[1]) {
-            return Err(Error::InvalidVoxels(format!(
-                "codes {} and {} at positions {i} and {} are not strictly increasing",
-                codes[i],
-                codes[i + 1],
-                i + 1
-            )));
+            return Err(VoxelProblem::NotIncreasing { index: i, first: codes[i], second: codes[i + 1] }.into());
         }
         if let Some(&last) = codes.last()
             && last >= depth.cell_count()
         {
-            return Err(Error::InvalidVoxels(format!("code {last} lies outside the {}³ grid", depth.grid())));
+            return Err(VoxelProblem::OutsideGrid { code: last, grid: depth.grid() }.into());
         }
         Ok(VoxelSet { depth, codes })
     }
@@ -70,13 +67,16 @@ impl VoxelSet {
         self.codes
     }
 
-    /// The codes as little-endian bytes, 8 a voxel (the `--voxels` file of the CLI).
-    pub fn to_le_bytes(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(self.codes.len() * 8);
-        for c in &self.codes {
-            out.extend_from_slice(&c.to_le_bytes());
-        }
-        out
+    /// Writes the codes as a voxel-list file: one little-endian `u64` a voxel, ascending, nothing
+    /// else (see `docs/formats.md`). Written atomically.
+    pub fn save_codes(&self, path: impl AsRef<Path>) -> Result<()> {
+        crate::fsutil::write_atomically(path, |w| {
+            for chunk in self.codes.chunks(1 << 16) {
+                let bytes: Vec<u8> = chunk.iter().flat_map(|c| c.to_le_bytes()).collect();
+                w.write_all(&bytes)?;
+            }
+            Ok(())
+        })
     }
 
     /// Number of codes in exactly one of the two sets (the symmetric difference), by a merge.

@@ -1,16 +1,16 @@
 //! The structural check of word buffers: each way of breaking the brick encoding is caught.
 
-use svdag_core::{Depth, EncodingError, Reducer, StructureKind, Svo, VoxelSet, WordBuffer, morton};
+use svdag_core::{Depth, EncodingError, Reducer, StructureKind, Svo, VoxelSet, WordBuffer, morton_encode};
 
 fn sample() -> (VoxelSet, WordBuffer, WordBuffer) {
     // Depth 4: two equal 2-voxel bricks in root octants 0 and 7, and a 1-voxel brick in octant 7.
     let depth = Depth::new(4).unwrap();
     let codes = vec![
-        morton::encode(0, 0, 0),
-        morton::encode(1, 0, 0),
-        morton::encode(8, 8, 8),
-        morton::encode(9, 8, 8),
-        morton::encode(15, 15, 15),
+        morton_encode(0, 0, 0),
+        morton_encode(1, 0, 0),
+        morton_encode(8, 8, 8),
+        morton_encode(9, 8, 8),
+        morton_encode(15, 15, 15),
     ];
     let voxels = VoxelSet::from_unsorted(depth, codes).unwrap();
     let svo = Svo::build(&voxels);

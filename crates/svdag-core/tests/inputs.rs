@@ -3,10 +3,8 @@
 mod common;
 
 use common::*;
-use svdag_core::error::{OctreeProblem, SvdagFileProblem};
-use svdag_core::{
-    Depth, Error, GridFrame, Mesh, NoProgress, Reducer, SvdagFile, Svo, VoxelSet, WordBuffer, morton, ooc, voxelize,
-};
+use svdag_core::{GltfBufferProblem, MeshProblem, OctreeProblem, SvdagFileProblem};
+use svdag_core::{Depth, Error, GridFrame, Mesh, NoProgress, OctreeHeader, OctreeImport, OctreePaths, Reducer, SvdagFile, Svo, VoxelSet, WordBuffer, export_octree, import_octree, morton_encode, voxelize};
 
 #[test]
 fn gltf_in_all_three_containers_with_node_transforms() {
@@ -42,9 +40,9 @@ fn gltf_missing_buffer_is_a_mesh_error_naming_it() {
     let dir = tempdir();
     let p = write(dir.path(), "lost.gltf", tetra_json(Some("nowhere.bin")));
     match Mesh::load(&p) {
-        Err(Error::Mesh { path, message }) => {
+        Err(Error::Mesh { path, problem: MeshProblem::GltfBuffer { index: 0, uri, reason: GltfBufferProblem::Io(_) } }) => {
             assert_eq!(path, p);
-            assert!(message.contains("nowhere.bin"), "{message}");
+            assert!(uri.ends_with("nowhere.bin"), "{uri}");
         }
         other => panic!("expected a mesh error, got {other:?}"),
     }
@@ -54,7 +52,7 @@ fn gltf_missing_buffer_is_a_mesh_error_naming_it() {
 fn malformed_gltf_and_unknown_extensions() {
     let dir = tempdir();
     let p = write(dir.path(), "broken.gltf", "{ not json");
-    assert!(matches!(Mesh::load(&p), Err(Error::Mesh { .. })));
+    assert!(matches!(Mesh::load(&p), Err(Error::Mesh { problem: MeshProblem::Gltf(_), .. })));
     let p = write(dir.path(), "model.stl", "solid");
     assert!(matches!(Mesh::load(&p), Err(Error::UnsupportedFormat { .. })));
     assert!(matches!(Mesh::load(dir.path().join("absent.obj")), Err(Error::Io { .. })));
@@ -97,18 +95,18 @@ fn depth_out_of_range() {
 }
 
 /// A small valid triple to tamper with.
-fn exported(dir: &std::path::Path) -> (std::path::PathBuf, ooc::OctreeHeader) {
+fn exported(dir: &std::path::Path) -> (std::path::PathBuf, OctreeHeader) {
     let depth = Depth::new(4).unwrap();
-    let codes = (0..40u32).map(|i| morton::encode(i % 16, (i * 7) % 16, (i * 3) % 16)).collect();
+    let codes = (0..40u32).map(|i| morton_encode(i % 16, (i * 7) % 16, (i * 3) % 16)).collect();
     let voxels = VoxelSet::from_unsorted(depth, codes).unwrap();
     let base = dir.join("small");
-    let header = ooc::export(&voxels, &base).expect("export");
-    let back = ooc::import(base.with_extension("octree")).expect("re-import");
+    let header = export_octree(&voxels, &base).expect("export");
+    let back = import_octree(base.with_extension("octree")).expect("re-import");
     assert_eq!(back.voxels, voxels, "export + import is lossless");
     (base, header)
 }
 
-fn octree_problem(r: svdag_core::Result<ooc::OctreeImport>) -> OctreeProblem {
+fn octree_problem(r: svdag_core::Result<OctreeImport>) -> OctreeProblem {
     match r {
         Err(Error::Octree { problem, .. }) => problem,
         other => panic!("expected an octree error, got {:?}", other.map(|i| i.header)),
@@ -125,17 +123,17 @@ fn set_record(nodes: &std::path::Path, i: u64, f: impl FnOnce(&mut [u8])) {
 fn octree_truncated_and_size_mismatch() {
     let dir = tempdir();
     let (base, h) = exported(dir.path());
-    let paths = ooc::OctreePaths::new(&base);
+    let paths = OctreePaths::new(&base);
     let full = std::fs::read(&paths.nodes).unwrap();
     std::fs::write(&paths.nodes, &full[..full.len() - 10]).unwrap();
-    assert!(matches!(octree_problem(ooc::import(&paths.header)), OctreeProblem::Truncated { .. }));
+    assert!(matches!(octree_problem(import_octree(&paths.header)), OctreeProblem::Truncated { .. }));
     std::fs::write(&paths.nodes, &full).unwrap();
     // A header whose n_nodes does not match the file size.
     let text = std::fs::read_to_string(&paths.header)
         .unwrap()
         .replace(&format!("n_nodes {}", h.n_nodes), &format!("n_nodes {}", h.n_nodes - 1));
     std::fs::write(&paths.header, text).unwrap();
-    match octree_problem(ooc::import(&paths.header)) {
+    match octree_problem(import_octree(&paths.header)) {
         OctreeProblem::SizeMismatch { records, .. } => assert_eq!(records, h.n_nodes - 1),
         p => panic!("{p:?}"),
     }
@@ -145,7 +143,7 @@ fn octree_truncated_and_size_mismatch() {
 fn octree_bad_headers() {
     let dir = tempdir();
     let (base, _) = exported(dir.path());
-    let paths = ooc::OctreePaths::new(&base);
+    let paths = OctreePaths::new(&base);
     let good = std::fs::read_to_string(&paths.header).unwrap();
     for (text, want) in [
         ("hello", "BadHeader"),
@@ -155,26 +153,26 @@ fn octree_bad_headers() {
         (&good.replace("n_data 2", "")[..], "BadHeader"),
     ] {
         std::fs::write(&paths.header, text).unwrap();
-        let p = octree_problem(ooc::import(&paths.header));
+        let p = octree_problem(import_octree(&paths.header));
         assert!(format!("{p:?}").starts_with(want), "{text:?}: got {p:?}");
     }
     // Unknown keys are skipped, and `end` may be lower case.
     std::fs::write(&paths.header, good.replace("END", "color 1\nend")).unwrap();
-    ooc::import(&paths.header).expect("unknown keys skipped");
+    import_octree(&paths.header).expect("unknown keys skipped");
 }
 
 #[test]
 fn octree_bad_child_indices() {
     let dir = tempdir();
     let (base, h) = exported(dir.path());
-    let paths = ooc::OctreePaths::new(&base);
+    let paths = OctreePaths::new(&base);
     let root = h.n_nodes - 1;
     let good = std::fs::read(&paths.nodes).unwrap();
     let first_offset_slot = |rec: &[u8]| (16..24).find(|&k| rec[k] != 0xff).unwrap();
     // Out of range: base far beyond the node count.
     set_record(&paths.nodes, root, |r| r[8..16].copy_from_slice(&(h.n_nodes + 100).to_le_bytes()));
     assert!(
-        matches!(octree_problem(ooc::import(&paths.header)), OctreeProblem::ChildOutOfRange { node, .. } if node == root)
+        matches!(octree_problem(import_octree(&paths.header)), OctreeProblem::ChildOutOfRange { node, .. } if node == root)
     );
     std::fs::write(&paths.nodes, &good).unwrap();
     // Forward: a child index after its parent. A level-1 node pointing at the root's index.
@@ -185,7 +183,7 @@ fn octree_bad_child_indices() {
         r[8..16].copy_from_slice(&root.to_le_bytes());
         r[16..24].copy_from_slice(&[0, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff]);
     });
-    assert!(matches!(octree_problem(ooc::import(&paths.header)), OctreeProblem::ChildNotBeforeParent { .. }));
+    assert!(matches!(octree_problem(import_octree(&paths.header)), OctreeProblem::ChildNotBeforeParent { .. }));
     std::fs::write(&paths.nodes, &good).unwrap();
     // Cyclic: the root as its own child.
     set_record(&paths.nodes, root, |r| {
@@ -193,7 +191,7 @@ fn octree_bad_child_indices() {
         r[16] = 0;
     });
     assert!(
-        matches!(octree_problem(ooc::import(&paths.header)), OctreeProblem::ChildNotBeforeParent { node, child, .. } if node == root && child == root)
+        matches!(octree_problem(import_octree(&paths.header)), OctreeProblem::ChildNotBeforeParent { node, child, .. } if node == root && child == root)
     );
     std::fs::write(&paths.nodes, &good).unwrap();
     // Shared: two slots of the root pointing at one child.
@@ -201,22 +199,22 @@ fn octree_bad_child_indices() {
         let s: Vec<usize> = (16..24).filter(|&k| r[k] != 0xff).collect();
         r[s[1]] = r[s[0]];
     });
-    let p = octree_problem(ooc::import(&paths.header));
+    let p = octree_problem(import_octree(&paths.header));
     assert!(matches!(p, OctreeProblem::SharedNode { .. } | OctreeProblem::Unreachable { .. }), "{p:?}");
     std::fs::write(&paths.nodes, &good).unwrap();
     // A leaf above the voxel level: cut the root's children off.
     set_record(&paths.nodes, root, |r| r[16..24].fill(0xff));
-    assert!(matches!(octree_problem(ooc::import(&paths.header)), OctreeProblem::WrongLevel { level: 0, .. }));
+    assert!(matches!(octree_problem(import_octree(&paths.header)), OctreeProblem::WrongLevel { level: 0, .. }));
     std::fs::write(&paths.nodes, &good).unwrap();
     // A leaf whose data index is outside the data file.
     set_record(&paths.nodes, 0, |r| r[0..8].copy_from_slice(&7u64.to_le_bytes()));
-    assert!(matches!(octree_problem(ooc::import(&paths.header)), OctreeProblem::DataOutOfRange { data: 7, .. }));
+    assert!(matches!(octree_problem(import_octree(&paths.header)), OctreeProblem::DataOutOfRange { data: 7, .. }));
 }
 
 fn svdag_problem(r: svdag_core::Result<SvdagFile>) -> SvdagFileProblem {
     match r {
         Err(Error::SvdagFile { problem, .. }) => problem,
-        other => panic!("expected an .svdag error, got {:?}", other.map(|f| f.voxels)),
+        other => panic!("expected an .svdag error, got {:?}", other.map(|f| f.voxels())),
     }
 }
 
@@ -234,7 +232,8 @@ fn svdag_round_trip_and_corruption() {
     let voxels = voxelize(&mesh, &frame, depth, &NoProgress).unwrap();
     let buffer = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash)).unwrap();
     let path = dir.path().join("t.svdag");
-    let file = SvdagFile { frame, voxels: voxels.len() as u64, buffer };
+    let file = SvdagFile::new(frame, buffer);
+    assert_eq!(file.voxels(), voxels.len() as u64, "the constructor counts the voxels");
     file.save(&path).unwrap();
     assert_eq!(listing(dir.path()), vec!["t.svdag"], "no temporary left behind");
     assert_eq!(SvdagFile::load(&path).unwrap(), file);
@@ -257,7 +256,20 @@ fn svdag_round_trip_and_corruption() {
     std::fs::write(&path, &good[..5]).unwrap();
     assert_eq!(svdag_problem(SvdagFile::load(&path)), SvdagFileProblem::BadMagic);
     // A body that breaks the encoding, with a correct checksum: the structural check catches it.
-    let mut words = file.buffer.words().to_vec();
+    // A header whose voxel count disagrees with the body, with a correct checksum.
+    let mut raw = good.clone();
+    raw[56..64].copy_from_slice(&(voxels.len() as u64 + 1).to_le_bytes());
+    let mut crc = crc32fast::Hasher::new();
+    crc.update(&raw[..72]);
+    crc.update(&raw[80..]);
+    raw[72..76].copy_from_slice(&crc.finalize().to_le_bytes());
+    std::fs::write(&path, &raw).unwrap();
+    let n = voxels.len() as u64;
+    assert_eq!(
+        svdag_problem(SvdagFile::load(&path)),
+        SvdagFileProblem::VoxelCountMismatch { header: n + 1, body: n }
+    );
+    let mut words = file.buffer().words().to_vec();
     words[0] |= 0x100;
     let mut raw = good.clone();
     raw[80..84].copy_from_slice(&words[0].to_le_bytes());

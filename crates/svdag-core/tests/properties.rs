@@ -1,7 +1,7 @@
 //! Property tests on random voxel sets: the DAG is lossless, minimal and the same from both reducers.
 
 use proptest::prelude::*;
-use svdag_core::{Depth, Reducer, StructureKind, Svo, VoxelSet, WordBuffer, morton};
+use svdag_core::{Depth, Reducer, StructureKind, Svo, VoxelSet, WordBuffer, morton_encode};
 
 /// Random voxel sets with structure worth merging: clusters of nearby voxels plus repeated
 /// copies of one random pattern at random places, so that real merges happen.
@@ -21,7 +21,7 @@ fn voxel_sets() -> impl Strategy<Value = VoxelSet> {
                 let off = (seeds.get(c).copied().unwrap_or(c as u64) % u64::from(g.max(4) / 4)) as u32 * 4;
                 for &(x, y, z) in &pattern {
                     let (x, y, z) = ((x + off) % g, (y + 2 * off) % g, (z + off / 2) % g);
-                    codes.push(morton::encode(x, y, z));
+                    codes.push(morton_encode(x, y, z));
                 }
             }
             VoxelSet::from_unsorted(depth, codes).unwrap()
@@ -84,8 +84,8 @@ fn merges_really_happen_on_repeated_patterns() {
     let mut codes = Vec::new();
     for k in 0..8u32 {
         let (ox, oy, oz) = ((k & 1) * 16, (k >> 1 & 1) * 16, (k >> 2) * 16);
-        codes.push(morton::encode(ox + 1, oy + 2, oz + 3));
-        codes.push(morton::encode(ox + 2, oy + 2, oz + 3));
+        codes.push(morton_encode(ox + 1, oy + 2, oz + 3));
+        codes.push(morton_encode(ox + 2, oy + 2, oz + 3));
     }
     let voxels = VoxelSet::from_unsorted(depth, codes).unwrap();
     let dag = Svo::build(&voxels).reduce(Reducer::Hash);

@@ -1,6 +1,6 @@
 //! Streaming construction gives the in-memory DAG, word for word, at every region size.
 
-use svdag_core::stream::{StreamOptions, build_dag_streaming};
+use svdag_core::{StreamOptions, build_dag_streaming};
 use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, WordBuffer, voxelize};
 
 fn check(mesh: &Mesh, name: &str, depth: u32, region_bits: &[u32]) {
@@ -43,7 +43,7 @@ fn estimate_is_close_above_the_voxel_count() {
         let frame = GridFrame::enclosing(&mesh.bounds());
         for d in [8, 9, 10] {
             let depth = Depth::new(d).unwrap();
-            let e = svdag_core::stream::estimate(&mesh, &frame, depth, 11);
+            let e = svdag_core::estimate(&mesh, &frame, depth, 11);
             let real = voxelize(&mesh, &frame, depth, &NoProgress).unwrap().len() as f64;
             let ratio = e.voxels as f64 / real;
             println!("{file} {}³: estimate {} voxels, real {real}, ratio {ratio:.2}", depth.grid(), e.voxels);

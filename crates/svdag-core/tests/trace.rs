@@ -1,6 +1,6 @@
 //! The CPU reference tracer against the voxel set itself: orthographic renders are exact.
 
-use svdag_core::trace::{AxisDir, Camera, ShadeMode, View, ortho_projection as projection, render};
+use svdag_core::{AxisDir, Camera, ShadeMode, View, ortho_projection as projection, render};
 use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, VoxelSet, WordBuffer, voxelize};
 
 fn check_exact(voxels: &VoxelSet, label: &str) {
@@ -46,7 +46,7 @@ fn level_of_detail_hits_the_ancestor() {
     let coarse =
         VoxelSet::from_unsorted(Depth::new(5).unwrap(), voxels.codes().iter().map(|c| c >> 6).collect()).unwrap();
     let mut view = View::new(Camera::Ortho("+z".parse().unwrap()), 32, 32, ShadeMode::Shaded);
-    view.max_level = Some(5);
+    view.max_level = Some(depth.level(5).unwrap());
     let frame = render(&buffer, &view);
     let got: Vec<u64> = frame.hits.iter().map(|h| h.morton(depth)).collect();
     assert_eq!(got, projection(&coarse, "+z".parse().unwrap()));

@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use svdag_core::trace::{self, AxisDir, Camera, Hit, ShadeMode, View, ortho_projection};
-use svdag_core::{Depth, VoxelSet, morton};
+use svdag_core::{Depth, VoxelSet, morton_encode};
 use svdag_gpu::{GpuWords, Renderer};
 
 fn mortons(hits: &[Hit], depth: Depth) -> Vec<u64> {
@@ -152,7 +152,7 @@ fn a_single_voxel_is_found_from_every_side() {
     let Some(gpu) = gpu("a_single_voxel_is_found_from_every_side") else { return };
     let renderer = Renderer::new(&gpu).unwrap();
     let depth = Depth::new(5).unwrap();
-    let voxels = VoxelSet::from_sorted(depth, vec![morton::encode(17, 3, 29)]).unwrap();
+    let voxels = VoxelSet::from_sorted(depth, vec![morton_encode(17, 3, 29)]).unwrap();
     let (_, dag) = buffers(&voxels);
     let words = GpuWords::upload(&gpu, &dag).unwrap();
     for axis in ["+x", "-x", "+y", "-y", "+z", "-z"] {

@@ -163,7 +163,7 @@ fn render_hits_file_is_the_projection_of_the_voxels() {
     let codes: Vec<u64> =
         std::fs::read(d("v.bin")).unwrap().chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect();
     let voxels = svdag_core::VoxelSet::from_sorted(svdag_core::Depth::new(7).unwrap(), codes).unwrap();
-    let want: Vec<u8> = svdag_core::trace::ortho_projection(&voxels, "+z".parse().unwrap())
+    let want: Vec<u8> = svdag_core::ortho_projection(&voxels, "+z".parse().unwrap())
         .iter()
         .flat_map(|c| c.to_le_bytes())
         .collect();

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use std::path::PathBuf;
-use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, VoxelSet, WordBuffer, ooc, voxelize};
+use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, VoxelSet, WordBuffer, import_octree, voxelize};
 use svdag_gpu::Gpu;
 
 /// The CPU adapter (lavapipe) when there is one. With no adapter the test fails, unless
@@ -36,7 +36,7 @@ pub fn spot(depth: u32) -> VoxelSet {
 }
 
 pub fn octree(name: &str) -> VoxelSet {
-    ooc::import(fixtures().join("octree").join(name)).expect("octree").voxels
+    import_octree(fixtures().join("octree").join(name)).expect("octree").voxels
 }
 
 /// The SVO and DAG word buffers of a voxel set.

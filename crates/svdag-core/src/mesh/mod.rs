@@ -2,8 +2,10 @@
 //!
 //! A [`Mesh`] is a position array and a triangle index array, in file units (glTF: world space,
 //! the default scene's node transforms applied). Loading checks what the voxelizer relies on:
-//! at least one triangle, finite positions, indices in range.
+//! at least one triangle, finite positions, indices in range. Each format is a Cargo feature
+//! (`obj`, `gltf`).
 
+use crate::error::MeshProblem;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -37,18 +39,33 @@ impl Mesh {
     }
 
     /// Loads every object of a Wavefront OBJ file, triangulating polygons. Materials are ignored.
+    ///
+    /// ```
+    /// let bunny = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj");
+    /// let mesh = svdag_core::Mesh::load_obj(bunny)?;
+    /// assert_eq!(mesh.triangles.len(), 69_451);
+    /// # Ok::<(), svdag_core::Error>(())
+    /// ```
     pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh> {
         let path = path.as_ref();
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
         Self::load_obj_from(path, &mut std::io::BufReader::new(file))
     }
 
+    /// Loads OBJ text from a reader: here, where the `obj` feature is off, always
+    /// [`MeshProblem::FormatDisabled`].
+    #[cfg(not(feature = "obj"))]
+    pub fn load_obj_from(name: impl AsRef<Path>, _reader: &mut impl std::io::BufRead) -> Result<Mesh> {
+        Err(Error::Mesh { path: name.as_ref().to_owned(), problem: MeshProblem::FormatDisabled("OBJ") })
+    }
+
     /// Loads OBJ text from a reader (`name` goes into errors); `mtllib` references are ignored.
+    #[cfg(feature = "obj")]
     pub fn load_obj_from(name: impl AsRef<Path>, reader: &mut impl std::io::BufRead) -> Result<Mesh> {
         let path = name.as_ref();
         let options = tobj::LoadOptions { triangulate: true, single_index: false, ..Default::default() };
         let (models, _materials) = tobj::load_obj_buf(reader, &options, |_| Err(tobj::LoadError::OpenFileFailed))
-            .map_err(|e| Error::Mesh { path: path.to_owned(), message: format!("OBJ: {e}") })?;
+            .map_err(|e| Error::Mesh { path: path.to_owned(), problem: MeshProblem::Obj(obj_error(&e)) })?;
         let mut mesh = Mesh::default();
         for model in &models {
             let m = &model.mesh;
@@ -76,84 +93,17 @@ impl Mesh {
     /// Loads the default scene (else the first) of a glTF 2.0 file (`.gltf` with external or
     /// data-URI buffers, or `.glb`), with node transforms applied. Every primitive of mode
     /// triangles, triangle strip or triangle fan counts, indexed or not; other modes are skipped.
+    /// Without the `gltf` feature: [`MeshProblem::FormatDisabled`].
     pub fn load_gltf(path: impl AsRef<Path>) -> Result<Mesh> {
         let path = path.as_ref();
-        let err = |message: String| Error::Mesh { path: path.to_owned(), message };
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| err(format!("glTF: {e}")))?;
-        let base = path.parent().unwrap_or_else(|| Path::new("."));
-        let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone()).map_err(|e| {
-            err(format!("glTF: cannot load a buffer ({e}); buffers: {}", describe_buffers(&gltf.document, base)))
-        })?;
-        let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
-        let Some(scene) = scene else {
-            return Err(Error::EmptyMesh { path: path.to_owned() });
-        };
-        let mut mesh = Mesh::default();
-        let mut stack: Vec<(gltf::Node<'_>, [[f64; 4]; 4])> = scene.nodes().map(|n| (n, IDENTITY)).collect();
-        let mut visited = 0usize;
-        while let Some((node, parent)) = stack.pop() {
-            visited += 1;
-            if visited > 1_000_000 {
-                return Err(err("glTF: node hierarchy too deep or cyclic".into()));
-            }
-            let local = node.transform().matrix().map(|c| c.map(f64::from));
-            let world = mul(&parent, &local);
-            if let Some(m) = node.mesh() {
-                for (pi, prim) in m.primitives().enumerate() {
-                    mesh.add_primitive(&prim, &buffers, &world)
-                        .map_err(|e| err(format!("glTF: mesh {:?} primitive {pi}: {e}", m.name().unwrap_or(""))))?;
-                }
-            }
-            stack.extend(node.children().map(|c| (c, world)));
+        #[cfg(feature = "gltf")]
+        {
+            let mesh = crate::mesh::gltf_load::load(path)?;
+            mesh.check(path)?;
+            Ok(mesh)
         }
-        mesh.check(path)?;
-        Ok(mesh)
-    }
-
-    fn add_primitive(
-        &mut self,
-        prim: &gltf::Primitive<'_>,
-        buffers: &[gltf::buffer::Data],
-        world: &[[f64; 4]; 4],
-    ) -> std::result::Result<(), String> {
-        use gltf::mesh::Mode;
-        let mode = prim.mode();
-        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
-            return Ok(());
-        }
-        let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-        let Some(positions) = reader.read_positions() else {
-            return Err("no POSITION attribute".into());
-        };
-        let base = self.positions.len() as u32;
-        let before = self.positions.len();
-        self.positions.extend(positions.map(|p| transform(world, p)));
-        let count = (self.positions.len() - before) as u32;
-        let indices: Vec<u32> = match reader.read_indices() {
-            Some(ix) => ix.into_u32().collect(),
-            None => (0..count).collect(),
-        };
-        if let Some(&bad) = indices.iter().find(|&&i| i >= count) {
-            return Err(format!("index {bad} out of range for {count} vertices"));
-        }
-        let mut push = |a: u32, b: u32, c: u32| self.triangles.push([base + a, base + b, base + c]);
-        match mode {
-            Mode::Triangles => indices.chunks_exact(3).for_each(|t| push(t[0], t[1], t[2])),
-            Mode::TriangleStrip => {
-                for i in 2..indices.len() {
-                    let (a, b, c) = (indices[i - 2], indices[i - 1], indices[i]);
-                    if i % 2 == 0 { push(a, b, c) } else { push(b, a, c) }
-                }
-            }
-            Mode::TriangleFan => {
-                for i in 2..indices.len() {
-                    push(indices[0], indices[i - 1], indices[i]);
-                }
-            }
-            _ => unreachable!("filtered above"),
-        }
-        Ok(())
+        #[cfg(not(feature = "gltf"))]
+        Err(Error::Mesh { path: path.to_owned(), problem: MeshProblem::FormatDisabled("glTF") })
     }
 
     /// A mesh from positions and triangles, checked like a loaded one (`name` goes into errors).
@@ -203,41 +153,36 @@ impl Mesh {
     }
 }
 
-fn describe_buffers(doc: &gltf::Document, base: &Path) -> String {
-    doc.buffers()
-        .map(|b| match b.source() {
-            gltf::buffer::Source::Bin => format!("#{} (GLB chunk)", b.index()),
-            gltf::buffer::Source::Uri(u) if u.starts_with("data:") => format!("#{} (data URI)", b.index()),
-            gltf::buffer::Source::Uri(u) => format!("#{} {}", b.index(), base.join(u).display()),
-        })
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
 /// The lower-case extension of a path.
 pub(crate) fn extension(path: &Path) -> Option<String> {
     path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase)
 }
 
-const IDENTITY: [[f64; 4]; 4] =
-    [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
-
-/// Column-major 4×4 product `a * b`.
-fn mul(a: &[[f64; 4]; 4], b: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
-    let mut out = [[0.0; 4]; 4];
-    for (c, col) in out.iter_mut().enumerate() {
-        for (r, v) in col.iter_mut().enumerate() {
-            *v = (0..4).map(|k| a[k][r] * b[c][k]).sum();
-        }
+/// The fixed text of a `tobj` error (its `Display` is a constant sentence per variant).
+#[cfg(feature = "obj")]
+fn obj_error(e: &tobj::LoadError) -> &'static str {
+    use tobj::LoadError as E;
+    match e {
+        E::OpenFileFailed => "cannot open a referenced file",
+        E::ReadError => "read error",
+        E::UnrecognizedCharacter => "unrecognised character",
+        E::PositionParseError => "bad vertex position",
+        E::ScalingByZeroError => "a scale of zero",
+        E::ColorParseError => "bad vertex colour",
+        E::NormalParseError => "bad vertex normal",
+        E::TexcoordParseError => "bad texture coordinate",
+        E::FaceParseError => "bad face",
+        E::MaterialParseError => "bad material",
+        E::InvalidObjectName => "bad object name",
+        E::InvalidPolygon => "bad polygon",
+        E::FaceVertexOutOfBounds => "a face refers to a missing vertex",
+        E::FaceTexCoordOutOfBounds => "a face refers to a missing texture coordinate",
+        E::FaceNormalOutOfBounds => "a face refers to a missing normal",
+        E::FaceColorOutOfBounds => "a face refers to a missing vertex colour",
+        E::InvalidLoadOptionConfig => "invalid load options",
+        E::GenericFailure => "parse failure",
     }
-    out
 }
 
-fn transform(m: &[[f64; 4]; 4], p: [f32; 3]) -> [f32; 3] {
-    let p = p.map(f64::from);
-    let mut out = [0f32; 3];
-    for (r, o) in out.iter_mut().enumerate() {
-        *o = (m[0][r] * p[0] + m[1][r] * p[1] + m[2][r] * p[2] + m[3][r]) as f32;
-    }
-    out
-}
+#[cfg(feature = "gltf")]
+mod gltf_load;

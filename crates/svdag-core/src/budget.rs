@@ -1,0 +1,237 @@
+//! The memory budget: how many bytes a piece of work may take, and the one estimate of each kind
+//! of work, so that a build that cannot fit stops before it starts instead of dying half way.
+//!
+//! - A **budget** is a byte count ([`MemoryBudget`]): by default [`HEADROOM`] of the memory the
+//!   operating system reports as available (Linux, macOS and Windows alike), or what
+//!   `SVDAG_MEMORY_BUDGET_MB` says, or unlimited.
+//! - An **estimate** is an upper-leaning forecast of a step's peak bytes, made from what is known
+//!   before the step runs: the mesh for a build ([`estimate`]), the statistics for an expansion,
+//!   an SVO rebuild or a verification. All estimate arithmetic saturates, so a hostile header
+//!   cannot wrap a size to zero.
+//! - The **build plan** ([`plan_build`]): in memory or streaming, and whether it fits.
+//!
+//! Every memory decision of the library, the CLI and the viewer goes through this module.
+
+use crate::error::BudgetedWork;
+use crate::mesh::Mesh;
+use crate::pipeline::BuildPath;
+use crate::stats::Stats;
+use crate::voxelize::GridFrame;
+use crate::{Depth, Error, Result};
+
+/// The share of the available memory a default budget allows: the rest is left to the operating
+/// system, the other programs and the allocator's slack.
+pub const HEADROOM: f64 = 0.9;
+
+/// The environment variable that sets the budget in MB (it wins over the available memory).
+pub const BUDGET_ENV: &str = "SVDAG_MEMORY_BUDGET_MB";
+
+/// From this depth on, [`BuildPath::Auto`] streams whatever the estimate.
+pub const STREAMING_DEPTH: u32 = 12;
+
+/// How many bytes work may take.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MemoryBudget {
+    bytes: Option<u64>,
+}
+
+impl MemoryBudget {
+    /// No limit: every check passes.
+    pub const UNLIMITED: MemoryBudget = MemoryBudget { bytes: None };
+
+    /// A budget of `bytes`.
+    pub fn bytes(bytes: u64) -> MemoryBudget {
+        MemoryBudget { bytes: Some(bytes) }
+    }
+
+    /// `SVDAG_MEMORY_BUDGET_MB` when set, else [`HEADROOM`] of the available memory, else (when
+    /// the system does not say) unlimited.
+    pub fn from_environment() -> MemoryBudget {
+        if let Some(mb) = std::env::var(BUDGET_ENV).ok().and_then(|v| v.trim().parse::<u64>().ok()) {
+            return MemoryBudget::bytes(mb.saturating_mul(1 << 20));
+        }
+        match available_memory() {
+            Some(a) => MemoryBudget::bytes((a as f64 * HEADROOM) as u64),
+            None => MemoryBudget::UNLIMITED,
+        }
+    }
+
+    /// The limit in bytes, `None` when unlimited.
+    pub fn limit(&self) -> Option<u64> {
+        self.bytes
+    }
+
+    /// Whether `needed` bytes fit.
+    pub fn fits(&self, needed: u64) -> bool {
+        self.bytes.is_none_or(|b| needed <= b)
+    }
+
+    /// `Ok` when `needed` bytes fit, else [`Error::OverBudget`] naming the work and its subject.
+    pub fn check(&self, work: BudgetedWork, subject: &str, needed: u64) -> Result<()> {
+        match self.bytes {
+            Some(budget) if needed > budget => Err(Error::OverBudget {
+                work,
+                subject: subject.to_owned(),
+                needed_bytes: needed,
+                budget_bytes: budget,
+            }),
+            _ => Ok(()),
+        }
+    }
+}
+
+impl Default for MemoryBudget {
+    /// [`MemoryBudget::from_environment`].
+    fn default() -> Self {
+        MemoryBudget::from_environment()
+    }
+}
+
+/// Memory the operating system says is available, in bytes (`None` when it does not say).
+fn available_memory() -> Option<u64> {
+    use sysinfo::{MemoryRefreshKind, RefreshKind, System};
+    let kind = RefreshKind::nothing().with_memory(MemoryRefreshKind::nothing().with_ram());
+    let system = System::new_with_specifics(kind).ok()?;
+    Some(system.available_memory()).filter(|&b| b > 0)
+}
+
+/// A forecast of a build's size, made before it starts from the mesh alone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    /// Voxels expected: surface area in voxel units times the conservative-voxelization factor,
+    /// at least one a triangle, at most the grid's cells.
+    pub voxels: u64,
+    /// Peak bytes of the in-memory path (binned triangles, voxel codes, SVO, DAG).
+    pub in_memory_bytes: u64,
+    /// Peak bytes of the streaming path (binned triangles, DAG tables, one region).
+    pub streaming_bytes: u64,
+}
+
+/// Voxels per unit of surface area (voxel units) that conservative voxelization sets: measured
+/// 1.42–1.45 on the bundled meshes (bunny, spot) at 256³–1024³; a margin above that is used.
+const VOXELS_PER_AREA: f64 = 1.6;
+
+/// Bytes a triangle takes once binned: its corners in grid units (72) and one `(cell, triangle)`
+/// pair (16) for each sub-cube it overlaps, most often one.
+const BINNED_TRIANGLE_BYTES: f64 = 88.0;
+
+/// Estimates the size of a build of `mesh` at `depth` with streaming regions of `region_bits`.
+pub fn estimate(mesh: &Mesh, frame: &GridFrame, depth: Depth, region_bits: u32) -> Estimate {
+    let scale = depth.grid() as f64 / frame.side;
+    let area: f64 = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let p = t.map(|i| mesh.positions[i as usize].map(f64::from));
+            let a = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+            let b = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+            let c = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+            0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
+        })
+        .sum::<f64>()
+        * scale
+        * scale;
+    // Small triangles still set at least one voxel each; overlapping ones (copies, layers) set
+    // each cell once, so no grid holds more voxels than cells.
+    let voxels = (area * VOXELS_PER_AREA).max(mesh.triangles.len() as f64).min(depth.cell_count() as f64);
+    let triangles = mesh.triangles.len() as f64 * BINNED_TRIANGLE_BYTES;
+    // In memory: codes twice while concatenating (16 B), bricks and interior levels (~3 B),
+    // DAG tables (~2 B) per voxel.
+    let in_memory = voxels * 21.0 + triangles;
+    // Streaming: the DAG (a few % of the voxels' nodes, ~60 B each in its tables) plus one
+    // region's codes twice; a region holds at most a share of the surface.
+    let regions_per_axis = (depth.grid() >> region_bits.min(depth.get())).max(1) as f64;
+    let region_voxels = (voxels / regions_per_axis.powi(2)).min(voxels) * 2.0;
+    let streaming = voxels * 1.5 + region_voxels * 16.0 + triangles;
+    Estimate { voxels: voxels as u64, in_memory_bytes: in_memory as u64, streaming_bytes: streaming as u64 }
+}
+
+/// Which path a build takes and what it is expected to need.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BuildPlan {
+    /// Whether it streams.
+    pub streaming: bool,
+    /// The estimate it was planned from.
+    pub estimate: Estimate,
+}
+
+impl BuildPlan {
+    /// Peak bytes of the chosen path.
+    pub fn needed_bytes(&self) -> u64 {
+        if self.streaming { self.estimate.streaming_bytes } else { self.estimate.in_memory_bytes }
+    }
+}
+
+/// Plans a mesh build: [`BuildPath::Auto`] streams from [`STREAMING_DEPTH`] on or when the
+/// in-memory estimate exceeds the budget. Unless `force`, a plan whose path does not fit the budget
+/// is [`Error::OverBudget`].
+pub fn plan_build(
+    subject: &str,
+    estimate: Estimate,
+    depth: Depth,
+    path: BuildPath,
+    budget: &MemoryBudget,
+    force: bool,
+) -> Result<BuildPlan> {
+    let streaming = match path {
+        BuildPath::InMemory => false,
+        BuildPath::Streaming => true,
+        BuildPath::Auto => depth.get() >= STREAMING_DEPTH || !budget.fits(estimate.in_memory_bytes),
+    };
+    let plan = BuildPlan { streaming, estimate };
+    if !force {
+        let work = if streaming { BudgetedWork::StreamingBuild } else { BudgetedWork::InMemoryBuild };
+        budget.check(work, &format!("{subject} at {}³", depth.grid()), plan.needed_bytes())?;
+    }
+    Ok(plan)
+}
+
+/// Bytes of the voxel list of `voxels` voxels (8 a voxel).
+pub fn expansion_bytes(voxels: u64) -> u64 {
+    voxels.saturating_mul(8)
+}
+
+/// Bytes of rebuilding an SVO from a DAG: the expanded voxel list, the SVO's levels and its words.
+pub fn svo_rebuild_bytes(stats: &Stats) -> u64 {
+    expansion_bytes(stats.voxels).saturating_add(stats.svo.bytes.saturating_mul(2))
+}
+
+/// Bytes of verifying a structure: the voxel list, its SVO (levels and words), a second expansion
+/// to compare with, and the DAG of the other reducer.
+pub fn verification_bytes(stats: &Stats) -> u64 {
+    expansion_bytes(stats.voxels)
+        .saturating_mul(2)
+        .saturating_add(stats.svo.bytes.saturating_mul(3))
+        .saturating_add(stats.dag.bytes.saturating_mul(2))
+}
+
+/// Bytes of writing an `.octree` triple: the voxel list and every level's prefixes and masks.
+pub fn octree_export_bytes(voxels: u64) -> u64 {
+    voxels.saturating_mul(40)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checks_and_plans() {
+        let small = MemoryBudget::bytes(1000);
+        assert!(small.fits(1000) && !small.fits(1001));
+        assert!(matches!(
+            small.check(BudgetedWork::Expansion, "x", 2000),
+            Err(Error::OverBudget { needed_bytes: 2000, budget_bytes: 1000, .. })
+        ));
+        assert!(MemoryBudget::UNLIMITED.check(BudgetedWork::Expansion, "x", u64::MAX).is_ok());
+        let e = Estimate { voxels: 10, in_memory_bytes: 5000, streaming_bytes: 500 };
+        let d = Depth::new(8).unwrap();
+        let plan = plan_build("m", e, d, BuildPath::Auto, &small, false).unwrap();
+        assert!(plan.streaming, "too big in memory: streams");
+        assert!(plan_build("m", e, d, BuildPath::InMemory, &small, false).is_err());
+        assert!(!plan_build("m", e, d, BuildPath::InMemory, &small, true).unwrap().streaming);
+        assert!(plan_build("m", e, Depth::new(12).unwrap(), BuildPath::Auto, &MemoryBudget::UNLIMITED, false)
+            .unwrap()
+            .streaming);
+        assert_eq!(expansion_bytes(u64::MAX / 2), u64::MAX, "saturates");
+    }
+}
