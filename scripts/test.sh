@@ -33,5 +33,10 @@ if [ -z "${SVDAG_SKIP_LINT:-}" ]; then
   cargo fmt --all -- --check
   cargo clippy --workspace --all-targets --locked -- -D warnings
   RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked -q
+  # The core without its default features pulls no mesh loader.
+  if cargo tree -p svdag-core --no-default-features -e normal --locked | grep -E '^.*(tobj|gltf|base64) v'; then
+    echo "test.sh: svdag-core --no-default-features still depends on a mesh loader"; exit 1
+  fi
+  cargo check -p svdag-core --no-default-features --locked -q
 fi
 cargo test --workspace --locked

@@ -17,7 +17,10 @@ fn main() -> anyhow::Result<()> {
     for l in &stats.levels {
         println!("level {:>2}: SVO {:>10}  DAG {:>10}", l.level, l.svo_nodes, l.dag_nodes);
     }
-    println!("SVO {} bytes, DAG {} bytes ({:.2} bit/voxel)", stats.svo.bytes, stats.dag.bytes, stats.dag_bits_per_voxel);
+    println!(
+        "SVO {} bytes, DAG {} bytes ({:.2} bit/voxel)",
+        stats.svo.bytes, stats.dag.bytes, stats.dag_bits_per_voxel
+    );
 
     // Point queries and iteration, without expanding the voxels into a list.
     let dag = model.dag();

@@ -69,12 +69,9 @@ impl MemoryBudget {
     /// `Ok` when `needed` bytes fit, else [`Error::OverBudget`] naming the work and its subject.
     pub fn check(&self, work: BudgetedWork, subject: &str, needed: u64) -> Result<()> {
         match self.bytes {
-            Some(budget) if needed > budget => Err(Error::OverBudget {
-                work,
-                subject: subject.to_owned(),
-                needed_bytes: needed,
-                budget_bytes: budget,
-            }),
+            Some(budget) if needed > budget => {
+                Err(Error::OverBudget { work, subject: subject.to_owned(), needed_bytes: needed, budget_bytes: budget })
+            }
             _ => Ok(()),
         }
     }
@@ -229,9 +226,11 @@ mod tests {
         assert!(plan.streaming, "too big in memory: streams");
         assert!(plan_build("m", e, d, BuildPath::InMemory, &small, false).is_err());
         assert!(!plan_build("m", e, d, BuildPath::InMemory, &small, true).unwrap().streaming);
-        assert!(plan_build("m", e, Depth::new(12).unwrap(), BuildPath::Auto, &MemoryBudget::UNLIMITED, false)
-            .unwrap()
-            .streaming);
+        assert!(
+            plan_build("m", e, Depth::new(12).unwrap(), BuildPath::Auto, &MemoryBudget::UNLIMITED, false)
+                .unwrap()
+                .streaming
+        );
         assert_eq!(expansion_bytes(u64::MAX / 2), u64::MAX, "saturates");
     }
 }

@@ -108,8 +108,7 @@ pub fn read_header(path: &Path) -> Result<OctreeHeader> {
             break;
         }
         let value = tokens.next().ok_or_else(|| bad(H::NoValue(key.into())))?;
-        let number =
-            || value.parse::<u64>().map_err(|_| bad(H::NotANumber { key: key.into(), value: value.into() }));
+        let number = || value.parse::<u64>().map_err(|_| bad(H::NotANumber { key: key.into(), value: value.into() }));
         match key {
             "gridlength" => grid = Some(number()?),
             "n_nodes" => nodes = Some(number()?),

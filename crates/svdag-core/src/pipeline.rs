@@ -48,7 +48,8 @@ pub enum BuildPath {
     Auto,
     /// Voxel set, SVO, then DAG, all in memory.
     InMemory,
-    /// Region by region ([`crate::stream`]); no voxel set or SVO is kept.
+    /// Region by region ([`build_dag_streaming`](crate::build_dag_streaming)); no voxel set or SVO
+    /// is kept.
     Streaming,
 }
 
@@ -121,6 +122,12 @@ impl Model {
     /// Per-level statistics and the build's timings.
     pub fn stats(&self) -> &Stats {
         &self.stats
+    }
+
+    /// Records the time spent loading the mesh given to [`build_mesh`] (which cannot know it), in
+    /// milliseconds, as the statistics' `load` timing.
+    pub fn set_load_time(&mut self, ms: f64) {
+        self.stats.timings_ms.load = ms;
     }
 
     /// The minimal DAG's word buffer.
@@ -234,7 +241,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             let mesh = timed(progress, Stage::Load, &mut t.load, || Mesh::load(path))?;
             let options = BuildOptions { depth: Some(depth), ..*options };
             let mut model = build_mesh(name, mesh, &options, progress)?;
-            model.stats.timings_ms.load = t.load;
+            model.set_load_time(t.load);
             Ok(model)
         }
         InputKind::Octree => {
@@ -301,8 +308,7 @@ pub fn build_mesh(
         t.reduce = s.reduce_seconds * 1e3;
         return Model::new(name, InputKind::Mesh, frame, (None, None), s.dag, t, progress);
     }
-    let voxels =
-        timed(progress, Stage::Voxelize, &mut t.voxelize, || crate::voxelize(&mesh, &frame, depth, progress))?;
+    let voxels = timed(progress, Stage::Voxelize, &mut t.voxelize, || crate::voxelize(&mesh, &frame, depth, progress))?;
     drop(mesh);
     let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
     let dag = timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;

@@ -8,7 +8,7 @@
 //! ids in that same canonical order, their output is identical, node for node.
 
 use crate::progress::Progress;
-use crate::{Brick, ChildMask, Depth, Error, NodeId, NoProgress, Result, VoxelSet};
+use crate::{Brick, ChildMask, Depth, Error, NoProgress, NodeId, Result, VoxelSet};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 

@@ -110,7 +110,8 @@ pub struct Octant(u8);
 
 impl Octant {
     /// The eight octants in slot order.
-    pub const ALL: [Octant; 8] = [Octant(0), Octant(1), Octant(2), Octant(3), Octant(4), Octant(5), Octant(6), Octant(7)];
+    pub const ALL: [Octant; 8] =
+        [Octant(0), Octant(1), Octant(2), Octant(3), Octant(4), Octant(5), Octant(6), Octant(7)];
 
     /// Slot `slot`, or `None` when it is 8 or more.
     pub fn new(slot: u8) -> Option<Self> {

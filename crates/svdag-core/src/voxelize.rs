@@ -211,7 +211,6 @@ impl Binned {
         }
         Ok(codes)
     }
-
 }
 
 /// Candidate cells of a triangle: `floor` of its grid bounds, clamped to the grid.

@@ -6,8 +6,8 @@
 
 use crate::error::VoxelProblem;
 use crate::{Depth, Result};
-use std::path::Path;
 use rayon::prelude::*;
+use std::path::Path;
 
 /// The filled cells of a `2^D` grid as strictly increasing Morton codes.
 #[derive(Clone, Debug, PartialEq, Eq)]

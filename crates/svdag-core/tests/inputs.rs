@@ -3,8 +3,11 @@
 mod common;
 
 use common::*;
+use svdag_core::{
+    Depth, Error, GridFrame, Mesh, NoProgress, OctreeHeader, OctreeImport, OctreePaths, Reducer, SvdagFile, Svo,
+    VoxelSet, WordBuffer, export_octree, import_octree, morton_encode, voxelize,
+};
 use svdag_core::{GltfBufferProblem, MeshProblem, OctreeProblem, SvdagFileProblem};
-use svdag_core::{Depth, Error, GridFrame, Mesh, NoProgress, OctreeHeader, OctreeImport, OctreePaths, Reducer, SvdagFile, Svo, VoxelSet, WordBuffer, export_octree, import_octree, morton_encode, voxelize};
 
 #[test]
 fn gltf_in_all_three_containers_with_node_transforms() {
@@ -40,7 +43,10 @@ fn gltf_missing_buffer_is_a_mesh_error_naming_it() {
     let dir = tempdir();
     let p = write(dir.path(), "lost.gltf", tetra_json(Some("nowhere.bin")));
     match Mesh::load(&p) {
-        Err(Error::Mesh { path, problem: MeshProblem::GltfBuffer { index: 0, uri, reason: GltfBufferProblem::Io(_) } }) => {
+        Err(Error::Mesh {
+            path,
+            problem: MeshProblem::GltfBuffer { index: 0, uri, reason: GltfBufferProblem::Io(_) },
+        }) => {
             assert_eq!(path, p);
             assert!(uri.ends_with("nowhere.bin"), "{uri}");
         }
@@ -265,10 +271,7 @@ fn svdag_round_trip_and_corruption() {
     raw[72..76].copy_from_slice(&crc.finalize().to_le_bytes());
     std::fs::write(&path, &raw).unwrap();
     let n = voxels.len() as u64;
-    assert_eq!(
-        svdag_problem(SvdagFile::load(&path)),
-        SvdagFileProblem::VoxelCountMismatch { header: n + 1, body: n }
-    );
+    assert_eq!(svdag_problem(SvdagFile::load(&path)), SvdagFileProblem::VoxelCountMismatch { header: n + 1, body: n });
     let mut words = file.buffer().words().to_vec();
     words[0] |= 0x100;
     let mut raw = good.clone();

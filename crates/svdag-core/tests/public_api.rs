@@ -84,8 +84,8 @@ fn a_tampered_structure_fails_verification_not_with_a_panic() {
     // An SVO file whose header is canonical but whose SVO is passed off as the DAG of another model.
     let depth = Depth::new(5).unwrap();
     let mesh = Mesh::load(BUNNY).unwrap();
-    let model = build_mesh("bunny", mesh, &BuildOptions { depth: Some(depth), ..Default::default() }, &NoProgress)
-        .unwrap();
+    let model =
+        build_mesh("bunny", mesh, &BuildOptions { depth: Some(depth), ..Default::default() }, &NoProgress).unwrap();
     let other = build_mesh(
         "tri",
         Mesh::from_parts("tri", vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 1.0]], vec![[0, 1, 2]]).unwrap(),

@@ -1,7 +1,7 @@
 //! Streaming construction gives the in-memory DAG, word for word, at every region size.
 
-use svdag_core::{StreamOptions, build_dag_streaming};
 use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, WordBuffer, voxelize};
+use svdag_core::{StreamOptions, build_dag_streaming};
 
 fn check(mesh: &Mesh, name: &str, depth: u32, region_bits: &[u32]) {
     let depth = Depth::new(depth).unwrap();

@@ -9,7 +9,7 @@
 #![allow(missing_docs)]
 
 use std::path::PathBuf;
-use svdag_core::trace::{Camera, ShadeMode, View};
+use svdag_core::{Camera, ShadeMode, View};
 use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, WordBuffer, voxelize};
 use svdag_gpu::{Gpu, GpuWords, Renderer};
 

@@ -19,9 +19,7 @@ pub enum AdapterPreference {
 #[non_exhaustive]
 pub enum GpuError {
     /// No adapter at all (no Vulkan/GL/Metal/DX12 driver).
-    #[error(
-        "no GPU adapter found (backends tried: {backends}); on Debian install the software Vulkan driver: apt-get install mesa-vulkan-drivers"
-    )]
+    #[error("no GPU adapter found (backends tried: {backends})")]
     NoAdapter {
         /// The backends searched.
         backends: String,
@@ -35,9 +33,7 @@ pub enum GpuError {
         message: String,
     },
     /// The word buffer exceeds what the device can hold or bind.
-    #[error(
-        "the structure needs {needed} bytes on the GPU, but {adapter} allows at most {limit} bytes ({why}); use the DAG or a smaller depth"
-    )]
+    #[error("the structure needs {needed} bytes on the GPU, but {adapter} allows at most {limit} bytes ({why})")]
     TooLarge {
         /// Adapter name.
         adapter: String,
@@ -71,6 +67,22 @@ pub enum GpuError {
     /// wgpu reported an error while rendering or reading back.
     #[error("GPU error: {0}")]
     Wgpu(String),
+    /// wgpu's validation rejected a call (a bug here, or a driver limit not checked above).
+    #[error("wgpu validation error on {adapter}: {message}")]
+    Validation {
+        /// Adapter name.
+        adapter: String,
+        /// wgpu's message.
+        message: String,
+    },
+    /// The device ran out of memory.
+    #[error("{adapter} is out of memory: {message}")]
+    OutOfMemory {
+        /// Adapter name.
+        adapter: String,
+        /// wgpu's message.
+        message: String,
+    },
 }
 
 /// An open device and its queue (cheap to clone: wgpu handles are shared).
@@ -124,16 +136,9 @@ impl Gpu {
         Self::open(adapter)
     }
 
-    /// Opens a device on `adapter` with its own limits, and timestamp queries when it has them.
+    /// Opens a device on `adapter` with [`device_descriptor`].
     pub fn open(adapter: wgpu::Adapter) -> Result<Gpu, GpuError> {
-        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
-        let desc = wgpu::DeviceDescriptor {
-            label: Some("svdag"),
-            required_features: features,
-            required_limits: adapter.limits(),
-            ..Default::default()
-        };
-        let (device, queue) = pollster::block_on(adapter.request_device(&desc))
+        let (device, queue) = pollster::block_on(adapter.request_device(&device_descriptor(&adapter)))
             .map_err(|e| GpuError::Device { adapter: adapter.get_info().name, message: e.to_string() })?;
         Ok(Gpu { adapter, device, queue })
     }
@@ -144,8 +149,45 @@ impl Gpu {
         format!("{} ({:?})", info.name, info.backend)
     }
 
+    /// A `Gpu` over a device opened elsewhere (by a window toolkit, say), which must have been
+    /// opened with [`device_descriptor`] or limits as large.
+    pub fn from_parts(adapter: wgpu::Adapter, device: wgpu::Device, queue: wgpu::Queue) -> Gpu {
+        Gpu { adapter, device, queue }
+    }
+
     /// Whether GPU timestamps are available.
     pub fn has_timestamps(&self) -> bool {
         self.device.features().contains(wgpu::Features::TIMESTAMP_QUERY)
     }
+}
+
+/// The device every svdag device is opened with: the adapter's own limits (wgpu's defaults cap
+/// buffers at 256 MiB and egui-wgpu's GL defaults disable storage buffers) and timestamp queries
+/// where the adapter has them.
+pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'static> {
+    wgpu::DeviceDescriptor {
+        label: Some("svdag"),
+        required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
+        required_limits: adapter.limits(),
+        ..Default::default()
+    }
+}
+
+/// Runs `f` inside validation and out-of-memory error scopes: what wgpu would report to its
+/// uncaptured-error handler (a panic by default) comes back as a [`GpuError`].
+pub(crate) fn scoped<T>(gpu: &Gpu, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+    let oom = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let validation = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let out = f();
+    // Scopes pop in reverse order of their pushes.
+    let invalid = pollster::block_on(validation.pop());
+    let out_of_memory = pollster::block_on(oom.pop());
+    let adapter = || gpu.adapter_name();
+    if let Some(e) = out_of_memory {
+        return Err(GpuError::OutOfMemory { adapter: adapter(), message: e.to_string() });
+    }
+    if let Some(e) = invalid {
+        return Err(GpuError::Validation { adapter: adapter(), message: e.to_string() });
+    }
+    Ok(out)
 }

@@ -6,19 +6,26 @@
 //! per-pixel hit buffer ([`Renderer`]). No window or UI code lives here.
 //!
 //! All WGSL lives in the workspace's `shaders/` folder: [`kernel_wgsl`] is their concatenation in
-//! dependency order. The CPU reference tracer, [`svdag_core::trace`], mirrors it function by
-//! function, so GPU and CPU results can be compared pixel for pixel.
+//! dependency order. The CPU reference tracer, [`svdag_core::render`], mirrors it file for file and
+//! function by function, so GPU and CPU results can be compared pixel for pixel. wgpu's
+//! validation and out-of-memory errors come back as [`GpuError`]s, not panics.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod compositor;
 mod context;
-mod render;
+mod kernel;
+mod readback;
+mod timing;
+mod words;
 
-pub use context::{AdapterPreference, Gpu, GpuError};
-pub use render::{
-    Compositor, FrameTiming, GpuFrame, GpuWords, MAX_WORD_BINDINGS, RenderTarget, Renderer, STORAGE_BUFFERS_NEEDED,
-    Timestamps, save_png,
-};
+pub use compositor::Compositor;
+pub use context::{AdapterPreference, Gpu, GpuError, device_descriptor};
+pub use kernel::{GpuFrame, RenderTarget, Renderer};
+pub use timing::{FrameTiming, GpuTimer, KernelTimes, Timestamps};
+/// The wgpu this crate is built on, so that users name the same types.
+pub use wgpu;
+pub use words::{GpuWords, MAX_WORD_BINDINGS, STORAGE_BUFFERS_NEEDED};
 
 /// `shaders/encoding.wgsl`: decoding of header words, child ranks and bricks.
 pub const ENCODING_WGSL: &str = include_str!("../../../shaders/encoding.wgsl");
@@ -66,4 +73,4 @@ pub fn kernel_wgsl(split: bool) -> String {
 pub const ENTRY_POINT: &str = "render";
 
 /// The mask of header bits the WGSL reads, which must equal the Rust encoder's.
-pub const HEADER_MASK_BITS: u32 = svdag_core::encode::HEADER_MASK_BITS;
+pub const HEADER_MASK_BITS: u32 = svdag_core::HEADER_MASK_BITS;

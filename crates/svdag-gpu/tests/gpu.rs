@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use svdag_core::trace::{self, AxisDir, Camera, Hit, ShadeMode, View, ortho_projection};
+use svdag_core::{AxisDir, Camera, Hit, ShadeMode, View, kernel, ortho_projection};
 use svdag_core::{Depth, VoxelSet, morton_encode};
 use svdag_gpu::{GpuWords, Renderer};
 
@@ -45,7 +45,7 @@ fn ortho_hits_equal_the_projection() {
 
 /// A deterministic pseudo-random camera around the model.
 fn seeded_camera(seed: u32) -> Camera {
-    let r = |k: u32| trace::unit_float(trace::pcg(seed * 7919 + k));
+    let r = |k: u32| kernel::unit_float(kernel::pcg(seed * 7919 + k));
     let theta = std::f32::consts::TAU * r(1);
     let z = 2.0 * r(2) - 1.0;
     let dist = 1.2 + 1.5 * r(3);
@@ -70,7 +70,7 @@ fn gpu_hits_match_the_cpu_tracer() {
             let g_dag = renderer.render(&gpu, &dag_gpu, &view).unwrap().frame;
             let g_svo = renderer.render(&gpu, &svo_gpu, &view).unwrap().frame;
             assert_eq!(g_svo.hits, g_dag.hits, "{name} seed {seed}: SVO and DAG hits differ on one device");
-            let cpu = trace::render(&dag, &view);
+            let cpu = svdag_core::render(&dag, &view);
             for (g, c) in g_dag.hits.iter().zip(&cpu.hits) {
                 total += 1;
                 if g.morton(depth) != c.morton(depth) {
@@ -105,7 +105,7 @@ fn svo_and_dag_images_are_identical_in_every_mode() {
     for mode in ShadeMode::ALL {
         for max_level in [None, Some(5)] {
             let mut view = View::new(Camera::DEFAULT, 96, 80, mode);
-            view.max_level = max_level;
+            view.max_level = max_level.map(|l| voxels.depth().level(l).unwrap());
             let a = renderer.render(&gpu, &svo_gpu, &view).unwrap().frame;
             let b = renderer.render(&gpu, &dag_gpu, &view).unwrap().frame;
             assert_eq!(a.rgba, b.rgba, "{} (max level {max_level:?}): SVO and DAG images differ", mode.name());

@@ -10,8 +10,8 @@ mod common;
 
 use common::*;
 use std::path::{Path, PathBuf};
-use svdag_core::trace::{Camera, Frame, ShadeMode, View};
-use svdag_gpu::{GpuWords, Renderer, save_png};
+use svdag_core::{Camera, Frame, ShadeMode, View};
+use svdag_gpu::{GpuWords, Renderer};
 
 const CHANNEL_TOLERANCE: u8 = 2;
 const PIXEL_SHARE: f64 = 0.001;
@@ -75,7 +75,7 @@ fn snapshots_of_every_mode() {
     }
     // Level of detail and an orthographic view.
     let mut view = View::new(Camera::DEFAULT, 128, 96, ShadeMode::Normals);
-    view.max_level = Some(4);
+    view.max_level = Some(svdag_core::Level::new(4).unwrap());
     let frame = renderer.render(&gpu, &words, &view).unwrap().frame;
     failures.extend(compare("bunny128-normals-level4", &frame).err());
     let view = View::new(Camera::Ortho("-z".parse().unwrap()), 128, 128, ShadeMode::Shaded);

@@ -1,7 +1,7 @@
 //! Every WGSL file validates with naga (alone where it stands alone, and in the kernel); the
 //! constants and the `Params` layout agree with the Rust side.
 
-use svdag_core::trace::{self, Params};
+use svdag_core::{Params, kernel};
 use svdag_gpu::SHADERS;
 
 fn validate(name: &str, source: &str) -> naga::Module {
@@ -56,14 +56,14 @@ fn wgsl_constants_match_rust() {
     let m = validate("kernel", &svdag_gpu::kernel_wgsl(true));
     use naga::Literal::{F32, U32};
     assert_eq!(constant(&m, "HEADER_MASK_BITS"), U32(svdag_gpu::HEADER_MASK_BITS));
-    assert_eq!(constant(&m, "MISS"), U32(trace::MISS));
-    assert_eq!(constant(&m, "INSIDE"), U32(trace::INSIDE));
-    assert_eq!(constant(&m, "MAX_STEPS"), U32(trace::MAX_STEPS));
-    assert_eq!(constant(&m, "STACK_DEPTH"), U32(trace::STACK_DEPTH as u32));
-    assert_eq!(constant(&m, "MIN_DIR"), F32(trace::MIN_DIR));
-    assert_eq!(constant(&m, "ALBEDO"), F32(trace::ALBEDO));
-    assert_eq!(constant(&m, "SURFACE_OFFSET"), F32(trace::SURFACE_OFFSET));
-    for mode in trace::ShadeMode::ALL {
+    assert_eq!(constant(&m, "MISS"), U32(kernel::MISS));
+    assert_eq!(constant(&m, "INSIDE"), U32(kernel::INSIDE));
+    assert_eq!(constant(&m, "MAX_STEPS"), U32(kernel::MAX_STEPS));
+    assert_eq!(constant(&m, "STACK_DEPTH"), U32(kernel::STACK_DEPTH as u32));
+    assert_eq!(constant(&m, "MIN_DIR"), F32(kernel::MIN_DIR));
+    assert_eq!(constant(&m, "ALBEDO"), F32(kernel::ALBEDO));
+    assert_eq!(constant(&m, "SURFACE_OFFSET"), F32(kernel::SURFACE_OFFSET));
+    for mode in svdag_core::ShadeMode::ALL {
         let name = format!("MODE_{}", mode.name().to_uppercase());
         assert_eq!(constant(&m, &name), U32(mode as u32), "{name}");
     }
@@ -101,7 +101,7 @@ fn params_layout_matches_naga() {
         assert_eq!(member.offset as usize, offset, "offset of {name}");
     }
     // And the bytes written are exactly the struct.
-    let p = trace::View::new(trace::Camera::DEFAULT, 4, 4, trace::ShadeMode::Shaded)
+    let p = svdag_core::View::new(svdag_core::Camera::DEFAULT, 4, 4, svdag_core::ShadeMode::Shaded)
         .params(svdag_core::Depth::new(5).unwrap());
     assert_eq!(p.to_bytes().len(), *span as usize);
 }

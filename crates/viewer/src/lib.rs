@@ -1,7 +1,9 @@
 //! The `svdag` binary as a library, so that tests can reach it: the command line ([`cli`]), its
-//! progress bars ([`progress`]) and the bundled default model ([`default_model`]).
+//! progress bars ([`progress`]), PNG output ([`png`]), the egui viewer ([`viewer`]) and the
+//! bundled default model ([`default_model`]).
 
 pub mod cli;
+pub mod png;
 pub mod progress;
 pub mod viewer;
 

@@ -38,9 +38,74 @@ fn json(out: &Output) -> serde_json::Value {
 
 #[test]
 fn default_model_stats() {
+    // The core's figures for the bundled model at 128³, and the table's rows must show them.
+    let mesh = svdag_viewer::default_model::mesh().unwrap();
+    let options = svdag_core::BuildOptions { depth: Some(svdag_core::Depth::new(7).unwrap()), ..Default::default() };
+    let model = svdag_core::build_mesh("spot", mesh, &options, &svdag_core::NoProgress).unwrap();
+    let s = model.stats();
     let out = ok(&svdag(&["stats", "--depth", "7"]));
-    assert!(out.contains("spot.obj (bundled)"), "{out}");
-    assert!(out.contains("DAG/SVO"), "{out}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], format!("spot.obj (bundled): {} voxels in a 128³ grid (depth 7)", s.voxels));
+    for (l, line) in s.levels.iter().zip(&lines[2..]) {
+        let cols: Vec<&str> = line.split_whitespace().collect();
+        assert_eq!(cols[..3], [l.level.to_string(), l.svo_nodes.to_string(), l.dag_nodes.to_string()], "{line}");
+    }
+    let total: Vec<&str> = lines[2 + s.levels.len()].split_whitespace().collect();
+    assert_eq!(total[..3], ["all".to_string(), s.svo.nodes.to_string(), s.dag.nodes.to_string()]);
+    let bytes = lines[3 + s.levels.len()];
+    assert!(bytes.starts_with(&format!("bytes: SVO {} (", s.svo.bytes)), "{bytes}");
+    assert!(bytes.contains(&format!("DAG {} (", s.dag.bytes)), "{bytes}");
+    // And the JSON object carries the same numbers.
+    let v = json(&svdag(&["stats", "--depth", "7", "--json"]));
+    assert_eq!(v["voxels"], s.voxels);
+    assert_eq!(v["dag"]["bytes"], s.dag.bytes);
+    assert_eq!(v["svo"]["nodes"], s.svo.nodes);
+}
+
+#[test]
+fn each_command_takes_only_its_own_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.png").display().to_string();
+    // Viewer flags are not accepted by the headless commands (a usage error, status 2).
+    for args in [
+        vec!["stats", "--screenshot", "x.png"],
+        vec!["build", "-o", "x.svdag", "--frames", "3"],
+        vec!["verify", "--screenshot", "x.png"],
+        vec!["export", "-o", "x", "--frames", "2"],
+    ] {
+        let o = svdag(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?} must be refused");
+    }
+    let help = ok(&svdag(&["stats", "--help"]));
+    assert!(!help.contains("--screenshot") && !help.contains("--frames"), "{help}");
+    let help = ok(&svdag(&["view", "--help"]));
+    assert!(help.contains("--screenshot") && help.contains("--frames"), "{help}");
+    // Writing under another format's extension is an error, and writes nothing.
+    let bunny = fixture("models/bunny.obj");
+    fails(
+        &svdag(&["build", &bunny, "-d", "5", "-o", &dir.path().join("out.vox").display().to_string()]),
+        dir.path(),
+        ".svdag",
+    );
+    fails(
+        &svdag(&["export", &bunny, "-d", "5", "-o", &dir.path().join("out.svdag").display().to_string()]),
+        dir.path(),
+        ".octree",
+    );
+    fails(&svdag(&["render", &bunny, "-d", "5", "--cpu", "-o", &out.replace(".png", ".jpg")]), dir.path(), ".png");
+}
+
+#[test]
+fn build_prints_json_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("b.svdag").display().to_string();
+    let bunny = fixture("models/bunny.obj");
+    let built = json(&svdag(&["build", &bunny, "-d", "6", "-o", &file, "--json"]));
+    let stats = json(&svdag(&["stats", &bunny, "-d", "6", "--json"]));
+    for k in ["voxels", "levels", "svo", "dag", "depth", "grid"] {
+        assert_eq!(built[k], stats[k], "{k}");
+    }
+    assert!(std::path::Path::new(&file).exists());
 }
 
 #[test]
@@ -163,10 +228,8 @@ fn render_hits_file_is_the_projection_of_the_voxels() {
     let codes: Vec<u64> =
         std::fs::read(d("v.bin")).unwrap().chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect();
     let voxels = svdag_core::VoxelSet::from_sorted(svdag_core::Depth::new(7).unwrap(), codes).unwrap();
-    let want: Vec<u8> = svdag_core::ortho_projection(&voxels, "+z".parse().unwrap())
-        .iter()
-        .flat_map(|c| c.to_le_bytes())
-        .collect();
+    let want: Vec<u8> =
+        svdag_core::ortho_projection(&voxels, "+z".parse().unwrap()).iter().flat_map(|c| c.to_le_bytes()).collect();
     let mut runs = vec![("cpu", vec!["--cpu"])];
     if gpu_allowed("render_hits_file_is_the_projection_of_the_voxels (GPU part)") {
         runs.push(("gpu", vec![]));
@@ -230,6 +293,8 @@ fn a_build_that_cannot_fit_stops_at_once() {
     let start = std::time::Instant::now();
     let o = svdag(&["build", &fixture("models/bunny.obj"), "-d", "21", "--in-memory", "-o", &out]);
     fails(&o, dir.path(), "estimated to need");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--streaming") && err.contains("--force"), "the binary adds its advice: {err}");
     assert!(start.elapsed() < std::time::Duration::from_secs(20), "the estimate comes before any work");
 }
 

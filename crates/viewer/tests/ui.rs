@@ -3,10 +3,36 @@
 //! both states. GPU-less machines fail here unless SVDAG_SKIP_GPU=1 says to skip (and it says so).
 
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use std::time::{Duration, Instant};
-use svdag_core::{Depth, NoProgress, Reducer, StructureKind, pipeline};
+use svdag_core::{BuildOptions, Depth, NoProgress, Stats, StructureKind, build_mesh};
 use svdag_viewer::viewer::{ViewerApp, ViewerOptions, device_descriptor};
+
+/// Every label of the window, in tree order.
+fn labels(harness: &Harness<'_, ViewerApp>) -> Vec<String> {
+    harness
+        .query_all_by_role(egui::accesskit::Role::Label)
+        .map(|n| n.accesskit_node().value().or_else(|| n.accesskit_node().label()).unwrap_or_default())
+        .collect()
+}
+
+/// The per-level table, row by row: the four cells after the "level / SVO nodes / DAG nodes /
+/// ratio" header, one row a level, must be exactly the core's figures.
+fn assert_level_rows(harness: &Harness<'_, ViewerApp>, s: &Stats) {
+    let all = labels(harness);
+    let header = ["level", "SVO nodes", "DAG nodes", "ratio"];
+    let start = all
+        .windows(4)
+        .position(|w| w.iter().zip(header).all(|(a, b)| a == b))
+        .unwrap_or_else(|| panic!("no level table header among {all:?}"));
+    let cells = &all[start + 4..];
+    for (row, l) in s.levels.iter().enumerate() {
+        let got = &cells[4 * row..4 * row + 4];
+        let ratio = format!("{:.2}", l.svo_nodes as f64 / l.dag_nodes.max(1) as f64);
+        let want = [l.level.to_string(), l.svo_nodes.to_string(), l.dag_nodes.to_string(), ratio];
+        assert_eq!(got, want, "row {row} of the level table");
+    }
+}
 
 fn render_state() -> Option<eframe::egui_wgpu::RenderState> {
     if std::env::var_os("SVDAG_SKIP_GPU").is_some_and(|v| v == "1") {
@@ -42,10 +68,9 @@ fn counters_equal_core_statistics_in_both_states() {
     harness.run();
     // What the core says about the same model at the same depth.
     let mesh = svdag_viewer::default_model::mesh().unwrap();
-    let model =
-        pipeline::build_mesh("spot", mesh, Depth::new(depth).unwrap(), Reducer::Hash, &NoProgress, Default::default())
-            .unwrap();
-    let s = model.stats();
+    let options = BuildOptions { depth: Some(Depth::new(depth).unwrap()), ..Default::default() };
+    let model = build_mesh("spot", mesh, &options, &NoProgress).unwrap();
+    let s = model.stats().clone();
     for label in [
         format!("Voxels: {}", s.voxels),
         format!("SVO nodes: {}", s.svo.nodes),
@@ -56,30 +81,49 @@ fn counters_equal_core_statistics_in_both_states() {
     ] {
         harness.get_by_label(&label);
     }
-    for l in &s.levels {
-        assert!(
-            !harness.query_all_by_label(&l.svo_nodes.to_string()).collect::<Vec<_>>().is_empty(),
-            "level {}",
-            l.level
-        );
-        assert!(
-            !harness.query_all_by_label(&l.dag_nodes.to_string()).collect::<Vec<_>>().is_empty(),
-            "level {}",
-            l.level
-        );
-    }
+    assert_level_rows(&harness, &s);
     harness.get_by_label("Showing: DAG");
     harness.snapshot("viewer-dag");
     // Switch with the key: no rebuild, the counters stay, the label follows.
     harness.key_press(egui::Key::Tab);
     harness.run();
-    assert_eq!(harness.state().structure, StructureKind::Svo);
+    assert_eq!(harness.state().structure(), StructureKind::Svo);
     assert!(!harness.state().is_building(), "switching does not rebuild");
     harness.get_by_label("Showing: SVO");
     harness.get_by_label(&format!("Voxels: {}", s.voxels));
+    assert_level_rows(&harness, &s);
     harness.snapshot("viewer-svo");
     // And back with the button.
     harness.get_by_role_and_label(egui::accesskit::Role::Button, "DAG").click();
     harness.run();
-    assert_eq!(harness.state().structure, StructureKind::Dag);
+    assert_eq!(harness.state().structure(), StructureKind::Dag);
+}
+
+#[test]
+fn cancel_stops_a_build_and_says_so() {
+    let Some(rs) = render_state() else { return };
+    // Spot at 2048³ takes seconds here: long enough to cancel in the middle.
+    let options = ViewerOptions { depth: Some(Depth::new(11).unwrap()), hide_timings: true, ..Default::default() };
+    let ctx = egui::Context::default();
+    let app = ViewerApp::new(&ctx, Some(&rs), options);
+    let mut harness = Harness::builder()
+        .with_size(egui::vec2(1200.0, 760.0))
+        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
+        .build_ui_state(|ui, app: &mut ViewerApp| app.show(ui), app);
+    harness.step();
+    assert!(harness.state().is_building());
+    std::thread::sleep(Duration::from_millis(200));
+    harness.get_by_role_and_label(egui::accesskit::Role::Button, "Cancel").click();
+    let clicked = Instant::now();
+    while harness.state().is_building() {
+        assert!(clicked.elapsed() < Duration::from_secs(10), "the build did not stop");
+        std::thread::sleep(Duration::from_millis(5));
+        harness.step();
+    }
+    let stopped = clicked.elapsed();
+    println!("build stopped {:.0} ms after Cancel (window frames included)", stopped.as_secs_f64() * 1e3);
+    harness.run();
+    assert_eq!(harness.state().error(), Some("build cancelled"));
+    assert!(harness.state().stats().is_none(), "nothing was shown");
+    harness.get_by_label("Error: build cancelled");
 }

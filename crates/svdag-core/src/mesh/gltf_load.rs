@@ -53,7 +53,8 @@ fn load_buffers(doc: &gltf::Document, base: &Path, blob: Option<&[u8]>) -> Resul
                     ("GLB chunk".to_owned(), data.to_vec())
                 }
                 gltf::buffer::Source::Uri(u) if u.starts_with("data:") => {
-                    let data = decode_data_uri(u).ok_or_else(|| fail("data URI".into(), GltfBufferProblem::BadDataUri))?;
+                    let data =
+                        decode_data_uri(u).ok_or_else(|| fail("data URI".into(), GltfBufferProblem::BadDataUri))?;
                     ("data URI".to_owned(), data)
                 }
                 gltf::buffer::Source::Uri(u) => {

@@ -20,4 +20,3 @@ pub fn brick_octant_mask(lo: u32, hi: u32, upper: u32) -> u32 {
     let w = if upper >= 4 { hi } else { lo };
     (w >> ((upper & 3) * 8)) & 0xff
 }
-

@@ -295,7 +295,6 @@ pub(crate) fn xyz(v: [f32; 4]) -> [f32; 3] {
     [v[0], v[1], v[2]]
 }
 
-
 /// The kernel twins and constants, for the tests that compare them with the WGSL (not part of the
 /// API).
 #[doc(hidden)]

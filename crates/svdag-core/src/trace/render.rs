@@ -1,9 +1,9 @@
 //! Twin of `shaders/render.wgsl` (one pixel: primary ray, trace, shade) and the CPU driver that
 //! runs it for every pixel on all cores.
 
+use super::params::Params;
 use super::shade::{primary_ray, shade};
 use super::trace::trace;
-use super::params::Params;
 use super::{AxisDir, Hit, ShadeMode, View};
 use crate::{Depth, VoxelSet, WordBuffer, morton};
 use rayon::prelude::*;
@@ -42,7 +42,7 @@ impl Frame {
 
 /// What an orthographic render along `dir` at one pixel per voxel column must hit: per pixel, the
 /// Morton code of the first voxel along the ray, or `u64::MAX` (the hits file of a `2^D` square
-/// image with [`Camera::Ortho`]).
+/// image with [`Camera::Ortho`](super::Camera::Ortho)).
 pub fn ortho_projection(voxels: &VoxelSet, dir: AxisDir) -> Vec<u64> {
     let g = voxels.depth().grid() as u32;
     let mut best = vec![(u32::MAX, u64::MAX); (g as usize) * (g as usize)];

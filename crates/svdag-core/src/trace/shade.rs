@@ -127,4 +127,3 @@ pub fn shade(words: &[u32], p: &Params, x: u32, y: u32, ray: &PrimaryRay, hit: &
     let g = ALBEDO * (ambient + (1.0 - ambient) * diffuse);
     [g, g, g]
 }
-

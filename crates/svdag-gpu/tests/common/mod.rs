@@ -44,3 +44,8 @@ pub fn buffers(voxels: &VoxelSet) -> (WordBuffer, WordBuffer) {
     let svo = Svo::build(voxels);
     (WordBuffer::from_svo(&svo).unwrap(), WordBuffer::from_dag(&svo.reduce(Reducer::Hash)).unwrap())
 }
+
+/// Writes an RGBA8 frame as a PNG (snapshot references and failure images).
+pub fn save_png(frame: &svdag_core::Frame, path: &std::path::Path) -> Result<(), image::ImageError> {
+    image::save_buffer(path, &frame.rgba, frame.width, frame.height, image::ExtendedColorType::Rgba8)
+}

@@ -5,8 +5,25 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::{Arc, Mutex};
-use svdag_core::pipeline::{self, BuildOptions, InputKind};
-use svdag_core::{Depth, Progress, Stage, Stats, WordBuffer};
+use svdag_core::{BuildOptions, Depth, InputKind, MemoryBudget, Progress, Stage, Stats, WordBuffer};
+
+/// Why a build produced nothing to show.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    /// The core refused or failed (`svdag_core::Error::Cancelled` when cancelled).
+    #[error(transparent)]
+    Core(#[from] svdag_core::Error),
+    /// The build thread ended without an answer.
+    #[error("the build thread stopped unexpectedly")]
+    Lost,
+}
+
+impl BuildError {
+    /// Whether the user cancelled the build.
+    pub fn is_cancelled(&self) -> bool {
+        matches!(self, BuildError::Core(svdag_core::Error::Cancelled))
+    }
+}
 
 /// What to show.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -75,7 +92,7 @@ impl Progress for Shared {
 /// A build running on its own thread.
 pub struct BuildJob {
     shared: Arc<Shared>,
-    rx: Receiver<Result<Built, String>>,
+    rx: Receiver<Result<Built, BuildError>>,
     /// When it started.
     pub started: std::time::Instant,
 }
@@ -93,7 +110,7 @@ impl BuildJob {
         let (tx, rx) = std::sync::mpsc::channel();
         let progress = Arc::clone(&shared);
         std::thread::spawn(move || {
-            let result = build(&source, depth, &*progress).map_err(|e| format!("{e:#}"));
+            let result = build(&source, depth, &*progress);
             let _ = tx.send(result.map(|(stats, svo, dag)| Built { source, stats, svo, dag }));
             progress.ctx.request_repaint();
         });
@@ -101,11 +118,11 @@ impl BuildJob {
     }
 
     /// The result, once there is one.
-    pub fn poll(&self) -> Option<Result<Built, String>> {
+    pub fn poll(&self) -> Option<Result<Built, BuildError>> {
         match self.rx.try_recv() {
             Ok(r) => Some(r),
             Err(TryRecvError::Empty) => None,
-            Err(TryRecvError::Disconnected) => Some(Err("the build thread stopped unexpectedly".into())),
+            Err(TryRecvError::Disconnected) => Some(Err(BuildError::Lost)),
         }
     }
 
@@ -117,7 +134,7 @@ impl BuildJob {
         (stage, (total > 0).then(|| done as f32 / total as f32))
     }
 
-    /// Asks the build to stop; it ends with a "cancelled" error.
+    /// Asks the build to stop; it ends with [`BuildError::is_cancelled`].
     pub fn cancel(&self) {
         self.shared.cancel.store(true, Ordering::Relaxed);
     }
@@ -125,29 +142,24 @@ impl BuildJob {
 
 type Structures = (Stats, Result<WordBuffer, String>, WordBuffer);
 
-fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> anyhow::Result<Structures> {
+fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> Result<Structures, BuildError> {
+    let budget = MemoryBudget::from_environment();
+    let options = BuildOptions { depth: Some(depth), budget, ..Default::default() };
     let model = match source {
-        Source::Default => pipeline::build_mesh_with(
-            crate::default_model::NAME,
-            crate::default_model::mesh()?,
-            depth,
-            &BuildOptions { depth: Some(depth), ..Default::default() },
-            progress,
-            Default::default(),
-        )?,
+        Source::Default => {
+            svdag_core::build_mesh(crate::default_model::NAME, crate::default_model::mesh()?, &options, progress)?
+        }
         Source::Path(p) => {
             let depth = source.has_free_depth().then_some(depth);
-            pipeline::build(p, &BuildOptions { depth, ..Default::default() }, progress)?
+            svdag_core::build(p, &BuildOptions { depth, ..options }, progress)?
         }
     };
-    let mut stats = model.stats();
+    if progress.cancelled() {
+        return Err(svdag_core::Error::Cancelled.into());
+    }
+    let mut stats = model.stats().clone();
     stats.input = source.name();
-    // A streamed build kept no SVO: rebuild it only when it fits comfortably.
-    let available = svdag_core::stream::available_memory().unwrap_or(u64::MAX);
-    let svo = if model.svo.is_none() && stats.svo.bytes.saturating_mul(4) > available {
-        Err(format!("the SVO ({} MB) does not fit in memory ({} MB available)", stats.svo.bytes >> 20, available >> 20))
-    } else {
-        Ok(WordBuffer::from_svo(&model.svo())?)
-    };
-    Ok((stats, svo, model.dag_buffer))
+    // A streamed build kept no SVO: rebuild it only when the budget allows.
+    let svo = model.svo_buffer(&budget).map_err(|e| e.to_string());
+    Ok((stats, svo, model.into_dag()))
 }

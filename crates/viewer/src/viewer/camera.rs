@@ -3,7 +3,7 @@
 //! The eye circles a target point at `distance`, at angles `yaw` (about +y) and `pitch`
 //! (elevation); panning and flying move the target, zooming the distance.
 
-use svdag_core::trace::Camera;
+use svdag_core::Camera;
 
 /// An orbit camera.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -7,15 +7,20 @@
 pub mod build;
 pub mod camera;
 pub mod paint;
+mod panels;
+mod screenshot;
+mod settings;
 
 use build::{BuildJob, Built, Source};
 use camera::OrbitCamera;
 use eframe::egui_wgpu;
+pub use settings::RenderSettings;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
-use svdag_core::trace::{Frame, ShadeMode, View};
-use svdag_core::{Depth, Stats, StructureKind};
-use svdag_gpu::GpuWords;
+use svdag_core::{Depth, ShadeMode, Stats, StructureKind};
+/// The device descriptor the viewer asks eframe for (the one of every svdag device).
+pub use svdag_gpu::device_descriptor;
+use svdag_gpu::{GpuWords, KernelTimes};
 
 /// Depths offered by the depth control. From 12 on builds stream; a depth whose memory estimate
 /// exceeds what the machine has is refused with a message in the window.
@@ -58,36 +63,13 @@ pub struct ViewerApp {
     gpu: Option<svdag_gpu::Gpu>,
     adapter: String,
     generation: u64,
-    /// The structure shown.
-    pub structure: StructureKind,
-    mode: ShadeMode,
-    lod: u32,
-    light_azimuth: f32,
-    light_elevation: f32,
-    ao_samples: u32,
-    camera: OrbitCamera,
+    settings: RenderSettings,
     error: Option<String>,
-    gpu_ms: Arc<Mutex<paint::KernelTimes>>,
-    frames_shown: u32,
-    screenshot_requested: bool,
-    manual_screenshot: Option<PathBuf>,
-    screenshot_inbox: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
-    /// When each frame of a scripted run was drawn (for its frame-time report).
-    frame_times: Vec<std::time::Instant>,
+    gpu_ms: Arc<Mutex<KernelTimes>>,
+    shots: screenshot::Screenshots,
     /// Set when a scripted screenshot is done (Ok) or failed (Err): the window closes.
     pub exit: ExitSlot,
     last_size: (u32, u32),
-}
-
-/// The device descriptor the viewer asks for: the adapter's own limits (egui-wgpu's GL defaults
-/// disable storage buffers) and timestamps where available.
-pub fn device_descriptor(adapter: &eframe::wgpu::Adapter) -> eframe::wgpu::DeviceDescriptor<'static> {
-    eframe::wgpu::DeviceDescriptor {
-        label: Some("svdag viewer"),
-        required_features: adapter.features() & eframe::wgpu::Features::TIMESTAMP_QUERY,
-        required_limits: adapter.limits(),
-        ..Default::default()
-    }
 }
 
 impl ViewerApp {
@@ -99,7 +81,7 @@ impl ViewerApp {
             None => Source::Default,
         };
         let depth = options.depth.map(|d| d.get()).unwrap_or(crate::default_model::DEPTH - 1);
-        let gpu_ms = Arc::new(Mutex::new(paint::KernelTimes::default()));
+        let gpu_ms = Arc::new(Mutex::new(KernelTimes::default()));
         let mut error = None;
         let (gpu, adapter) = match render_state.map(|rs| (rs, paint::install(rs, Arc::clone(&gpu_ms)))) {
             Some((_, Ok(gpu))) => {
@@ -121,20 +103,10 @@ impl ViewerApp {
             gpu,
             adapter,
             generation: 0,
-            structure: StructureKind::Dag,
-            mode: ShadeMode::Shaded,
-            lod: 0,
-            light_azimuth: 40.0,
-            light_elevation: 55.0,
-            ao_samples: 8,
-            camera: OrbitCamera::default(),
+            settings: RenderSettings::default(),
             error,
             gpu_ms,
-            frames_shown: 0,
-            screenshot_requested: false,
-            manual_screenshot: None,
-            screenshot_inbox: Arc::new(Mutex::new(None)),
-            frame_times: Vec::new(),
+            shots: screenshot::Screenshots::default(),
             exit: Arc::new(Mutex::new(None)),
             last_size: (0, 0),
         };
@@ -152,6 +124,18 @@ impl ViewerApp {
         self.source = source.clone();
         self.error = None;
         self.job = Some(BuildJob::start(source, depth, ctx));
+    }
+
+    /// The structure shown.
+    pub fn structure(&self) -> StructureKind {
+        self.settings.structure
+    }
+
+    /// Cancels the running build, as the Cancel button does.
+    pub fn cancel_build(&self) {
+        if let Some(job) = &self.job {
+            job.cancel();
+        }
     }
 
     /// Whether a build is running.
@@ -186,12 +170,12 @@ impl ViewerApp {
             Err(why) => Err(format!("SVO not resident: {why}")),
         };
         if svo.is_err() {
-            self.structure = StructureKind::Dag;
+            self.settings.structure = StructureKind::Dag;
         }
         self.generation += 1;
         let max = built.stats.depth;
-        if self.lod > max {
-            self.lod = 0;
+        if self.settings.lod > max {
+            self.settings.lod = 0;
         }
         self.depth = built.stats.depth;
         self.resident = Some(Resident { stats: built.stats, dag, svo, generation: self.generation });
@@ -200,15 +184,10 @@ impl ViewerApp {
     /// Switches SVO ↔ DAG (no rebuild: both are resident); stays on the DAG when the SVO is not.
     pub fn toggle_structure(&mut self) {
         let svo_ok = self.resident.as_ref().is_some_and(|r| r.svo.is_ok());
-        self.structure = match self.structure {
+        self.settings.structure = match self.settings.structure {
             StructureKind::Dag if svo_ok => StructureKind::Svo,
             _ => StructureKind::Dag,
         };
-    }
-
-    fn light(&self) -> [f32; 3] {
-        let (a, e) = (self.light_azimuth.to_radians(), self.light_elevation.to_radians());
-        [e.cos() * a.sin(), e.sin(), e.cos() * a.cos()]
     }
 
     /// Draws the whole window.
@@ -218,7 +197,8 @@ impl ViewerApp {
             self.job = None;
             match result {
                 Ok(built) => self.finish_build(built),
-                Err(e) => self.error = Some(if e.contains("cancelled") { "build cancelled".into() } else { e }),
+                Err(e) if e.is_cancelled() => self.error = Some("build cancelled".into()),
+                Err(e) => self.error = Some(format!("{e:#}")),
             }
         }
         self.handle_input(&ctx);
@@ -229,7 +209,7 @@ impl ViewerApp {
             .default_size(330.0)
             .show(ui, |ui| egui::ScrollArea::vertical().show(ui, |ui| self.counters(ui)));
         egui::CentralPanel::default().show(ui, |ui| self.viewport(ui));
-        if self.job.is_some() || self.options.screenshot.is_some() || self.manual_screenshot.is_some() {
+        if self.job.is_some() || self.options.screenshot.is_some() || self.shots.manual.is_some() {
             ctx.request_repaint();
         }
     }
@@ -254,8 +234,8 @@ impl ViewerApp {
         let axis = |pos: bool, neg: bool| f32::from(u8::from(pos)) - f32::from(u8::from(neg));
         let (f, r, u) = (axis(keys[0], keys[1]), axis(keys[2], keys[3]), axis(keys[4], keys[5]));
         if f != 0.0 || r != 0.0 || u != 0.0 {
-            let speed = 0.5 * self.camera.distance * dt;
-            self.camera.fly(f * speed, r * speed, u * speed);
+            let speed = 0.5 * self.settings.camera.distance * dt;
+            self.settings.camera.fly(f * speed, r * speed, u * speed);
             ctx.request_repaint();
         }
         ctx.input_mut(|i| {
@@ -265,272 +245,16 @@ impl ViewerApp {
                 self.toggle_structure();
             }
             if i.consume_key(egui::Modifiers::NONE, egui::Key::R) {
-                self.camera = OrbitCamera::default();
+                self.settings.camera = OrbitCamera::default();
             }
             let digits =
                 [egui::Key::Num1, egui::Key::Num2, egui::Key::Num3, egui::Key::Num4, egui::Key::Num5, egui::Key::Num6];
             for (key, mode) in digits.into_iter().zip(ShadeMode::ALL) {
                 if i.consume_key(egui::Modifiers::NONE, key) {
-                    self.mode = mode;
+                    self.settings.mode = mode;
                 }
             }
         });
-    }
-
-    /// Prints the median frame interval of a scripted run, the viewport size and the kernel time.
-    fn report_frame_times(&self) {
-        let mut d: Vec<f64> = self.frame_times.windows(2).map(|w| (w[1] - w[0]).as_secs_f64() * 1e3).collect();
-        if d.is_empty() {
-            return;
-        }
-        d.sort_by(f64::total_cmp);
-        let kernel =
-            self.gpu_ms.lock().expect("timing lock").median().map(|ms| format!("{ms:.2} ms")).unwrap_or("n/a".into());
-        eprintln!(
-            "svdag viewer: {} frames, median {:.2} ms/frame (whole frame), viewport {}×{}, {} kernel {kernel}, {}",
-            d.len(),
-            d[d.len() / 2],
-            self.last_size.0,
-            self.last_size.1,
-            self.structure.to_string().to_uppercase(),
-            self.adapter
-        );
-    }
-
-    /// Asks eframe for a screenshot of the window; it arrives in `screenshot_inbox`.
-    fn request_screenshot(&self, ctx: &egui::Context) {
-        let inbox = Arc::clone(&self.screenshot_inbox);
-        let repaint = ctx.clone();
-        let callback = egui::ScreenshotCallback::new(move |image| {
-            *inbox.lock().expect("screenshot lock") = Some(image);
-            repaint.request_repaint();
-        });
-        ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(callback));
-    }
-
-    fn handle_screenshot(&mut self, ctx: &egui::Context) {
-        let image = self.screenshot_inbox.lock().expect("screenshot lock").take();
-        if let Some(image) = image {
-            let path = self.manual_screenshot.take().or_else(|| self.options.screenshot.clone());
-            if let Some(path) = path {
-                let [w, h] = image.size;
-                let frame = Frame {
-                    width: w as u32,
-                    height: h as u32,
-                    rgba: image.pixels.iter().flat_map(|c| c.to_array()).collect(),
-                    hits: Vec::new(),
-                };
-                let saved = svdag_gpu::save_png(&frame, &path).map(|_| path.clone()).map_err(|e| e.to_string());
-                if let Err(e) = &saved {
-                    self.error = Some(e.clone());
-                }
-                if self.options.screenshot.as_ref() == Some(&path) {
-                    self.report_frame_times();
-                    *self.exit.lock().expect("exit lock") = Some(saved);
-                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-                }
-            }
-            self.screenshot_requested = false;
-        }
-        // A scripted screenshot: after `frames` frames with the model on screen (or at once on error).
-        if self.options.screenshot.is_some() && !self.screenshot_requested {
-            if let Some(e) = &self.error {
-                *self.exit.lock().expect("exit lock") = Some(Err(e.clone()));
-                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-            } else if self.resident.is_some() && self.job.is_none() {
-                self.frames_shown += 1;
-                self.frame_times.push(std::time::Instant::now());
-                if self.frames_shown >= self.options.frames.max(1) {
-                    self.screenshot_requested = true;
-                    self.request_screenshot(ctx);
-                }
-            }
-        }
-    }
-
-    fn controls(&mut self, ui: &mut egui::Ui) {
-        let ctx = ui.ctx().clone();
-        ui.heading("svdag");
-        ui.label(format!("Model: {}", self.source.name()));
-        ui.horizontal(|ui| {
-            if ui.button("Open…").clicked() {
-                let picked =
-                    rfd::FileDialog::new().add_filter("models", &["obj", "gltf", "glb", "octree", "svdag"]).pick_file();
-                if let Some(p) = picked {
-                    self.start_build(&ctx, Source::Path(p));
-                }
-            }
-            if ui.button("Default model").clicked() {
-                self.start_build(&ctx, Source::Default);
-            }
-        });
-        ui.label("…or drop a file on the window.");
-        ui.separator();
-        ui.add_enabled_ui(self.source.has_free_depth(), |ui| {
-            let r = ui.add(egui::Slider::new(&mut self.depth, DEPTH_RANGE).text("depth"));
-            if r.drag_stopped() || (r.changed() && !r.dragged()) {
-                self.start_build(&ctx, self.source.clone());
-            }
-        });
-        if let Some(job) = &self.job {
-            let (stage, fraction) = job.progress();
-            let bar = egui::ProgressBar::new(fraction.unwrap_or(0.0))
-                .text(if self.options.hide_timings {
-                    stage.to_owned()
-                } else {
-                    format!("{stage} {:.1} s", job.started.elapsed().as_secs_f32())
-                })
-                .animate(fraction.is_none());
-            ui.add(bar);
-            if ui.button("Cancel").clicked() {
-                job.cancel();
-            }
-        }
-        if let Some(e) = &self.error {
-            ui.colored_label(egui::Color32::from_rgb(230, 90, 80), format!("Error: {e}"));
-        }
-        ui.separator();
-        ui.label("Structure (Tab)");
-        let svo = self.resident.as_ref().map(|r| r.svo.as_ref().map(|_| ()).map_err(Clone::clone));
-        ui.horizontal(|ui| {
-            let svo_ok = matches!(svo, Some(Ok(())));
-            let r = ui.add_enabled(svo_ok, egui::Button::selectable(self.structure == StructureKind::Svo, "SVO"));
-            let r = match &svo {
-                Some(Err(why)) => r.on_disabled_hover_text(why),
-                _ => r,
-            };
-            if r.clicked() {
-                self.structure = StructureKind::Svo;
-            }
-            if ui.add(egui::Button::selectable(self.structure == StructureKind::Dag, "DAG")).clicked() {
-                self.structure = StructureKind::Dag;
-            }
-        });
-        if let Some(Err(why)) = &svo {
-            ui.small(why.clone());
-        }
-        ui.separator();
-        egui::ComboBox::from_label("mode (1–6)").selected_text(self.mode.name()).show_ui(ui, |ui| {
-            for m in ShadeMode::ALL {
-                ui.selectable_value(&mut self.mode, m, m.name());
-            }
-        });
-        let max = self.resident.as_ref().map(|r| r.stats.depth).unwrap_or(self.depth);
-        ui.add(egui::Slider::new(&mut self.lod, 0..=max).text("max level (0 = all)"));
-        ui.add(egui::Slider::new(&mut self.light_azimuth, -180.0..=180.0).text("light azimuth"));
-        ui.add(egui::Slider::new(&mut self.light_elevation, -90.0..=90.0).text("light elevation"));
-        if self.mode == ShadeMode::Ao {
-            ui.add(egui::Slider::new(&mut self.ao_samples, 1..=32).text("AO rays"));
-        }
-        ui.add(egui::Slider::new(&mut self.camera.fov_deg, 10.0..=110.0).text("field of view"));
-        ui.horizontal(|ui| {
-            if ui.button("Reset camera (R)").clicked() {
-                self.camera = OrbitCamera::default();
-            }
-            if ui.button("Screenshot").clicked() {
-                let picked = rfd::FileDialog::new().set_file_name("svdag.png").add_filter("PNG", &["png"]).save_file();
-                if let Some(p) = picked {
-                    self.manual_screenshot = Some(p);
-                    self.request_screenshot(&ctx);
-                }
-            }
-        });
-        ui.separator();
-        ui.small("Mouse: left drag orbits, right/middle drag pans, wheel zooms.\nKeys: WASD fly, Q/E down/up, Tab or Space switch SVO/DAG, 1–6 modes, R reset.");
-    }
-
-    fn counters(&mut self, ui: &mut egui::Ui) {
-        let Some(r) = &self.resident else {
-            ui.label("Building…");
-            return;
-        };
-        let s = &r.stats;
-        ui.heading("Counters");
-        ui.label(format!("Voxels: {}", s.voxels));
-        ui.label(format!("Grid: {}³ (depth {})", s.grid, s.depth));
-        ui.label(format!("SVO nodes: {}", s.svo.nodes));
-        ui.label(format!("SVO bytes: {}", s.svo.bytes));
-        ui.label(format!("DAG nodes: {}", s.dag.nodes));
-        ui.label(format!("DAG bytes: {}", s.dag.bytes));
-        ui.label(format!("DAG/SVO bytes: {:.3}", s.dag_to_svo_bytes));
-        let bpv = |bytes: u64| 8.0 * bytes as f64 / s.voxels.max(1) as f64;
-        ui.label(format!("Bits per voxel: SVO {:.2}, DAG {:.2}", bpv(s.svo.bytes), bpv(s.dag.bytes)));
-        ui.separator();
-        egui::Grid::new("levels").striped(true).num_columns(4).show(ui, |ui| {
-            ui.strong("level");
-            ui.strong("SVO nodes");
-            ui.strong("DAG nodes");
-            ui.strong("ratio");
-            ui.end_row();
-            for l in &s.levels {
-                ui.label(l.level.to_string());
-                ui.label(l.svo_nodes.to_string());
-                ui.label(l.dag_nodes.to_string());
-                ui.label(format!("{:.2}", l.svo_nodes as f64 / l.dag_nodes.max(1) as f64));
-                ui.end_row();
-            }
-        });
-        let log = |n: u64| if n > 0 { (n as f64).log10() } else { 0.0 };
-        let svo_bars: Vec<egui_plot::Bar> = s
-            .levels
-            .iter()
-            .map(|l| egui_plot::Bar::new(f64::from(l.level) - 0.2, log(l.svo_nodes)).width(0.4))
-            .collect();
-        let dag_bars: Vec<egui_plot::Bar> = s
-            .levels
-            .iter()
-            .map(|l| egui_plot::Bar::new(f64::from(l.level) + 0.2, log(l.dag_nodes)).width(0.4))
-            .collect();
-        egui_plot::Plot::new("per-level")
-            .height(150.0)
-            .legend(egui_plot::Legend::default().position(egui_plot::Corner::LeftTop))
-            .allow_drag(false)
-            .allow_zoom(false)
-            .allow_scroll(false)
-            .y_axis_label("log10 nodes")
-            .x_axis_label("level")
-            .include_x(-0.6)
-            .include_x(f64::from(s.depth) + 0.6)
-            .include_y(0.0)
-            .show(ui, |plot| {
-                plot.bar_chart(egui_plot::BarChart::new("SVO", svo_bars).color(egui::Color32::from_rgb(90, 150, 230)));
-                plot.bar_chart(egui_plot::BarChart::new("DAG", dag_bars).color(egui::Color32::from_rgb(240, 160, 60)));
-            });
-        ui.separator();
-        let t = &s.timings_ms;
-        let hide = self.options.hide_timings;
-        let ms = |v: f64| if hide { "—".to_owned() } else { format!("{v:.0}") };
-        ui.label(format!(
-            "Build (ms): load {}, voxelize {}, SVO {}, reduce {}, encode {}",
-            ms(t.load),
-            ms(t.voxelize),
-            ms(t.build_svo),
-            ms(t.reduce),
-            ms(t.encode)
-        ));
-        ui.label(format!("Adapter: {}", self.adapter));
-        let gpu_ms = if hide { None } else { self.gpu_ms.lock().expect("timing lock").median() };
-        let pixels = f64::from(self.last_size.0) * f64::from(self.last_size.1);
-        match gpu_ms {
-            Some(ms) => ui.label(format!(
-                "GPU frame (kernel): {ms:.2} ms, {:.1} MRays/s (primary, {}×{})",
-                pixels / (ms * 1e3),
-                self.last_size.0,
-                self.last_size.1
-            )),
-            None if hide => ui.label("GPU frame: —"),
-            None => ui.label("GPU frame: (no timestamps on this adapter, or none read yet)"),
-        };
-        let svo_bytes = r.svo.as_ref().map(|w| w.bytes()).unwrap_or(0);
-        let target = pixels as u64 * (4 + 32);
-        ui.label(format!(
-            "GPU memory: {} (DAG {} + SVO {} + images {})",
-            human_bytes(r.dag.bytes() + svo_bytes + target),
-            human_bytes(r.dag.bytes()),
-            human_bytes(svo_bytes),
-            human_bytes(target)
-        ));
-        ui.label(format!("Showing: {}", self.structure.to_string().to_uppercase()));
     }
 
     fn viewport(&mut self, ui: &mut egui::Ui) {
@@ -538,16 +262,16 @@ impl ViewerApp {
         let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
         if response.dragged_by(egui::PointerButton::Primary) {
             let d = response.drag_delta();
-            self.camera.orbit(d.x, d.y);
+            self.settings.camera.orbit(d.x, d.y);
         }
         if response.dragged_by(egui::PointerButton::Secondary) || response.dragged_by(egui::PointerButton::Middle) {
             let d = response.drag_delta();
-            self.camera.pan(d.x, d.y);
+            self.settings.camera.pan(d.x, d.y);
         }
         if response.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);
             if scroll != 0.0 {
-                self.camera.zoom((-scroll * 0.002).exp());
+                self.settings.camera.zoom((-scroll * 0.002).exp());
             }
         }
         let Some(r) = &self.resident else {
@@ -557,30 +281,15 @@ impl ViewerApp {
         let ppp = ui.ctx().pixels_per_point();
         let (w, h) = ((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
         self.last_size = (w, h);
-        let words = match (&self.structure, &r.svo) {
+        let words = match (&self.settings.structure, &r.svo) {
             (StructureKind::Svo, Ok(svo)) => Arc::clone(svo),
             _ => Arc::clone(&r.dag),
         };
-        let mut view = View::new(self.camera.camera(), w, h, self.mode);
-        view.max_level = (self.lod > 0).then_some(self.lod);
-        view.light = self.light();
-        view.ao_samples = self.ao_samples;
-        let words_key = r.generation * 2 + u64::from(self.structure == StructureKind::Svo);
+        let view = self.settings.view(w, h, r.stats.depth);
+        let words_key = r.generation * 2 + u64::from(self.settings.structure == StructureKind::Svo);
         ui.painter()
             .add(egui_wgpu::Callback::new_paint_callback(rect, paint::ViewportCallback { words, view, words_key }));
     }
-}
-
-/// Bytes in B, KB, MB or GB (powers of 1000), three significant digits.
-fn human_bytes(b: u64) -> String {
-    let units = ["B", "KB", "MB", "GB", "TB"];
-    let mut v = b as f64;
-    let mut u = 0;
-    while v >= 1000.0 && u < units.len() - 1 {
-        v /= 1000.0;
-        u += 1;
-    }
-    if u == 0 { format!("{b} B") } else { format!("{v:.3} {}", units[u]).replace(".000 ", " ") }
 }
 
 impl eframe::App for ViewerApp {

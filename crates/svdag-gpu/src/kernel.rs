@@ -1,122 +1,17 @@
-//! Upload of word buffers and the traversal kernel's pipeline, dispatch and read-back.
+//! The traversal kernel's pipelines, render targets, dispatch and read-back.
 
-use crate::context::{Gpu, GpuError};
+use crate::context::{Gpu, GpuError, scoped};
+use crate::readback::{map_read, readback, wait};
+use crate::timing::{FrameTiming, GpuTimer, Timestamps};
+use crate::words::{GpuWords, MAX_WORD_BINDINGS, STORAGE_BUFFERS_NEEDED};
 use std::time::Instant;
-use svdag_core::trace::{Frame, Hit, View};
-use svdag_core::{Depth, StructureKind, WordBuffer};
+use svdag_core::{Depth, Frame, Hit, View};
 use wgpu::util::DeviceExt;
-
-/// Storage bindings the kernel reads the word buffer through (`words0..words11`).
-pub const MAX_WORD_BINDINGS: u64 = 12;
 
 /// Binding of the hits buffer (after the word bindings).
 const HITS_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 1;
 /// Binding of the output image.
 const IMAGE_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 2;
-
-/// Storage buffers per shader stage the kernel needs: the word bindings and the hits buffer.
-pub const STORAGE_BUFFERS_NEEDED: u32 = MAX_WORD_BINDINGS as u32 + 1;
-
-/// A word buffer on the GPU, bound as up to [`MAX_WORD_BINDINGS`] ranges of `2^chunk_shift`
-/// words each.
-pub struct GpuWords {
-    buffer: wgpu::Buffer,
-    ranges: Vec<(u64, u64)>,
-    chunk_shift: u32,
-    depth: Depth,
-    kind: StructureKind,
-    words: u64,
-}
-
-impl GpuWords {
-    /// Uploads `words`, splitting it into ranges of at most the device's storage-binding size.
-    pub fn upload(gpu: &Gpu, words: &WordBuffer) -> Result<GpuWords, GpuError> {
-        Self::upload_with_binding_limit(gpu, words, gpu.device.limits().max_storage_buffer_binding_size)
-    }
-
-    /// Uploads with a binding-size limit of `binding_limit` bytes (at most the device's): tests
-    /// use a tiny one to exercise the split.
-    pub fn upload_with_binding_limit(gpu: &Gpu, words: &WordBuffer, binding_limit: u64) -> Result<GpuWords, GpuError> {
-        let limits = gpu.device.limits();
-        let adapter = gpu.adapter_name();
-        let bytes = words.bytes().max(8);
-        if bytes > limits.max_buffer_size {
-            return Err(GpuError::TooLarge {
-                adapter,
-                needed: bytes,
-                limit: limits.max_buffer_size,
-                why: "maximum buffer size".into(),
-            });
-        }
-        // Ranges are a power of two of words, aligned for binding offsets.
-        let limit = binding_limit.min(limits.max_storage_buffer_binding_size);
-        let align = u64::from(limits.min_storage_buffer_offset_alignment).max(4);
-        let mut chunk_words: u64 = 1 << 31;
-        while chunk_words * 4 > limit && chunk_words * 4 > align {
-            chunk_words >>= 1;
-        }
-        let total_words = bytes / 4;
-        let count = total_words.div_ceil(chunk_words);
-        if count > MAX_WORD_BINDINGS || chunk_words * 4 > limit {
-            return Err(GpuError::TooLarge {
-                adapter,
-                needed: bytes,
-                limit: MAX_WORD_BINDINGS * (chunk_words * 4).min(limit),
-                why: format!("{MAX_WORD_BINDINGS} storage bindings of at most {limit} bytes each"),
-            });
-        }
-        // The words go up as they are (no byte copy of a buffer that may be GBs) on little-endian
-        // hosts; a buffer of fewer than two words is padded to the 8 bytes a binding needs.
-        let padded: Vec<u8>;
-        let contents: &[u8] = if cfg!(target_endian = "little") && words.bytes() == bytes {
-            bytemuck::cast_slice(words.words())
-        } else {
-            let mut c: Vec<u8> = words.words().iter().flat_map(|w| w.to_le_bytes()).collect();
-            c.resize(bytes as usize, 0);
-            padded = c;
-            &padded
-        };
-        let buffer = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("svdag words"),
-            contents,
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        let ranges = (0..count)
-            .map(|k| {
-                let offset = k * chunk_words * 4;
-                (offset, (chunk_words * 4).min(bytes - offset))
-            })
-            .collect();
-        Ok(GpuWords {
-            buffer,
-            ranges,
-            chunk_shift: chunk_words.trailing_zeros(),
-            depth: words.depth(),
-            kind: words.kind(),
-            words: total_words,
-        })
-    }
-
-    /// The number of storage ranges used.
-    pub fn binding_count(&self) -> usize {
-        self.ranges.len()
-    }
-
-    /// Bytes on the GPU.
-    pub fn bytes(&self) -> u64 {
-        self.words * 4
-    }
-
-    /// SVO or DAG.
-    pub fn kind(&self) -> StructureKind {
-        self.kind
-    }
-
-    /// The depth.
-    pub fn depth(&self) -> Depth {
-        self.depth
-    }
-}
 
 /// The compute pipelines of the traversal kernel: the single-binding variant, and the split one
 /// (compiled the first time a structure needs it).
@@ -139,17 +34,6 @@ pub struct GpuFrame {
     pub frame: Frame,
     /// GPU time of the dispatch in milliseconds, when timestamps are available.
     pub gpu_ms: Option<f64>,
-}
-
-/// Frame times over repeated dispatches.
-#[derive(Clone, Copy, Debug)]
-pub struct FrameTiming {
-    /// Median milliseconds per frame.
-    pub median_ms: f64,
-    /// Frames measured.
-    pub frames: u32,
-    /// Whether GPU timestamps measured them (else wall time around submit + wait).
-    pub timestamps: bool,
 }
 
 const WORKGROUP: u32 = 8;
@@ -200,15 +84,35 @@ impl Renderer {
                 ),
             });
         }
-        Ok(Renderer { single: Kernel::new(&gpu.device, false), split: std::sync::OnceLock::new() })
+        let single = scoped(gpu, || Kernel::new(&gpu.device, false))?;
+        Ok(Renderer { single, split: std::sync::OnceLock::new() })
     }
 
-    fn kernel(&self, gpu: &Gpu, words: &GpuWords) -> &Kernel {
-        if words.ranges.len() > 1 { self.split.get_or_init(|| Kernel::new(&gpu.device, true)) } else { &self.single }
+    fn kernel(&self, gpu: &Gpu, words: &GpuWords) -> Result<&Kernel, GpuError> {
+        if words.ranges.len() <= 1 {
+            return Ok(&self.single);
+        }
+        if let Some(k) = self.split.get() {
+            return Ok(k);
+        }
+        let k = scoped(gpu, || Kernel::new(&gpu.device, true))?;
+        Ok(self.split.get_or_init(|| k))
     }
 
-    /// A target for `words` at the view's size, its parameters set from `view`.
+    /// A target for `words` at the view's size, its parameters set from `view`. Validation and
+    /// out-of-memory errors of wgpu come back as [`GpuError`]s.
     pub fn create_target(&self, gpu: &Gpu, words: &GpuWords, view: &View) -> Result<RenderTarget, GpuError> {
+        let kernel = self.kernel(gpu, words)?;
+        scoped(gpu, || self.create_target_unscoped(gpu, kernel, words, view))?
+    }
+
+    fn create_target_unscoped(
+        &self,
+        gpu: &Gpu,
+        kernel: &Kernel,
+        words: &GpuWords,
+        view: &View,
+    ) -> Result<RenderTarget, GpuError> {
         let device = &gpu.device;
         let limits = device.limits();
         let too_large = |why: String| GpuError::ImageTooLarge {
@@ -267,7 +171,6 @@ impl Renderer {
             })
         };
         let mut entries = vec![wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() }];
-        let kernel = self.kernel(gpu, words);
         entries.extend(
             (0..kernel.word_bindings as usize)
                 .map(|k| wgpu::BindGroupEntry { binding: k as u32 + 1, resource: range(k) }),
@@ -313,6 +216,17 @@ impl Renderer {
         timestamps: Option<(&wgpu::QuerySet, u32)>,
     ) {
         self.dispatch(encoder, target, timestamps);
+    }
+
+    /// Records the dispatch for `target`, timed by `timer` when it has a free slot.
+    pub fn encode_timed(&self, encoder: &mut wgpu::CommandEncoder, target: &RenderTarget, timer: &mut GpuTimer) {
+        match timer.free_slot() {
+            Some(i) => {
+                self.dispatch(encoder, target, Some((&timer.set, 0)));
+                timer.record(encoder, i);
+            }
+            None => self.dispatch(encoder, target, None),
+        }
     }
 
     fn dispatch(
@@ -473,189 +387,4 @@ impl Kernel {
         });
         Kernel { pipeline, layout, word_bindings }
     }
-}
-
-/// Draws a [`RenderTarget`]'s image into a render pass over its whole viewport (for a window's
-/// compositor; knows nothing of any UI toolkit).
-pub struct Compositor {
-    pipeline: wgpu::RenderPipeline,
-    layout: wgpu::BindGroupLayout,
-    sampler: wgpu::Sampler,
-}
-
-impl Compositor {
-    /// A compositor drawing into attachments of `format`.
-    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Compositor {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("svdag blit"),
-            source: wgpu::ShaderSource::Wgsl(crate::BLIT_WGSL.into()),
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("svdag blit"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("svdag blit"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("svdag blit"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("blit_vertex"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("blit_fragment"),
-                compilation_options: Default::default(),
-                targets: &[Some(format.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("svdag blit"),
-            mag_filter: wgpu::FilterMode::Nearest,
-            min_filter: wgpu::FilterMode::Nearest,
-            ..Default::default()
-        });
-        Compositor { pipeline, layout, sampler }
-    }
-
-    /// The bind group that shows `target`'s image.
-    pub fn bind(&self, device: &wgpu::Device, target: &RenderTarget) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("svdag blit"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(target.texture_view()),
-                },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&self.sampler) },
-            ],
-        })
-    }
-
-    /// Draws the image bound by `bind_group` over the pass's current viewport.
-    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, bind_group: &wgpu::BindGroup) {
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, bind_group, &[]);
-        pass.draw(0..3, 0..1);
-    }
-}
-
-/// Timestamp queries of `frames` dispatches and their read-back.
-pub struct Timestamps {
-    set: wgpu::QuerySet,
-    resolve: wgpu::Buffer,
-    read: wgpu::Buffer,
-    count: u32,
-}
-
-impl Timestamps {
-    /// Queries for `frames` begin/end pairs.
-    pub fn new(gpu: &Gpu, frames: u32) -> Timestamps {
-        let count = 2 * frames;
-        let set = gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
-            label: Some("svdag timestamps"),
-            ty: wgpu::QueryType::Timestamp,
-            count,
-        });
-        let size = u64::from(count) * 8;
-        let resolve = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("svdag timestamps"),
-            size,
-            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let read = readback(&gpu.device, size);
-        Timestamps { set, resolve, read, count }
-    }
-
-    /// The query set, for [`Renderer::encode`].
-    pub fn query_set(&self) -> &wgpu::QuerySet {
-        &self.set
-    }
-
-    /// Records the resolve and the copy into the read-back buffer.
-    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.resolve_query_set(&self.set, 0..self.count, &self.resolve, 0);
-        encoder.copy_buffer_to_buffer(&self.resolve, 0, &self.read, 0, self.resolve.size());
-    }
-
-    /// Milliseconds of each begin/end pair (blocks until the GPU is done).
-    pub fn read(&self, gpu: &Gpu) -> Result<Vec<f64>, GpuError> {
-        let bytes = map_read(gpu, &self.read)?;
-        let ticks: Vec<u64> = bytes.chunks_exact(8).map(|b| u64::from_le_bytes(b.try_into().expect("8"))).collect();
-        let period = f64::from(gpu.queue.get_timestamp_period());
-        Ok(ticks.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64 * period * 1e-6).collect())
-    }
-}
-
-fn readback(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("svdag readback"),
-        size,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    })
-}
-
-fn wait(gpu: &Gpu) -> Result<(), GpuError> {
-    gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Wgpu(e.to_string()))?;
-    Ok(())
-}
-
-fn map_read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
-        let _ = tx.send(r);
-    });
-    wait(gpu)?;
-    rx.recv()
-        .map_err(|e| GpuError::Wgpu(e.to_string()))?
-        .map_err(|e| GpuError::Wgpu(format!("mapping a read-back buffer failed: {e}")))?;
-    let data = buffer.get_mapped_range(..).map_err(|e| GpuError::Wgpu(e.to_string()))?.to_vec();
-    buffer.unmap();
-    Ok(data)
-}
-
-/// Writes an RGBA8 frame as a PNG, atomically.
-pub fn save_png(frame: &Frame, path: &std::path::Path) -> Result<(), svdag_core::Error> {
-    svdag_core::fsutil::write_atomically(path, |w| {
-        let encoder = image::codecs::png::PngEncoder::new(w);
-        image::ImageEncoder::write_image(
-            encoder,
-            &frame.rgba,
-            frame.width,
-            frame.height,
-            image::ExtendedColorType::Rgba8,
-        )
-        .map_err(std::io::Error::other)
-    })
 }

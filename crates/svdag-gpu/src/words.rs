@@ -1,0 +1,115 @@
+//! Upload of word buffers: one storage buffer, bound as one range or, when it exceeds the
+//! adapter's binding size, as up to [`MAX_WORD_BINDINGS`] ranges of `2^chunk_shift` words.
+
+use crate::context::{Gpu, GpuError, scoped};
+use svdag_core::{Depth, StructureKind, WordBuffer};
+use wgpu::util::DeviceExt;
+
+/// Storage bindings the kernel reads the word buffer through (`words0..words11`).
+pub const MAX_WORD_BINDINGS: u64 = 12;
+
+/// Storage buffers per shader stage the kernel needs: the word bindings and the hits buffer.
+pub const STORAGE_BUFFERS_NEEDED: u32 = MAX_WORD_BINDINGS as u32 + 1;
+
+/// A word buffer on the GPU, bound as up to [`MAX_WORD_BINDINGS`] ranges of `2^chunk_shift`
+/// words each.
+pub struct GpuWords {
+    pub(crate) buffer: wgpu::Buffer,
+    pub(crate) ranges: Vec<(u64, u64)>,
+    pub(crate) chunk_shift: u32,
+    pub(crate) depth: Depth,
+    kind: StructureKind,
+    words: u64,
+}
+
+impl GpuWords {
+    /// Uploads `words`, splitting it into ranges of at most the device's storage-binding size.
+    pub fn upload(gpu: &Gpu, words: &WordBuffer) -> Result<GpuWords, GpuError> {
+        Self::upload_with_binding_limit(gpu, words, gpu.device.limits().max_storage_buffer_binding_size)
+    }
+
+    /// Uploads with a binding-size limit of `binding_limit` bytes (at most the device's): tests
+    /// use a tiny one to exercise the split.
+    pub fn upload_with_binding_limit(gpu: &Gpu, words: &WordBuffer, binding_limit: u64) -> Result<GpuWords, GpuError> {
+        let limits = gpu.device.limits();
+        let adapter = gpu.adapter_name();
+        let bytes = words.bytes().max(8);
+        if bytes > limits.max_buffer_size {
+            return Err(GpuError::TooLarge {
+                adapter,
+                needed: bytes,
+                limit: limits.max_buffer_size,
+                why: "maximum buffer size".into(),
+            });
+        }
+        // Ranges are a power of two of words, aligned for binding offsets.
+        let limit = binding_limit.min(limits.max_storage_buffer_binding_size);
+        let align = u64::from(limits.min_storage_buffer_offset_alignment).max(4);
+        let mut chunk_words: u64 = 1 << 31;
+        while chunk_words * 4 > limit && chunk_words * 4 > align {
+            chunk_words >>= 1;
+        }
+        let total_words = bytes / 4;
+        let count = total_words.div_ceil(chunk_words);
+        if count > MAX_WORD_BINDINGS || chunk_words * 4 > limit {
+            return Err(GpuError::TooLarge {
+                adapter,
+                needed: bytes,
+                limit: MAX_WORD_BINDINGS * (chunk_words * 4).min(limit),
+                why: format!("{MAX_WORD_BINDINGS} storage bindings of at most {limit} bytes each"),
+            });
+        }
+        // The words go up as they are (no byte copy of a buffer that may be GBs) on little-endian
+        // hosts; a buffer of fewer than two words is padded to the 8 bytes a binding needs.
+        let padded: Vec<u8>;
+        let contents: &[u8] = if cfg!(target_endian = "little") && words.bytes() == bytes {
+            bytemuck::cast_slice(words.words())
+        } else {
+            let mut c: Vec<u8> = words.words().iter().flat_map(|w| w.to_le_bytes()).collect();
+            c.resize(bytes as usize, 0);
+            padded = c;
+            &padded
+        };
+        let buffer = scoped(gpu, || {
+            gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("svdag words"),
+                contents,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        })?;
+        let ranges = (0..count)
+            .map(|k| {
+                let offset = k * chunk_words * 4;
+                (offset, (chunk_words * 4).min(bytes - offset))
+            })
+            .collect();
+        Ok(GpuWords {
+            buffer,
+            ranges,
+            chunk_shift: chunk_words.trailing_zeros(),
+            depth: words.depth(),
+            kind: words.kind(),
+            words: total_words,
+        })
+    }
+
+    /// The number of storage ranges used.
+    pub fn binding_count(&self) -> usize {
+        self.ranges.len()
+    }
+
+    /// Bytes on the GPU.
+    pub fn bytes(&self) -> u64 {
+        self.words * 4
+    }
+
+    /// SVO or DAG.
+    pub fn kind(&self) -> StructureKind {
+        self.kind
+    }
+
+    /// The depth.
+    pub fn depth(&self) -> Depth {
+        self.depth
+    }
+}

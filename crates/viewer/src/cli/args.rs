@@ -1,0 +1,237 @@
+//! The argument types of the command line: each subcommand names only the flags it uses.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use svdag_core::{AxisDir, BuildOptions, BuildPath, Camera, Depth, Reducer, ShadeMode, StructureKind};
+
+/// The depth meshes are voxelized at unless `--depth` says otherwise (a 1024³ grid).
+pub const DEFAULT_MESH_DEPTH: u32 = 10;
+
+/// Sparse voxel octrees and DAGs: build, inspect, verify, export, render, view.
+#[derive(Parser, Debug)]
+#[command(name = "svdag", version, about, long_about = None)]
+pub struct Cli {
+    /// The command; without one, the viewer opens the bundled default model.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// No progress bars.
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+    /// The viewer's scripted run (without a command).
+    #[command(flatten)]
+    pub script: ScriptArgs,
+}
+
+/// A scripted viewer run: a screenshot after some frames, then exit.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ScriptArgs {
+    /// Save a screenshot of the window here after --frames frames, then exit.
+    #[arg(long, value_name = "PATH")]
+    pub screenshot: Option<PathBuf>,
+    /// Frames to render before the --screenshot.
+    #[arg(long, default_value_t = 30)]
+    pub frames: u32,
+}
+
+/// Arguments naming an input and how to build it.
+#[derive(clap::Args, Debug, Clone)]
+pub struct InputArgs {
+    /// A mesh (.obj, .gltf, .glb), an ooc .octree file or an .svdag file; the bundled default
+    /// model when left out.
+    pub input: Option<PathBuf>,
+    /// Depth D of the voxel grid (2^D a side) for meshes [default: 10]; for other inputs, when
+    /// given, it must match the file.
+    #[arg(long, short, value_parser = parse_depth)]
+    pub depth: Option<Depth>,
+    /// DAG reduction algorithm.
+    #[arg(long, default_value = "hash", value_parser = parse_reducer)]
+    pub reducer: Reducer,
+    /// Build meshes region by region (taken by itself from depth 12 on, or when the in-memory
+    /// build would not fit).
+    #[arg(long, conflicts_with = "in_memory")]
+    pub streaming: bool,
+    /// Build meshes in memory (voxel set and SVO), whatever the depth.
+    #[arg(long)]
+    pub in_memory: bool,
+    /// Build even when the memory estimate exceeds the budget (SVDAG_MEMORY_BUDGET_MB, else 90 %
+    /// of the available memory).
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl InputArgs {
+    /// The build options these arguments ask for (the budget from the environment).
+    pub fn options(&self) -> BuildOptions {
+        let path = if self.streaming {
+            BuildPath::Streaming
+        } else if self.in_memory {
+            BuildPath::InMemory
+        } else {
+            BuildPath::Auto
+        };
+        BuildOptions { depth: self.depth, reducer: self.reducer, path, force: self.force, ..Default::default() }
+    }
+}
+
+/// A structure to write.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StructureArg {
+    /// The minimal DAG.
+    Dag,
+    /// The full SVO.
+    Svo,
+}
+
+impl StructureArg {
+    /// The structure kind.
+    pub fn kind(self) -> StructureKind {
+        match self {
+            StructureArg::Dag => StructureKind::Dag,
+            StructureArg::Svo => StructureKind::Svo,
+        }
+    }
+}
+
+/// An export format.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExportFormat {
+    /// ooc_svo_builder's `.octree` + `.octreenodes` + `.octreedata`.
+    Octree,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Open the viewer on a mesh, an .octree or an .svdag file (default: the bundled model).
+    View {
+        /// The file to open.
+        path: Option<PathBuf>,
+        /// Depth for meshes [default: 9].
+        #[arg(long, short, value_parser = parse_depth)]
+        depth: Option<Depth>,
+        /// A scripted run.
+        #[command(flatten)]
+        script: ScriptArgs,
+    },
+    /// Build the SVO and minimal DAG of INPUT and save one as an .svdag file.
+    Build {
+        /// The input.
+        #[command(flatten)]
+        input: InputArgs,
+        /// The .svdag file to write.
+        #[arg(long, short)]
+        output: PathBuf,
+        /// Which structure to save.
+        #[arg(long, value_enum, default_value = "dag")]
+        structure: StructureArg,
+        /// Print the statistics as one JSON object on stdout (as `stats --json`).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print per-level SVO and DAG statistics.
+    Stats {
+        /// The input.
+        #[command(flatten)]
+        input: InputArgs,
+        /// Print only the JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Also write the sorted voxel Morton codes to FILE (little-endian u64).
+        #[arg(long, value_name = "FILE")]
+        voxels: Option<PathBuf>,
+    },
+    /// Check that the structures are valid, lossless, minimal and canonical (svdag_core::verify).
+    Verify {
+        /// The input.
+        #[command(flatten)]
+        input: InputArgs,
+    },
+    /// Ray-trace the SVO or the DAG into a PNG (GPU, or the CPU reference tracer with --cpu).
+    Render(Box<RenderArgs>),
+    /// Export the voxel set for other tools.
+    Export {
+        /// The input.
+        #[command(flatten)]
+        input: InputArgs,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "octree")]
+        format: ExportFormat,
+        /// Base name: writes BASE.octree, BASE.octreenodes, BASE.octreedata.
+        #[arg(long, short)]
+        output: PathBuf,
+    },
+}
+
+/// Arguments of `render`.
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    /// The input.
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Which structure to trace (the image is the same; memory and speed differ).
+    #[arg(long, value_enum, default_value = "dag")]
+    pub structure: StructureArg,
+    /// Image size, WxH or N for a square.
+    #[arg(long, default_value = "512x512", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Perspective camera in the unit cube: eye_x,eye_y,eye_z,target_x,target_y,target_z,up_x,up_y,up_z,fov_deg.
+    #[arg(long, value_parser = parse_camera, conflicts_with = "ortho_axis", allow_hyphen_values = true)]
+    pub camera: Option<Camera>,
+    /// Orthographic camera along an axis (±x, ±y, ±z); with --size 2^D one pixel per voxel column.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_axis)]
+    pub ortho_axis: Option<AxisDir>,
+    /// What the pixels show: shaded, normals, depth, steps, shadows or ao.
+    #[arg(long, default_value = "shaded", value_parser = parse_mode)]
+    pub mode: ShadeMode,
+    /// Deepest level traversed (level of detail), 1..=D.
+    #[arg(long)]
+    pub max_level: Option<u32>,
+    /// Ambient-occlusion rays per pixel (mode ao).
+    #[arg(long, default_value_t = 8)]
+    pub ao_samples: u32,
+    /// The PNG to write.
+    #[arg(long, short)]
+    pub output: PathBuf,
+    /// Also write the hits file: one little-endian u64 Morton code per pixel, u64::MAX for none.
+    #[arg(long, value_name = "FILE")]
+    pub hits: Option<PathBuf>,
+    /// Render with the CPU reference tracer instead of the GPU.
+    #[arg(long)]
+    pub cpu: bool,
+    /// Print the frame time (GPU timestamps where available, else wall time over repeated frames) and MRays/s.
+    #[arg(long)]
+    pub timings: bool,
+    /// Frames timed with --timings.
+    #[arg(long, default_value_t = 10)]
+    pub frames: u32,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let parse = |x: &str| x.parse::<u32>().ok().filter(|&v| (1..=16384).contains(&v));
+    let size = match s.split_once(['x', 'X']) {
+        Some((w, h)) => parse(w).zip(parse(h)),
+        None => parse(s).map(|n| (n, n)),
+    };
+    size.ok_or_else(|| format!("{s:?}: expected WxH or N, each 1..=16384"))
+}
+
+fn parse_depth(s: &str) -> Result<Depth, String> {
+    let d: u32 = s.parse().map_err(|_| format!("{s:?} is not a whole number"))?;
+    Depth::new(d).map_err(|e| e.to_string())
+}
+
+fn parse_reducer(s: &str) -> Result<Reducer, String> {
+    s.parse().map_err(|e: svdag_core::ParseError| e.to_string())
+}
+
+fn parse_mode(s: &str) -> Result<ShadeMode, String> {
+    s.parse().map_err(|e: svdag_core::ParseError| e.to_string())
+}
+
+fn parse_axis(s: &str) -> Result<AxisDir, String> {
+    s.parse().map_err(|e: svdag_core::ParseError| e.to_string())
+}
+
+fn parse_camera(s: &str) -> Result<Camera, String> {
+    Camera::parse_perspective(s).map_err(|e| e.to_string())
+}

@@ -1,0 +1,267 @@
+//! What each subcommand does, on top of svdag-core and svdag-gpu.
+
+use super::args::{Cli, Command, ExportFormat, InputArgs, RenderArgs, ScriptArgs, StructureArg};
+use crate::default_model;
+use crate::progress::Bars;
+use anyhow::{Context, Result, bail, ensure};
+use std::path::{Path, PathBuf};
+use svdag_core::{
+    Camera, Depth, InputKind, MemoryBudget, Model, OctreePaths, Progress as _, Stage, Stats, StructureKind, View,
+};
+
+/// Runs a parsed command line.
+pub(super) fn run(cli: Cli) -> Result<()> {
+    let bars = Bars::new(cli.quiet);
+    let view = |path: Option<PathBuf>, depth, script: ScriptArgs| {
+        crate::viewer::run(crate::viewer::ViewerOptions {
+            path,
+            depth,
+            screenshot: script.screenshot,
+            frames: script.frames,
+            hide_timings: false,
+        })
+    };
+    let Some(command) = cli.command else {
+        return view(None, None, cli.script);
+    };
+    match command {
+        Command::View { path, depth, script } => view(path, depth, script),
+        Command::Build { input, output, structure, json } => build(&input, &output, structure, json, &bars),
+        Command::Stats { input, json, voxels } => stats(&input, json, voxels.as_deref(), &bars),
+        Command::Verify { input } => verify(&input, &bars),
+        Command::Render(args) => render(&args, &bars),
+        Command::Export { input, format: ExportFormat::Octree, output } => export(&input, &output, &bars),
+    }
+}
+
+/// Fails unless `path` ends in `.ext` (any case): a file is never written under the extension of
+/// another format.
+fn ensure_extension(path: &Path, ext: &str, what: &str) -> Result<()> {
+    let found = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match found.as_deref() {
+        Some(e) if e == ext => Ok(()),
+        _ => bail!("{}: {what} are written as .{ext} files; name the output NAME.{ext}", path.display()),
+    }
+}
+
+fn load(input: &InputArgs, bars: &Bars) -> Result<Model> {
+    let mut options = input.options();
+    match &input.input {
+        Some(path) => {
+            if options.depth.is_none() && InputKind::of(path)? == InputKind::Mesh {
+                options.depth = Some(Depth::new(super::DEFAULT_MESH_DEPTH)?);
+            }
+            Ok(svdag_core::build(path, &options, bars)?)
+        }
+        None => {
+            options.depth = Some(options.depth.unwrap_or(Depth::new(default_model::DEPTH)?));
+            let t = std::time::Instant::now();
+            let mesh = default_model::mesh()?;
+            let load_ms = t.elapsed().as_secs_f64() * 1e3;
+            let mut model = svdag_core::build_mesh(default_model::NAME, mesh, &options, bars)?;
+            model.set_load_time(load_ms);
+            Ok(model)
+        }
+    }
+}
+
+fn build(input: &InputArgs, output: &Path, structure: StructureArg, json: bool, bars: &Bars) -> Result<()> {
+    ensure_extension(output, "svdag", "structures")?;
+    let model = load(input, bars)?;
+    let budget = MemoryBudget::from_environment();
+    let kind = structure.kind();
+    let file = model.to_file(kind, &budget)?;
+    bars.begin(Stage::Write, 0);
+    file.save(output)?;
+    bars.finish(Stage::Write);
+    let s = model.stats();
+    if json {
+        println!("{}", s.to_json());
+    }
+    eprintln!(
+        "{}: {} voxels at {}³ → {}{} ({} nodes, {} bytes) written to {}",
+        model.name(),
+        s.voxels,
+        s.grid,
+        kind.to_string().to_uppercase(),
+        if kind == StructureKind::Dag { " (minimal)" } else { "" },
+        if kind == StructureKind::Dag { s.dag.nodes } else { s.svo.nodes },
+        file.buffer().bytes(),
+        output.display()
+    );
+    Ok(())
+}
+
+fn stats(input: &InputArgs, json: bool, voxels_out: Option<&Path>, bars: &Bars) -> Result<()> {
+    let model = load(input, bars)?;
+    let s = model.stats();
+    if let Some(path) = voxels_out {
+        model.voxel_set(&MemoryBudget::from_environment())?.save_codes(path)?;
+    }
+    if json {
+        println!("{}", s.to_json());
+    } else {
+        print_table(s);
+    }
+    Ok(())
+}
+
+fn print_table(s: &Stats) {
+    println!("{}: {} voxels in a {}³ grid (depth {})", s.input, s.voxels, s.grid, s.depth);
+    println!("{:>6} {:>14} {:>14} {:>9}", "level", "SVO nodes", "DAG nodes", "SVO/DAG");
+    for l in &s.levels {
+        let ratio = if l.dag_nodes > 0 { l.svo_nodes as f64 / l.dag_nodes as f64 } else { 0.0 };
+        println!("{:>6} {:>14} {:>14} {:>9.2}", l.level, l.svo_nodes, l.dag_nodes, ratio);
+    }
+    println!(
+        "{:>6} {:>14} {:>14} {:>9.2}",
+        "all",
+        s.svo.nodes,
+        s.dag.nodes,
+        s.svo.nodes as f64 / s.dag.nodes.max(1) as f64
+    );
+    println!(
+        "bytes: SVO {} ({:.2} bit/voxel), DAG {} ({:.2} bit/voxel), DAG/SVO {:.3}",
+        s.svo.bytes,
+        8.0 * s.svo.bytes as f64 / s.voxels.max(1) as f64,
+        s.dag.bytes,
+        s.dag_bits_per_voxel,
+        s.dag_to_svo_bytes
+    );
+    let t = &s.timings_ms;
+    println!(
+        "time (ms): load {:.1}, voxelize {:.1}, build_svo {:.1}, reduce {:.1}, encode {:.1}",
+        t.load, t.voxelize, t.build_svo, t.reduce, t.encode
+    );
+}
+
+fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
+    let model = load(input, bars)?;
+    let file = match (model.kind(), &input.input) {
+        (InputKind::Svdag, Some(path)) => Some(svdag_core::SvdagFile::load(path)?),
+        _ => None,
+    };
+    eprintln!("verifying {}: {} voxels at {}³", model.name(), model.stats().voxels, model.depth().grid());
+    let report = svdag_core::verify(&model, file.as_ref(), &MemoryBudget::from_environment())?;
+    for c in &report.checks {
+        let detail = if c.detail.is_empty() { String::new() } else { format!(" ({})", c.detail) };
+        eprintln!("  {}  {}{detail}", if c.passed { "ok  " } else { "FAIL" }, c.kind.describe());
+    }
+    if let Some(c) = report.checks.iter().find(|c| !c.passed) {
+        bail!("{}: verification failed: {} ({})", model.name(), c.kind.describe(), c.detail);
+    }
+    println!(
+        "{}: verified ({} voxels, SVO {} B, DAG {} B)",
+        model.name(),
+        report.voxels,
+        4 * report.svo_words,
+        4 * report.dag_words
+    );
+    Ok(())
+}
+
+fn export(input: &InputArgs, output: &Path, bars: &Bars) -> Result<()> {
+    if output.extension().is_some() {
+        ensure_extension(output, "octree", "octree triples")?;
+    }
+    let model = load(input, bars)?;
+    bars.begin(Stage::Write, 0);
+    let header = model.export_octree(output, &MemoryBudget::from_environment())?;
+    bars.finish(Stage::Write);
+    eprintln!(
+        "{}: wrote {} ({} nodes, {} voxels, gridlength {})",
+        model.name(),
+        OctreePaths::new(output).header.display(),
+        header.n_nodes,
+        model.stats().voxels,
+        header.gridlength
+    );
+    Ok(())
+}
+
+fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
+    ensure_extension(&args.output, "png", "images")?;
+    let model = load(&args.input, bars)?;
+    let depth = model.depth();
+    let max_level = args
+        .max_level
+        .map(|l| {
+            ensure!((1..=depth.get()).contains(&l), "--max-level {l} is outside 1..={}", depth.get());
+            Ok(depth.level(l)?)
+        })
+        .transpose()?;
+    let buffer = match args.structure {
+        StructureArg::Dag => model.dag().clone(),
+        StructureArg::Svo => model.svo_buffer(&MemoryBudget::from_environment())?,
+    };
+    let camera = match (args.camera, args.ortho_axis) {
+        (Some(c), _) => c,
+        (None, Some(axis)) => Camera::Ortho(axis),
+        (None, None) => Camera::DEFAULT,
+    };
+    let mut view = View::new(camera, args.size.0, args.size.1, args.mode);
+    view.max_level = max_level;
+    view.ao_samples = args.ao_samples;
+    let (frame, device, ms_per_frame, timing_kind) = if args.cpu {
+        let mut times = Vec::new();
+        let mut frame = None;
+        for _ in 0..if args.timings { args.frames.max(1) } else { 1 } {
+            let t = std::time::Instant::now();
+            frame = Some(svdag_core::render(&buffer, &view));
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        times.sort_by(f64::total_cmp);
+        let frame = frame.expect("at least one frame");
+        (frame, format!("CPU reference tracer ({} threads)", rayon_threads()), times[times.len() / 2], "wall time")
+    } else {
+        let gpu = svdag_gpu::Gpu::new()?;
+        let words = svdag_gpu::GpuWords::upload(&gpu, &buffer)?;
+        let renderer = svdag_gpu::Renderer::new(&gpu)?;
+        let frame = renderer.render(&gpu, &words, &view)?.frame;
+        let (ms, kind) = if args.timings {
+            let t = renderer.time_frames(&gpu, &words, &view, args.frames)?;
+            (t.median_ms, if t.timestamps { "GPU timestamps" } else { "wall time" })
+        } else {
+            (0.0, "")
+        };
+        (frame, gpu.adapter_name(), ms, kind)
+    };
+    crate::png::save_png(&frame, &args.output)?;
+    if let Some(path) = &args.hits {
+        frame.save_hits(path, depth).context("writing the hits file")?;
+    }
+    let hits = frame.hits.iter().filter(|h| h.is_hit()).count();
+    eprintln!(
+        "{}: {} {}×{} {} at {}³ on {device}: {hits} of {} pixels hit; wrote {}",
+        model.name(),
+        buffer.kind().to_string().to_uppercase(),
+        view.width,
+        view.height,
+        args.mode.name(),
+        depth.grid(),
+        frame.hits.len(),
+        args.output.display()
+    );
+    if args.timings {
+        let rays = frame.ray_count(args.mode, view.ao_samples);
+        println!(
+            "{} {} {}x{} {}: {:.3} ms/frame ({timing_kind}, median of {}), {} rays/frame, {:.2} MRays/s, {} bytes on {}",
+            buffer.kind(),
+            args.mode.name(),
+            view.width,
+            view.height,
+            device,
+            ms_per_frame,
+            args.frames,
+            rays,
+            rays as f64 / (ms_per_frame * 1e3),
+            buffer.bytes(),
+            if args.cpu { "the heap" } else { "the GPU" }
+        );
+    }
+    Ok(())
+}
+
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
