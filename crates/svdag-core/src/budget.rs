@@ -29,7 +29,66 @@ pub const BUDGET_ENV: &str = "SVDAG_MEMORY_BUDGET_MB";
 /// From this depth on, [`BuildPath::Auto`] streams whatever the estimate.
 pub const STREAMING_DEPTH: u32 = 12;
 
+/// A limit on what an input may make the library allocate. Each follows from the memory budget,
+/// so `SVDAG_MEMORY_BUDGET_MB` raises all of them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Limit {
+    /// Bytes of one input file (a file is read whole, so it must fit the budget).
+    InputFileBytes,
+    /// Triangles of a mesh after instancing (each costs [`Limit::TRIANGLE_BYTES`] to voxelize).
+    Triangles,
+    /// Words of a structure a header announces (4 bytes each).
+    HeaderWords,
+    /// Pixels of an image (hits and colour: [`Limit::PIXEL_BYTES`] each).
+    ImagePixels,
+}
+
+impl Limit {
+    /// Bytes a triangle takes from loading to binning: three positions and indices (48) and its
+    /// binned copy (88).
+    pub const TRIANGLE_BYTES: u64 = 136;
+    /// Bytes a pixel of a frame takes: its hit (32 on the GPU, 24 on the CPU) and its colour (4).
+    pub const PIXEL_BYTES: u64 = 36;
+
+    /// The largest value `budget` allows.
+    pub fn max(self, budget: &MemoryBudget) -> u64 {
+        let b = budget.limit().unwrap_or(u64::MAX);
+        match self {
+            Limit::InputFileBytes => b,
+            Limit::Triangles => b / Limit::TRIANGLE_BYTES,
+            Limit::HeaderWords => b / 4,
+            Limit::ImagePixels => b / Limit::PIXEL_BYTES,
+        }
+    }
+
+    /// `Ok` when `value` is within the limit under `budget`, else [`Error::LimitExceeded`].
+    pub fn check(self, value: u64, budget: &MemoryBudget) -> Result<()> {
+        let max = self.max(budget);
+        if value > max { Err(Error::LimitExceeded { limit: self, value, max }) } else { Ok(()) }
+    }
+}
+
+impl std::fmt::Display for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Limit::InputFileBytes => "input file bytes",
+            Limit::Triangles => "triangles after instancing",
+            Limit::HeaderWords => "words announced by a header",
+            Limit::ImagePixels => "image pixels",
+        })
+    }
+}
+
 /// How many bytes work may take.
+///
+/// ```
+/// use svdag_core::{BuildOptions, Depth, Error, MemoryBudget, Mesh, NoProgress, build_mesh};
+/// let mesh = Mesh::from_parts("t", vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 1.0]], vec![[0, 1, 2]])?;
+/// let tiny = BuildOptions { depth: Some(Depth::new(8)?), budget: MemoryBudget::bytes(1000), ..Default::default() };
+/// assert!(matches!(build_mesh("t", mesh, &tiny, &NoProgress), Err(Error::OverBudget { .. })));
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MemoryBudget {
     bytes: Option<u64>,

@@ -144,6 +144,22 @@ pub enum Error {
         /// Bytes the budget allows.
         budget_bytes: u64,
     },
+    /// An input asks for more than a [`Limit`](crate::Limit) of the memory budget allows.
+    #[error("{value} {limit} exceed the limit of {max} (the memory budget; raise it with SVDAG_MEMORY_BUDGET_MB)")]
+    LimitExceeded {
+        /// Which limit.
+        limit: crate::Limit,
+        /// What the input asks for.
+        value: u64,
+        /// The most allowed.
+        max: u64,
+    },
+    /// An input or output path that is not a regular file (a device, a pipe, a folder).
+    #[error("{}: not a regular file", path.display())]
+    NotARegularFile {
+        /// The path.
+        path: PathBuf,
+    },
     /// The caller cancelled the work through its [`Progress`](crate::Progress).
     #[error("cancelled")]
     Cancelled,
@@ -234,11 +250,19 @@ pub enum MeshProblem {
         /// Why.
         reason: GltfPrimitiveProblem,
     },
-    /// A glTF node hierarchy that is cyclic or too large to visit.
-    #[error("glTF: the node hierarchy is cyclic or has more than {limit} node visits")]
-    GltfNodeGraph {
-        /// Visits allowed.
-        limit: usize,
+    /// A glTF node that is its own ancestor.
+    #[error("glTF: node {node} is its own ancestor (the node graph has a cycle)")]
+    GltfNodeCycle {
+        /// The node.
+        node: usize,
+    },
+    /// A glTF reference to a scene, node or mesh that does not exist.
+    #[error("glTF: {what} {index} does not exist")]
+    GltfIndex {
+        /// What kind of object.
+        what: &'static str,
+        /// The index.
+        index: usize,
     },
     /// A glTF file with no scene to load.
     #[error("glTF: the file has no scene")]
@@ -261,6 +285,20 @@ pub enum GltfBufferProblem {
     /// A GLB buffer with no binary chunk.
     #[error("the GLB file has no binary chunk")]
     NoBinaryChunk,
+    /// A buffer larger than the memory budget.
+    #[error("{bytes} bytes exceed the input limit of {max} (raise SVDAG_MEMORY_BUDGET_MB)")]
+    TooLarge {
+        /// Bytes declared.
+        bytes: u64,
+        /// The limit.
+        max: u64,
+    },
+    /// A URI that is absolute or leaves the glTF's folder.
+    #[error("the URI leaves the glTF's folder (absolute, or with ..)")]
+    OutsideFolder,
+    /// A URI naming a device, a pipe or a folder.
+    #[error("not a regular file")]
+    NotARegularFile,
     /// The buffer is shorter than its declared byte length.
     #[error("{actual} bytes, but the buffer declares {declared}")]
     TooShort {
@@ -275,6 +313,25 @@ pub enum GltfBufferProblem {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
 pub enum GltfPrimitiveProblem {
+    /// A reference to an accessor, buffer view or buffer that does not exist.
+    #[error("{what} {index} does not exist")]
+    BadReference {
+        /// What kind of object.
+        what: &'static str,
+        /// The index.
+        index: usize,
+    },
+    /// An accessor that cannot be read as positions or indices.
+    #[error("accessor {accessor}: {why}")]
+    BadAccessor {
+        /// The accessor.
+        accessor: usize,
+        /// Why.
+        why: &'static str,
+    },
+    /// More vertices than 32-bit indices address.
+    #[error("more than 2^32 vertices")]
+    TooManyVertices,
     /// No POSITION attribute.
     #[error("no POSITION attribute")]
     NoPositions,
@@ -479,6 +536,9 @@ pub enum SvdagFileProblem {
         /// The side stored.
         side: f64,
     },
+    /// A reserved header field (bytes 20–23 or 76–79) is not zero.
+    #[error("bad header: reserved bytes are not zero")]
+    ReservedNotZero,
     /// The header's voxel count differs from the body's.
     #[error("the header says {header} voxels, the body holds {body}")]
     VoxelCountMismatch {

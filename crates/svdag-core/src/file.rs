@@ -18,6 +18,7 @@
 //! Everything is little-endian. The body is the GPU buffer as is: loading reads it in one go, with
 //! no per-node parsing, then checks the checksum and the structure. Files are written atomically.
 
+use crate::budget::{Limit, MemoryBudget};
 use crate::encode::WordBuffer;
 use crate::error::SvdagFileProblem;
 use crate::fsutil::write_atomically;
@@ -127,12 +128,19 @@ impl SvdagFile {
         })
     }
 
-    /// Reads a file: header, body in chunks, checksum, then the structural check of the words.
+    /// Reads a file: header, body in chunks, checksum, then the structural check of the words and
+    /// the voxel count, within the budget of the environment.
     pub fn load(path: impl AsRef<Path>) -> Result<SvdagFile> {
+        Self::load_within(path, &MemoryBudget::from_environment())
+    }
+
+    /// [`SvdagFile::load`] within `budget`: the file must be a regular file whose header announces
+    /// no more words than the budget holds (checked before anything is allocated).
+    pub fn load_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<SvdagFile> {
         let path = path.as_ref();
         let problem = |p| Error::SvdagFile { path: path.to_owned(), problem: p };
-        let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        let len = f.metadata().map_err(|e| Error::io(path, e))?.len();
+        let (f, len) = crate::fsutil::open_input(path, budget)?;
+        let mut f = f.take(len);
         let mut h = [0u8; HEADER_BYTES];
         let got = read_up_to(&mut f, &mut h).map_err(|e| Error::io(path, e))?;
         if got < MAGIC.len() || h[0..8] != MAGIC {
@@ -159,8 +167,12 @@ impl SvdagFile {
         if !(origin.iter().all(|c| c.is_finite()) && side.is_finite() && side > 0.0) {
             return Err(problem(SvdagFileProblem::BadFrame { origin, side }));
         }
+        if h[20..24] != [0; 4] || h[76..80] != [0; 4] {
+            return Err(problem(SvdagFileProblem::ReservedNotZero));
+        }
         let voxels = u64_at(56);
         let words = u64_at(64);
+        Limit::HeaderWords.check(words, budget)?;
         let expected = (HEADER_BYTES as u64).saturating_add(words.saturating_mul(4));
         if expected != len {
             return Err(problem(SvdagFileProblem::SizeMismatch { expected, actual: len }));

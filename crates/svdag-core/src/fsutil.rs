@@ -1,14 +1,68 @@
-//! Atomic file output: write to a temporary file beside the target, then rename it into place.
+//! Files in and out, safely.
 //!
-//! An interrupted or failed write never leaves a partial file under the target name: the
-//! temporary file is removed when anything fails, and a rename within one directory is atomic.
+//! - **Inputs** are read only when they are regular files (not a device such as `/dev/zero`, a
+//!   pipe or a folder, symlinks followed) no larger than the memory budget allows, and never past
+//!   that size even if the file grows while it is read.
+//! - **Outputs** are written to a temporary file in the target's folder and renamed into place
+//!   when complete, so an interrupted or failed write never leaves a partial file under the target
+//!   name and never touches the old one. On Linux the temporary is an unnamed `O_TMPFILE` while it
+//!   is written (nothing is left even after `SIGKILL`) and gets a name only for the final rename;
+//!   elsewhere, and where the file system lacks `O_TMPFILE`, it is a named temporary, registered so
+//!   that [`remove_pending_outputs`] (for signal handlers) can delete it. Targets that exist and
+//!   are not regular files are refused; a replaced file keeps its permissions.
+//! - A set of outputs ([`AtomicFiles`]) appears whole or not at all: old files are moved aside
+//!   first and put back if any rename fails.
 
+use crate::budget::{Limit, MemoryBudget};
 use crate::{Error, Result};
-use std::io::{BufWriter, Write};
+use std::fs::File;
+use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Opens `path` for reading when it is a regular file within the input limit of `budget`;
+/// returns the file and its length.
+pub(crate) fn open_input(path: &Path, budget: &MemoryBudget) -> Result<(File, u64)> {
+    let io = |e| Error::io(path, e);
+    let file = File::open(path).map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    if !meta.is_file() {
+        return Err(Error::NotARegularFile { path: path.to_owned() });
+    }
+    Limit::InputFileBytes.check(meta.len(), budget)?;
+    Ok((file, meta.len()))
+}
+
+/// Reads a whole input file (see [`open_input`]), at most its size when opened.
+pub(crate) fn read_input(path: &Path, budget: &MemoryBudget) -> Result<Vec<u8>> {
+    let (file, len) = open_input(path, budget)?;
+    let mut bytes = Vec::with_capacity(len as usize);
+    file.take(len).read_to_end(&mut bytes).map_err(|e| Error::io(path, e))?;
+    Ok(bytes)
+}
+
+/// Named temporaries on disk right now, for [`remove_pending_outputs`].
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn register(path: &Path) {
+    PENDING.lock().unwrap_or_else(|e| e.into_inner()).push(path.to_owned());
+}
+
+fn unregister(path: &Path) {
+    PENDING.lock().unwrap_or_else(|e| e.into_inner()).retain(|p| p != path);
+}
+
+/// Deletes the temporary files of outputs being written right now. For a signal handler (SIGINT,
+/// SIGTERM) of a program about to exit: the targets keep their old content.
+pub fn remove_pending_outputs() {
+    let pending = std::mem::take(&mut *PENDING.lock().unwrap_or_else(|e| e.into_inner()));
+    for p in pending {
+        let _ = std::fs::remove_file(p);
+    }
+}
 
 /// Writes `path` atomically with `write`, which gets a buffered writer.
-pub fn write_atomically(
+pub(crate) fn write_atomically(
     path: impl AsRef<Path>,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
@@ -17,57 +71,213 @@ pub fn write_atomically(
     files.commit()
 }
 
+/// A written temporary waiting to be renamed onto its target.
+struct Pending {
+    file: Temp,
+    target: PathBuf,
+    /// The target's permissions, when it existed.
+    permissions: Option<std::fs::Permissions>,
+}
+
+/// A temporary file: unnamed (Linux `O_TMPFILE`) until it is linked, or named and registered.
+enum Temp {
+    #[cfg(target_os = "linux")]
+    Unnamed(File),
+    Named(PathBuf),
+}
+
+impl Temp {
+    /// A name for the final rename (linking an unnamed temporary into the folder).
+    fn name(&mut self, dir: &Path, target: &Path) -> std::io::Result<PathBuf> {
+        match self {
+            #[cfg(target_os = "linux")]
+            Temp::Unnamed(file) => {
+                use std::os::fd::AsRawFd;
+                let name = unique_name(dir, target);
+                let fd_path = format!("/proc/self/fd/{}", file.as_raw_fd());
+                rustix::fs::linkat(
+                    rustix::fs::CWD,
+                    fd_path.as_str(),
+                    rustix::fs::CWD,
+                    &name,
+                    rustix::fs::AtFlags::SYMLINK_FOLLOW,
+                )?;
+                register(&name);
+                *self = Temp::Named(name.clone());
+                Ok(name)
+            }
+            Temp::Named(p) => Ok(p.clone()),
+        }
+    }
+
+    fn discard(self) {
+        if let Temp::Named(p) = self {
+            let _ = std::fs::remove_file(&p);
+            unregister(&p);
+        }
+    }
+}
+
+fn unique_name(dir: &Path, target: &Path) -> PathBuf {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.subsec_nanos());
+    dir.join(format!(".{name}.{}-{n}-{nanos:08x}.tmp", std::process::id()))
+}
+
 /// A set of files written to temporaries and renamed into place together by [`commit`](Self::commit);
-/// dropped uncommitted, it removes them all.
+/// dropped uncommitted, it removes them all and leaves the targets as they were.
 #[derive(Default)]
-pub struct AtomicFiles {
-    pending: Vec<(tempfile::TempPath, PathBuf)>,
+pub(crate) struct AtomicFiles {
+    pending: Vec<Pending>,
 }
 
 impl AtomicFiles {
     /// An empty set.
-    pub fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Self::default()
     }
 
-    /// Writes one file's content to a temporary file in the target's directory.
-    pub fn write(&mut self, path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
+    /// Writes one file's content to a temporary file in the target's folder.
+    pub(crate) fn write(
+        &mut self,
+        path: &Path,
+        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<()> {
+        let io = |e| Error::io(path, e);
         let dir = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
         };
-        let io = |e| Error::io(path, e);
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let prefix = format!(".{name}.");
-        let mut builder = tempfile::Builder::new();
-        builder.prefix(&prefix).suffix(".tmp");
-        // Temporary files are private by default; the finished file gets the usual mode (umask applies).
-        #[cfg(unix)]
-        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-        let tmp = builder.tempfile_in(dir).map_err(io)?;
-        let (file, tmp_path) = tmp.into_parts();
+        if !dir.is_dir() {
+            let e = std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("the folder {} does not exist", dir.display()),
+            );
+            return Err(io(e));
+        }
+        let permissions = match std::fs::metadata(path) {
+            Ok(m) if !m.is_file() => return Err(Error::NotARegularFile { path: path.to_owned() }),
+            Ok(m) => Some(m.permissions()),
+            Err(_) => None,
+        };
+        let (file, mut temp) = create_temp(dir, path).map_err(io)?;
         let mut w = BufWriter::with_capacity(1 << 20, file);
-        write(&mut w).map_err(io)?;
-        let file = w.into_inner().map_err(|e| io(e.into_error()))?;
-        file.sync_all().map_err(io)?;
-        self.pending.push((tmp_path, path.to_owned()));
+        let written = write(&mut w).and_then(|()| w.flush());
+        let file = match written.and_then(|()| w.into_inner().map_err(|e| e.into_error())) {
+            Ok(f) => f,
+            Err(e) => {
+                temp.discard();
+                return Err(io(e));
+            }
+        };
+        if let Err(e) = file.sync_all() {
+            temp.discard();
+            return Err(io(e));
+        }
+        #[cfg(target_os = "linux")]
+        if let Temp::Unnamed(slot) = &mut temp {
+            *slot = file;
+        }
+        self.pending.push(Pending { file: temp, target: path.to_owned(), permissions });
         Ok(())
     }
 
-    /// Renames every temporary into place. If a rename fails, the files already renamed are
-    /// removed again, so the set appears whole or not at all.
-    pub fn commit(self) -> Result<()> {
-        let mut done: Vec<PathBuf> = Vec::new();
-        let mut pending = self.pending.into_iter();
-        for (tmp, target) in pending.by_ref() {
-            if let Err(e) = tmp.persist(&target) {
-                for d in &done {
-                    let _ = std::fs::remove_file(d);
+    /// Renames every temporary into place. If anything fails, the targets renamed so far get their
+    /// old files back (or are removed when there were none), so the set appears whole or not at all.
+    pub(crate) fn commit(mut self) -> Result<()> {
+        let pending = std::mem::take(&mut self.pending);
+        // With several files, old ones are kept aside (a hard link) until all are in place, so that
+        // a failure half way can restore them; one file needs nothing, its rename is atomic.
+        let several = pending.len() > 1;
+        let mut done: Vec<(PathBuf, Option<PathBuf>)> = Vec::new();
+        let mut rest = pending.into_iter();
+        let mut failure = None;
+        for mut p in rest.by_ref() {
+            let dir = p.target.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_owned();
+            let step = (|| -> std::io::Result<Option<PathBuf>> {
+                let name = p.file.name(&dir, &p.target)?;
+                if let Some(perm) = &p.permissions {
+                    std::fs::set_permissions(&name, perm.clone())?;
                 }
-                return Err(Error::io(&target, e.error));
+                let backup = if several && p.permissions.is_some() {
+                    let b = unique_name(&dir, &p.target);
+                    std::fs::hard_link(&p.target, &b)?;
+                    register(&b);
+                    Some(b)
+                } else {
+                    None
+                };
+                if let Err(e) = std::fs::rename(&name, &p.target) {
+                    if let Some(b) = &backup {
+                        let _ = std::fs::remove_file(b);
+                        unregister(b);
+                    }
+                    return Err(e);
+                }
+                unregister(&name);
+                Ok(backup)
+            })();
+            match step {
+                Ok(backup) => done.push((p.target.clone(), backup)),
+                Err(e) => {
+                    failure = Some(Error::io(&p.target, e));
+                    p.file.discard();
+                    break;
+                }
             }
-            done.push(target);
+        }
+        if let Some(err) = failure {
+            for p in rest {
+                p.file.discard();
+            }
+            for (target, backup) in done {
+                match backup {
+                    Some(b) => {
+                        let _ = std::fs::rename(&b, &target);
+                        unregister(&b);
+                    }
+                    None => {
+                        let _ = std::fs::remove_file(&target);
+                    }
+                }
+            }
+            return Err(err);
+        }
+        for (_, backup) in done {
+            if let Some(b) = backup {
+                let _ = std::fs::remove_file(&b);
+                unregister(&b);
+            }
         }
         Ok(())
     }
+}
+
+impl Drop for AtomicFiles {
+    fn drop(&mut self) {
+        for p in self.pending.drain(..) {
+            p.file.discard();
+        }
+    }
+}
+
+/// A temporary file in `dir` for `target`: unnamed where the system allows it.
+fn create_temp(dir: &Path, target: &Path) -> std::io::Result<(File, Temp)> {
+    #[cfg(target_os = "linux")]
+    {
+        use rustix::fs::{Mode, OFlags};
+        let flags = OFlags::TMPFILE | OFlags::WRONLY | OFlags::CLOEXEC;
+        // The usual mode of a new file (the umask applies).
+        if let Ok(fd) = rustix::fs::open(dir, flags, Mode::from_raw_mode(0o666)) {
+            let file = File::from(fd);
+            return Ok((file.try_clone()?, Temp::Unnamed(file)));
+        }
+    }
+    let name = unique_name(dir, target);
+    let file = std::fs::OpenOptions::new().write(true).create_new(true).open(&name)?;
+    register(&name);
+    Ok((file, Temp::Named(name)))
 }

@@ -69,18 +69,22 @@ mod verify;
 mod voxelize;
 mod voxels;
 
-pub use budget::{BUDGET_ENV, BuildPlan, Estimate, HEADROOM, MemoryBudget, STREAMING_DEPTH, estimate, plan_build};
+pub use budget::{
+    BUDGET_ENV, BuildPlan, Estimate, HEADROOM, Limit, MemoryBudget, STREAMING_DEPTH, estimate, plan_build,
+};
 pub use encode::{HEADER_MASK_BITS, Layout, Voxels, WordBuffer};
 pub use error::{
     BudgetedWork, EncodingError, Error, GltfBufferProblem, GltfPrimitiveProblem, MeshProblem, OctreeHeaderProblem,
     OctreeProblem, ParseError, Result, SvdagFileProblem, VoxelProblem,
 };
 pub use file::SvdagFile;
+pub use fsutil::remove_pending_outputs;
 pub use mesh::{Bounds, Mesh};
 pub use morton::{decode as morton_decode, encode as morton_encode};
 pub use ooc::{
     DATA_RECORD_BYTES, NODE_RECORD_BYTES, OctreeHeader, OctreeImport, OctreePaths, VoxelPayload,
-    export as export_octree, import as import_octree, read_header as read_octree_header,
+    export as export_octree, import as import_octree, import_within as import_octree_within,
+    read_header as read_octree_header,
 };
 pub use pipeline::{BuildOptions, BuildPath, InputKind, Model, build, build_mesh};
 pub use progress::{NoProgress, Progress, Stage};

@@ -12,6 +12,7 @@
 //! (no forward or cyclic reference), every node must have one parent and be reachable from the
 //! root, leaves must sit at the voxel level and interior nodes above it.
 
+use crate::budget::MemoryBudget;
 use crate::error::{OctreeHeaderProblem as H, OctreeProblem};
 use crate::fsutil::AtomicFiles;
 use crate::tree::group_parents;
@@ -86,7 +87,11 @@ pub struct OctreeImport {
 
 /// Parses the text header.
 pub fn read_header(path: &Path) -> Result<OctreeHeader> {
-    let text = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    read_header_within(path, &MemoryBudget::from_environment())
+}
+
+fn read_header_within(path: &Path, budget: &MemoryBudget) -> Result<OctreeHeader> {
+    let text = crate::fsutil::read_input(path, budget)?;
     let bad = |m: H| Error::Octree { path: path.to_owned(), problem: OctreeProblem::BadHeader(m) };
     let text = String::from_utf8_lossy(&text);
     let mut tokens = text.split_ascii_whitespace();
@@ -131,14 +136,15 @@ pub fn read_header(path: &Path) -> Result<OctreeHeader> {
     Ok(OctreeHeader { gridlength, n_nodes, n_data })
 }
 
-fn check_size(path: &Path, records: u64, record_bytes: u64) -> Result<()> {
-    let actual = std::fs::metadata(path).map_err(|e| Error::io(path, e))?.len();
+fn check_size(path: &Path, records: u64, record_bytes: u64, budget: &MemoryBudget) -> Result<()> {
+    let (_, actual) = crate::fsutil::open_input(path, budget)?;
     check_len(path, actual, records, record_bytes)
 }
 
-/// A file of `actual` bytes must hold exactly `records` records of `record_bytes`.
+/// A file of `actual` bytes must hold exactly `records` records of `record_bytes` (a count so large
+/// that the product overflows is a truncated file, not a wrapped size).
 fn check_len(path: &Path, actual: u64, records: u64, record_bytes: u64) -> Result<()> {
-    let expected = records * record_bytes;
+    let expected = records.saturating_mul(record_bytes);
     let problem = match actual.cmp(&expected) {
         std::cmp::Ordering::Equal => return Ok(()),
         std::cmp::Ordering::Less => OctreeProblem::Truncated { expected, records, actual },
@@ -260,13 +266,26 @@ impl Walk<'_> {
 type WalkedSubtree = (Vec<u64>, Vec<u64>);
 
 /// Imports a triple (name any of its files or its base name).
+///
+/// ```
+/// let bunny = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/octree/bunny64_1.octree");
+/// let import = svdag_core::import_octree(bunny)?;
+/// assert_eq!(import.header.gridlength, 64);
+/// assert_eq!(import.voxels.depth().get(), 6);
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
 pub fn import(path: impl AsRef<Path>) -> Result<OctreeImport> {
+    import_within(path, &MemoryBudget::from_environment())
+}
+
+/// [`import`] within `budget`: each file must be a regular file within the input limit.
+pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<OctreeImport> {
     let paths = OctreePaths::new(path);
-    let header = read_header(&paths.header)?;
+    let header = read_header_within(&paths.header, budget)?;
     let depth = Depth::new(header.gridlength.trailing_zeros())?;
-    check_size(&paths.nodes, header.n_nodes, NODE_RECORD_BYTES)?;
-    check_size(&paths.data, header.n_data, DATA_RECORD_BYTES)?;
-    let nodes = std::fs::read(&paths.nodes).map_err(|e| Error::io(&paths.nodes, e))?;
+    check_size(&paths.nodes, header.n_nodes, NODE_RECORD_BYTES, budget)?;
+    check_size(&paths.data, header.n_data, DATA_RECORD_BYTES, budget)?;
+    let nodes = crate::fsutil::read_input(&paths.nodes, budget)?;
     // The file may have changed between the size check and the read.
     check_len(&paths.nodes, nodes.len() as u64, header.n_nodes, NODE_RECORD_BYTES)?;
     let walk = Walk {
@@ -331,7 +350,7 @@ fn read_payload(
     codes: &[u64],
     data_ix: &[u64],
 ) -> Result<Vec<VoxelPayload>> {
-    let bytes = std::fs::read(&paths.data).map_err(|e| Error::io(&paths.data, e))?;
+    let bytes = crate::fsutil::read_input(&paths.data, &MemoryBudget::UNLIMITED)?;
     check_len(&paths.data, bytes.len() as u64, header.n_data, DATA_RECORD_BYTES)?;
     let f = |b: &[u8], i: usize| f32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes"));
     let mut out = Vec::with_capacity(codes.len());
@@ -352,6 +371,16 @@ fn read_payload(
 /// Writes a geometry-only triple of the voxel set: leaves first, then each level up, the root last;
 /// every node's children consecutive in slot order. Each file is written atomically, and all three
 /// appear together or not at all. Returns the header written.
+///
+/// ```
+/// use svdag_core::{Depth, VoxelSet, export_octree, import_octree};
+/// let voxels = VoxelSet::from_unsorted(Depth::new(4)?, vec![3, 99, 4000])?;
+/// let base = std::env::temp_dir().join(format!("svdag-ooc-doc-{}", std::process::id()));
+/// let header = export_octree(&voxels, &base)?;
+/// assert_eq!(import_octree(&base)?.voxels, voxels);
+/// # for ext in ["octree", "octreenodes", "octreedata"] { std::fs::remove_file(base.with_extension(ext)).ok(); }
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
 pub fn export(voxels: &VoxelSet, base: impl AsRef<Path>) -> Result<OctreeHeader> {
     let paths = OctreePaths::new(base.as_ref());
     let depth = voxels.depth();

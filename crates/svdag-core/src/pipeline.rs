@@ -238,14 +238,14 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
     match kind {
         InputKind::Mesh => {
             let depth = options.depth.ok_or_else(|| Error::DepthRequired { path: path.to_owned() })?;
-            let mesh = timed(progress, Stage::Load, &mut t.load, || Mesh::load(path))?;
+            let mesh = timed(progress, Stage::Load, &mut t.load, || Mesh::load_within(path, &options.budget))?;
             let options = BuildOptions { depth: Some(depth), ..*options };
             let mut model = build_mesh(name, mesh, &options, progress)?;
             model.set_load_time(t.load);
             Ok(model)
         }
         InputKind::Octree => {
-            let import = timed(progress, Stage::Load, &mut t.load, || ooc::import(path))?;
+            let import = timed(progress, Stage::Load, &mut t.load, || ooc::import_within(path, &options.budget))?;
             check_depth(import.voxels.depth())?;
             let voxels = import.voxels;
             let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
@@ -254,7 +254,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             Model::new(name, kind, GridFrame::UNIT, (Some(voxels), Some(svo)), dag, t, progress)
         }
         InputKind::Svdag => {
-            let file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::load(path))?;
+            let file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::load_within(path, &options.budget))?;
             check_depth(file.buffer().depth())?;
             let frame = file.frame();
             match file.buffer().kind() {

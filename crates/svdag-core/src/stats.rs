@@ -84,7 +84,7 @@ impl Stats {
         let mult = dag.multiplicities();
         let mut levels = Vec::with_capacity(d as usize + 1);
         for l in 0..=bl {
-            let svo_nodes: u64 = mult[l as usize].iter().sum();
+            let svo_nodes: u64 = mult[l as usize].iter().fold(0u64, |a, &m| a.saturating_add(m));
             levels.push(LevelStats { level: l, svo_nodes, dag_nodes: dag.level_len(l) as u64 });
         }
         // Levels D−1 and D live inside the bricks.
@@ -92,9 +92,10 @@ impl Stats {
         let brick_mult = &mult[bl as usize];
         let (mut svo_above, mut voxels) = (0u64, 0u64);
         let mut distinct = [false; 256];
+        // Saturating: a hostile DAG of depth 21 can stand for up to 2^63 voxels.
         for (b, &m) in bricks.iter().zip(brick_mult) {
-            svo_above += m * u64::from(b.child_mask().count());
-            voxels += m * u64::from(b.voxel_count());
+            svo_above = svo_above.saturating_add(m.saturating_mul(u64::from(b.child_mask().count())));
+            voxels = voxels.saturating_add(m.saturating_mul(u64::from(b.voxel_count())));
             for k in 0..8 {
                 distinct[((b.0 >> (8 * k)) & 0xff) as usize] = true;
             }
@@ -106,13 +107,14 @@ impl Stats {
         let mut svo_words = 0u64;
         let mut dag_words = 0u64;
         for l in 0..bl as usize {
-            svo_words += levels[l].svo_nodes + levels[l + 1].svo_nodes;
+            svo_words = svo_words.saturating_add(levels[l].svo_nodes.saturating_add(levels[l + 1].svo_nodes));
             dag_words += dag.interior(l as u32).len() as u64 + dag.interior(l as u32).pointer_count() as u64;
         }
-        svo_words += 2 * levels[bl as usize].svo_nodes;
+        svo_words = svo_words.saturating_add(levels[bl as usize].svo_nodes.saturating_mul(2));
         dag_words += 2 * bricks.len() as u64;
-        let svo = StructureStats { nodes: levels.iter().map(|l| l.svo_nodes).sum(), bytes: 4 * svo_words };
-        let dag_s = StructureStats { nodes: levels.iter().map(|l| l.dag_nodes).sum(), bytes: 4 * dag_words };
+        let sum = |f: fn(&LevelStats) -> u64| levels.iter().map(f).fold(0u64, u64::saturating_add);
+        let svo = StructureStats { nodes: sum(|l| l.svo_nodes), bytes: svo_words.saturating_mul(4) };
+        let dag_s = StructureStats { nodes: sum(|l| l.dag_nodes), bytes: 4 * dag_words };
         Stats {
             input,
             depth: d,

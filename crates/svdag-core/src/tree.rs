@@ -132,7 +132,7 @@ impl NodeLevels {
             let level = &self.interior[l];
             for (i, &m) in parents.iter().enumerate() {
                 for c in level.children(NodeId(i as u32)) {
-                    kids[c.index()] += m;
+                    kids[c.index()] = kids[c.index()].saturating_add(m);
                 }
             }
         }

@@ -93,6 +93,16 @@ const SUBCUBE_BITS: u32 = 7;
 
 /// Voxelizes a mesh into the grid `frame` at `depth`. Reports [`Stage::Voxelize`] progress per
 /// sub-cube and stops with [`Error::Cancelled`] when `progress` asks.
+///
+/// ```
+/// use svdag_core::{Depth, GridFrame, Mesh, NoProgress, voxelize};
+/// // One triangle across the z = 0 face of the unit cube sets the cells it touches there.
+/// let mesh = Mesh::from_parts("t", vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]])?;
+/// let voxels = voxelize(&mesh, &GridFrame::UNIT, Depth::new(3)?, &NoProgress)?;
+/// // Closed cells (i, j, 0) with i + j <= 8: 64 of the 8×8 minus the 21 beyond the diagonal.
+/// assert_eq!(voxels.len(), 43);
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
 pub fn voxelize(mesh: &Mesh, frame: &GridFrame, depth: Depth, progress: &dyn Progress) -> Result<VoxelSet> {
     let binned = Binned::new(mesh, frame, depth);
     progress.begin(Stage::Voxelize, binned.cell_count() as u64);

@@ -46,18 +46,23 @@ fn render_state() -> Option<eframe::egui_wgpu::RenderState> {
     Some(egui_kittest::wgpu::create_render_state(setup, eframe::egui_wgpu::RendererOptions::PREDICTABLE))
 }
 
+/// The whole viewer in a 1200×760 harness, building the default model at `depth`.
+fn viewer(rs: eframe::egui_wgpu::RenderState, depth: u32) -> Harness<'static, ViewerApp> {
+    let options = ViewerOptions { depth: Some(Depth::new(depth).unwrap()), hide_timings: true, ..Default::default() };
+    let ctx = egui::Context::default();
+    let app = ViewerApp::new(&ctx, Some(&rs), options);
+    Harness::builder()
+        .with_size(egui::vec2(1200.0, 760.0))
+        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
+        .build_ui_state(|ui, app: &mut ViewerApp| app.show(ui), app)
+}
+
 #[test]
 fn counters_equal_core_statistics_in_both_states() {
     let Some(rs) = render_state() else { return };
     println!("adapter: {}", rs.adapter.get_info().name);
     let depth = 6;
-    let options = ViewerOptions { depth: Some(Depth::new(depth).unwrap()), hide_timings: true, ..Default::default() };
-    let ctx = egui::Context::default();
-    let app = ViewerApp::new(&ctx, Some(&rs), options);
-    let mut harness = Harness::builder()
-        .with_size(egui::vec2(1200.0, 760.0))
-        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
-        .build_ui_state(|ui, app: &mut ViewerApp| app.show(ui), app);
+    let mut harness = viewer(rs, depth);
     let start = Instant::now();
     while harness.state().is_building() || harness.state().stats().is_none() {
         assert!(start.elapsed() < Duration::from_secs(60), "the build did not finish");
@@ -103,13 +108,7 @@ fn counters_equal_core_statistics_in_both_states() {
 fn cancel_stops_a_build_and_says_so() {
     let Some(rs) = render_state() else { return };
     // Spot at 2048³ takes seconds here: long enough to cancel in the middle.
-    let options = ViewerOptions { depth: Some(Depth::new(11).unwrap()), hide_timings: true, ..Default::default() };
-    let ctx = egui::Context::default();
-    let app = ViewerApp::new(&ctx, Some(&rs), options);
-    let mut harness = Harness::builder()
-        .with_size(egui::vec2(1200.0, 760.0))
-        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
-        .build_ui_state(|ui, app: &mut ViewerApp| app.show(ui), app);
+    let mut harness = viewer(rs, 11);
     harness.step();
     assert!(harness.state().is_building());
     std::thread::sleep(Duration::from_millis(200));

@@ -5,6 +5,7 @@
 //! at least one triangle, finite positions, indices in range. Each format is a Cargo feature
 //! (`obj`, `gltf`).
 
+use crate::budget::{Limit, MemoryBudget};
 use crate::error::MeshProblem;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -28,12 +29,19 @@ pub struct Bounds {
 }
 
 impl Mesh {
-    /// Loads a mesh, choosing the format by extension: `.obj`, `.gltf` or `.glb`.
+    /// Loads a mesh, choosing the format by extension: `.obj`, `.gltf` or `.glb`, within the
+    /// budget of the environment ([`MemoryBudget::from_environment`]).
     pub fn load(path: impl AsRef<Path>) -> Result<Mesh> {
+        Self::load_within(path, &MemoryBudget::from_environment())
+    }
+
+    /// [`Mesh::load`] within `budget`: the file (and a glTF's buffers) must be regular files within
+    /// the input limit, and the triangles after instancing within the triangle limit.
+    pub fn load_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Mesh> {
         let path = path.as_ref();
         match extension(path).as_deref() {
-            Some("obj") => Self::load_obj(path),
-            Some("gltf" | "glb") => Self::load_gltf(path),
+            Some("obj") => Self::obj_within(path, budget),
+            Some("gltf" | "glb") => Self::gltf_within(path, budget),
             _ => Err(Error::UnsupportedFormat { path: path.to_owned() }),
         }
     }
@@ -47,9 +55,15 @@ impl Mesh {
     /// # Ok::<(), svdag_core::Error>(())
     /// ```
     pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh> {
-        let path = path.as_ref();
-        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        Self::load_obj_from(path, &mut std::io::BufReader::new(file))
+        Self::obj_within(path.as_ref(), &MemoryBudget::from_environment())
+    }
+
+    fn obj_within(path: &Path, budget: &MemoryBudget) -> Result<Mesh> {
+        use std::io::Read;
+        let (file, len) = crate::fsutil::open_input(path, budget)?;
+        let mesh = Self::load_obj_from(path, &mut std::io::BufReader::new(file.take(len)))?;
+        Limit::Triangles.check(mesh.triangles.len() as u64, budget)?;
+        Ok(mesh)
     }
 
     /// Loads OBJ text from a reader: here, where the `obj` feature is off, always
@@ -95,15 +109,38 @@ impl Mesh {
     /// triangles, triangle strip or triangle fan counts, indexed or not; other modes are skipped.
     /// Without the `gltf` feature: [`MeshProblem::FormatDisabled`].
     pub fn load_gltf(path: impl AsRef<Path>) -> Result<Mesh> {
-        let path = path.as_ref();
+        Self::gltf_within(path.as_ref(), &MemoryBudget::from_environment())
+    }
+
+    fn gltf_within(path: &Path, budget: &MemoryBudget) -> Result<Mesh> {
         #[cfg(feature = "gltf")]
         {
-            let mesh = crate::mesh::gltf_load::load(path)?;
+            let mesh = gltf_load::load(path, budget)?;
             mesh.check(path)?;
             Ok(mesh)
         }
         #[cfg(not(feature = "gltf"))]
-        Err(Error::Mesh { path: path.to_owned(), problem: MeshProblem::FormatDisabled("glTF") })
+        {
+            let _ = budget;
+            Err(Error::Mesh { path: path.to_owned(), problem: MeshProblem::FormatDisabled("glTF") })
+        }
+    }
+
+    /// glTF or GLB bytes whose external buffers are files in `base`, within `budget`; `name` goes
+    /// into errors. (What [`Mesh::load_gltf`] does after reading the file; for fuzzing.)
+    #[doc(hidden)]
+    pub fn load_gltf_from(name: &Path, bytes: &[u8], base: &Path, budget: &MemoryBudget) -> Result<Mesh> {
+        #[cfg(feature = "gltf")]
+        {
+            let mesh = gltf_load::from_slice(name, bytes, base, budget)?;
+            mesh.check(name)?;
+            Ok(mesh)
+        }
+        #[cfg(not(feature = "gltf"))]
+        {
+            let _ = (bytes, base, budget);
+            Err(Error::Mesh { path: name.to_owned(), problem: MeshProblem::FormatDisabled("glTF") })
+        }
     }
 
     /// A mesh from positions and triangles, checked like a loaded one (`name` goes into errors).
