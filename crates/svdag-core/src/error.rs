@@ -368,6 +368,9 @@ pub enum ParseError {
     /// A camera with non-finite numbers or a field of view outside (0, 180).
     #[error("camera numbers must be finite and the field of view in (0, 180)")]
     CameraRange,
+    /// A camera whose eye is its target, or whose up vector is zero or parallel to the view.
+    #[error("degenerate camera: the eye must differ from the target and up must not be zero or along the view")]
+    CameraDegenerate,
 }
 
 /// What is wrong with an ooc_svo_builder `.octree` / `.octreenodes` / `.octreedata` triple.

@@ -61,8 +61,21 @@ pub fn remove_pending_outputs() {
     }
 }
 
-/// Writes `path` atomically with `write`, which gets a buffered writer.
-pub(crate) fn write_atomically(
+/// Writes `path` atomically with `write`, which gets a buffered writer: the content goes to a
+/// temporary file in the same folder, renamed into place only when `write` succeeded and the data
+/// is on disk. A target that exists and is not a regular file (a device, a folder) is refused; a
+/// replaced file keeps its permissions. What the library writes goes through here; tools built on
+/// it can use it for their own outputs.
+///
+/// ```
+/// let path = std::env::temp_dir().join(format!("svdag-atomic-doc-{}.txt", std::process::id()));
+/// svdag_core::write_atomically(&path, |w| w.write_all(b"whole or nothing"))?;
+/// assert_eq!(std::fs::read(&path).unwrap(), b"whole or nothing");
+/// assert!(svdag_core::write_atomically("/dev/null", |w| w.write_all(b"x")).is_err());
+/// # std::fs::remove_file(&path).ok();
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
+pub fn write_atomically(
     path: impl AsRef<Path>,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {

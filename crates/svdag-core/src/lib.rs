@@ -78,7 +78,7 @@ pub use error::{
     OctreeProblem, ParseError, Result, SvdagFileProblem, VoxelProblem,
 };
 pub use file::SvdagFile;
-pub use fsutil::remove_pending_outputs;
+pub use fsutil::{remove_pending_outputs, write_atomically};
 pub use mesh::{Bounds, Mesh};
 pub use morton::{decode as morton_decode, encode as morton_encode};
 pub use ooc::{

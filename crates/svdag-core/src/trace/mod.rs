@@ -173,12 +173,26 @@ impl Camera {
         if !(v.iter().all(|x| x.is_finite()) && v[9] > 0.0 && v[9] < 180.0) {
             return Err(ParseError::CameraRange);
         }
-        Ok(Camera::Perspective {
+        let camera = Camera::Perspective {
             eye: [v[0], v[1], v[2]],
             target: [v[3], v[4], v[5]],
             up: [v[6], v[7], v[8]],
             fov_deg: v[9],
-        })
+        };
+        if camera.is_degenerate() {
+            return Err(ParseError::CameraDegenerate);
+        }
+        Ok(camera)
+    }
+
+    /// Whether a perspective camera has no view direction (eye at the target) or an up vector that
+    /// is zero or parallel to it: its image would be undefined.
+    pub fn is_degenerate(&self) -> bool {
+        let Camera::Perspective { eye, target, up, .. } = *self else { return false };
+        let f = sub(target, eye);
+        let side = cross(f, up);
+        let (lf, lu) = (dot(f, f).sqrt(), dot(up, up).sqrt());
+        !(lf > 0.0 && lu > 0.0 && dot(side, side).sqrt() > 1e-6 * lf * lu)
     }
 }
 

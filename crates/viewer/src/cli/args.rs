@@ -28,8 +28,8 @@ pub struct ScriptArgs {
     /// Save a screenshot of the window here after --frames frames, then exit.
     #[arg(long, value_name = "PATH")]
     pub screenshot: Option<PathBuf>,
-    /// Frames to render before the --screenshot.
-    #[arg(long, default_value_t = 30)]
+    /// Frames to render before the --screenshot (1..=10000).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..=10_000))]
     pub frames: u32,
 }
 
@@ -186,8 +186,8 @@ pub struct RenderArgs {
     /// Deepest level traversed (level of detail), 1..=D.
     #[arg(long)]
     pub max_level: Option<u32>,
-    /// Ambient-occlusion rays per pixel (mode ao).
-    #[arg(long, default_value_t = 8)]
+    /// Ambient-occlusion rays per pixel (mode ao), 1..=256.
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=256))]
     pub ao_samples: u32,
     /// The PNG to write.
     #[arg(long, short)]
@@ -201,8 +201,8 @@ pub struct RenderArgs {
     /// Print the frame time (GPU timestamps where available, else wall time over repeated frames) and MRays/s.
     #[arg(long)]
     pub timings: bool,
-    /// Frames timed with --timings.
-    #[arg(long, default_value_t = 10)]
+    /// Frames timed with --timings, 1..=1000.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub frames: u32,
 }
 

@@ -6,8 +6,16 @@ use crate::progress::Bars;
 use anyhow::{Context, Result, bail, ensure};
 use std::path::{Path, PathBuf};
 use svdag_core::{
-    Camera, Depth, InputKind, MemoryBudget, Model, OctreePaths, Progress as _, Stage, Stats, StructureKind, View,
+    Camera, Depth, InputKind, Limit, MemoryBudget, Model, OctreePaths, Progress as _, Stage, Stats, StructureKind, View,
 };
+
+/// Prints a line on stdout, returning the error (a closed pipe, say) instead of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)
+    }};
+}
 
 /// Runs a parsed command line.
 pub(super) fn run(cli: Cli) -> Result<()> {
@@ -76,7 +84,7 @@ fn build(input: &InputArgs, output: &Path, structure: StructureArg, json: bool, 
     bars.finish(Stage::Write);
     let s = model.stats();
     if json {
-        println!("{}", s.to_json());
+        out!("{}", s.to_json())?;
     }
     eprintln!(
         "{}: {} voxels at {}³ → {}{} ({} nodes, {} bytes) written to {}",
@@ -99,40 +107,44 @@ fn stats(input: &InputArgs, json: bool, voxels_out: Option<&Path>, bars: &Bars) 
         model.voxel_set(&MemoryBudget::from_environment())?.save_codes(path)?;
     }
     if json {
-        println!("{}", s.to_json());
+        out!("{}", s.to_json())?;
     } else {
-        print_table(s);
+        print_table(s)?;
     }
     Ok(())
 }
 
-fn print_table(s: &Stats) {
-    println!("{}: {} voxels in a {}³ grid (depth {})", s.input, s.voxels, s.grid, s.depth);
-    println!("{:>6} {:>14} {:>14} {:>9}", "level", "SVO nodes", "DAG nodes", "SVO/DAG");
+fn print_table(s: &Stats) -> std::io::Result<()> {
+    out!("{}: {} voxels in a {}³ grid (depth {})", s.input, s.voxels, s.grid, s.depth)?;
+    out!("{:>6} {:>14} {:>14} {:>9}", "level", "SVO nodes", "DAG nodes", "SVO/DAG")?;
     for l in &s.levels {
         let ratio = if l.dag_nodes > 0 { l.svo_nodes as f64 / l.dag_nodes as f64 } else { 0.0 };
-        println!("{:>6} {:>14} {:>14} {:>9.2}", l.level, l.svo_nodes, l.dag_nodes, ratio);
+        out!("{:>6} {:>14} {:>14} {:>9.2}", l.level, l.svo_nodes, l.dag_nodes, ratio)?;
     }
-    println!(
+    out!(
         "{:>6} {:>14} {:>14} {:>9.2}",
         "all",
         s.svo.nodes,
         s.dag.nodes,
         s.svo.nodes as f64 / s.dag.nodes.max(1) as f64
-    );
-    println!(
+    )?;
+    out!(
         "bytes: SVO {} ({:.2} bit/voxel), DAG {} ({:.2} bit/voxel), DAG/SVO {:.3}",
         s.svo.bytes,
         8.0 * s.svo.bytes as f64 / s.voxels.max(1) as f64,
         s.dag.bytes,
         s.dag_bits_per_voxel,
         s.dag_to_svo_bytes
-    );
+    )?;
     let t = &s.timings_ms;
-    println!(
+    out!(
         "time (ms): load {:.1}, voxelize {:.1}, build_svo {:.1}, reduce {:.1}, encode {:.1}",
-        t.load, t.voxelize, t.build_svo, t.reduce, t.encode
-    );
+        t.load,
+        t.voxelize,
+        t.build_svo,
+        t.reduce,
+        t.encode
+    )
 }
 
 fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
@@ -150,13 +162,13 @@ fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
     if let Some(c) = report.checks.iter().find(|c| !c.passed) {
         bail!("{}: verification failed: {} ({})", model.name(), c.kind.describe(), c.detail);
     }
-    println!(
+    out!(
         "{}: verified ({} voxels, SVO {} B, DAG {} B)",
         model.name(),
         report.voxels,
         4 * report.svo_words,
         4 * report.dag_words
-    );
+    )?;
     Ok(())
 }
 
@@ -199,6 +211,8 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
         (None, Some(axis)) => Camera::Ortho(axis),
         (None, None) => Camera::DEFAULT,
     };
+    let budget = MemoryBudget::from_environment();
+    Limit::ImagePixels.check(u64::from(args.size.0) * u64::from(args.size.1), &budget)?;
     let mut view = View::new(camera, args.size.0, args.size.1, args.mode);
     view.max_level = max_level;
     view.ao_samples = args.ao_samples;
@@ -244,7 +258,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
     );
     if args.timings {
         let rays = frame.ray_count(args.mode, view.ao_samples);
-        println!(
+        out!(
             "{} {} {}x{} {}: {:.3} ms/frame ({timing_kind}, median of {}), {} rays/frame, {:.2} MRays/s, {} bytes on {}",
             buffer.kind(),
             args.mode.name(),
@@ -257,7 +271,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
             rays as f64 / (ms_per_frame * 1e3),
             buffer.bytes(),
             if args.cpu { "the heap" } else { "the GPU" }
-        );
+        )?;
     }
     Ok(())
 }

@@ -60,3 +60,30 @@ fn advise(e: anyhow::Error) -> anyhow::Error {
         None => e,
     }
 }
+
+/// The error and its causes on one line, `outer: inner: …`, each cause once: a cause whose text
+/// the line already ends with (an error that prints its source and also returns it) is skipped.
+pub fn one_line(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if text.is_empty() || line.ends_with(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line
+}
+
+/// Whether the error is a write to a closed pipe.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            || c.downcast_ref::<svdag_core::Error>().is_some_and(
+                |core| matches!(core, svdag_core::Error::Io { source, .. } if source.kind() == std::io::ErrorKind::BrokenPipe),
+            )
+    })
+}
