@@ -224,9 +224,17 @@ pub enum VoxelProblem {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum MeshProblem {
-    /// The OBJ text does not parse.
-    #[error("OBJ: {0}")]
-    Obj(&'static str),
+    /// A line of OBJ text does not parse.
+    #[error("OBJ line {line}: {what}")]
+    ObjLine {
+        /// The line, from 1.
+        line: usize,
+        /// What is wrong.
+        what: &'static str,
+    },
+    /// A GLB container whose header is malformed.
+    #[error("GLB: {0}")]
+    Glb(&'static str),
     /// The glTF JSON or GLB container does not parse.
     #[error("glTF: {0}")]
     Gltf(#[source] Box<dyn std::error::Error + Send + Sync>),

@@ -42,7 +42,7 @@
 //!
 //! ## Cargo features
 //!
-//! - `obj` (default): Wavefront OBJ loading (through `tobj`).
+//! - `obj` (default): Wavefront OBJ loading (positions and faces; a parser of its own).
 //! - `gltf` (default): glTF 2.0 loading (through `gltf`, without its image decoders).
 //!
 //! Without either, [`Mesh::load`] reports [`MeshProblem::FormatDisabled`] for that format;

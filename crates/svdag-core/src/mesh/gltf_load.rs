@@ -23,6 +23,15 @@ pub(super) fn load(path: &Path, budget: &MemoryBudget) -> Result<Mesh> {
 /// Loads glTF or GLB bytes whose external buffers live in `base`; `path` names it in errors.
 pub(super) fn from_slice(path: &Path, bytes: &[u8], base: &Path, budget: &MemoryBudget) -> Result<Mesh> {
     let err = |problem: MeshProblem| Error::Mesh { path: path.to_owned(), problem };
+    // The gltf crate subtracts the header size from the declared length unchecked.
+    if bytes.starts_with(b"glTF") {
+        let declared = bytes.get(8..12).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        match declared {
+            Some(len) if (20..=bytes.len() as u64).contains(&u64::from(len)) => {}
+            Some(_) => return Err(err(MeshProblem::Glb("the declared length is not that of a GLB file this size"))),
+            None => return Err(err(MeshProblem::Glb("the header is truncated"))),
+        }
+    }
     let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| err(MeshProblem::Gltf(Box::new(e))))?;
     let root = gltf.document.as_json();
     let buffers = load_buffers(root, base, gltf.blob.as_deref(), budget).map_err(err)?;

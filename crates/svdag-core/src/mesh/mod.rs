@@ -1,4 +1,4 @@
-//! Triangle meshes: loading Wavefront OBJ (through `tobj`) and glTF 2.0 (through `gltf`).
+//! Triangle meshes: loading Wavefront OBJ (a parser of its own) and glTF 2.0 (JSON through `gltf`).
 //!
 //! A [`Mesh`] is a position array and a triangle index array, in file units (glTF: world space,
 //! the default scene's node transforms applied). Loading checks what the voxelizer relies on:
@@ -6,7 +6,6 @@
 //! (`obj`, `gltf`).
 
 use crate::budget::{Limit, MemoryBudget};
-use crate::error::MeshProblem;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -67,39 +66,18 @@ impl Mesh {
     }
 
     /// Loads OBJ text from a reader: here, where the `obj` feature is off, always
-    /// [`MeshProblem::FormatDisabled`].
+    /// [`MeshProblem::FormatDisabled`](crate::MeshProblem::FormatDisabled).
     #[cfg(not(feature = "obj"))]
     pub fn load_obj_from(name: impl AsRef<Path>, _reader: &mut impl std::io::BufRead) -> Result<Mesh> {
-        Err(Error::Mesh { path: name.as_ref().to_owned(), problem: MeshProblem::FormatDisabled("OBJ") })
+        Err(Error::Mesh { path: name.as_ref().to_owned(), problem: crate::MeshProblem::FormatDisabled("OBJ") })
     }
 
-    /// Loads OBJ text from a reader (`name` goes into errors); `mtllib` references are ignored.
+    /// Loads OBJ text from a reader (`name` goes into errors): positions and faces, polygons
+    /// fanned into triangles; materials and every other statement are ignored.
     #[cfg(feature = "obj")]
     pub fn load_obj_from(name: impl AsRef<Path>, reader: &mut impl std::io::BufRead) -> Result<Mesh> {
         let path = name.as_ref();
-        let options = tobj::LoadOptions { triangulate: true, single_index: false, ..Default::default() };
-        let (models, _materials) = tobj::load_obj_buf(reader, &options, |_| Err(tobj::LoadError::OpenFileFailed))
-            .map_err(|e| Error::Mesh { path: path.to_owned(), problem: MeshProblem::Obj(obj_error(&e)) })?;
-        let mut mesh = Mesh::default();
-        for model in &models {
-            let m = &model.mesh;
-            let base = mesh.positions.len() as u32;
-            let count = m.positions.len() / 3;
-            mesh.positions.extend(m.positions.chunks_exact(3).map(|p| [p[0], p[1], p[2]]));
-            for (t, tri) in m.indices.chunks_exact(3).enumerate() {
-                for &i in tri {
-                    if i as usize >= count {
-                        return Err(Error::VertexIndexOutOfRange {
-                            path: path.to_owned(),
-                            triangle: mesh.triangles.len() + t,
-                            index: i,
-                            vertices: count,
-                        });
-                    }
-                }
-                mesh.triangles.push([base + tri[0], base + tri[1], base + tri[2]]);
-            }
-        }
+        let mesh = obj_load::parse(path, reader)?;
         mesh.check(path)?;
         Ok(mesh)
     }
@@ -107,7 +85,7 @@ impl Mesh {
     /// Loads the default scene (else the first) of a glTF 2.0 file (`.gltf` with external or
     /// data-URI buffers, or `.glb`), with node transforms applied. Every primitive of mode
     /// triangles, triangle strip or triangle fan counts, indexed or not; other modes are skipped.
-    /// Without the `gltf` feature: [`MeshProblem::FormatDisabled`].
+    /// Without the `gltf` feature: [`MeshProblem::FormatDisabled`](crate::MeshProblem::FormatDisabled).
     pub fn load_gltf(path: impl AsRef<Path>) -> Result<Mesh> {
         Self::gltf_within(path.as_ref(), &MemoryBudget::from_environment())
     }
@@ -122,7 +100,7 @@ impl Mesh {
         #[cfg(not(feature = "gltf"))]
         {
             let _ = budget;
-            Err(Error::Mesh { path: path.to_owned(), problem: MeshProblem::FormatDisabled("glTF") })
+            Err(Error::Mesh { path: path.to_owned(), problem: crate::MeshProblem::FormatDisabled("glTF") })
         }
     }
 
@@ -139,7 +117,7 @@ impl Mesh {
         #[cfg(not(feature = "gltf"))]
         {
             let _ = (bytes, base, budget);
-            Err(Error::Mesh { path: name.to_owned(), problem: MeshProblem::FormatDisabled("glTF") })
+            Err(Error::Mesh { path: name.to_owned(), problem: crate::MeshProblem::FormatDisabled("glTF") })
         }
     }
 
@@ -195,31 +173,8 @@ pub(crate) fn extension(path: &Path) -> Option<String> {
     path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase)
 }
 
-/// The fixed text of a `tobj` error (its `Display` is a constant sentence per variant).
 #[cfg(feature = "obj")]
-fn obj_error(e: &tobj::LoadError) -> &'static str {
-    use tobj::LoadError as E;
-    match e {
-        E::OpenFileFailed => "cannot open a referenced file",
-        E::ReadError => "read error",
-        E::UnrecognizedCharacter => "unrecognised character",
-        E::PositionParseError => "bad vertex position",
-        E::ScalingByZeroError => "a scale of zero",
-        E::ColorParseError => "bad vertex colour",
-        E::NormalParseError => "bad vertex normal",
-        E::TexcoordParseError => "bad texture coordinate",
-        E::FaceParseError => "bad face",
-        E::MaterialParseError => "bad material",
-        E::InvalidObjectName => "bad object name",
-        E::InvalidPolygon => "bad polygon",
-        E::FaceVertexOutOfBounds => "a face refers to a missing vertex",
-        E::FaceTexCoordOutOfBounds => "a face refers to a missing texture coordinate",
-        E::FaceNormalOutOfBounds => "a face refers to a missing normal",
-        E::FaceColorOutOfBounds => "a face refers to a missing vertex colour",
-        E::InvalidLoadOptionConfig => "invalid load options",
-        E::GenericFailure => "parse failure",
-    }
-}
+mod obj_load;
 
 #[cfg(feature = "gltf")]
 mod gltf_load;

@@ -1,0 +1,21 @@
+//! The text parsers of cameras and options; a camera that parses renders a small frame with no
+//! NaN-driven surprise.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use svdag_core::{AxisDir, Camera, Depth, Reducer, ShadeMode, View, VoxelSet, WordBuffer};
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let _ = text.parse::<ShadeMode>();
+    let _ = text.parse::<Reducer>();
+    let _ = text.parse::<AxisDir>();
+    if let Ok(camera) = Camera::parse_perspective(text) {
+        let voxels = VoxelSet::from_unsorted(Depth::new(3).expect("depth"), vec![0, 9, 300, 511]).expect("voxels");
+        let dag = WordBuffer::from_dag(&svdag_core::Svo::build(&voxels).reduce(Reducer::Hash)).expect("encodes");
+        for mode in ShadeMode::ALL {
+            let frame = svdag_core::render(&dag, &View::new(camera, 4, 3, mode));
+            assert_eq!(frame.rgba.len(), 4 * 3 * 4);
+        }
+    }
+});

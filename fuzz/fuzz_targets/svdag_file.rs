@@ -1,0 +1,34 @@
+//! `.svdag` loading: header, checksum, structure, voxel count; then what the tools do with a file.
+#![no_main]
+
+mod common;
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    let path = common::scratch().join("in.svdag");
+    std::fs::write(&path, data).expect("scratch write");
+    // Half of the inputs get a valid checksum, so that the structural checks behind it are reached.
+    if data.len() >= 80 && data[0] & 1 == 1 {
+        let mut fixed = data.to_vec();
+        let crc = crc32(&fixed[..72], &fixed[80..]);
+        fixed[72..76].copy_from_slice(&crc.to_le_bytes());
+        std::fs::write(&path, &fixed).expect("scratch write");
+    }
+    if let Ok(file) = svdag_core::SvdagFile::load_within(&path, &common::budget()) {
+        common::exercise(file.buffer());
+        let _ = file.buffer().decode();
+    }
+});
+
+/// CRC-32 (IEEE) of two slices, bit by bit (no dependency; speed does not matter here).
+fn crc32(a: &[u8], b: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &byte in a.iter().chain(b) {
+        crc ^= u32::from(byte);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
+}

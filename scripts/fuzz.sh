@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# Fuzzing of every parser and loader with cargo-fuzz (libFuzzer), from seeds made from the
+# fixtures, with a dictionary for the text formats, an RSS limit (blow-ups count as findings) and
+# a per-input timeout (hangs count too). Prints each target's executions and coverage at the end.
+#
+#   bash scripts/fuzz.sh                      # every target, 600 s each, two at a time
+#   FUZZ_SECONDS=60 FUZZ_TARGETS="obj gltf" bash scripts/fuzz.sh
+# Installs the nightly toolchain and cargo-fuzz when missing. Findings land in fuzz/artifacts/;
+# add each to tests/fixtures/hostile/ (with its expected error) so the stable test suite replays it.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+secs=${FUZZ_SECONDS:-600}
+targets=${FUZZ_TARGETS:-"svdag_file octree obj gltf options"}
+jobs=${FUZZ_PARALLEL:-2}
+rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
+command -v cargo-fuzz >/dev/null 2>&1 || cargo +nightly install cargo-fuzz --locked
+
+# Seeds from the fixtures: small files of every format (libFuzzer grows them from there).
+cargo build -q -p svdag-viewer
+svdag=target/debug/svdag
+c=fuzz/corpus
+mkdir -p $c/svdag_file $c/octree $c/obj $c/gltf $c/options fuzz/logs
+tetra=$c/obj/tetra.obj
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n' > "$tetra"
+printf 'o a\nv 0 0 0\nv 2 0 0\nv 2 2 0\nv 0 2 0\nf -4 -3 -2 -1\no b\nv 0 0 1\nv 1 1 1\nv 0 1 1\nf 5/1/1 6/1/1 7/1/1\n' > $c/obj/quad.obj
+for d in 3 5; do
+  $svdag build "$tetra" -d $d -q -o $c/svdag_file/tetra$d.svdag
+  $svdag build "$tetra" -d $d -q --structure svo -o $c/svdag_file/tetra$d-svo.svdag
+  $svdag export "$tetra" -d $d -q -o "fuzz/logs/tetra$d"
+  python3 - "fuzz/logs/tetra$d" "$c/octree/tetra$d.bin" <<'PY'
+import struct, sys
+base, out = sys.argv[1], sys.argv[2]
+h, n, d = (open(base + ext, "rb").read() for ext in (".octree", ".octreenodes", ".octreedata"))
+open(out, "wb").write(struct.pack("<HI", len(h), len(n)) + h + n + d)
+PY
+done
+cp tests/fixtures/gltf/tetra.gltf tests/fixtures/gltf/tetra.glb $c/gltf/
+for s in "1.8,1.4,2.0,0.5,0.5,0.5,0,1,0,45" "0,0,-3,0.5,0.5,0.5,0,1,0,90" "+z" "-y" "shaded" "ao" "hash"; do
+  printf '%s' "$s" > "$c/options/$(printf '%s' "$s" | md5sum | cut -c1-8)"
+done
+
+dict() { case $1 in obj) echo "-dict=fuzz/dict/obj.dict";; gltf) echo "-dict=fuzz/dict/gltf.dict";; octree) echo "-dict=fuzz/dict/octree.dict";; esac; }
+run() {
+  local t=$1
+  cargo +nightly fuzz run "$t" --fuzz-dir fuzz "$c/$t" -- -max_total_time="$secs" -rss_limit_mb=2048 -timeout=20 \
+    -max_len=65536 -print_final_stats=1 $(dict "$t") > "fuzz/logs/$t.log" 2>&1
+  echo "$t: exit $?"
+}
+cargo +nightly fuzz build --fuzz-dir fuzz
+running=0
+for t in $targets; do
+  run "$t" &
+  running=$((running + 1))
+  if [ "$running" -ge "$jobs" ]; then wait -n; running=$((running - 1)); fi
+done
+wait
+echo
+echo "| target | executions | coverage (edges) | features | corpus | findings |"
+echo "|---|---|---|---|---|---|"
+for t in $targets; do
+  log=fuzz/logs/$t.log
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  last=$(grep -E '^#[0-9]+' "$log" | tail -1)
+  cov=$(echo "$last" | sed -n 's/.* cov: \([0-9]*\).*/\1/p')
+  ft=$(echo "$last" | sed -n 's/.* ft: \([0-9]*\).*/\1/p')
+  corp=$(echo "$last" | sed -n 's/.* corp: \([0-9]*\/[0-9a-zA-Z]*\).*/\1/p')
+  found=$(ls fuzz/artifacts/$t 2>/dev/null | wc -l)
+  echo "| $t | ${execs:-?} | ${cov:-?} | ${ft:-?} | ${corp:-?} | $found |"
+done
