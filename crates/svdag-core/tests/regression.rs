@@ -1,0 +1,179 @@
+//! The regression corpus (`tests/fixtures/hostile/`, every input that ever crashed, hung or blew
+//! up a loader, each with the error it must give now) and a seeded mutation test: a few thousand
+//! mutants of a valid file of every format, each of which must load or fail with a typed error —
+//! never panic — and all of them within a minute.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use svdag_core::{
+    BuildOptions, Camera, Depth, GridFrame, MemoryBudget, Mesh, NoProgress, Reducer, SvdagFile, Svo, VoxelSet,
+    WordBuffer, build, export_octree, import_octree_within,
+};
+
+fn hostile() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/hostile")
+}
+
+fn budget() -> MemoryBudget {
+    MemoryBudget::bytes(1 << 30)
+}
+
+/// Loads `path` with the loader of its extension, as the tools do; the error's Debug text.
+fn load(path: &Path) -> Result<(), String> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let budget = budget();
+    let r: svdag_core::Result<()> = match ext {
+        "obj" | "gltf" | "glb" => Mesh::load_within(path, &budget).map(drop),
+        "octree" => import_octree_within(path, &budget).map(drop),
+        "svdag" => build(path, &BuildOptions { budget, ..Default::default() }, &NoProgress)
+            .and_then(|model| model.voxel_set(&budget).map(drop)),
+        "camera" => Camera::parse_perspective(&std::fs::read_to_string(path).unwrap()).map(drop).map_err(Into::into),
+        other => panic!("{}: no loader for .{other}", path.display()),
+    };
+    r.map_err(|e| format!("{e:?}"))
+}
+
+#[test]
+fn every_recorded_input_gives_its_error() {
+    let list = std::fs::read_to_string(hostile().join("expected.txt")).unwrap();
+    let mut seen = 0;
+    for line in list.lines().filter(|l| !l.starts_with('#') && !l.trim().is_empty()) {
+        let (file, want) = line.split_once('\t').unwrap_or_else(|| panic!("bad line {line:?}"));
+        let start = Instant::now();
+        match load(&hostile().join(file)) {
+            Ok(()) => panic!("{file}: loaded, but must fail with {want}"),
+            Err(e) => assert!(e.contains(want), "{file}: got {e}, expected it to contain {want}"),
+        }
+        assert!(start.elapsed() < Duration::from_secs(20), "{file} took {:?}", start.elapsed());
+        seen += 1;
+    }
+    // Every file of the folder is listed (an octree triple counts once, by its header).
+    let files = std::fs::read_dir(hostile())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "expected.txt" && !n.ends_with(".octreenodes") && !n.ends_with(".octreedata"))
+        .count();
+    assert_eq!(seen, files, "every file in tests/fixtures/hostile is in expected.txt");
+}
+
+/// A small deterministic generator (no dependency).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        self.0 >> 17
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+/// One mutant of `bytes`: flipped bytes, inserted or deleted runs, a truncation, interesting values.
+fn mutate(bytes: &[u8], rng: &mut Lcg) -> Vec<u8> {
+    let mut b = bytes.to_vec();
+    for _ in 0..1 + rng.below(4) {
+        let at = rng.below(b.len() + 1);
+        match rng.below(7) {
+            0 if at < b.len() => b[at] ^= 1 << rng.below(8),
+            1 if at < b.len() => b[at] = rng.next() as u8,
+            2 => b.splice(at..at, (0..1 + rng.below(8)).map(|_| rng.next() as u8)).for_each(drop),
+            3 => {
+                let end = (at + 1 + rng.below(16)).min(b.len());
+                b.drain(at.min(end)..end);
+            }
+            4 => b.truncate(at),
+            5 if at + 4 <= b.len() => {
+                let v = [0u32, 1, 0x7fff_ffff, 0xffff_ffff, 0x8000_0000, 255][rng.below(6)];
+                b[at..at + 4].copy_from_slice(&v.to_le_bytes());
+            }
+            _ if at < b.len() => {
+                let digit = [b'0', b'9', b'-', b'/', b' ', b'\n', b'e', b'.'][rng.below(8)];
+                b[at] = digit;
+            }
+            _ => {}
+        }
+    }
+    b
+}
+
+/// The checksum of an `.svdag` file recomputed, so that mutants reach the checks behind it.
+fn fix_checksum(b: &mut [u8]) {
+    if b.len() >= 80 {
+        let mut h = crc32fast::Hasher::new();
+        h.update(&b[..72]);
+        h.update(&b[80..]);
+        b[72..76].copy_from_slice(&h.finalize().to_le_bytes());
+    }
+}
+
+#[test]
+fn thousands_of_mutants_never_panic() {
+    let start = Instant::now();
+    let dir = common::tempdir();
+    let d = dir.path();
+    let mut rng = Lcg(0x5eed);
+    let per_format = 2500;
+    // Seeds: one valid file of every format.
+    let tetra = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf -4 -2 -1\nf 2/1/1 3//1 4/2\n".to_vec();
+    let gltf_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/gltf");
+    let gltf = std::fs::read(gltf_dir.join("tetra.gltf")).unwrap();
+    let glb = std::fs::read(gltf_dir.join("tetra.glb")).unwrap();
+    let voxels =
+        VoxelSet::from_unsorted(Depth::new(5).unwrap(), (0..400u64).map(|i| i * 77 % 32768).collect()).unwrap();
+    let svo = Svo::build(&voxels);
+    let mut svdag_seeds = Vec::new();
+    for buffer in [WordBuffer::from_dag(&svo.reduce(Reducer::Hash)).unwrap(), WordBuffer::from_svo(&svo).unwrap()] {
+        let p = d.join("seed.svdag");
+        SvdagFile::new(GridFrame::UNIT, buffer).save(&p).unwrap();
+        svdag_seeds.push(std::fs::read(&p).unwrap());
+    }
+    export_octree(&voxels, d.join("seed")).unwrap();
+    let octree: Vec<Vec<u8>> = ["octree", "octreenodes", "octreedata"]
+        .iter()
+        .map(|e| std::fs::read(d.join(format!("seed.{e}"))).unwrap())
+        .collect();
+    let budget = MemoryBudget::bytes(256 << 20);
+    let mut outcomes = [0usize; 2];
+    let mut run = |what: &str, i: usize, f: &mut dyn FnMut() -> bool| {
+        let ok = std::panic::catch_unwind(std::panic::AssertUnwindSafe(&mut *f))
+            .unwrap_or_else(|_| panic!("{what} mutant {i} panicked (seed 0x5eed)"));
+        outcomes[usize::from(ok)] += 1;
+    };
+    for i in 0..per_format {
+        let text = mutate(&tetra, &mut rng);
+        run("OBJ", i, &mut || Mesh::load_obj_from("m.obj", &mut &text[..]).is_ok());
+        let seed = if i % 2 == 0 { &gltf } else { &glb };
+        let bytes = mutate(seed, &mut rng);
+        run("glTF", i, &mut || Mesh::load_gltf_from(Path::new("m.gltf"), &bytes, d, &budget).is_ok());
+        let mut bytes = mutate(&svdag_seeds[i % 2], &mut rng);
+        if i % 3 != 0 {
+            fix_checksum(&mut bytes);
+        }
+        let p = d.join("m.svdag");
+        std::fs::write(&p, &bytes).unwrap();
+        run(".svdag", i, &mut || match SvdagFile::load_within(&p, &budget) {
+            Ok(f) => {
+                let n = f.buffer().voxel_count();
+                f.buffer().voxels().take(1000).count() as u64 <= n
+            }
+            Err(_) => false,
+        });
+        let which = rng.below(3);
+        for (k, ext) in ["octree", "octreenodes", "octreedata"].iter().enumerate() {
+            let content = if k == which { mutate(&octree[k], &mut rng) } else { octree[k].clone() };
+            std::fs::write(d.join(format!("m.{ext}")), content).unwrap();
+        }
+        run(".octree", i, &mut || import_octree_within(d.join("m.octree"), &budget).is_ok());
+    }
+    println!(
+        "{} mutants: {} loaded, {} refused with a typed error, in {:.1} s",
+        4 * per_format,
+        outcomes[1],
+        outcomes[0],
+        start.elapsed().as_secs_f64()
+    );
+    assert!(outcomes[0] > per_format && outcomes[1] > 0, "the mutants reach both outcomes");
+    assert!(start.elapsed() < Duration::from_secs(60), "took {:?}", start.elapsed());
+}
