@@ -62,6 +62,8 @@ mod pipeline;
 mod progress;
 mod stats;
 mod stream;
+mod symmetry;
+mod tdag;
 mod trace;
 mod tree;
 mod types;

@@ -1,0 +1,300 @@
+//! Transform-aware merging (issue 10, first part): the minimal DAG reduced further by merging
+//! nodes that are equal up to a symmetry of the cube.
+//!
+//! - Levels are processed bottom-up, as in [`crate::Svo::reduce`]. Every node of the DAG is
+//!   brought to its **canonical form**: the smallest key (child mask, then `(child id, child
+//!   symmetry)` in slot order) among its images under the symmetries of the group; bricks the
+//!   smallest 64-bit mask. Nodes with the same canonical form are stored once.
+//! - A **reference** is `(id, symmetry)`: the real node is the symmetry applied to the stored one.
+//!   Applying symmetry `T` to a node moves child slot `s` to `T.slot(s)` and turns child reference
+//!   `(c, t)` into `(c, t.then(T))`.
+//! - The result is lossless: [`TdagLevels::expand_codes`] (a slow reference walk) gives the voxels
+//!   back, tested on random sets and real models against the DAG's expansion.
+//!
+//! This part measures how far each group of symmetries shrinks the DAG; the compact encoding, the
+//! kernel and the tools come with the rest of the issue.
+
+#![allow(dead_code)] // the encoding and the kernel of issue 10 will use what the tests use now
+
+use crate::symmetry::{Symmetry, SymmetryGroup};
+use crate::tree::NodeLevels;
+use crate::{Depth, NodeId};
+use rustc_hash::FxHashMap;
+
+/// A reference to a stored node: its id in the next level and the symmetry that makes the real
+/// child of it.
+pub(crate) type Ref = (u32, Symmetry);
+
+/// One stored interior node: the child mask and the references of the present children, in slot
+/// order.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct TNode {
+    pub(crate) mask: u8,
+    pub(crate) children: Vec<Ref>,
+}
+
+/// A transform-aware DAG, level by level.
+#[derive(Clone, Debug)]
+pub(crate) struct TdagLevels {
+    pub(crate) depth: Depth,
+    pub(crate) group: SymmetryGroup,
+    /// Levels `0..D−2`.
+    pub(crate) interior: Vec<Vec<TNode>>,
+    /// Level `D − 2`, canonical masks.
+    pub(crate) bricks: Vec<u64>,
+    /// The real root is this symmetry applied to stored node 0 of level 0.
+    pub(crate) root: Symmetry,
+}
+
+/// A node's key: mask, then `id << 6 | symmetry` of each child in slot order (unused entries 0).
+type Key = [u64; 9];
+
+fn key(mask: u8, children: &[(u8, Ref)]) -> Key {
+    let mut k = [0u64; 9];
+    k[0] = u64::from(mask);
+    for (i, &(_, (id, t))) in children.iter().enumerate() {
+        k[1 + i] = u64::from(id) << 6 | u64::from(t.index());
+    }
+    k
+}
+
+/// Reduces the minimal DAG `dag` under `group`.
+pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
+    let members: Vec<Symmetry> = group.members().collect();
+    // Bricks: the smallest image, and the symmetry back from it.
+    let mut brick_ids: FxHashMap<u64, u32> = FxHashMap::default();
+    let mut bricks = Vec::new();
+    let mut below: Vec<Ref> = dag
+        .bricks()
+        .iter()
+        .map(|b| {
+            let (canonical, t) = members.iter().map(|&t| (t.brick(b.0), t)).min().expect("a group is not empty");
+            let next = bricks.len() as u32;
+            let id = *brick_ids.entry(canonical).or_insert(next);
+            if id == next {
+                bricks.push(canonical);
+            }
+            (id, t.inverse())
+        })
+        .collect();
+    let mut interior = Vec::with_capacity(dag.interior_levels().len());
+    let mut children: Vec<(u8, Ref)> = Vec::with_capacity(8);
+    for level in dag.interior_levels().iter().rev() {
+        let mut ids: FxHashMap<Key, u32> = FxHashMap::default();
+        let mut stored: Vec<TNode> = Vec::new();
+        let refs: Vec<Ref> = (0..level.len())
+            .map(|i| {
+                let id = NodeId(i as u32);
+                let mask = level.mask(id);
+                let kids: Vec<Ref> = level.children(id).iter().map(|c| below[c.index()]).collect();
+                let mut best: Option<(Key, Symmetry, u8, Vec<Ref>)> = None;
+                for &t in &members {
+                    children.clear();
+                    for (slot, &(c, ct)) in mask.slots().zip(&kids) {
+                        children.push((t.slot(slot.index()), (c, ct.then(t))));
+                    }
+                    children.sort_unstable_by_key(|&(s, _)| s);
+                    let m = t.mask(mask.0);
+                    let k = key(m, &children);
+                    if best.as_ref().is_none_or(|b| k < b.0) {
+                        best = Some((k, t, m, children.iter().map(|&(_, r)| r).collect()));
+                    }
+                }
+                let (k, t, m, kids) = best.expect("a group is not empty");
+                let next = stored.len() as u32;
+                let id = *ids.entry(k).or_insert(next);
+                if id == next {
+                    stored.push(TNode { mask: m, children: kids });
+                }
+                (id, t.inverse())
+            })
+            .collect();
+        interior.push(stored);
+        below = refs;
+    }
+    interior.reverse();
+    let root = below.first().map_or(Symmetry::IDENTITY, |&(_, t)| t);
+    TdagLevels { depth: dag.depth(), group, interior, bricks, root }
+}
+
+impl TdagLevels {
+    /// Stored nodes per level `0..=D−2`.
+    pub(crate) fn level_counts(&self) -> Vec<u64> {
+        self.interior.iter().map(|l| l.len() as u64).chain([self.bricks.len() as u64]).collect()
+    }
+
+    /// Bytes of the brick encoding with each pointer word also holding its symmetry (as a DAG of
+    /// the same nodes would take): the size before any compact child reference.
+    pub(crate) fn plain_bytes(&self) -> u64 {
+        let interior: u64 = self.interior.iter().flatten().map(|n| 1 + n.children.len() as u64).sum();
+        4 * (interior + 2 * self.bricks.len() as u64)
+    }
+
+    /// Bytes of an SSVDAG-style layout in 16-bit units, to see what short references would save:
+    /// a node is a 16-bit header (mask and the short/long bit of each child) and one reference a
+    /// child, short (16 bits: an index into its level's table of the most referenced nodes and the
+    /// symmetry) or long (32 bits: a word offset and the symmetry); each table entry is 4 bytes.
+    /// The table size of each level is chosen to save the most.
+    pub(crate) fn short_ref_bytes(&self) -> u64 {
+        let sym_bits = match self.group {
+            SymmetryGroup::Identity => 0,
+            SymmetryGroup::Mirrors => 3,
+            SymmetryGroup::Full => 6,
+        };
+        let max_table = 1u64 << (16 - sym_bits);
+        let mut bytes = 8 * self.bricks.len() as u64;
+        for (l, level) in self.interior.iter().enumerate() {
+            let below = self.interior.get(l + 1).map_or(self.bricks.len(), Vec::len);
+            let mut refs = vec![0u64; below];
+            for n in level {
+                for &(c, _) in &n.children {
+                    refs[c as usize] += 1;
+                }
+            }
+            refs.sort_unstable_by(|a, b| b.cmp(a));
+            let total: u64 = refs.iter().sum();
+            // With a table of the k most referenced: 2 bytes for their references, 4 for the rest,
+            // 4 for each entry.
+            let (mut best, mut short) = (4 * total, 0u64);
+            for (k, &r) in refs.iter().take(max_table as usize).enumerate() {
+                short += r;
+                best = best.min(2 * short + 4 * (total - short) + 4 * (k as u64 + 1));
+            }
+            bytes += 2 * level.len() as u64 + best;
+        }
+        bytes
+    }
+
+    /// The voxels, by a slow reference walk that applies every symmetry on the way down.
+    pub(crate) fn expand_codes(&self) -> Vec<u64> {
+        let bl = self.depth.brick_level() as usize;
+        let mut out = Vec::new();
+        if bl == 0 {
+            emit(self.root.brick(self.bricks.first().copied().unwrap_or(0)), 0, &mut out);
+        } else if !self.interior[0].is_empty() {
+            let mut stack: Vec<(usize, u32, Symmetry, u64)> = vec![(0, 0, self.root, 0)];
+            while let Some((level, id, acc, prefix)) = stack.pop() {
+                let node = &self.interior[level][id as usize];
+                let slots = (0..8u8).filter(|s| node.mask >> s & 1 == 1);
+                for (s, &(c, t)) in slots.zip(&node.children) {
+                    let real = acc.slot(s);
+                    let child = t.then(acc);
+                    let path = prefix << 3 | u64::from(real);
+                    if level + 1 == bl {
+                        emit(child.brick(self.bricks[c as usize]), path, &mut out);
+                    } else {
+                        stack.push((level + 1, c, child, path));
+                    }
+                }
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+}
+
+fn emit(mask: u64, prefix: u64, out: &mut Vec<u64>) {
+    let mut m = mask;
+    while m != 0 {
+        out.push(prefix << 6 | u64::from(m.trailing_zeros()));
+        m &= m - 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{GridFrame, Mesh, NoProgress, Reducer, Svo, VoxelSet, voxelize};
+
+    fn check(voxels: &VoxelSet, label: &str) -> Vec<(SymmetryGroup, u64, u64)> {
+        let dag = Svo::build(voxels).reduce(Reducer::Hash);
+        let mut out = Vec::new();
+        let mut last = u64::MAX;
+        for group in [SymmetryGroup::Identity, SymmetryGroup::Mirrors, SymmetryGroup::Full] {
+            let t = reduce(dag.levels(), group);
+            assert_eq!(t.expand_codes(), voxels.codes(), "{label} {group:?}: lossless");
+            let nodes: u64 = t.level_counts().iter().sum();
+            if group == SymmetryGroup::Identity {
+                let dag_nodes: u64 = (0..=voxels.depth().brick_level()).map(|l| dag.levels().level_len(l) as u64).sum();
+                assert_eq!(nodes, dag_nodes, "{label}: the identity group is the DAG");
+            }
+            assert!(nodes <= last, "{label}: a larger group never stores more nodes");
+            last = nodes;
+            out.push((group, nodes, t.plain_bytes()));
+        }
+        out
+    }
+
+    #[test]
+    fn merging_under_symmetries_is_lossless_and_never_larger() {
+        let mut x = 12345u64;
+        for d in [2u32, 3, 5, 7] {
+            let depth = Depth::new(d).unwrap();
+            for n in [1usize, 5, 300] {
+                let codes = (0..n)
+                    .map(|_| {
+                        x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                        (x >> 20) % depth.cell_count()
+                    })
+                    .collect();
+                check(&VoxelSet::from_unsorted(depth, codes).unwrap(), &format!("random d{d} n{n}"));
+            }
+        }
+        // A lopsided shape in the left half of the grid and its mirror image in the right half:
+        // the halves merge under the mirrors, not as they are.
+        let depth = Depth::new(4).unwrap();
+        let shape = [[1, 2, 3], [2, 2, 3], [2, 5, 1], [6, 0, 7], [0, 9, 12], [5, 14, 2]];
+        let codes: Vec<u64> = shape
+            .iter()
+            .flat_map(|&[x, y, z]| [crate::morton::encode(x, y, z), crate::morton::encode(15 - x, y, z)])
+            .collect();
+        let counts = check(&VoxelSet::from_unsorted(depth, codes).unwrap(), "mirrored line");
+        assert!(counts[1].1 < counts[0].1, "{counts:?}");
+    }
+
+    #[test]
+    fn bunny_shrinks_under_symmetries() {
+        let mesh = Mesh::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj")).unwrap();
+        let depth = Depth::new(8).unwrap();
+        let voxels = voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).unwrap();
+        for (group, nodes, bytes) in check(&voxels, "bunny 256³") {
+            println!("bunny 256³ {group:?}: {nodes} nodes, {bytes} bytes");
+        }
+    }
+
+    /// Node counts and plain bytes of each group for the bunny (and the shared dragon when present)
+    /// at 2048³: `cargo test -p svdag-core --release --lib tdag::tests::measure -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "a measurement, minutes in a debug build"]
+    fn measure() {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+        for (name, path) in [
+            ("bunny", format!("{root}/tests/fixtures/models/bunny.obj")),
+            ("dragon", format!("{root}/../shared/models/dragon.obj")),
+        ] {
+            let Ok(mesh) = Mesh::load(&path) else {
+                println!("{name}: skipped ({path} absent)");
+                continue;
+            };
+            for d in [11u32, 12] {
+                let depth = Depth::new(d).unwrap();
+                let frame = GridFrame::enclosing(&mesh.bounds());
+                let voxels = voxelize(&mesh, &frame, depth, &NoProgress).unwrap();
+                let dag = Svo::build(&voxels).reduce(Reducer::Hash);
+                for group in [SymmetryGroup::Identity, SymmetryGroup::Mirrors, SymmetryGroup::Full] {
+                    let start = std::time::Instant::now();
+                    let t = reduce(dag.levels(), group);
+                    let nodes: u64 = t.level_counts().iter().sum();
+                    println!(
+                        "{name} {}³ {group:?}: {nodes} nodes (per level {:?}), {} plain bytes, {} with short references, {:.2} s",
+                        depth.grid(),
+                        t.level_counts(),
+                        t.plain_bytes(),
+                        t.short_ref_bytes(),
+                        start.elapsed().as_secs_f64()
+                    );
+                }
+            }
+        }
+    }
+}
