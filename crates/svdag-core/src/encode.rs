@@ -13,6 +13,8 @@
 
 use crate::error::EncodingError;
 use crate::progress::Progress;
+use crate::symmetry::Symmetry;
+use crate::tdag::Tdag;
 use crate::tree::{Dag, InteriorLevel, NodeLevels, Svo};
 use crate::{Brick, ChildMask, Depth, Error, NodeId, Result, StructureKind, VoxelSet, morton};
 use rayon::prelude::*;
@@ -20,6 +22,11 @@ use rustc_hash::FxHashMap;
 
 /// Low bits of a header word that hold the child mask.
 pub const HEADER_MASK_BITS: u32 = 0xff;
+
+/// In a TDAG's pointer words, the low bits that hold the child's word offset; the bits above hold
+/// the child's symmetry (`0..48`). A TDAG therefore holds at most `2^26` words (256 MiB).
+pub const TDAG_OFFSET_BITS: u32 = 26;
+const TDAG_OFFSET_MASK: u32 = (1 << TDAG_OFFSET_BITS) - 1;
 
 /// An encoded SVO or DAG: the word buffer with its depth and kind.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -54,6 +61,51 @@ impl WordBuffer {
     /// Encodes a DAG.
     pub fn from_dag(dag: &Dag) -> Result<Self> {
         Self::encode(dag.levels(), StructureKind::Dag, &crate::NoProgress)
+    }
+
+    /// Encodes a transform-aware DAG: the brick encoding, each pointer word holding the child's
+    /// word offset in its low [`TDAG_OFFSET_BITS`] and the child's symmetry above them.
+    pub fn from_tdag(tdag: &Tdag) -> Result<Self> {
+        let t = &tdag.0;
+        let mut starts: Vec<Vec<u32>> = Vec::with_capacity(t.interior.len() + 1);
+        let mut cursor: u64 = 0;
+        for level in &t.interior {
+            starts.push(
+                level
+                    .iter()
+                    .map(|n| {
+                        let s = cursor as u32;
+                        cursor += 1 + n.children.len() as u64;
+                        s
+                    })
+                    .collect(),
+            );
+        }
+        let total = cursor + 2 * t.bricks.len() as u64;
+        if total > u64::from(TDAG_OFFSET_MASK) {
+            return Err(Error::TooLargeForTdag { words: total });
+        }
+        starts.push((0..t.bricks.len() as u64).map(|i| (cursor + 2 * i) as u32).collect());
+        let mut words = Vec::with_capacity(total as usize);
+        for (l, level) in t.interior.iter().enumerate() {
+            for n in level {
+                words.push(u32::from(n.mask));
+                words.extend(
+                    n.children
+                        .iter()
+                        .map(|&(c, sym)| starts[l + 1][c as usize] | u32::from(sym.index()) << TDAG_OFFSET_BITS),
+                );
+            }
+        }
+        for b in &t.bricks {
+            words.extend(Brick(*b).words());
+        }
+        Ok(WordBuffer { depth: t.depth, kind: StructureKind::Tdag, words })
+    }
+
+    /// The word offset a pointer word leads to.
+    fn target(&self, ptr: u32) -> u32 {
+        if self.kind == StructureKind::Tdag { ptr & TDAG_OFFSET_MASK } else { ptr }
     }
 
     /// Encodes levels, polling `progress` for cancellation at every level.
@@ -182,7 +234,15 @@ impl WordBuffer {
                     if end > len {
                         return Err(EncodingError::Truncated { node, level, len });
                     }
-                    next_targets.extend_from_slice(&words[t as usize + 1..end]);
+                    let pointers = &words[t as usize + 1..end];
+                    if self.kind == StructureKind::Tdag {
+                        if let Some(&p) = pointers.iter().find(|&&p| p >> TDAG_OFFSET_BITS >= 48) {
+                            return Err(EncodingError::BadSymmetry { node, level, pointer: p });
+                        }
+                        next_targets.extend(pointers.iter().map(|&p| p & TDAG_OFFSET_MASK));
+                    } else {
+                        next_targets.extend_from_slice(pointers);
+                    }
                     cursor = end as u64;
                 } else {
                     let end = t as usize + 2;
@@ -195,7 +255,7 @@ impl WordBuffer {
                     cursor = end as u64;
                 }
             }
-            if kind_checks && self.kind == StructureKind::Dag {
+            if kind_checks && self.kind != StructureKind::Svo {
                 check_distinct(words, &targets, level, level < bl)?;
             }
             node_starts.push(std::mem::replace(&mut targets, next_targets));
@@ -217,6 +277,10 @@ impl WordBuffer {
     ///
     /// This allocates 8 bytes a voxel; [`voxels`](Self::voxels) visits them without a list.
     pub fn expand(&self) -> VoxelSet {
+        if self.kind == StructureKind::Tdag {
+            let codes = self.voxels().collect();
+            return VoxelSet::from_sorted(self.depth, codes).expect("a valid buffer expands to sorted codes");
+        }
         let words = &self.words;
         let bl = self.depth.brick_level();
         // Split the walk at a level with enough subtrees for both cores, then walk each in order.
@@ -234,7 +298,7 @@ impl WordBuffer {
         }
         let parts: Vec<Vec<u64>> = frontier
             .par_iter()
-            .map(|&(node, prefix)| Voxels::below(words, split, bl, node, prefix).collect())
+            .map(|&(node, prefix)| Voxels::below(words, false, split, bl, node, prefix).collect())
             .collect();
         let codes: Vec<u64> = parts.concat();
         VoxelSet::from_sorted(self.depth, codes).expect("a valid buffer expands to sorted codes")
@@ -252,7 +316,7 @@ impl WordBuffer {
     /// # Ok::<(), svdag_core::Error>(())
     /// ```
     pub fn voxels(&self) -> Voxels<'_> {
-        Voxels::below(&self.words, 0, self.depth.brick_level(), 0, 0)
+        Voxels::below(&self.words, self.kind == StructureKind::Tdag, 0, self.depth.brick_level(), 0, 0)
     }
 
     /// Whether voxel `[x, y, z]` is set; coordinates outside the `2^D` grid are not.
@@ -275,15 +339,22 @@ impl WordBuffer {
         let d = self.depth.get();
         let words = &self.words;
         let mut node = 0usize;
+        // The real node is `acc` applied to the stored one (the identity but in a TDAG).
+        let mut acc = Symmetry::IDENTITY;
         for level in 0..self.depth.brick_level() {
-            let slot = ((code >> (3 * (d - 1 - level))) & 7) as u32;
+            let real = ((code >> (3 * (d - 1 - level))) & 7) as u8;
+            let slot = u32::from(acc.inverse().slot(real));
             let mask = words[node] & HEADER_MASK_BITS;
             if mask >> slot & 1 == 0 {
                 return false;
             }
-            node = words[node + 1 + (mask & ((1 << slot) - 1)).count_ones() as usize] as usize;
+            let ptr = words[node + 1 + (mask & ((1 << slot) - 1)).count_ones() as usize];
+            if self.kind == StructureKind::Tdag {
+                acc = Symmetry::from_index((ptr >> TDAG_OFFSET_BITS) as u8).then(acc);
+            }
+            node = self.target(ptr) as usize;
         }
-        let bit = (code & 63) as usize;
+        let bit = acc.inverse().brick(1 << (code & 63)).trailing_zeros() as usize;
         words[node + bit / 32] >> (bit % 32) & 1 == 1
     }
 
@@ -300,7 +371,7 @@ impl WordBuffer {
             for (&s, &m) in layout.node_starts[l].iter().zip(&mult) {
                 let n = (words[s as usize] & HEADER_MASK_BITS).count_ones() as usize;
                 for &ptr in &words[s as usize + 1..s as usize + 1 + n] {
-                    let i = next.binary_search(&ptr).expect("validated pointer");
+                    let i = next.binary_search(&self.target(ptr)).expect("validated pointer");
                     below[i] = below[i].saturating_add(m);
                 }
             }
@@ -319,6 +390,10 @@ impl WordBuffer {
     /// Decodes the buffer back into levels. Every `WordBuffer` was checked when it was made
     /// (encoded, or [`from_words`](Self::from_words)), so only the layout walk runs again.
     pub fn decode(&self) -> Result<NodeLevels, EncodingError> {
+        if self.kind == StructureKind::Tdag {
+            // Its pointers carry symmetries that plain levels cannot hold.
+            return Err(EncodingError::WrongKind { expected: StructureKind::Dag, found: self.kind });
+        }
         let layout = self.walk(false)?;
         let bl = self.depth.brick_level() as usize;
         let words = &self.words;
@@ -382,21 +457,26 @@ fn check_distinct(words: &[u32], starts: &[u32], level: u32, interior: bool) -> 
 #[derive(Clone, Debug)]
 pub struct Voxels<'a> {
     words: &'a [u32],
+    /// Whether pointers carry symmetries (a TDAG).
+    symmetric: bool,
     brick_level: u32,
-    /// Interior nodes being visited: word index, level, path prefix, slots not yet visited.
-    stack: Vec<(u32, u32, u64, u8)>,
-    /// The brick being read out: its path prefix and the bits not yet yielded.
+    /// Interior nodes being visited: word index, level, path prefix, real slots not yet visited,
+    /// and the symmetry that makes the real node of the stored one.
+    stack: Vec<(u32, u32, u64, u8, Symmetry)>,
+    /// The brick being read out: its path prefix and the real bits not yet yielded.
     brick: (u64, u64),
 }
 
 impl<'a> Voxels<'a> {
-    /// The voxels below node `node` at `level`, whose path from the root is `prefix`.
-    fn below(words: &'a [u32], level: u32, brick_level: u32, node: u32, prefix: u64) -> Self {
-        let mut v = Voxels { words, brick_level, stack: Vec::with_capacity(24), brick: (0, 0) };
+    /// The voxels below node `node` at `level` (stored as it is), whose path from the root is
+    /// `prefix`.
+    fn below(words: &'a [u32], symmetric: bool, level: u32, brick_level: u32, node: u32, prefix: u64) -> Self {
+        let mut v = Voxels { words, symmetric, brick_level, stack: Vec::with_capacity(24), brick: (0, 0) };
         if level == brick_level {
             v.brick = (prefix, Brick::from_words(words[node as usize], words[node as usize + 1]).0);
         } else {
-            v.stack.push((node, level, prefix, (words[node as usize] & HEADER_MASK_BITS) as u8));
+            let mask = (words[node as usize] & HEADER_MASK_BITS) as u8;
+            v.stack.push((node, level, prefix, mask, Symmetry::IDENTITY));
         }
         v
     }
@@ -414,22 +494,30 @@ impl Iterator for Voxels<'_> {
                 return Some(*prefix << 6 | u64::from(bit));
             }
             let top = self.stack.last_mut()?;
-            let (node, level, prefix, pending) = *top;
+            let (node, level, prefix, pending, acc) = *top;
             if pending == 0 {
                 self.stack.pop();
                 continue;
             }
-            let slot = pending.trailing_zeros();
+            let real = pending.trailing_zeros() as u8;
             top.3 &= pending - 1;
             let mask = self.words[node as usize] & HEADER_MASK_BITS;
-            let child = self.words[(node + 1 + (mask & ((1 << slot) - 1)).count_ones()) as usize];
-            let path = prefix << 3 | u64::from(slot);
-            if level + 1 == self.brick_level {
-                let c = child as usize;
-                self.brick = (path, Brick::from_words(self.words[c], self.words[c + 1]).0);
+            let slot = if self.symmetric { u32::from(acc.inverse().slot(real)) } else { u32::from(real) };
+            let ptr = self.words[(node + 1 + (mask & ((1 << slot) - 1)).count_ones()) as usize];
+            let (child, child_acc) = if self.symmetric {
+                (ptr & TDAG_OFFSET_MASK, Symmetry::from_index((ptr >> TDAG_OFFSET_BITS) as u8).then(acc))
             } else {
-                let m = (self.words[child as usize] & HEADER_MASK_BITS) as u8;
-                self.stack.push((child, level + 1, path, m));
+                (ptr, acc)
+            };
+            let path = prefix << 3 | u64::from(real);
+            let c = child as usize;
+            if level + 1 == self.brick_level {
+                let stored = Brick::from_words(self.words[c], self.words[c + 1]).0;
+                self.brick = (path, if self.symmetric { child_acc.brick(stored) } else { stored });
+            } else {
+                let stored = (self.words[c] & HEADER_MASK_BITS) as u8;
+                let m = if self.symmetric { child_acc.mask(stored) } else { stored };
+                self.stack.push((child, level + 1, path, m, child_acc));
             }
         }
     }

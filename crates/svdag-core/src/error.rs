@@ -128,6 +128,12 @@ pub enum Error {
         /// Words the structure would need.
         words: u64,
     },
+    /// A TDAG needs more words than its 26-bit child offsets address.
+    #[error("the TDAG needs {words} words, more than its 26-bit child offsets address (2^26)")]
+    TooLargeForTdag {
+        /// Words the structure would need.
+        words: u64,
+    },
     /// Some work would need more memory than the [`MemoryBudget`](crate::MemoryBudget) allows.
     #[error(
         "{work} of {subject} is estimated to need {} MB, but the memory budget is {} MB",
@@ -635,6 +641,16 @@ pub enum EncodingError {
         node: u32,
         /// Its level.
         level: u32,
+    },
+    /// A TDAG pointer word whose symmetry is not one of the 48.
+    #[error("node at word {node} (level {level}): pointer {pointer:#010x} names no symmetry")]
+    BadSymmetry {
+        /// Word index of the node.
+        node: u32,
+        /// Its level.
+        level: u32,
+        /// The pointer word.
+        pointer: u32,
     },
     /// A buffer of one kind was given where the other was needed.
     #[error("expected {expected} words, found {found} words")]

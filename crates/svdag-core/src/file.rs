@@ -4,7 +4,7 @@
 //! |---|---|
 //! | 0–7 | magic `\x89SVDAG\r\n` (catches text-mode transfers like PNG's) |
 //! | 8–11 | format version, `u32` = 1 |
-//! | 12–15 | structure kind, `u32`: 0 = SVO, 1 = DAG |
+//! | 12–15 | structure kind, `u32`: 0 = SVO, 1 = DAG, 2 = TDAG |
 //! | 16–19 | depth `D`, `u32` |
 //! | 20–23 | reserved, 0 |
 //! | 24–47 | grid origin in world units, 3 × `f64` (corner of cell (0, 0, 0)) |
@@ -65,6 +65,7 @@ fn header_bytes(file: &SvdagFile) -> [u8; HEADER_BYTES] {
     let kind: u32 = match file.buffer.kind() {
         StructureKind::Svo => 0,
         StructureKind::Dag => 1,
+        StructureKind::Tdag => 2,
     };
     h[12..16].copy_from_slice(&kind.to_le_bytes());
     h[16..20].copy_from_slice(&file.buffer.depth().get().to_le_bytes());
@@ -159,6 +160,7 @@ impl SvdagFile {
         let kind = match u32_at(12) {
             0 => StructureKind::Svo,
             1 => StructureKind::Dag,
+            2 => StructureKind::Tdag,
             k => return Err(problem(SvdagFileProblem::UnknownKind(k))),
         };
         let depth = Depth::new(u32_at(16)).map_err(|_| problem(SvdagFileProblem::DepthOutOfRange(u32_at(16))))?;

@@ -74,7 +74,7 @@ mod voxels;
 pub use budget::{
     BUDGET_ENV, BuildPlan, Estimate, HEADROOM, Limit, MemoryBudget, STREAMING_DEPTH, estimate, plan_build,
 };
-pub use encode::{HEADER_MASK_BITS, Layout, Voxels, WordBuffer};
+pub use encode::{HEADER_MASK_BITS, Layout, TDAG_OFFSET_BITS, Voxels, WordBuffer};
 pub use error::{
     BudgetedWork, EncodingError, Error, GltfBufferProblem, GltfPrimitiveProblem, MeshProblem, OctreeHeaderProblem,
     OctreeProblem, ParseError, Result, SvdagFileProblem, VoxelProblem,
@@ -92,6 +92,7 @@ pub use pipeline::{BuildOptions, BuildPath, InputKind, Model, build, build_mesh}
 pub use progress::{NoProgress, Progress, Stage};
 pub use stats::{LevelStats, Stats, StructureStats, Timings};
 pub use stream::{StreamOptions, StreamedDag, build_dag_streaming};
+pub use tdag::Tdag;
 pub use trace::{AxisDir, Camera, Frame, Hit, Params, ShadeMode, View, ortho_projection, render};
 pub use tree::{Dag, InteriorLevel, NodeLevels, Reducer, Svo};
 pub use types::{Brick, ChildMask, Depth, Level, NodeId, Octant, StructureKind};

@@ -11,7 +11,7 @@ use crate::mesh::{Mesh, extension};
 use crate::progress::{Progress, Stage};
 use crate::stats::{Stats, Timings};
 use crate::voxelize::GridFrame;
-use crate::{Dag, Depth, Error, Reducer, Result, StructureKind, Svo, VoxelSet, WordBuffer, ooc};
+use crate::{Dag, Depth, Error, Reducer, Result, StructureKind, Svo, Tdag, VoxelSet, WordBuffer, ooc};
 use std::borrow::Cow;
 use std::path::Path;
 use std::time::Instant;
@@ -173,6 +173,11 @@ impl Model {
         }
     }
 
+    /// The transform-aware DAG's word buffer, made from the DAG (no voxel expansion).
+    pub fn tdag_buffer(&self) -> Result<WordBuffer> {
+        WordBuffer::from_tdag(&Tdag::from_dag(&self.dag.decode_dag()?))
+    }
+
     /// The SVO's word buffer (see [`Model::svo`]).
     pub fn svo_buffer(&self, budget: &MemoryBudget) -> Result<WordBuffer> {
         WordBuffer::from_svo(&*self.svo(budget)?)
@@ -190,6 +195,7 @@ impl Model {
         let buffer = match kind {
             StructureKind::Dag => self.dag.clone(),
             StructureKind::Svo => self.svo_buffer(budget)?,
+            StructureKind::Tdag => self.tdag_buffer()?,
         };
         Ok(SvdagFile::new(self.frame, buffer))
     }
@@ -270,6 +276,20 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
                         svo.reduce_cancellable(options.reducer, progress)
                     })?;
                     Model::new(name, kind, frame, (None, Some(svo)), dag, t, progress)
+                }
+                StructureKind::Tdag => {
+                    // Back to the minimal DAG through the voxels (a TDAG stores fewer, symmetric nodes).
+                    let voxels = file.voxels();
+                    options.budget.check(BudgetedWork::Expansion, &name, budget::expansion_bytes(voxels))?;
+                    let voxels = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().expand()))?;
+                    drop(file);
+                    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || {
+                        Svo::build_cancellable(&voxels, progress)
+                    })?;
+                    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
+                        svo.reduce_cancellable(options.reducer, progress)
+                    })?;
+                    Model::new(name, kind, frame, (Some(voxels), Some(svo)), dag, t, progress)
                 }
             }
         }

@@ -1,4 +1,5 @@
-//! Statistics of an SVO and its minimal DAG, per level, in the JSON shape of the design brief.
+//! Statistics of an SVO, its minimal DAG and its transform-aware DAG, per level, in the JSON shape
+//! of `docs/formats.md`.
 //!
 //! Node counts are reported per level down to the voxel level, the convention of
 //! ooc_svo_builder and the original SVDAG tool: SVO level `D` counts voxels, DAG level `D − 1`
@@ -19,6 +20,8 @@ pub struct LevelStats {
     pub svo_nodes: u64,
     /// Nodes of the minimal DAG at this level.
     pub dag_nodes: u64,
+    /// Nodes of the transform-aware DAG at this level.
+    pub tdag_nodes: u64,
 }
 
 /// Totals of one structure.
@@ -43,6 +46,8 @@ pub struct Timings {
     pub reduce: f64,
     /// Encoding the word buffers.
     pub encode: f64,
+    /// Merging the DAG under the cube's symmetries (the TDAG).
+    pub tdag: f64,
 }
 
 /// Per-level and total figures of a voxel set's SVO and minimal DAG.
@@ -62,6 +67,8 @@ pub struct Stats {
     pub svo: StructureStats,
     /// DAG totals.
     pub dag: StructureStats,
+    /// Transform-aware DAG totals.
+    pub tdag: StructureStats,
     /// DAG bytes over SVO bytes.
     pub dag_to_svo_bytes: f64,
     /// DAG bits per voxel.
@@ -72,9 +79,22 @@ pub struct Stats {
 
 impl Stats {
     /// The figures of a minimal DAG (as built by [`Svo::reduce`](crate::Svo::reduce)); the SVO
-    /// figures follow from it.
+    /// and TDAG figures follow from it.
     pub fn of_dag(input: impl Into<String>, dag: &crate::Dag, timings: Timings) -> Stats {
-        Self::of_levels(input.into(), dag.levels(), timings)
+        let mut timings = timings;
+        let start = std::time::Instant::now();
+        let tdag = crate::Tdag::from_dag(dag);
+        timings.tdag = start.elapsed().as_secs_f64() * 1e3;
+        let mut s = Self::of_levels(input.into(), dag.levels(), timings);
+        let counts = tdag.level_counts();
+        for (l, c) in s.levels.iter_mut().zip(&counts) {
+            l.tdag_nodes = *c;
+        }
+        let d = s.depth as usize;
+        s.levels[d - 1].tdag_nodes = tdag.distinct_octants();
+        s.levels[d].tdag_nodes = s.levels[d].dag_nodes;
+        s.tdag = StructureStats { nodes: s.levels.iter().map(|l| l.tdag_nodes).sum(), bytes: tdag.bytes() };
+        s
     }
 
     fn of_levels(input: String, dag: &NodeLevels, timings: Timings) -> Stats {
@@ -85,7 +105,7 @@ impl Stats {
         let mut levels = Vec::with_capacity(d as usize + 1);
         for l in 0..=bl {
             let svo_nodes: u64 = mult[l as usize].iter().fold(0u64, |a, &m| a.saturating_add(m));
-            levels.push(LevelStats { level: l, svo_nodes, dag_nodes: dag.level_len(l) as u64 });
+            levels.push(LevelStats { level: l, svo_nodes, dag_nodes: dag.level_len(l) as u64, tdag_nodes: 0 });
         }
         // Levels D−1 and D live inside the bricks.
         let bricks = dag.bricks();
@@ -101,8 +121,8 @@ impl Stats {
             }
         }
         let dag_above = distinct[1..].iter().filter(|&&x| x).count() as u64;
-        levels.push(LevelStats { level: d - 1, svo_nodes: svo_above, dag_nodes: dag_above });
-        levels.push(LevelStats { level: d, svo_nodes: voxels, dag_nodes: u64::from(voxels > 0) });
+        levels.push(LevelStats { level: d - 1, svo_nodes: svo_above, dag_nodes: dag_above, tdag_nodes: 0 });
+        levels.push(LevelStats { level: d, svo_nodes: voxels, dag_nodes: u64::from(voxels > 0), tdag_nodes: 0 });
         // Words: interior nodes take 1 + children, bricks 2.
         let mut svo_words = 0u64;
         let mut dag_words = 0u64;
@@ -123,6 +143,7 @@ impl Stats {
             levels,
             svo,
             dag: dag_s,
+            tdag: StructureStats { nodes: 0, bytes: 0 },
             dag_to_svo_bytes: if svo.bytes > 0 { dag_s.bytes as f64 / svo.bytes as f64 } else { 0.0 },
             dag_bits_per_voxel: if voxels > 0 { 8.0 * dag_s.bytes as f64 / voxels as f64 } else { 0.0 },
             timings_ms: timings,

@@ -116,6 +116,11 @@ impl Symmetry {
     /// The identity.
     pub(crate) const IDENTITY: Symmetry = Symmetry(0);
 
+    /// The symmetry of index `index` (below 48; larger ones are taken modulo 48).
+    pub(crate) fn from_index(index: u8) -> Symmetry {
+        Symmetry(index % 48)
+    }
+
     /// The index, `0..48`.
     pub(crate) fn index(self) -> u8 {
         self.0

@@ -8,18 +8,74 @@
 //! - A **reference** is `(id, symmetry)`: the real node is the symmetry applied to the stored one.
 //!   Applying symmetry `T` to a node moves child slot `s` to `T.slot(s)` and turns child reference
 //!   `(c, t)` into `(c, t.then(T))`.
+//! - The root is stored as it is (its symmetry is the identity), so a word buffer needs no root
+//!   symmetry; only the references below it carry one.
 //! - The result is lossless: [`TdagLevels::expand_codes`] (a slow reference walk) gives the voxels
 //!   back, tested on random sets and real models against the DAG's expansion.
-//!
-//! This part measures how far each group of symmetries shrinks the DAG; the compact encoding, the
-//! kernel and the tools come with the rest of the issue.
-
-#![allow(dead_code)] // the encoding and the kernel of issue 10 will use what the tests use now
 
 use crate::symmetry::{Symmetry, SymmetryGroup};
 use crate::tree::NodeLevels;
-use crate::{Depth, NodeId};
+use crate::{Dag, Depth, NodeId};
+use rayon::prelude::*;
 use rustc_hash::FxHashMap;
+
+/// The transform-aware DAG of a minimal DAG: merged under all 48 symmetries of the cube (measured to
+/// pay at every level; see BENCHMARKS.md, issue 10).
+///
+/// ```
+/// use svdag_core::{Depth, Reducer, Svo, Tdag, VoxelSet, WordBuffer};
+/// // Voxel (1, 0, 0) and its mirror image (6, 0, 0) in an 8³ grid: two bricks in the DAG, one here.
+/// let voxels = VoxelSet::from_unsorted(Depth::new(3)?, vec![1, 72])?;
+/// let dag = Svo::build(&voxels).reduce(Reducer::Hash);
+/// let tdag = Tdag::from_dag(&dag);
+/// assert_eq!((dag.levels().bricks().len(), tdag.brick_count()), (2, 1));
+/// assert_eq!(WordBuffer::from_tdag(&tdag)?.expand(), voxels);
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct Tdag(pub(crate) TdagLevels);
+
+impl Tdag {
+    /// Merges the nodes of `dag` that are equal up to a symmetry of the cube.
+    pub fn from_dag(dag: &Dag) -> Tdag {
+        Tdag(reduce(dag.levels(), SymmetryGroup::Full))
+    }
+
+    /// The depth.
+    pub fn depth(&self) -> Depth {
+        self.0.depth
+    }
+
+    /// Stored nodes at each level `0..=D−2` (bricks last).
+    pub fn level_counts(&self) -> Vec<u64> {
+        self.0.level_counts()
+    }
+
+    /// Stored bricks.
+    pub fn brick_count(&self) -> usize {
+        self.0.bricks.len()
+    }
+
+    /// Bytes of its word buffer ([`WordBuffer::from_tdag`](crate::WordBuffer::from_tdag)).
+    pub fn bytes(&self) -> u64 {
+        self.0.plain_bytes()
+    }
+
+    /// Distinct 2³ voxel masks up to symmetry (the TDAG's level `D − 1`, counted like the DAG's).
+    pub fn distinct_octants(&self) -> u64 {
+        let members: Vec<Symmetry> = SymmetryGroup::Full.members().collect();
+        let mut seen = [false; 256];
+        for b in &self.0.bricks {
+            for k in 0..8 {
+                let m = (b >> (8 * k)) as u8;
+                if m != 0 {
+                    seen[usize::from(members.iter().map(|t| t.mask(m)).min().expect("48 members"))] = true;
+                }
+            }
+        }
+        seen.iter().filter(|&&x| x).count() as u64
+    }
+}
 
 /// A reference to a stored node: its id in the next level and the symmetry that makes the real
 /// child of it.
@@ -37,84 +93,107 @@ pub(crate) struct TNode {
 #[derive(Clone, Debug)]
 pub(crate) struct TdagLevels {
     pub(crate) depth: Depth,
+    #[cfg_attr(not(test), allow(dead_code))] // read by the layout estimates of the measurements
     pub(crate) group: SymmetryGroup,
     /// Levels `0..D−2`.
     pub(crate) interior: Vec<Vec<TNode>>,
     /// Level `D − 2`, canonical masks.
     pub(crate) bricks: Vec<u64>,
-    /// The real root is this symmetry applied to stored node 0 of level 0.
-    pub(crate) root: Symmetry,
 }
 
 /// A node's key: mask, then `id << 6 | symmetry` of each child in slot order (unused entries 0).
-type Key = [u64; 9];
+/// Ids stay below 2^26 (the most a TDAG's offsets address).
+type Key = [u32; 9];
 
 fn key(mask: u8, children: &[(u8, Ref)]) -> Key {
-    let mut k = [0u64; 9];
-    k[0] = u64::from(mask);
+    let mut k = [0u32; 9];
+    k[0] = u32::from(mask);
     for (i, &(_, (id, t))) in children.iter().enumerate() {
-        k[1 + i] = u64::from(id) << 6 | u64::from(t.index());
+        k[1 + i] = id << 6 | u32::from(t.index());
     }
     k
 }
 
+/// Nodes canonicalised at once: bounds the memory of a level's candidates.
+const CHUNK: usize = 1 << 20;
+
 /// Reduces the minimal DAG `dag` under `group`.
 pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
     let members: Vec<Symmetry> = group.members().collect();
-    // Bricks: the smallest image, and the symmetry back from it.
+    let identity = [Symmetry::IDENTITY];
+    let bl = dag.depth().brick_level() as usize;
+    // Bricks: the smallest image, and the symmetry back from it (the root stays as it is).
+    let brick_members: &[Symmetry] = if bl == 0 { &identity } else { &members };
+    let canonical: Vec<(u64, Symmetry)> = dag
+        .bricks()
+        .par_iter()
+        .map(|b| brick_members.iter().map(|&t| (t.brick(b.0), t)).min().expect("a group is not empty"))
+        .collect();
     let mut brick_ids: FxHashMap<u64, u32> = FxHashMap::default();
     let mut bricks = Vec::new();
-    let mut below: Vec<Ref> = dag
-        .bricks()
-        .iter()
-        .map(|b| {
-            let (canonical, t) = members.iter().map(|&t| (t.brick(b.0), t)).min().expect("a group is not empty");
+    let mut below: Vec<Ref> = canonical
+        .into_iter()
+        .map(|(c, t)| {
             let next = bricks.len() as u32;
-            let id = *brick_ids.entry(canonical).or_insert(next);
+            let id = *brick_ids.entry(c).or_insert(next);
             if id == next {
-                bricks.push(canonical);
+                bricks.push(c);
             }
             (id, t.inverse())
         })
         .collect();
-    let mut interior = Vec::with_capacity(dag.interior_levels().len());
-    let mut children: Vec<(u8, Ref)> = Vec::with_capacity(8);
-    for level in dag.interior_levels().iter().rev() {
+    let mut interior = Vec::with_capacity(bl);
+    for (l, level) in dag.interior_levels().iter().enumerate().rev() {
+        let group_here: &[Symmetry] = if l == 0 { &identity } else { &members };
+        // Each node's smallest image, on all cores, a chunk at a time; then ids in node order.
         let mut ids: FxHashMap<Key, u32> = FxHashMap::default();
         let mut stored: Vec<TNode> = Vec::new();
-        let refs: Vec<Ref> = (0..level.len())
-            .map(|i| {
-                let id = NodeId(i as u32);
-                let mask = level.mask(id);
-                let kids: Vec<Ref> = level.children(id).iter().map(|c| below[c.index()]).collect();
-                let mut best: Option<(Key, Symmetry, u8, Vec<Ref>)> = None;
-                for &t in &members {
-                    children.clear();
-                    for (slot, &(c, ct)) in mask.slots().zip(&kids) {
-                        children.push((t.slot(slot.index()), (c, ct.then(t))));
-                    }
-                    children.sort_unstable_by_key(|&(s, _)| s);
-                    let m = t.mask(mask.0);
-                    let k = key(m, &children);
-                    if best.as_ref().is_none_or(|b| k < b.0) {
-                        best = Some((k, t, m, children.iter().map(|&(_, r)| r).collect()));
-                    }
-                }
-                let (k, t, m, kids) = best.expect("a group is not empty");
+        let mut refs: Vec<Ref> = Vec::with_capacity(level.len());
+        for chunk in (0..level.len()).step_by(CHUNK) {
+            let best: Vec<(Key, Symmetry)> = (chunk..(chunk + CHUNK).min(level.len()))
+                .into_par_iter()
+                .map_init(
+                    || Vec::with_capacity(8),
+                    |children: &mut Vec<(u8, Ref)>, i| {
+                        let id = NodeId(i as u32);
+                        let mask = level.mask(id);
+                        let kids = level.children(id);
+                        let mut best: Option<(Key, Symmetry)> = None;
+                        for &t in group_here {
+                            children.clear();
+                            for (slot, c) in mask.slots().zip(kids) {
+                                let (cid, ct) = below[c.index()];
+                                children.push((t.slot(slot.index()), (cid, ct.then(t))));
+                            }
+                            children.sort_unstable_by_key(|&(s, _)| s);
+                            let k = key(t.mask(mask.0), children);
+                            if best.as_ref().is_none_or(|b| k < b.0) {
+                                best = Some((k, t));
+                            }
+                        }
+                        best.expect("a group is not empty")
+                    },
+                )
+                .collect();
+            for (k, t) in best {
                 let next = stored.len() as u32;
                 let id = *ids.entry(k).or_insert(next);
                 if id == next {
-                    stored.push(TNode { mask: m, children: kids });
+                    let m = k[0] as u8;
+                    let children = (0..m.count_ones() as usize)
+                        .map(|i| (k[1 + i] >> 6, Symmetry::from_index((k[1 + i] & 63) as u8)))
+                        .collect();
+                    stored.push(TNode { mask: m, children });
                 }
-                (id, t.inverse())
-            })
-            .collect();
-        interior.push(stored);
+                refs.push((id, t.inverse()));
+            }
+        }
         below = refs;
+        interior.push(stored);
     }
     interior.reverse();
-    let root = below.first().map_or(Symmetry::IDENTITY, |&(_, t)| t);
-    TdagLevels { depth: dag.depth(), group, interior, bricks, root }
+    debug_assert!(below.first().is_none_or(|&(_, t)| t == Symmetry::IDENTITY), "the root is stored as it is");
+    TdagLevels { depth: dag.depth(), group, interior, bricks }
 }
 
 impl TdagLevels {
@@ -130,6 +209,7 @@ impl TdagLevels {
         4 * (interior + 2 * self.bricks.len() as u64)
     }
 
+    #[cfg_attr(not(test), allow(dead_code))]
     /// Bytes of an SSVDAG-style layout in 16-bit units, to see what short references would save:
     /// a node is a 16-bit header (mask and the short/long bit of each child) and one reference a
     /// child, short (16 bits: an index into its level's table of the most referenced nodes and the
@@ -165,14 +245,15 @@ impl TdagLevels {
         bytes
     }
 
+    #[cfg_attr(not(test), allow(dead_code))]
     /// The voxels, by a slow reference walk that applies every symmetry on the way down.
     pub(crate) fn expand_codes(&self) -> Vec<u64> {
         let bl = self.depth.brick_level() as usize;
         let mut out = Vec::new();
         if bl == 0 {
-            emit(self.root.brick(self.bricks.first().copied().unwrap_or(0)), 0, &mut out);
+            emit(self.bricks.first().copied().unwrap_or(0), 0, &mut out);
         } else if !self.interior[0].is_empty() {
-            let mut stack: Vec<(usize, u32, Symmetry, u64)> = vec![(0, 0, self.root, 0)];
+            let mut stack: Vec<(usize, u32, Symmetry, u64)> = vec![(0, 0, Symmetry::IDENTITY, 0)];
             while let Some((level, id, acc, prefix)) = stack.pop() {
                 let node = &self.interior[level][id as usize];
                 let slots = (0..8u8).filter(|s| node.mask >> s & 1 == 1);
@@ -193,6 +274,7 @@ impl TdagLevels {
     }
 }
 
+#[cfg_attr(not(test), allow(dead_code))]
 fn emit(mask: u64, prefix: u64, out: &mut Vec<u64>) {
     let mut m = mask;
     while m != 0 {

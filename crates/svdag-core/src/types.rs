@@ -209,7 +209,8 @@ impl Brick {
     }
 }
 
-/// Which structure a word buffer holds. Both share the brick encoding.
+/// Which structure a word buffer holds. All three share the brick encoding (the TDAG's pointers
+/// also carry a symmetry).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum StructureKind {
@@ -217,6 +218,9 @@ pub enum StructureKind {
     Svo,
     /// The minimal sparse voxel DAG: each distinct subtree stored once.
     Dag,
+    /// The transform-aware DAG: each subtree stored once up to the 48 symmetries of the cube, each
+    /// child reference carrying the symmetry that makes the real child of the stored one.
+    Tdag,
 }
 
 impl std::fmt::Display for StructureKind {
@@ -224,6 +228,7 @@ impl std::fmt::Display for StructureKind {
         f.write_str(match self {
             StructureKind::Svo => "svo",
             StructureKind::Dag => "dag",
+            StructureKind::Tdag => "tdag",
         })
     }
 }

@@ -25,6 +25,8 @@ pub enum CheckKind {
     SvoLossless,
     /// The DAG expands to the voxel set.
     DagLossless,
+    /// The transform-aware DAG made from the DAG expands to the voxel set.
+    TdagLossless,
     /// The sort and hash reducers give the same words.
     ReducersAgree,
     /// Decoding and re-encoding the DAG gives the same words.
@@ -41,6 +43,7 @@ impl CheckKind {
             CheckKind::DagMinimal => "DAG encoding valid and minimal (no two equal nodes in a level)",
             CheckKind::SvoLossless => "expand(SVO) == voxel set",
             CheckKind::DagLossless => "expand(DAG) == voxel set",
+            CheckKind::TdagLossless => "expand(TDAG) == voxel set",
             CheckKind::ReducersAgree => "sort reducer == hash reducer, word for word",
             CheckKind::DagCanonical => "decode(DAG) re-encodes to the same words",
             CheckKind::FileCanonical => "file header and body canonical (voxel count, layout)",
@@ -81,7 +84,7 @@ impl VerifyReport {
 
     /// Whether both structures hold exactly the voxel set.
     pub fn lossless(&self) -> bool {
-        self.all(&[CheckKind::SvoLossless, CheckKind::DagLossless])
+        self.all(&[CheckKind::SvoLossless, CheckKind::DagLossless, CheckKind::TdagLossless])
     }
 
     /// Whether the DAG is the minimal one.
@@ -132,6 +135,10 @@ pub fn verify(model: &Model, file: Option<&SvdagFile>, budget: &MemoryBudget) ->
     let same = |buffer: &WordBuffer| buffer.voxels().eq(voxels.codes().iter().copied());
     check(CheckKind::SvoLossless, same(&svo_buf), format!("{} voxels", voxels.len()));
     check(CheckKind::DagLossless, same(dag), format!("{} voxels", voxels.len()));
+    match model.tdag_buffer() {
+        Ok(tdag) => check(CheckKind::TdagLossless, same(&tdag), format!("{} words", tdag.words().len())),
+        Err(e) => check(CheckKind::TdagLossless, false, e.to_string()),
+    }
     let words_of = |reducer| WordBuffer::from_dag(&svo.reduce(reducer));
     let (hash, sort) = (words_of(Reducer::Hash)?, words_of(Reducer::Sort)?);
     check(
@@ -147,6 +154,7 @@ pub fn verify(model: &Model, file: Option<&SvdagFile>, budget: &MemoryBudget) ->
         let canonical = match file.buffer().kind() {
             StructureKind::Dag => file.buffer() == dag,
             StructureKind::Svo => *file.buffer() == svo_buf,
+            StructureKind::Tdag => *file.buffer() == model.tdag_buffer()?,
         };
         let counted = file.voxels() == voxels.len() as u64;
         let detail = match (canonical, counted) {

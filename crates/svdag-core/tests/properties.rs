@@ -1,7 +1,7 @@
 //! Property tests on random voxel sets: the DAG is lossless, minimal and the same from both reducers.
 
 use proptest::prelude::*;
-use svdag_core::{Depth, Reducer, StructureKind, Svo, VoxelSet, WordBuffer, morton_encode};
+use svdag_core::{Depth, Reducer, StructureKind, Svo, VoxelSet, WordBuffer, morton_decode, morton_encode};
 
 /// Random voxel sets with structure worth merging: clusters of nearby voxels plus repeated
 /// copies of one random pattern at random places, so that real merges happen.
@@ -66,6 +66,35 @@ proptest! {
         prop_assert_eq!(&again, &hash_words);
         let decoded = WordBuffer::from_words(voxels.depth(), StructureKind::Dag, hash_words.words().to_vec()).unwrap();
         prop_assert_eq!(WordBuffer::from_dag(&decoded.decode_dag().unwrap()).unwrap(), hash_words);
+    }
+
+    #[test]
+    fn tdag_is_lossless_and_queries_agree(voxels in voxel_sets()) {
+        let dag = Svo::build(&voxels).reduce(Reducer::Hash);
+        let tdag = svdag_core::Tdag::from_dag(&dag);
+        let words = WordBuffer::from_tdag(&tdag).unwrap();
+        prop_assert_eq!(words.kind(), StructureKind::Tdag);
+        prop_assert!(words.validate().is_ok());
+        prop_assert_eq!(words.bytes(), tdag.bytes());
+        prop_assert_eq!(words.expand(), voxels.clone());
+        prop_assert!(words.voxels().eq(voxels.codes().iter().copied()));
+        prop_assert_eq!(words.voxel_count(), voxels.len() as u64);
+        let dag_words = WordBuffer::from_dag(&dag).unwrap();
+        prop_assert!(words.bytes() <= dag_words.bytes(), "never larger than the DAG");
+        let g = voxels.depth().grid();
+        for k in 0..64u64 {
+            let code = (k * 2_654_435_761) % voxels.depth().cell_count();
+            let p = morton_decode(code);
+            prop_assert_eq!(words.contains(p), dag_words.contains(p), "voxel {:?} of {}", p, g);
+        }
+        for &code in voxels.codes().iter().take(64) {
+            prop_assert!(words.contains(morton_decode(code)));
+        }
+        // Canonical: the same voxels give the same words; the words survive a round trip.
+        let again = WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(&Svo::build(&words.expand()).reduce(Reducer::Sort))).unwrap();
+        prop_assert_eq!(&again, &words);
+        let copy = WordBuffer::from_words(voxels.depth(), StructureKind::Tdag, words.words().to_vec()).unwrap();
+        prop_assert_eq!(copy, words);
     }
 
     #[test]
