@@ -9,6 +9,9 @@
 // The SVO and the DAG share this layout, so one traversal serves both.
 
 const HEADER_MASK_BITS: u32 = 0xffu;
+// A TDAG's pointer words: the child's word offset in the low 26 bits, its symmetry above.
+const TDAG_OFFSET_BITS: u32 = 26u;
+const TDAG_OFFSET_MASK: u32 = 0x3ffffffu;
 
 // The child mask held in a header word.
 fn child_mask(header: u32) -> u32 {

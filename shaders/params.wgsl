@@ -21,7 +21,9 @@ struct Params {
     ao_samples: u32,
     ao_radius: f32,
     seed: u32,
-    pad: vec2<u32>,
+    // 1 when the word buffer is a TDAG (pointer words carry symmetries).
+    symmetric: u32,
+    pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;

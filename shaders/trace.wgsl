@@ -79,7 +79,9 @@ fn child_of(level: u32, node: u32, slot: u32, brick_level: u32) -> vec2<u32> {
 
 // The first node at level max_level (clamped to 1..=depth) that the ray o + t d, 0 <= t <= t_max,
 // enters.
-fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32) -> Hit {
+// With `symmetric` (a TDAG) every pointer word carries its child's symmetry, and the walk keeps,
+// per level, the symmetry `acc` that makes the real node of the stored one.
+fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, symmetric: u32) -> Hit {
     let grid_u = 1u << depth;
     let grid = f32(grid_u);
     let r = make_ray(o, d, grid);
@@ -105,6 +107,9 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32) -> 
     let brick_level = depth - 2u;
     var stack_node: array<u32, STACK_DEPTH>;
     var stack_slot: array<u32, STACK_DEPTH>;
+    var stack_sym: array<u32, STACK_DEPTH>;
+    var acc = 0u;
+    var inv = 0u;
     var level = 0u;
     var node = 0u;
     var p = vec3<u32>(0u);
@@ -116,7 +121,9 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32) -> 
         if (steps > MAX_STEPS || t_in > t_max) { break; }
         let half = size >> 1u;
         let c = p + slot_offset(slot) * half;
-        let child = child_of(level, node, slot ^ r.mirror, brick_level);
+        let real = slot ^ r.mirror;
+        let stored = select(real, sym_slot(inv, real), symmetric != 0u);
+        let child = child_of(level, node, stored, brick_level);
         if (child.x == 1u) {
             if (level + 1u == target_level) {
                 hit.level = target_level;
@@ -128,7 +135,13 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32) -> 
             }
             stack_node[level] = node;
             stack_slot[level] = slot;
+            stack_sym[level] = acc;
             node = child.y;
+            if (symmetric != 0u && level < brick_level) {
+                node = child.y & TDAG_OFFSET_MASK;
+                acc = sym_then(child.y >> TDAG_OFFSET_BITS, acc);
+                inv = sym_inverse(acc);
+            }
             p = c;
             size = half;
             level = level + 1u;
@@ -158,6 +171,8 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32) -> 
             p = p & vec3<u32>(~(size - 1u));
             node = stack_node[level];
             slot = stack_slot[level];
+            acc = stack_sym[level];
+            inv = sym_inverse(acc);
         }
         if (done) { break; }
     }

@@ -6,9 +6,11 @@ use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, VoxelSet, Wor
 fn check_exact(voxels: &VoxelSet, label: &str) {
     let g = voxels.depth().grid() as u32;
     let svo = Svo::build(voxels);
+    let dag = svo.reduce(Reducer::Hash);
     for (kind, buffer) in [
         ("svo", WordBuffer::from_svo(&svo).unwrap()),
-        ("dag", WordBuffer::from_dag(&svo.reduce(Reducer::Hash)).unwrap()),
+        ("dag", WordBuffer::from_dag(&dag).unwrap()),
+        ("tdag", WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(&dag)).unwrap()),
     ] {
         for axis in ["+z", "-z", "+x", "-x", "+y", "-y"] {
             let dir: AxisDir = axis.parse().unwrap();
@@ -50,4 +52,28 @@ fn level_of_detail_hits_the_ancestor() {
     let frame = render(&buffer, &view);
     let got: Vec<u64> = frame.hits.iter().map(|h| h.morton(depth)).collect();
     assert_eq!(got, projection(&coarse, "+z".parse().unwrap()));
+}
+
+#[test]
+fn tdag_images_equal_dag_images_in_every_mode() {
+    let mesh = Mesh::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj")).unwrap();
+    let depth = Depth::new(7).unwrap();
+    let voxels = voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).unwrap();
+    let dag = Svo::build(&voxels).reduce(Reducer::Hash);
+    let dag_words = WordBuffer::from_dag(&dag).unwrap();
+    let tdag_words = WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(&dag)).unwrap();
+    assert!(tdag_words.bytes() < dag_words.bytes());
+    for mode in ShadeMode::ALL {
+        for max_level in [None, Some(depth.level(5).unwrap())] {
+            let mut view = View::new(Camera::DEFAULT, 96, 80, mode);
+            view.max_level = max_level;
+            let a = render(&dag_words, &view);
+            let b = render(&tdag_words, &view);
+            assert_eq!(a.rgba, b.rgba, "{} (max level {max_level:?}): DAG and TDAG images differ", mode.name());
+            assert_eq!(
+                a.hits.iter().map(|h| h.morton(depth)).collect::<Vec<_>>(),
+                b.hits.iter().map(|h| h.morton(depth)).collect::<Vec<_>>()
+            );
+        }
+    }
 }

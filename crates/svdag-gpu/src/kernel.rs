@@ -5,7 +5,7 @@ use crate::readback::{map_read, readback, wait};
 use crate::timing::{FrameTiming, GpuTimer, Timestamps};
 use crate::words::{GpuWords, MAX_WORD_BINDINGS, STORAGE_BUFFERS_NEEDED};
 use std::time::Instant;
-use svdag_core::{Depth, Frame, Hit, View};
+use svdag_core::{Depth, Frame, Hit, StructureKind, View};
 use wgpu::util::DeviceExt;
 
 /// Binding of the hits buffer (after the word bindings).
@@ -49,6 +49,7 @@ pub struct RenderTarget {
     hits: wgpu::Buffer,
     uniform: wgpu::Buffer,
     chunk_shift: u32,
+    symmetric: u32,
     depth: Depth,
     width: u32,
     height: u32,
@@ -137,6 +138,7 @@ impl Renderer {
         }
         let mut params = view.params(words.depth);
         params.chunk_shift = words.chunk_shift;
+        params.symmetric = u32::from(words.kind == StructureKind::Tdag);
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("svdag params"),
             contents: &params.to_bytes(),
@@ -193,6 +195,7 @@ impl Renderer {
             hits,
             uniform,
             chunk_shift: words.chunk_shift,
+            symmetric: u32::from(words.kind == StructureKind::Tdag),
             depth: words.depth,
             width: view.width,
             height: view.height,
@@ -204,6 +207,7 @@ impl Renderer {
         debug_assert_eq!((view.width, view.height), target.size());
         let mut params = view.params(target.depth);
         params.chunk_shift = target.chunk_shift;
+        params.symmetric = target.symmetric;
         gpu.queue.write_buffer(&target.uniform, 0, &params.to_bytes());
     }
 

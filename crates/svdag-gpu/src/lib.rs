@@ -35,6 +35,8 @@ pub const PARAMS_WGSL: &str = include_str!("../../../shaders/params.wgsl");
 pub const WORDS_WGSL: &str = include_str!("../../../shaders/words.wgsl");
 /// `shaders/words_split.wgsl`: the word buffer as up to twelve storage ranges.
 pub const WORDS_SPLIT_WGSL: &str = include_str!("../../../shaders/words_split.wgsl");
+/// `shaders/symmetry.wgsl`: the 48 symmetries of the cube (TDAG child references).
+pub const SYMMETRY_WGSL: &str = include_str!("../../../shaders/symmetry.wgsl");
 /// `shaders/trace.wgsl`: the traversal.
 pub const TRACE_WGSL: &str = include_str!("../../../shaders/trace.wgsl");
 /// `shaders/shade.wgsl`: ray generation and shading modes.
@@ -51,6 +53,7 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("encoding.wgsl", ENCODING_WGSL),
     ("params.wgsl", PARAMS_WGSL),
     ("words.wgsl", WORDS_WGSL),
+    ("symmetry.wgsl", SYMMETRY_WGSL),
     ("trace.wgsl", TRACE_WGSL),
     ("shade.wgsl", SHADE_WGSL),
     ("render.wgsl", RENDER_WGSL),

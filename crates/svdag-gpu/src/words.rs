@@ -18,7 +18,7 @@ pub struct GpuWords {
     pub(crate) ranges: Vec<(u64, u64)>,
     pub(crate) chunk_shift: u32,
     pub(crate) depth: Depth,
-    kind: StructureKind,
+    pub(crate) kind: StructureKind,
     words: u64,
 }
 

@@ -27,7 +27,8 @@ fn ortho_hits_equal_the_projection() {
         let depth = voxels.depth();
         let g = depth.grid() as u32;
         let (svo, dag) = buffers(voxels);
-        for (kind, buf) in [("svo", &svo), ("dag", &dag)] {
+        let tdag = tdag_of(&dag);
+        for (kind, buf) in [("svo", &svo), ("dag", &dag), ("tdag", &tdag)] {
             let words = GpuWords::upload(&gpu, buf).unwrap();
             for axis in ["+z", "-x", "+y"] {
                 let dir: AxisDir = axis.parse().unwrap();
@@ -39,7 +40,7 @@ fn ortho_hits_equal_the_projection() {
                 assert_eq!(bad, 0, "{name} {kind} {axis}: {bad} pixels differ from the voxels' projection");
             }
         }
-        println!("{name}: SVO and DAG ortho hits exact");
+        println!("{name}: SVO, DAG and TDAG ortho hits exact");
     }
 }
 
@@ -63,13 +64,22 @@ fn gpu_hits_match_the_cpu_tracer() {
     for (name, voxels) in [("bunny 256³", bunny(8)), ("spot 128³", spot(7))] {
         let depth = voxels.depth();
         let (svo, dag) = buffers(&voxels);
+        let tdag = tdag_of(&dag);
         let svo_gpu = GpuWords::upload(&gpu, &svo).unwrap();
         let dag_gpu = GpuWords::upload(&gpu, &dag).unwrap();
+        let tdag_gpu = GpuWords::upload(&gpu, &tdag).unwrap();
         for seed in 0..6 {
             let view = View::new(seeded_camera(seed), 160, 120, ShadeMode::Shaded);
             let g_dag = renderer.render(&gpu, &dag_gpu, &view).unwrap().frame;
             let g_svo = renderer.render(&gpu, &svo_gpu, &view).unwrap().frame;
+            let g_tdag = renderer.render(&gpu, &tdag_gpu, &view).unwrap().frame;
             assert_eq!(g_svo.hits, g_dag.hits, "{name} seed {seed}: SVO and DAG hits differ on one device");
+            assert_eq!(g_tdag.hits, g_dag.hits, "{name} seed {seed}: TDAG and DAG hits differ on one device");
+            assert_eq!(
+                svdag_core::render(&tdag, &view).hits,
+                svdag_core::render(&dag, &view).hits,
+                "{name} seed {seed}: on the CPU"
+            );
             let cpu = svdag_core::render(&dag, &view);
             for (g, c) in g_dag.hits.iter().zip(&cpu.hits) {
                 total += 1;
@@ -102,14 +112,18 @@ fn svo_and_dag_images_are_identical_in_every_mode() {
     let (svo, dag) = buffers(&voxels);
     let svo_gpu = GpuWords::upload(&gpu, &svo).unwrap();
     let dag_gpu = GpuWords::upload(&gpu, &dag).unwrap();
+    let tdag_gpu = GpuWords::upload(&gpu, &tdag_of(&dag)).unwrap();
     for mode in ShadeMode::ALL {
         for max_level in [None, Some(5)] {
             let mut view = View::new(Camera::DEFAULT, 96, 80, mode);
             view.max_level = max_level.map(|l| voxels.depth().level(l).unwrap());
             let a = renderer.render(&gpu, &svo_gpu, &view).unwrap().frame;
             let b = renderer.render(&gpu, &dag_gpu, &view).unwrap().frame;
+            let c = renderer.render(&gpu, &tdag_gpu, &view).unwrap().frame;
             assert_eq!(a.rgba, b.rgba, "{} (max level {max_level:?}): SVO and DAG images differ", mode.name());
             assert_eq!(a.hits, b.hits);
+            assert_eq!(b.rgba, c.rgba, "{} (max level {max_level:?}): DAG and TDAG images differ", mode.name());
+            assert_eq!(b.hits, c.hits);
             assert!(a.hits.iter().any(|h| h.is_hit()), "the model is in view");
         }
     }

@@ -28,7 +28,7 @@ fn every_shader_validates() {
     embedded.sort();
     assert_eq!(on_disk, embedded, "every .wgsl file in shaders/ is embedded (kernel or blit)");
     // Files without dependencies validate on their own; all of them together as the kernel.
-    for name in ["encoding.wgsl", "params.wgsl"] {
+    for name in ["encoding.wgsl", "params.wgsl", "symmetry.wgsl"] {
         let (_, src) = SHADERS.iter().find(|(n, _)| *n == name).expect("listed");
         validate(name, src);
     }
@@ -56,6 +56,8 @@ fn wgsl_constants_match_rust() {
     let m = validate("kernel", &svdag_gpu::kernel_wgsl(true));
     use naga::Literal::{F32, U32};
     assert_eq!(constant(&m, "HEADER_MASK_BITS"), U32(svdag_gpu::HEADER_MASK_BITS));
+    assert_eq!(constant(&m, "TDAG_OFFSET_BITS"), U32(svdag_core::TDAG_OFFSET_BITS));
+    assert_eq!(constant(&m, "TDAG_OFFSET_MASK"), U32((1 << svdag_core::TDAG_OFFSET_BITS) - 1));
     assert_eq!(constant(&m, "MISS"), U32(kernel::MISS));
     assert_eq!(constant(&m, "INSIDE"), U32(kernel::INSIDE));
     assert_eq!(constant(&m, "MAX_STEPS"), U32(kernel::MAX_STEPS));
@@ -78,7 +80,7 @@ fn params_layout_matches_naga() {
     layouter.update(m.to_ctx()).expect("layout");
     assert_eq!(layouter[handle].size, *span);
     assert_eq!(*span as usize, std::mem::size_of::<Params>(), "size of Params");
-    let rust: [(&str, usize); 15] = [
+    let rust: [(&str, usize); 16] = [
         ("eye", std::mem::offset_of!(Params, eye)),
         ("forward", std::mem::offset_of!(Params, forward)),
         ("right", std::mem::offset_of!(Params, right)),
@@ -93,6 +95,7 @@ fn params_layout_matches_naga() {
         ("ao_samples", std::mem::offset_of!(Params, ao_samples)),
         ("ao_radius", std::mem::offset_of!(Params, ao_radius)),
         ("seed", std::mem::offset_of!(Params, seed)),
+        ("symmetric", std::mem::offset_of!(Params, symmetric)),
         ("pad", std::mem::offset_of!(Params, pad)),
     ];
     assert_eq!(members.len(), rust.len());

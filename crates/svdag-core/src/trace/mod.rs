@@ -6,6 +6,7 @@
 //! | `encoding.rs` | `encoding.wgsl` |
 //! | `params.rs` | `params.wgsl` |
 //! | `words.rs` | `words.wgsl` / `words_split.wgsl` |
+//! | `symmetry.rs` | `symmetry.wgsl` |
 //! | `trace.rs` | `trace.wgsl` |
 //! | `shade.rs` | `shade.wgsl` |
 //! | `render.rs` | `render.wgsl` (and the CPU driver, [`render`]) |
@@ -30,6 +31,7 @@ mod encoding;
 mod params;
 mod render;
 mod shade;
+mod symmetry;
 mod trace;
 mod words;
 
@@ -316,6 +318,7 @@ pub mod kernel {
     pub use super::encoding::*;
     pub use super::render::to_rgba8;
     pub use super::shade::*;
+    pub use super::symmetry::*;
     pub use super::trace::*;
     pub use super::{INSIDE, MAX_STEPS, MIN_DIR, MISS, STACK_DEPTH};
 }

@@ -52,7 +52,8 @@ impl View {
             ao_samples: self.ao_samples,
             ao_radius: self.ao_radius * grid,
             seed: self.seed,
-            pad: [0; 2],
+            symmetric: 0,
+            pad: 0,
         }
     }
 }
@@ -90,8 +91,11 @@ pub struct Params {
     pub ao_radius: f32,
     /// Sample-pattern seed.
     pub seed: u32,
+    /// 1 when the word buffer is a TDAG (pointer words carry symmetries; set by the caller that
+    /// knows the buffer, as [`render`](crate::render) and the GPU uploader do).
+    pub symmetric: u32,
     /// Padding to a 16-byte multiple.
-    pub pad: [u32; 2],
+    pub pad: u32,
 }
 
 impl Params {
@@ -107,7 +111,8 @@ impl Params {
         b.extend_from_slice(&self.ao_samples.to_le_bytes());
         b.extend_from_slice(&self.ao_radius.to_le_bytes());
         b.extend_from_slice(&self.seed.to_le_bytes());
-        b.extend_from_slice(&[0u8; 8]);
+        b.extend_from_slice(&self.symmetric.to_le_bytes());
+        b.extend_from_slice(&[0u8; 4]);
         b
     }
 }

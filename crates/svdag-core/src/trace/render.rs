@@ -5,7 +5,7 @@ use super::params::Params;
 use super::shade::{primary_ray, shade};
 use super::trace::trace;
 use super::{AxisDir, Hit, ShadeMode, View};
-use crate::{Depth, VoxelSet, WordBuffer, morton};
+use crate::{Depth, StructureKind, VoxelSet, WordBuffer, morton};
 use rayon::prelude::*;
 
 /// An image and the hit of every pixel.
@@ -72,7 +72,7 @@ pub fn to_rgba8(c: [f32; 3]) -> [u8; 4] {
 /// `rgba8unorm` store writes it.
 pub fn render_pixel(words: &[u32], params: &Params, x: u32, y: u32) -> (Hit, [u8; 4]) {
     let ray = primary_ray(params, x, y);
-    let hit = trace(words, ray.o, ray.d, f32::MAX, params.depth, params.max_level);
+    let hit = trace(words, ray.o, ray.d, f32::MAX, params.depth, params.max_level, params.symmetric);
     (hit, to_rgba8(shade(words, params, x, y, &ray, &hit)))
 }
 
@@ -89,7 +89,8 @@ pub fn render_pixel(words: &[u32], params: &Params, x: u32, y: u32) -> (Hit, [u8
 /// ```
 pub fn render(buffer: &WordBuffer, view: &View) -> Frame {
     let words = buffer.words();
-    let params = view.params(buffer.depth());
+    let mut params = view.params(buffer.depth());
+    params.symmetric = u32::from(buffer.kind() == StructureKind::Tdag);
     let pixels: Vec<(Hit, [u8; 4])> = (0..view.width * view.height)
         .into_par_iter()
         .map(|i| render_pixel(words, &params, i % view.width, i / view.width))

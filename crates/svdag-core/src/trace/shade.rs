@@ -107,7 +107,7 @@ pub fn shade(words: &[u32], p: &Params, x: u32, y: u32, ray: &PrimaryRay, hit: &
     let surface = add(add(ray.o, scale(ray.d, hit.t)), scale(n, SURFACE_OFFSET));
     let mut diffuse = dot(n, light).max(0.0);
     if mode == ShadeMode::Shadows as u32 {
-        let s = trace(words, surface, light, f32::MAX, p.depth, p.max_level);
+        let s = trace(words, surface, light, f32::MAX, p.depth, p.max_level, p.symmetric);
         if s.is_hit() {
             diffuse = 0.0;
         }
@@ -116,7 +116,7 @@ pub fn shade(words: &[u32], p: &Params, x: u32, y: u32, ray: &PrimaryRay, hit: &
         let mut open = 0u32;
         for i in 0..p.ao_samples {
             let dir = ao_direction(n, x, y, i, p.seed);
-            let s = trace(words, surface, dir, p.ao_radius, p.depth, p.max_level);
+            let s = trace(words, surface, dir, p.ao_radius, p.depth, p.max_level, p.symmetric);
             if !s.is_hit() {
                 open += 1;
             }

@@ -1,7 +1,8 @@
 //! Twin of `shaders/trace.wgsl`: the traversal, a stack walk over the word buffer, front to back,
 //! in mirrored space.
 
-use super::encoding::{brick_octant_mask, child_mask, child_rank, has_child};
+use super::encoding::{TDAG_OFFSET_BITS, TDAG_OFFSET_MASK, brick_octant_mask, child_mask, child_rank, has_child};
+use super::symmetry::{sym_inverse, sym_slot, sym_then};
 use super::words::word;
 use super::{Hit, INSIDE, MAX_STEPS, MIN_DIR, MISS, STACK_DEPTH, mul, sub};
 
@@ -59,7 +60,8 @@ pub fn first_axis(step: u32) -> u32 {
 }
 
 /// Whether stored slot `slot` of the node `node` at `level` is present, and the child's value: the
-/// child's word index above the bricks, the child's 8-bit voxel mask inside a brick.
+/// child's pointer word above the bricks (a TDAG's holds the symmetry too), the child's 8-bit voxel
+/// mask inside a brick.
 pub fn child_of(words: &[u32], level: u32, node: u32, slot: u32, brick_level: u32) -> (bool, u32) {
     if level < brick_level {
         let mask = child_mask(word(words, node));
@@ -76,8 +78,12 @@ pub fn child_of(words: &[u32], level: u32, node: u32, slot: u32, brick_level: u3
 }
 
 /// The first node at level `max_level` (clamped to `1..=depth`) that the ray `o + t d`,
-/// `0 <= t <= t_max`, enters: a stack walk over the word buffer, front to back.
-pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, max_level: u32) -> Hit {
+/// `0 <= t <= t_max`, enters: a stack walk over the word buffer, front to back. With `symmetric`
+/// (a TDAG) every pointer word carries its child's symmetry, and the walk keeps, per level, the
+/// symmetry `acc` that makes the real node of the stored one: the real slot `r` is stored slot
+/// `sym_slot(inverse(acc), r)`.
+#[allow(clippy::too_many_arguments)] // the WGSL function's parameters, one for one
+pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, max_level: u32, symmetric: u32) -> Hit {
     let grid_u = 1u32 << depth;
     let grid = grid_u as f32;
     let r = make_ray(o, d, grid);
@@ -98,6 +104,9 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
     let brick_level = depth - 2;
     let mut stack_node = [0u32; STACK_DEPTH];
     let mut stack_slot = [0u32; STACK_DEPTH];
+    let mut stack_sym = [0u32; STACK_DEPTH];
+    let mut acc = 0u32;
+    let mut inv = 0u32;
     let mut level = 0u32;
     let mut node = 0u32;
     let mut p = [0u32; 3];
@@ -111,7 +120,9 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
         }
         let half = size >> 1;
         let c = add_u(p, scale_u(slot_offset(slot), half));
-        let (present, child) = child_of(words, level, node, slot ^ r.mirror, brick_level);
+        let real = slot ^ r.mirror;
+        let stored = if symmetric != 0 { sym_slot(inv, real) } else { real };
+        let (present, child) = child_of(words, level, node, stored, brick_level);
         if present {
             if level + 1 == target {
                 hit.level = target;
@@ -122,7 +133,13 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
             }
             stack_node[level as usize] = node;
             stack_slot[level as usize] = slot;
+            stack_sym[level as usize] = acc;
             node = child;
+            if symmetric != 0 && level < brick_level {
+                node = child & TDAG_OFFSET_MASK;
+                acc = sym_then(child >> TDAG_OFFSET_BITS, acc);
+                inv = sym_inverse(acc);
+            }
             p = c;
             size = half;
             level += 1;
@@ -151,6 +168,8 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
             p = p.map(|x| x & !(size - 1));
             node = stack_node[level as usize];
             slot = stack_slot[level as usize];
+            acc = stack_sym[level as usize];
+            inv = sym_inverse(acc);
         }
     }
     hit.steps = steps;

@@ -49,3 +49,8 @@ pub fn buffers(voxels: &VoxelSet) -> (WordBuffer, WordBuffer) {
 pub fn save_png(frame: &svdag_core::Frame, path: &std::path::Path) -> Result<(), image::ImageError> {
     image::save_buffer(path, &frame.rgba, frame.width, frame.height, image::ExtendedColorType::Rgba8)
 }
+
+/// The TDAG word buffer of a DAG word buffer.
+pub fn tdag_of(dag: &WordBuffer) -> WordBuffer {
+    WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(&dag.decode_dag().unwrap())).unwrap()
+}
