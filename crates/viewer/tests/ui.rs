@@ -20,16 +20,17 @@ fn labels(harness: &Harness<'_, ViewerApp>) -> Vec<String> {
 /// ratio" header, one row a level, must be exactly the core's figures.
 fn assert_level_rows(harness: &Harness<'_, ViewerApp>, s: &Stats) {
     let all = labels(harness);
-    let header = ["level", "SVO nodes", "DAG nodes", "ratio"];
+    let header = ["level", "SVO nodes", "DAG nodes", "ratio", "TDAG nodes"];
     let start = all
-        .windows(4)
+        .windows(5)
         .position(|w| w.iter().zip(header).all(|(a, b)| a == b))
         .unwrap_or_else(|| panic!("no level table header among {all:?}"));
-    let cells = &all[start + 4..];
+    let cells = &all[start + 5..];
     for (row, l) in s.levels.iter().enumerate() {
-        let got = &cells[4 * row..4 * row + 4];
+        let got = &cells[5 * row..5 * row + 5];
         let ratio = format!("{:.2}", l.svo_nodes as f64 / l.dag_nodes.max(1) as f64);
-        let want = [l.level.to_string(), l.svo_nodes.to_string(), l.dag_nodes.to_string(), ratio];
+        let want =
+            [l.level.to_string(), l.svo_nodes.to_string(), l.dag_nodes.to_string(), ratio, l.tdag_nodes.to_string()];
         assert_eq!(got, want, "row {row} of the level table");
     }
 }
@@ -83,6 +84,8 @@ fn counters_equal_core_statistics_in_both_states() {
         format!("DAG nodes: {}", s.dag.nodes),
         format!("DAG bytes: {}", s.dag.bytes),
         format!("DAG/SVO bytes: {:.3}", s.dag_to_svo_bytes),
+        format!("TDAG nodes: {}", s.tdag.nodes),
+        format!("TDAG bytes: {}", s.tdag.bytes),
     ] {
         harness.get_by_label(&label);
     }
@@ -98,6 +101,13 @@ fn counters_equal_core_statistics_in_both_states() {
     harness.get_by_label(&format!("Voxels: {}", s.voxels));
     assert_level_rows(&harness, &s);
     harness.snapshot("viewer-svo");
+    // The TDAG button: the same counters.
+    harness.get_by_role_and_label(egui::accesskit::Role::Button, "TDAG").click();
+    harness.run();
+    assert_eq!(harness.state().structure(), StructureKind::Tdag);
+    harness.get_by_label("Showing: TDAG");
+    assert_level_rows(&harness, &s);
+    harness.snapshot("viewer-tdag");
     // And back with the button.
     harness.get_by_role_and_label(egui::accesskit::Role::Button, "DAG").click();
     harness.run();

@@ -80,6 +80,8 @@ pub enum StructureArg {
     Dag,
     /// The full SVO.
     Svo,
+    /// The transform-aware DAG (merged under the 48 symmetries of the cube).
+    Tdag,
 }
 
 impl StructureArg {
@@ -88,6 +90,7 @@ impl StructureArg {
         match self {
             StructureArg::Dag => StructureKind::Dag,
             StructureArg::Svo => StructureKind::Svo,
+            StructureArg::Tdag => StructureKind::Tdag,
         }
     }
 }

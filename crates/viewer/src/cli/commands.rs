@@ -93,7 +93,11 @@ fn build(input: &InputArgs, output: &Path, structure: StructureArg, json: bool, 
         s.grid,
         kind.to_string().to_uppercase(),
         if kind == StructureKind::Dag { " (minimal)" } else { "" },
-        if kind == StructureKind::Dag { s.dag.nodes } else { s.svo.nodes },
+        match kind {
+            StructureKind::Dag => s.dag.nodes,
+            StructureKind::Tdag => s.tdag.nodes,
+            _ => s.svo.nodes,
+        },
         file.buffer().bytes(),
         output.display()
     );
@@ -116,17 +120,18 @@ fn stats(input: &InputArgs, json: bool, voxels_out: Option<&Path>, bars: &Bars) 
 
 fn print_table(s: &Stats) -> std::io::Result<()> {
     out!("{}: {} voxels in a {}³ grid (depth {})", s.input, s.voxels, s.grid, s.depth)?;
-    out!("{:>6} {:>14} {:>14} {:>9}", "level", "SVO nodes", "DAG nodes", "SVO/DAG")?;
+    out!("{:>6} {:>14} {:>14} {:>9} {:>14}", "level", "SVO nodes", "DAG nodes", "SVO/DAG", "TDAG nodes")?;
     for l in &s.levels {
         let ratio = if l.dag_nodes > 0 { l.svo_nodes as f64 / l.dag_nodes as f64 } else { 0.0 };
-        out!("{:>6} {:>14} {:>14} {:>9.2}", l.level, l.svo_nodes, l.dag_nodes, ratio)?;
+        out!("{:>6} {:>14} {:>14} {:>9.2} {:>14}", l.level, l.svo_nodes, l.dag_nodes, ratio, l.tdag_nodes)?;
     }
     out!(
-        "{:>6} {:>14} {:>14} {:>9.2}",
+        "{:>6} {:>14} {:>14} {:>9.2} {:>14}",
         "all",
         s.svo.nodes,
         s.dag.nodes,
-        s.svo.nodes as f64 / s.dag.nodes.max(1) as f64
+        s.svo.nodes as f64 / s.dag.nodes.max(1) as f64,
+        s.tdag.nodes
     )?;
     out!(
         "bytes: SVO {} ({:.2} bit/voxel), DAG {} ({:.2} bit/voxel), DAG/SVO {:.3}",
@@ -135,6 +140,12 @@ fn print_table(s: &Stats) -> std::io::Result<()> {
         s.dag.bytes,
         s.dag_bits_per_voxel,
         s.dag_to_svo_bytes
+    )?;
+    out!(
+        "TDAG {} bytes ({:.2} bit/voxel), TDAG/DAG {:.3}",
+        s.tdag.bytes,
+        8.0 * s.tdag.bytes as f64 / s.voxels.max(1) as f64,
+        s.tdag.bytes as f64 / s.dag.bytes.max(1) as f64
     )?;
     let t = &s.timings_ms;
     out!(
@@ -205,6 +216,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
     let buffer = match args.structure {
         StructureArg::Dag => model.dag().clone(),
         StructureArg::Svo => model.svo_buffer(&MemoryBudget::from_environment())?,
+        StructureArg::Tdag => model.tdag_buffer()?,
     };
     let camera = match (args.camera, args.ortho_axis) {
         (Some(c), _) => c,

@@ -52,7 +52,7 @@ impl Source {
     }
 }
 
-/// A finished build: its statistics and both encodings.
+/// A finished build: its statistics and the three encodings.
 pub struct Built {
     /// Where it came from.
     pub source: Source,
@@ -60,6 +60,8 @@ pub struct Built {
     pub stats: Stats,
     /// The SVO's words, or why there are none.
     pub svo: Result<WordBuffer, String>,
+    /// The TDAG's words, or why there are none.
+    pub tdag: Result<WordBuffer, String>,
     /// The DAG's words.
     pub dag: WordBuffer,
 }
@@ -111,7 +113,7 @@ impl BuildJob {
         let progress = Arc::clone(&shared);
         std::thread::spawn(move || {
             let result = build(&source, depth, &*progress);
-            let _ = tx.send(result.map(|(stats, svo, dag)| Built { source, stats, svo, dag }));
+            let _ = tx.send(result.map(|(stats, svo, tdag, dag)| Built { source, stats, svo, tdag, dag }));
             progress.ctx.request_repaint();
         });
         BuildJob { shared, rx, started: std::time::Instant::now() }
@@ -140,7 +142,7 @@ impl BuildJob {
     }
 }
 
-type Structures = (Stats, Result<WordBuffer, String>, WordBuffer);
+type Structures = (Stats, Result<WordBuffer, String>, Result<WordBuffer, String>, WordBuffer);
 
 fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> Result<Structures, BuildError> {
     let budget = MemoryBudget::from_environment();
@@ -161,5 +163,6 @@ fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> Result<Struc
     stats.input = source.name();
     // A streamed build kept no SVO: rebuild it only when the budget allows.
     let svo = model.svo_buffer(&budget).map_err(|e| e.to_string());
-    Ok((stats, svo, model.into_dag()))
+    let tdag = model.tdag_buffer().map_err(|e| e.to_string());
+    Ok((stats, svo, tdag, model.into_dag()))
 }

@@ -50,6 +50,8 @@ struct Resident {
     dag: Arc<GpuWords>,
     /// The SVO, or why it is not resident.
     svo: Result<Arc<GpuWords>, String>,
+    /// The TDAG, or why it is not resident.
+    tdag: Result<Arc<GpuWords>, String>,
     generation: u64,
 }
 
@@ -169,7 +171,13 @@ impl ViewerApp {
             Ok(words) => GpuWords::upload(gpu, words).map(Arc::new).map_err(|e| format!("SVO not resident: {e}")),
             Err(why) => Err(format!("SVO not resident: {why}")),
         };
-        if svo.is_err() {
+        let tdag = match &built.tdag {
+            Ok(words) => GpuWords::upload(gpu, words).map(Arc::new).map_err(|e| format!("TDAG not resident: {e}")),
+            Err(why) => Err(format!("TDAG not resident: {why}")),
+        };
+        if (self.settings.structure == StructureKind::Svo && svo.is_err())
+            || (self.settings.structure == StructureKind::Tdag && tdag.is_err())
+        {
             self.settings.structure = StructureKind::Dag;
         }
         self.generation += 1;
@@ -178,14 +186,17 @@ impl ViewerApp {
             self.settings.lod = 0;
         }
         self.depth = built.stats.depth;
-        self.resident = Some(Resident { stats: built.stats, dag, svo, generation: self.generation });
+        self.resident = Some(Resident { stats: built.stats, dag, svo, tdag, generation: self.generation });
     }
 
-    /// Switches SVO ↔ DAG (no rebuild: both are resident); stays on the DAG when the SVO is not.
+    /// Switches DAG → SVO → TDAG → DAG (no rebuild: all are resident), skipping a structure that
+    /// is not.
     pub fn toggle_structure(&mut self) {
         let svo_ok = self.resident.as_ref().is_some_and(|r| r.svo.is_ok());
+        let tdag_ok = self.resident.as_ref().is_some_and(|r| r.tdag.is_ok());
         self.settings.structure = match self.settings.structure {
             StructureKind::Dag if svo_ok => StructureKind::Svo,
+            StructureKind::Dag | StructureKind::Svo if tdag_ok => StructureKind::Tdag,
             _ => StructureKind::Dag,
         };
     }
@@ -281,12 +292,13 @@ impl ViewerApp {
         let ppp = ui.ctx().pixels_per_point();
         let (w, h) = ((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
         self.last_size = (w, h);
-        let words = match (&self.settings.structure, &r.svo) {
-            (StructureKind::Svo, Ok(svo)) => Arc::clone(svo),
-            _ => Arc::clone(&r.dag),
+        let (words, which) = match (&self.settings.structure, &r.svo, &r.tdag) {
+            (StructureKind::Svo, Ok(svo), _) => (Arc::clone(svo), 1),
+            (StructureKind::Tdag, _, Ok(tdag)) => (Arc::clone(tdag), 2),
+            _ => (Arc::clone(&r.dag), 0),
         };
         let view = self.settings.view(w, h, r.stats.depth);
-        let words_key = r.generation * 2 + u64::from(self.settings.structure == StructureKind::Svo);
+        let words_key = r.generation * 3 + which;
         ui.painter()
             .add(egui_wgpu::Callback::new_paint_callback(rect, paint::ViewportCallback { words, view, words_key }));
     }

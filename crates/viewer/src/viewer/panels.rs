@@ -51,6 +51,7 @@ impl ViewerApp {
         ui.separator();
         ui.label("Structure (Tab)");
         let svo = self.resident.as_ref().map(|r| r.svo.as_ref().map(|_| ()).map_err(Clone::clone));
+        let tdag = self.resident.as_ref().map(|r| r.tdag.as_ref().map(|_| ()).map_err(Clone::clone));
         ui.horizontal(|ui| {
             let svo_ok = matches!(svo, Some(Ok(())));
             let r =
@@ -65,8 +66,18 @@ impl ViewerApp {
             if ui.add(egui::Button::selectable(self.settings.structure == StructureKind::Dag, "DAG")).clicked() {
                 self.settings.structure = StructureKind::Dag;
             }
+            let tdag_ok = matches!(tdag, Some(Ok(())));
+            let r = ui
+                .add_enabled(tdag_ok, egui::Button::selectable(self.settings.structure == StructureKind::Tdag, "TDAG"));
+            let r = match &tdag {
+                Some(Err(why)) => r.on_disabled_hover_text(why),
+                _ => r,
+            };
+            if r.clicked() {
+                self.settings.structure = StructureKind::Tdag;
+            }
         });
-        if let Some(Err(why)) = &svo {
+        for why in [&svo, &tdag].into_iter().flatten().filter_map(|r| r.as_ref().err()) {
             ui.small(why.clone());
         }
         ui.separator();
@@ -96,7 +107,7 @@ impl ViewerApp {
             }
         });
         ui.separator();
-        ui.small("Mouse: left drag orbits, right/middle drag pans, wheel zooms.\nKeys: WASD fly, Q/E down/up, Tab or Space switch SVO/DAG, 1–6 modes, R reset.");
+        ui.small("Mouse: left drag orbits, right/middle drag pans, wheel zooms.\nKeys: WASD fly, Q/E down/up, Tab or Space switch DAG/SVO/TDAG, 1–6 modes, R reset.");
     }
 
     pub(super) fn counters(&mut self, ui: &mut egui::Ui) {
@@ -113,20 +124,30 @@ impl ViewerApp {
         ui.label(format!("DAG nodes: {}", s.dag.nodes));
         ui.label(format!("DAG bytes: {}", s.dag.bytes));
         ui.label(format!("DAG/SVO bytes: {:.3}", s.dag_to_svo_bytes));
+        ui.label(format!("TDAG nodes: {}", s.tdag.nodes));
+        ui.label(format!("TDAG bytes: {}", s.tdag.bytes));
+        ui.label(format!("TDAG/DAG bytes: {:.3}", s.tdag.bytes as f64 / s.dag.bytes.max(1) as f64));
         let bpv = |bytes: u64| 8.0 * bytes as f64 / s.voxels.max(1) as f64;
-        ui.label(format!("Bits per voxel: SVO {:.2}, DAG {:.2}", bpv(s.svo.bytes), bpv(s.dag.bytes)));
+        ui.label(format!(
+            "Bits per voxel: SVO {:.2}, DAG {:.2}, TDAG {:.2}",
+            bpv(s.svo.bytes),
+            bpv(s.dag.bytes),
+            bpv(s.tdag.bytes)
+        ));
         ui.separator();
-        egui::Grid::new("levels").striped(true).num_columns(4).show(ui, |ui| {
+        egui::Grid::new("levels").striped(true).num_columns(5).show(ui, |ui| {
             ui.strong("level");
             ui.strong("SVO nodes");
             ui.strong("DAG nodes");
             ui.strong("ratio");
+            ui.strong("TDAG nodes");
             ui.end_row();
             for l in &s.levels {
                 ui.label(l.level.to_string());
                 ui.label(l.svo_nodes.to_string());
                 ui.label(l.dag_nodes.to_string());
                 ui.label(format!("{:.2}", l.svo_nodes as f64 / l.dag_nodes.max(1) as f64));
+                ui.label(l.tdag_nodes.to_string());
                 ui.end_row();
             }
         });
@@ -134,12 +155,14 @@ impl ViewerApp {
         let svo_bars: Vec<egui_plot::Bar> = s
             .levels
             .iter()
-            .map(|l| egui_plot::Bar::new(f64::from(l.level) - 0.2, log(l.svo_nodes)).width(0.4))
+            .map(|l| egui_plot::Bar::new(f64::from(l.level) - 0.27, log(l.svo_nodes)).width(0.27))
             .collect();
-        let dag_bars: Vec<egui_plot::Bar> = s
+        let dag_bars: Vec<egui_plot::Bar> =
+            s.levels.iter().map(|l| egui_plot::Bar::new(f64::from(l.level), log(l.dag_nodes)).width(0.27)).collect();
+        let tdag_bars: Vec<egui_plot::Bar> = s
             .levels
             .iter()
-            .map(|l| egui_plot::Bar::new(f64::from(l.level) + 0.2, log(l.dag_nodes)).width(0.4))
+            .map(|l| egui_plot::Bar::new(f64::from(l.level) + 0.27, log(l.tdag_nodes)).width(0.27))
             .collect();
         egui_plot::Plot::new("per-level")
             .height(150.0)
@@ -155,18 +178,22 @@ impl ViewerApp {
             .show(ui, |plot| {
                 plot.bar_chart(egui_plot::BarChart::new("SVO", svo_bars).color(egui::Color32::from_rgb(90, 150, 230)));
                 plot.bar_chart(egui_plot::BarChart::new("DAG", dag_bars).color(egui::Color32::from_rgb(240, 160, 60)));
+                plot.bar_chart(
+                    egui_plot::BarChart::new("TDAG", tdag_bars).color(egui::Color32::from_rgb(120, 200, 120)),
+                );
             });
         ui.separator();
         let t = &s.timings_ms;
         let hide = self.options.hide_timings;
         let ms = |v: f64| if hide { "—".to_owned() } else { format!("{v:.0}") };
         ui.label(format!(
-            "Build (ms): load {}, voxelize {}, SVO {}, reduce {}, encode {}",
+            "Build (ms): load {}, voxelize {}, SVO {}, reduce {}, encode {}, TDAG {}",
             ms(t.load),
             ms(t.voxelize),
             ms(t.build_svo),
             ms(t.reduce),
-            ms(t.encode)
+            ms(t.encode),
+            ms(t.tdag)
         ));
         ui.label(format!("Adapter: {}", self.adapter));
         let gpu_ms = if hide { None } else { self.gpu_ms.lock().expect("timing lock").median() };
@@ -182,12 +209,14 @@ impl ViewerApp {
             None => ui.label("GPU frame: (no timestamps on this adapter, or none read yet)"),
         };
         let svo_bytes = r.svo.as_ref().map(|w| w.bytes()).unwrap_or(0);
+        let tdag_bytes = r.tdag.as_ref().map(|w| w.bytes()).unwrap_or(0);
         let target = pixels as u64 * (4 + 32);
         ui.label(format!(
-            "GPU memory: {} (DAG {} + SVO {} + images {})",
-            human_bytes(r.dag.bytes() + svo_bytes + target),
+            "GPU memory: {} (DAG {} + SVO {} + TDAG {} + images {})",
+            human_bytes(r.dag.bytes() + svo_bytes + tdag_bytes + target),
             human_bytes(r.dag.bytes()),
             human_bytes(svo_bytes),
+            human_bytes(tdag_bytes),
             human_bytes(target)
         ));
         ui.label(format!("Showing: {}", self.settings.structure.to_string().to_uppercase()));
