@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Traversal benchmark (SVO vs DAG, primary / shadow / AO rays, same view, 512×512, 2048³):
-# the `traversal` bench of svdag-gpu, which alternates SVO and DAG rounds in one process.
+# Traversal benchmark (SVO vs DAG vs TDAG, primary / shadow / AO rays, same view, 512×512, 2048³):
+# the `traversal` bench of svdag-gpu, which alternates the structures round by round in one process.
 #   bash scripts/bench_gpu.sh              # env: SVDAG_BENCH_DEPTH, SVDAG_BENCH_ROUNDS, SVDAG_BENCH_SIZE
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -21,7 +21,8 @@ struct Params {
     ao_samples: u32,
     ao_radius: f32,
     seed: u32,
-    // 1 when the word buffer is a TDAG (pointer words carry symmetries).
+    // 1 when the word buffer is a TDAG (the CPU twin reads it; the kernel has its variant's
+    // constant SYMMETRIC instead).
     symmetric: u32,
     pad: u32,
 }

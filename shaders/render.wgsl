@@ -8,7 +8,7 @@
 fn render(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= params.size.x || id.y >= params.size.y) { return; }
     let ray = primary_ray(id.x, id.y);
-    let hit = trace(ray.o, ray.d, F32_MAX, params.depth, params.max_level, params.symmetric);
+    let hit = trace(ray.o, ray.d, F32_MAX, params.depth, params.max_level, SYMMETRIC);
     let colour = shade(id.x, id.y, ray, hit);
     let base = (id.y * params.size.x + id.x) * 8u;
     hits[base] = hit.cell.x;

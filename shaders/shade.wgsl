@@ -95,14 +95,14 @@ fn shade(x: u32, y: u32, ray: PrimaryRay, hit: Hit) -> vec3<f32> {
     let surface = ray.o + ray.d * hit.t + n * SURFACE_OFFSET;
     var diffuse = max(dot(n, light), 0.0);
     if (mode == MODE_SHADOWS) {
-        let s = trace(surface, light, F32_MAX, params.depth, params.max_level, params.symmetric);
+        let s = trace(surface, light, F32_MAX, params.depth, params.max_level, SYMMETRIC);
         if (s.level != MISS) { diffuse = 0.0; }
     }
     if (mode == MODE_AO) {
         var open = 0u;
         for (var i = 0u; i < params.ao_samples; i = i + 1u) {
             let dir = ao_direction(n, x, y, i, params.seed);
-            let s = trace(surface, dir, params.ao_radius, params.depth, params.max_level, params.symmetric);
+            let s = trace(surface, dir, params.ao_radius, params.depth, params.max_level, SYMMETRIC);
             if (s.level == MISS) { open = open + 1u; }
         }
         return vec3<f32>(ALBEDO * (f32(open) / f32(max(params.ao_samples, 1u))));

@@ -121,8 +121,8 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
         if (steps > MAX_STEPS || t_in > t_max) { break; }
         let half = size >> 1u;
         let c = p + slot_offset(slot) * half;
-        let real = slot ^ r.mirror;
-        let stored = select(real, sym_slot(inv, real), symmetric != 0u);
+        var stored = slot ^ r.mirror;
+        if (symmetric != 0u) { stored = sym_slot(inv, stored); }
         let child = child_of(level, node, stored, brick_level);
         if (child.x == 1u) {
             if (level + 1u == target_level) {
@@ -135,9 +135,9 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
             }
             stack_node[level] = node;
             stack_slot[level] = slot;
-            stack_sym[level] = acc;
             node = child.y;
             if (symmetric != 0u && level < brick_level) {
+                stack_sym[level] = acc;
                 node = child.y & TDAG_OFFSET_MASK;
                 acc = sym_then(child.y >> TDAG_OFFSET_BITS, acc);
                 inv = sym_inverse(acc);
@@ -171,8 +171,11 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
             p = p & vec3<u32>(~(size - 1u));
             node = stack_node[level];
             slot = stack_slot[level];
-            acc = stack_sym[level];
-            inv = sym_inverse(acc);
+            // Leaving a brick's octant keeps the brick's symmetry; above the bricks it was pushed.
+            if (symmetric != 0u && level < brick_level) {
+                acc = stack_sym[level];
+                inv = sym_inverse(acc);
+            }
         }
         if (done) { break; }
     }

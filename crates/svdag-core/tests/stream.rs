@@ -1,4 +1,4 @@
-//! Streaming construction gives the in-memory DAG, word for word, at every region size.
+//! Streaming construction gives the in-memory DAG (and so TDAG), word for word, at every region size.
 
 use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, WordBuffer, voxelize};
 use svdag_core::{StreamOptions, build_dag_streaming};
@@ -13,6 +13,12 @@ fn check(mesh: &Mesh, name: &str, depth: u32, region_bits: &[u32]) {
         assert_eq!(s.voxels, voxels.len() as u64, "{name} {}³ regions 2^{bits}: voxel count", depth.grid());
         let streamed = WordBuffer::from_dag(&s.dag).unwrap();
         assert!(streamed == in_memory, "{name} {}³ regions 2^{bits}: streamed DAG differs", depth.grid());
+        let tdag_of = |dag| WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(dag)).unwrap();
+        assert!(
+            tdag_of(&s.dag) == tdag_of(&in_memory.decode_dag().unwrap()),
+            "{name} {}³ regions 2^{bits}: streamed TDAG differs",
+            depth.grid()
+        );
         println!(
             "{name} {}³, regions {}³: {} regions, largest {} voxels — identical ({} words)",
             depth.grid(),

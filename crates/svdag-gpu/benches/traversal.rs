@@ -1,6 +1,7 @@
-//! Traversal benchmark: SVO vs DAG frame time for the same view, primary, shadow and AO rays.
+//! Traversal benchmark: SVO vs DAG vs TDAG frame time for the same view, primary, shadow and AO
+//! rays.
 //!
-//! Both structures are resident; rounds alternate SVO and DAG so that drift (thermal, other
+//! All structures are resident; rounds alternate them so that drift (thermal, other
 //! load) hits both alike; the figure is the median over all rounds. Models: the bundled bunny,
 //! and the dragon from `../shared/models` when present (else it says it skipped it).
 //!
@@ -42,38 +43,47 @@ fn main() {
         depth.grid()
     );
     println!();
-    println!("| model | rays | SVO ms/frame | DAG ms/frame | DAG/SVO | SVO MRays/s | DAG MRays/s | SVO MB | DAG MB |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!(
+        "| model | rays | SVO ms/frame | DAG ms/frame | TDAG ms/frame | DAG/SVO | TDAG/DAG | DAG MRays/s | TDAG MRays/s | SVO MB | DAG MB | TDAG MB |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for path in models {
         let mesh = Mesh::load(&path).expect("mesh");
         let voxels = voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).expect("voxelize");
         let svo = Svo::build(&voxels);
-        let bufs = [WordBuffer::from_svo(&svo).unwrap(), WordBuffer::from_dag(&svo.reduce(Reducer::Hash)).unwrap()];
+        let dag = svo.reduce(Reducer::Hash);
+        let bufs = [
+            WordBuffer::from_svo(&svo).unwrap(),
+            WordBuffer::from_dag(&dag).unwrap(),
+            WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(&dag)).unwrap(),
+        ];
         let gpu_bufs: Vec<GpuWords> = bufs.iter().map(|b| GpuWords::upload(&gpu, b).expect("upload")).collect();
         for mode in [ShadeMode::Shaded, ShadeMode::Shadows, ShadeMode::Ao] {
             let view = View::new(Camera::DEFAULT, size, size, mode);
             let frame = renderer.render(&gpu, &gpu_bufs[1], &view).expect("render").frame;
             let rays = frame.ray_count(mode, view.ao_samples) as f64;
-            let mut times = [Vec::new(), Vec::new()];
+            let mut times = [Vec::new(), Vec::new(), Vec::new()];
             for _ in 0..rounds {
                 for (k, words) in gpu_bufs.iter().enumerate() {
                     times[k].push(renderer.time_frames(&gpu, words, &view, 3).expect("time").median_ms);
                 }
             }
-            let [svo_ms, dag_ms] = times.map(median);
+            let [svo_ms, dag_ms, tdag_ms] = times.map(median);
             let label = match mode {
                 ShadeMode::Shaded => "primary".to_string(),
                 ShadeMode::Shadows => "primary + shadow".to_string(),
                 _ => format!("primary + AO ({} rays)", view.ao_samples),
             };
             println!(
-                "| {} | {label} | {svo_ms:.2} | {dag_ms:.2} | {:.3} | {:.2} | {:.2} | {:.1} | {:.1} |",
+                "| {} | {label} | {svo_ms:.2} | {dag_ms:.2} | {tdag_ms:.2} | {:.3} | {:.3} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} |",
                 path.file_name().unwrap().to_string_lossy(),
                 dag_ms / svo_ms,
-                rays / (svo_ms * 1e3),
+                tdag_ms / dag_ms,
                 rays / (dag_ms * 1e3),
+                rays / (tdag_ms * 1e3),
                 bufs[0].bytes() as f64 / 1e6,
                 bufs[1].bytes() as f64 / 1e6,
+                bufs[2].bytes() as f64 / 1e6,
             );
         }
     }

@@ -13,11 +13,17 @@ const HITS_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 1;
 /// Binding of the output image.
 const IMAGE_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 2;
 
-/// The compute pipelines of the traversal kernel: the single-binding variant, and the split one
-/// (compiled the first time a structure needs it).
+/// The compute pipelines of the traversal kernel: one binding or split, plain (SVO, DAG) or
+/// symmetric (TDAG); the plain single-binding one compiled at once, the others the first time a
+/// structure needs them.
 pub struct Renderer {
-    single: Kernel,
-    split: std::sync::OnceLock<Kernel>,
+    kernels: [std::sync::OnceLock<Kernel>; 4],
+}
+
+/// The index of the kernel variant for a word buffer bound `split` over several ranges and
+/// `symmetric` (a TDAG).
+fn variant(split: bool, symmetric: bool) -> usize {
+    usize::from(split) * 2 + usize::from(symmetric)
 }
 
 /// One variant of the kernel and the number of word bindings it reads.
@@ -42,7 +48,7 @@ const WORKGROUP: u32 = 8;
 /// parameters and the bind group that ties them to the word buffer. Reused from frame to frame;
 /// only the parameters change ([`Renderer::update`]).
 pub struct RenderTarget {
-    split: bool,
+    variant: usize,
     bind_group: wgpu::BindGroup,
     texture: wgpu::Texture,
     texture_view: wgpu::TextureView,
@@ -85,19 +91,20 @@ impl Renderer {
                 ),
             });
         }
-        let single = scoped(gpu, || Kernel::new(&gpu.device, false))?;
-        Ok(Renderer { single, split: std::sync::OnceLock::new() })
+        let plain = scoped(gpu, || Kernel::new(&gpu.device, false, false))?;
+        let kernels: [std::sync::OnceLock<Kernel>; 4] = Default::default();
+        let _ = kernels[0].set(plain);
+        Ok(Renderer { kernels })
     }
 
     fn kernel(&self, gpu: &Gpu, words: &GpuWords) -> Result<&Kernel, GpuError> {
-        if words.ranges.len() <= 1 {
-            return Ok(&self.single);
-        }
-        if let Some(k) = self.split.get() {
+        let (split, symmetric) = (words.ranges.len() > 1, words.kind == StructureKind::Tdag);
+        let slot = &self.kernels[variant(split, symmetric)];
+        if let Some(k) = slot.get() {
             return Ok(k);
         }
-        let k = scoped(gpu, || Kernel::new(&gpu.device, true))?;
-        Ok(self.split.get_or_init(|| k))
+        let k = scoped(gpu, || Kernel::new(&gpu.device, split, symmetric))?;
+        Ok(slot.get_or_init(|| k))
     }
 
     /// A target for `words` at the view's size, its parameters set from `view`. Validation and
@@ -188,7 +195,7 @@ impl Renderer {
             entries: &entries,
         });
         Ok(RenderTarget {
-            split: words.ranges.len() > 1,
+            variant: variant(words.ranges.len() > 1, words.kind == StructureKind::Tdag),
             bind_group,
             texture,
             texture_view,
@@ -247,7 +254,7 @@ impl Renderer {
                 end_of_pass_write_index: Some(i + 1),
             }),
         });
-        let kernel = if targets.split { self.split.get().expect("compiled with its target") } else { &self.single };
+        let kernel = self.kernels[targets.variant].get().expect("compiled with its target");
         pass.set_pipeline(&kernel.pipeline);
         pass.set_bind_group(0, &targets.bind_group, &[]);
         pass.dispatch_workgroups(targets.width.div_ceil(WORKGROUP), targets.height.div_ceil(WORKGROUP), 1);
@@ -334,11 +341,11 @@ impl Renderer {
 }
 
 impl Kernel {
-    fn new(device: &wgpu::Device, split: bool) -> Kernel {
+    fn new(device: &wgpu::Device, split: bool, symmetric: bool) -> Kernel {
         let word_bindings = if split { MAX_WORD_BINDINGS as u32 } else { 1 };
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("svdag traversal"),
-            source: wgpu::ShaderSource::Wgsl(crate::kernel_wgsl(split).into()),
+            source: wgpu::ShaderSource::Wgsl(crate::kernel_wgsl(split, symmetric).into()),
         });
         let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
             binding,

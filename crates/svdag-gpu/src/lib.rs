@@ -60,16 +60,21 @@ pub const SHADERS: &[(&str, &str)] = &[
 ];
 
 /// The traversal kernel: every WGSL module concatenated (WGSL has no imports), reading the word
-/// buffer through one binding, or through up to [`MAX_WORD_BINDINGS`] when `split`.
-pub fn kernel_wgsl(split: bool) -> String {
-    SHADERS
+/// buffer through one binding, or through up to [`MAX_WORD_BINDINGS`] when `split`; `symmetric`
+/// builds the variant for TDAGs (pointer words carry symmetries). The variant is the constant
+/// `SYMMETRIC` that the traversal's callers pass, so that the SVO and DAG variants carry none of
+/// the symmetry code (on lavapipe it made every frame 70 % slower when it was only a uniform).
+pub fn kernel_wgsl(split: bool, symmetric: bool) -> String {
+    let variant = format!("// ---- variant ----\nconst SYMMETRIC: u32 = {}u;\n\n", u32::from(symmetric));
+    let modules: String = SHADERS
         .iter()
         .map(|&(name, src)| match (name, split) {
             ("words.wgsl", true) => ("words_split.wgsl", WORDS_SPLIT_WGSL),
             _ => (name, src),
         })
         .map(|(name, src)| format!("// ---- {name} ----\n{src}\n"))
-        .collect()
+        .collect();
+    variant + &modules
 }
 
 /// Name of the kernel's entry point.

@@ -34,8 +34,11 @@ fn every_shader_validates() {
     }
     validate("blit.wgsl", svdag_gpu::BLIT_WGSL);
     for split in [false, true] {
-        let kernel = validate(&format!("kernel (split {split})"), &svdag_gpu::kernel_wgsl(split));
-        assert!(kernel.entry_points.iter().any(|e| e.name == svdag_gpu::ENTRY_POINT));
+        for symmetric in [false, true] {
+            let name = format!("kernel (split {split}, symmetric {symmetric})");
+            let kernel = validate(&name, &svdag_gpu::kernel_wgsl(split, symmetric));
+            assert!(kernel.entry_points.iter().any(|e| e.name == svdag_gpu::ENTRY_POINT));
+        }
     }
 }
 
@@ -53,7 +56,7 @@ fn constant(module: &naga::Module, name: &str) -> naga::Literal {
 
 #[test]
 fn wgsl_constants_match_rust() {
-    let m = validate("kernel", &svdag_gpu::kernel_wgsl(true));
+    let m = validate("kernel", &svdag_gpu::kernel_wgsl(true, true));
     use naga::Literal::{F32, U32};
     assert_eq!(constant(&m, "HEADER_MASK_BITS"), U32(svdag_gpu::HEADER_MASK_BITS));
     assert_eq!(constant(&m, "TDAG_OFFSET_BITS"), U32(svdag_core::TDAG_OFFSET_BITS));

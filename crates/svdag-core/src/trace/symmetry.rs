@@ -1,5 +1,5 @@
-//! Twin of `shaders/symmetry.wgsl`: the 48 symmetries of the cube by arithmetic (the kernel has
-//! no tables), equal to the crate's `symmetry` tables (tested).
+//! Twin of `shaders/symmetry.wgsl`: the 48 symmetries of the cube in the kernel's form (two small
+//! tables and the composition by arithmetic), equal to the crate's `symmetry` module (tested).
 
 /// Permutation `i` of the axes.
 pub fn perm_of(i: u32) -> [u32; 3] {
@@ -29,13 +29,25 @@ pub fn axis_bits(bits: u32) -> [u32; 3] {
     [bits & 1, (bits >> 1) & 1, (bits >> 2) & 1]
 }
 
+/// Where each child slot goes under each symmetry, 3 bits a slot, slot 0 lowest (the WGSL's
+/// table; tested against the definition).
+pub const SLOT_MAPS: [u32; 48] = [
+    0xfac688, 0xde54c1, 0xb3e21a, 0x977053, 0x688fac, 0x4c1de5, 0x21ab3e, 0x053977, 0xf9ab08, 0xdd3941, 0xb08f9a,
+    0x941dd3, 0x6be22c, 0x4f7065, 0x22c6be, 0x0654f7, 0xf74650, 0xd3d419, 0xbe62c2, 0x9af08b, 0x650f74, 0x419d3d,
+    0x2c2be6, 0x08b9af, 0xef2a60, 0xcbb829, 0xa60ef2, 0x829cbb, 0x7d6344, 0x59f10d, 0x3447d6, 0x10d59f, 0xf59d10,
+    0xd10f59, 0xbcb982, 0x982bcb, 0x67d434, 0x43467d, 0x2ef0a6, 0x0a62ef, 0xee9ca0, 0xca0ee9, 0xa7b832, 0x832a7b,
+    0x7cd584, 0x5847cd, 0x35f116, 0x11635f,
+];
+
+/// The inverse of each symmetry.
+pub const INVERSES: [u32; 48] = [
+    0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 12, 13, 10, 11, 14, 15, 16, 18, 17, 19, 20, 22, 21, 23, 32, 34, 36, 38, 33, 35, 37,
+    39, 24, 28, 25, 29, 26, 30, 27, 31, 40, 44, 42, 46, 41, 45, 43, 47,
+];
+
 /// Where child slot `slot` goes under symmetry `sym`.
 pub fn sym_slot(sym: u32, slot: u32) -> u32 {
-    let p = perm_of(sym / 8);
-    let c = axis_bits(slot);
-    let r = axis_bits(sym & 7);
-    let q = [c[p[0] as usize] ^ r[0], c[p[1] as usize] ^ r[1], c[p[2] as usize] ^ r[2]];
-    q[0] | (q[1] << 1) | (q[2] << 2)
+    (SLOT_MAPS[sym as usize] >> (3 * slot)) & 7
 }
 
 /// First symmetry `a`, then `b`.
@@ -51,14 +63,7 @@ pub fn sym_then(a: u32, b: u32) -> u32 {
 
 /// The symmetry that undoes `a`.
 pub fn sym_inverse(a: u32) -> u32 {
-    let pa = perm_of(a / 8);
-    let ra = axis_bits(a & 7);
-    let mut inv = [0u32; 3];
-    inv[pa[0] as usize] = 0;
-    inv[pa[1] as usize] = 1;
-    inv[pa[2] as usize] = 2;
-    let r = [ra[inv[0] as usize], ra[inv[1] as usize], ra[inv[2] as usize]];
-    perm_index(inv) * 8 + (r[0] | (r[1] << 1) | (r[2] << 2))
+    INVERSES[a as usize]
 }
 
 #[cfg(test)]

@@ -120,8 +120,10 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
         }
         let half = size >> 1;
         let c = add_u(p, scale_u(slot_offset(slot), half));
-        let real = slot ^ r.mirror;
-        let stored = if symmetric != 0 { sym_slot(inv, real) } else { real };
+        let mut stored = slot ^ r.mirror;
+        if symmetric != 0 {
+            stored = sym_slot(inv, stored);
+        }
         let (present, child) = child_of(words, level, node, stored, brick_level);
         if present {
             if level + 1 == target {
@@ -133,9 +135,9 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
             }
             stack_node[level as usize] = node;
             stack_slot[level as usize] = slot;
-            stack_sym[level as usize] = acc;
             node = child;
             if symmetric != 0 && level < brick_level {
+                stack_sym[level as usize] = acc;
                 node = child & TDAG_OFFSET_MASK;
                 acc = sym_then(child >> TDAG_OFFSET_BITS, acc);
                 inv = sym_inverse(acc);
@@ -168,8 +170,11 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
             p = p.map(|x| x & !(size - 1));
             node = stack_node[level as usize];
             slot = stack_slot[level as usize];
-            acc = stack_sym[level as usize];
-            inv = sym_inverse(acc);
+            // Leaving a brick's octant keeps the brick's symmetry; above the bricks it was pushed.
+            if symmetric != 0 && level < brick_level {
+                acc = stack_sym[level as usize];
+                inv = sym_inverse(acc);
+            }
         }
     }
     hit.steps = steps;
