@@ -46,6 +46,8 @@ impl SymmetryGroup {
 
 struct Tables {
     slot: [[u8; 8]; 48],
+    /// `mask[t][m]`: child mask `m` transformed.
+    mask: Vec<[u8; 256]>,
     then: [[u8; 48]; 48],
     inverse: [u8; 48],
     /// `brick[t][byte][value]`: the bits that byte `byte` of a mask holding `value` maps to.
@@ -88,7 +90,16 @@ fn tables() -> &'static Tables {
                 }
             }
         }
-        Tables { slot, then, inverse, brick }
+        let mask = (0..48)
+            .map(|t| {
+                let mut row = [0u8; 256];
+                for (m, out) in row.iter_mut().enumerate() {
+                    *out = (0..8).filter(|s| m >> s & 1 == 1).fold(0, |acc, s| acc | 1 << slot[t][s]);
+                }
+                row
+            })
+            .collect();
+        Tables { slot, mask, then, inverse, brick }
     })
 }
 
@@ -165,7 +176,7 @@ impl Symmetry {
 
     /// A child mask transformed (its bits are slots).
     pub(crate) fn mask(self, mask: u8) -> u8 {
-        (0..8).filter(|s| mask >> s & 1 == 1).fold(0, |m, s| m | 1 << self.slot(s))
+        tables().mask[usize::from(self.0)][usize::from(mask)]
     }
 }
 
@@ -200,6 +211,10 @@ mod tests {
             }
             for s in 0..8u8 {
                 assert_eq!(t.slot(s), slot_of(t.apply(slot_xyz(s), 2)));
+            }
+            for m in 0..=255u8 {
+                let slow = (0..8).filter(|s| m >> s & 1 == 1).fold(0u8, |a, s| a | 1 << t.slot(s));
+                assert_eq!(t.mask(m), slow);
             }
             for &u in &all {
                 let m = next();

@@ -159,14 +159,17 @@ pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
                         let mask = level.mask(id);
                         let kids = level.children(id);
                         let mut best: Option<(Key, Symmetry)> = None;
-                        for &t in group_here {
+                        // The mask leads the key: only the symmetries that give the smallest mask
+                        // can give the smallest key.
+                        let least = group_here.iter().map(|t| t.mask(mask.0)).min().expect("a group is not empty");
+                        for &t in group_here.iter().filter(|t| t.mask(mask.0) == least) {
                             children.clear();
                             for (slot, c) in mask.slots().zip(kids) {
                                 let (cid, ct) = below[c.index()];
                                 children.push((t.slot(slot.index()), (cid, ct.then(t))));
                             }
                             children.sort_unstable_by_key(|&(s, _)| s);
-                            let k = key(t.mask(mask.0), children);
+                            let k = key(least, children);
                             if best.as_ref().is_none_or(|b| k < b.0) {
                                 best = Some((k, t));
                             }
