@@ -149,7 +149,12 @@ fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> Result<Struc
     let options = BuildOptions { depth: Some(depth), budget, ..Default::default() };
     let model = match source {
         Source::Default => {
-            svdag_core::build_mesh(crate::default_model::NAME, crate::default_model::mesh()?, &options, progress)?
+            let start = std::time::Instant::now();
+            let mesh = crate::default_model::mesh()?;
+            let load_ms = start.elapsed().as_secs_f64() * 1e3;
+            let mut model = svdag_core::build_mesh(crate::default_model::NAME, mesh, &options, progress)?;
+            model.set_load_time(load_ms);
+            model
         }
         Source::Path(p) => {
             let depth = source.has_free_depth().then_some(depth);
