@@ -140,7 +140,7 @@ fn build_verify_stats_export_round_trip() {
     assert_eq!(voxels.len() as u64, 8 * mesh_stats["voxels"].as_u64().unwrap());
     let codes: Vec<u64> = voxels.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect();
     assert!(codes.windows(2).all(|w| w[0] < w[1]), "voxels file is sorted");
-    for structure in ["dag", "svo"] {
+    for structure in ["dag", "svo", "tdag"] {
         let file = d(&format!("b-{structure}.svdag"));
         ok(&svdag(&["build", &bunny, "-d", "7", "-o", &file, "--structure", structure]));
         let out = ok(&svdag(&["verify", &file]));
@@ -149,6 +149,7 @@ fn build_verify_stats_export_round_trip() {
         assert_eq!(s["levels"], mesh_stats["levels"], "{structure} file keeps every figure");
         assert_eq!(s["dag"], mesh_stats["dag"]);
         assert_eq!(s["svo"], mesh_stats["svo"]);
+        assert_eq!(s["tdag"], mesh_stats["tdag"]);
     }
     ok(&svdag(&["verify", &bunny, "-d", "7", "--reducer", "sort"]));
     ok(&svdag(&["export", &bunny, "-d", "7", "--format", "octree", "-o", &d("exp")]));
@@ -235,7 +236,7 @@ fn render_hits_file_is_the_projection_of_the_voxels() {
         runs.push(("gpu", vec![]));
     }
     for (device, extra) in runs {
-        for structure in ["svo", "dag"] {
+        for structure in ["svo", "dag", "tdag"] {
             let png = d(&format!("{device}-{structure}.png"));
             let hits = d(&format!("{device}-{structure}.hits"));
             let mut args = vec!["render", &bunny, "-d", "7", "--structure", structure, "--ortho-axis", "+z"];
