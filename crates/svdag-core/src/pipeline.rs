@@ -79,6 +79,9 @@ pub struct Model {
     voxels: Option<VoxelSet>,
     svo: Option<Svo>,
     dag: WordBuffer,
+    /// The TDAG's words, made with the statistics; the words it would need when they exceed its
+    /// 26-bit offsets.
+    tdag: std::result::Result<WordBuffer, u64>,
     stats: Stats,
 }
 
@@ -95,8 +98,17 @@ impl Model {
         let buffer = timed(progress, Stage::Encode, &mut timings.encode, || {
             WordBuffer::encode(dag.levels(), StructureKind::Dag, progress)
         })?;
-        let stats = Stats::of_dag(name, &dag, timings);
-        Ok(Model { kind, frame, voxels, svo, dag: buffer, stats })
+        // The TDAG once, for its statistics and its words.
+        let start = Instant::now();
+        let tdag = Tdag::from_dag(&dag);
+        timings.tdag = start.elapsed().as_secs_f64() * 1e3;
+        let stats = Stats::of_dag_and_tdag(name, &dag, &tdag, timings);
+        let tdag = match WordBuffer::from_tdag(&tdag) {
+            Ok(words) => Ok(words),
+            Err(Error::TooLargeForTdag { words }) => Err(words),
+            Err(e) => return Err(e),
+        };
+        Ok(Model { kind, frame, voxels, svo, dag: buffer, tdag, stats })
     }
 
     /// The input's name, as given (the path, or the name a mesh was built under).
@@ -173,9 +185,10 @@ impl Model {
         }
     }
 
-    /// The transform-aware DAG's word buffer, made from the DAG (no voxel expansion).
-    pub fn tdag_buffer(&self) -> Result<WordBuffer> {
-        WordBuffer::from_tdag(&Tdag::from_dag(&self.dag.decode_dag()?))
+    /// The transform-aware DAG's word buffer ([`Error::TooLargeForTdag`] when it would exceed its
+    /// 26-bit offsets).
+    pub fn tdag_buffer(&self) -> Result<&WordBuffer> {
+        self.tdag.as_ref().map_err(|&words| Error::TooLargeForTdag { words })
     }
 
     /// The SVO's word buffer (see [`Model::svo`]).
@@ -195,7 +208,7 @@ impl Model {
         let buffer = match kind {
             StructureKind::Dag => self.dag.clone(),
             StructureKind::Svo => self.svo_buffer(budget)?,
-            StructureKind::Tdag => self.tdag_buffer()?,
+            StructureKind::Tdag => self.tdag_buffer()?.clone(),
         };
         Ok(SvdagFile::new(self.frame, buffer))
     }
@@ -281,11 +294,13 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
                     // Back to the minimal DAG through the voxels (a TDAG stores fewer, symmetric nodes).
                     let voxels = file.voxels();
                     options.budget.check(BudgetedWork::Expansion, &name, budget::expansion_bytes(voxels))?;
-                    let voxels = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().expand()))?;
-                    drop(file);
-                    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || {
-                        Svo::build_cancellable(&voxels, progress)
+                    // Expansion and SVO in one timed step (two would leave only the second's time).
+                    let (voxels, svo) = timed(progress, Stage::BuildSvo, &mut t.build_svo, || {
+                        let voxels = file.buffer().expand();
+                        let svo = Svo::build_cancellable(&voxels, progress)?;
+                        Ok((voxels, svo))
                     })?;
+                    drop(file);
                     let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
                         svo.reduce_cancellable(options.reducer, progress)
                     })?;

@@ -85,7 +85,12 @@ impl Stats {
         let start = std::time::Instant::now();
         let tdag = crate::Tdag::from_dag(dag);
         timings.tdag = start.elapsed().as_secs_f64() * 1e3;
-        let mut s = Self::of_levels(input.into(), dag.levels(), timings);
+        Self::of_dag_and_tdag(input.into(), dag, &tdag, timings)
+    }
+
+    /// The figures of a minimal DAG and of the TDAG already made from it.
+    pub(crate) fn of_dag_and_tdag(input: String, dag: &crate::Dag, tdag: &crate::Tdag, timings: Timings) -> Stats {
+        let mut s = Self::of_levels(input, dag.levels(), timings);
         let counts = tdag.level_counts();
         for (l, c) in s.levels.iter_mut().zip(&counts) {
             l.tdag_nodes = *c;

@@ -136,7 +136,7 @@ pub fn verify(model: &Model, file: Option<&SvdagFile>, budget: &MemoryBudget) ->
     check(CheckKind::SvoLossless, same(&svo_buf), format!("{} voxels", voxels.len()));
     check(CheckKind::DagLossless, same(dag), format!("{} voxels", voxels.len()));
     match model.tdag_buffer() {
-        Ok(tdag) => check(CheckKind::TdagLossless, same(&tdag), format!("{} words", tdag.words().len())),
+        Ok(tdag) => check(CheckKind::TdagLossless, same(tdag), format!("{} words", tdag.words().len())),
         Err(e) => check(CheckKind::TdagLossless, false, e.to_string()),
     }
     let words_of = |reducer| WordBuffer::from_dag(&svo.reduce(reducer));
@@ -154,7 +154,7 @@ pub fn verify(model: &Model, file: Option<&SvdagFile>, budget: &MemoryBudget) ->
         let canonical = match file.buffer().kind() {
             StructureKind::Dag => file.buffer() == dag,
             StructureKind::Svo => *file.buffer() == svo_buf,
-            StructureKind::Tdag => *file.buffer() == model.tdag_buffer()?,
+            StructureKind::Tdag => model.tdag_buffer().is_ok_and(|t| t == file.buffer()),
         };
         let counted = file.voxels() == voxels.len() as u64;
         let detail = match (canonical, counted) {

@@ -216,7 +216,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
     let buffer = match args.structure {
         StructureArg::Dag => model.dag().clone(),
         StructureArg::Svo => model.svo_buffer(&MemoryBudget::from_environment())?,
-        StructureArg::Tdag => model.tdag_buffer()?,
+        StructureArg::Tdag => model.tdag_buffer()?.clone(),
     };
     let camera = match (args.camera, args.ortho_axis) {
         (Some(c), _) => c,

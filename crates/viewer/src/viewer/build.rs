@@ -168,6 +168,6 @@ fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> Result<Struc
     stats.input = source.name();
     // A streamed build kept no SVO: rebuild it only when the budget allows.
     let svo = model.svo_buffer(&budget).map_err(|e| e.to_string());
-    let tdag = model.tdag_buffer().map_err(|e| e.to_string());
+    let tdag = model.tdag_buffer().cloned().map_err(|e| e.to_string());
     Ok((stats, svo, tdag, model.into_dag()))
 }
