@@ -157,9 +157,19 @@ impl WordBuffer {
 
     /// A buffer from raw words, checked with [`WordBuffer::validate`].
     pub fn from_words(depth: Depth, kind: StructureKind, words: Vec<u32>) -> Result<Self, EncodingError> {
+        Ok(Self::from_words_with_layout(depth, kind, words)?.0)
+    }
+
+    /// [`from_words`](Self::from_words), also returning the layout the check found (for a count
+    /// that needs no second walk).
+    pub(crate) fn from_words_with_layout(
+        depth: Depth,
+        kind: StructureKind,
+        words: Vec<u32>,
+    ) -> Result<(Self, Layout), EncodingError> {
         let buffer = WordBuffer { depth, kind, words };
-        buffer.validate()?;
-        Ok(buffer)
+        let layout = buffer.validate()?;
+        Ok((buffer, layout))
     }
 
     /// The depth.
@@ -361,7 +371,11 @@ impl WordBuffer {
     /// The number of voxels the structure holds, counted through the number of paths to each
     /// stored node (no expansion: linear in the stored nodes).
     pub fn voxel_count(&self) -> u64 {
-        let layout = self.walk(false).expect("a WordBuffer is valid");
+        self.voxel_count_in(&self.walk(false).expect("a WordBuffer is valid"))
+    }
+
+    /// [`voxel_count`](Self::voxel_count) over the buffer's own layout.
+    pub(crate) fn voxel_count_in(&self, layout: &Layout) -> u64 {
         let words = &self.words;
         let bl = self.depth.brick_level() as usize;
         let mut mult: Vec<u64> = vec![1; layout.node_starts[0].len()];

@@ -196,8 +196,9 @@ impl SvdagFile {
         if computed != stored {
             return Err(problem(SvdagFileProblem::ChecksumMismatch { stored, computed }));
         }
-        let buffer = WordBuffer::from_words(depth, kind, body).map_err(|e| problem(SvdagFileProblem::Encoding(e)))?;
-        let body_voxels = buffer.voxel_count();
+        let (buffer, layout) = WordBuffer::from_words_with_layout(depth, kind, body)
+            .map_err(|e| problem(SvdagFileProblem::Encoding(e)))?;
+        let body_voxels = buffer.voxel_count_in(&layout);
         if body_voxels != voxels {
             return Err(problem(SvdagFileProblem::VoxelCountMismatch { header: voxels, body: body_voxels }));
         }
