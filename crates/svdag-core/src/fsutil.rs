@@ -176,7 +176,7 @@ impl AtomicFiles {
             Ok(m) => Some(m.permissions()),
             Err(_) => None,
         };
-        let (file, mut temp) = create_temp(dir, path).map_err(io)?;
+        let (file, temp) = create_temp(dir, path).map_err(io)?;
         let mut w = BufWriter::with_capacity(1 << 20, file);
         let written = write(&mut w).and_then(|()| w.flush());
         let file = match written.and_then(|()| w.into_inner().map_err(|e| e.into_error())) {
@@ -189,10 +189,6 @@ impl AtomicFiles {
         if let Err(e) = file.sync_all() {
             temp.discard();
             return Err(io(e));
-        }
-        #[cfg(target_os = "linux")]
-        if let Temp::Unnamed(slot) = &mut temp {
-            *slot = file;
         }
         self.pending.push(Pending { file: temp, target: path.to_owned(), permissions });
         Ok(())
