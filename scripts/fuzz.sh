@@ -26,6 +26,7 @@ printf 'o a\nv 0 0 0\nv 2 0 0\nv 2 2 0\nv 0 2 0\nf -4 -3 -2 -1\no b\nv 0 0 1\nv 
 for d in 3 5; do
   $svdag build "$tetra" -d $d -q -o $c/svdag_file/tetra$d.svdag
   $svdag build "$tetra" -d $d -q --structure svo -o $c/svdag_file/tetra$d-svo.svdag
+  $svdag build "$tetra" -d $d -q --structure tdag -o $c/svdag_file/tetra$d-tdag.svdag
   $svdag export "$tetra" -d $d -q -o "fuzz/logs/tetra$d"
   python3 - "fuzz/logs/tetra$d" "$c/octree/tetra$d.bin" <<'PY'
 import struct, sys

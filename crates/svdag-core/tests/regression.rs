@@ -124,7 +124,12 @@ fn thousands_of_mutants_never_panic() {
         VoxelSet::from_unsorted(Depth::new(5).unwrap(), (0..400u64).map(|i| i * 77 % 32768).collect()).unwrap();
     let svo = Svo::build(&voxels);
     let mut svdag_seeds = Vec::new();
-    for buffer in [WordBuffer::from_dag(&svo.reduce(Reducer::Hash)).unwrap(), WordBuffer::from_svo(&svo).unwrap()] {
+    let dag = svo.reduce(Reducer::Hash);
+    for buffer in [
+        WordBuffer::from_dag(&dag).unwrap(),
+        WordBuffer::from_svo(&svo).unwrap(),
+        WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(&dag)).unwrap(),
+    ] {
         let p = d.join("seed.svdag");
         SvdagFile::new(GridFrame::UNIT, buffer).save(&p).unwrap();
         svdag_seeds.push(std::fs::read(&p).unwrap());
@@ -147,7 +152,7 @@ fn thousands_of_mutants_never_panic() {
         let seed = if i % 2 == 0 { &gltf } else { &glb };
         let bytes = mutate(seed, &mut rng);
         run("glTF", i, &mut || Mesh::load_gltf_from(Path::new("m.gltf"), &bytes, d, &budget).is_ok());
-        let mut bytes = mutate(&svdag_seeds[i % 2], &mut rng);
+        let mut bytes = mutate(&svdag_seeds[i % 3], &mut rng);
         if i % 3 != 0 {
             fix_checksum(&mut bytes);
         }
