@@ -6,12 +6,10 @@
 // - a node at level D-2: a 4^3 brick, two words holding a 64-bit voxel mask, low word first, bit
 //   index slot(level D-1) * 8 + slot(level D);
 // - child slot k = x | y << 1 | z << 2 at every level; the root is word 0.
-// The SVO and the DAG share this layout, so one traversal serves both.
+// The SVO and the DAG share this layout, so one traversal serves both; the TDAG has its compact
+// layout (tdag.wgsl).
 
 const HEADER_MASK_BITS: u32 = 0xffu;
-// A TDAG's pointer words: the child's word offset in the low 26 bits, its symmetry above.
-const TDAG_OFFSET_BITS: u32 = 26u;
-const TDAG_OFFSET_MASK: u32 = 0x3ffffffu;
 
 // The child mask held in a header word.
 fn child_mask(header: u32) -> u32 {

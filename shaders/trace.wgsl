@@ -77,10 +77,24 @@ fn child_of(level: u32, node: u32, slot: u32, brick_level: u32) -> vec2<u32> {
     return vec2<u32>(select(0u, 1u, has_child(node, slot)), 0u);
 }
 
+// child_of in a TDAG: above the bricks `node` is the bit position of the node's references,
+// `mask` its stored child mask and `info` its level's info word; the child's value is its
+// reference (code and symmetry).
+fn tdag_child_of(level: u32, node: u32, mask: u32, info: u32, slot: u32, brick_level: u32) -> vec2<u32> {
+    if (level < brick_level) {
+        if (!has_child(mask, slot)) { return vec2<u32>(0u, 0u); }
+        return vec2<u32>(1u, tdag_child(info, node, child_rank(mask, slot)));
+    }
+    return child_of(level, node, slot, brick_level);
+}
+
 // The first node at level max_level (clamped to 1..=depth) that the ray o + t d, 0 <= t <= t_max,
 // enters.
-// With `symmetric` (a TDAG) every pointer word carries its child's symmetry, and the walk keeps,
-// per level, the symmetry `acc` that makes the real node of the stored one.
+// With `symmetric` (a TDAG, compact layout) every child reference carries its child's symmetry,
+// and the walk keeps, per level, the symmetry `acc` that makes the real node of the stored one.
+// The stored slot of real slot r is inverse(acc)(r), read from imap, the slot map of
+// inverse(acc). Above the bricks a TDAG's stack entry packs the slot, the node's mask (bits 3-10),
+// its info word (reference width, next class bits: bits 11-21) and acc (bits 22-27).
 fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, symmetric: u32) -> Hit {
     let grid_u = 1u << depth;
     let grid = f32(grid_u);
@@ -107,11 +121,22 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
     let brick_level = depth - 2u;
     var stack_node: array<u32, STACK_DEPTH>;
     var stack_slot: array<u32, STACK_DEPTH>;
-    var stack_sym: array<u32, STACK_DEPTH>;
     var acc = 0u;
-    var inv = 0u;
+    var imap = inverse_map(0u);
     var level = 0u;
     var node = 0u;
+    var mask = 0u;
+    var info = 0u;
+    if (symmetric != 0u) {
+        if (brick_level > 0u) {
+            let n = tdag_node(0u, 0u, 0u);
+            node = n.x;
+            mask = n.y;
+            info = n.z;
+        } else {
+            node = tdag_brick(0u, 0u);
+        }
+    }
     var p = vec3<u32>(0u);
     var size = grid_u;
     var slot = first_child(r, p, size >> 1u, t_in);
@@ -122,8 +147,13 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
         let half = size >> 1u;
         let c = p + slot_offset(slot) * half;
         var stored = slot ^ r.mirror;
-        if (symmetric != 0u) { stored = sym_slot(inv, stored); }
-        let child = child_of(level, node, stored, brick_level);
+        if (symmetric != 0u) { stored = map_slot(imap, stored); }
+        var child: vec2<u32>;
+        if (symmetric != 0u) {
+            child = tdag_child_of(level, node, mask, info, stored, brick_level);
+        } else {
+            child = child_of(level, node, stored, brick_level);
+        }
         if (child.x == 1u) {
             if (level + 1u == target_level) {
                 hit.level = target_level;
@@ -137,10 +167,18 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
             stack_slot[level] = slot;
             node = child.y;
             if (symmetric != 0u && level < brick_level) {
-                stack_sym[level] = acc;
-                node = child.y & TDAG_OFFSET_MASK;
-                acc = sym_then(child.y >> TDAG_OFFSET_BITS, acc);
-                inv = sym_inverse(acc);
+                stack_slot[level] = slot | (mask << 3u) | ((info & 0x7ffu) << 11u) | (acc << 22u);
+                if (level + 1u < brick_level) {
+                    acc = sym_then(child.y & 63u, acc);
+                    imap = inverse_map(acc);
+                    let n = tdag_node(level + 1u, child.y >> TDAG_SYMMETRY_BITS, (info >> 8u) & 7u);
+                    node = n.x;
+                    mask = n.y;
+                    info = n.z;
+                } else {
+                    // An oriented brick: stored as its parent sees it, no symmetry to compose.
+                    node = tdag_brick(brick_level, child.y);
+                }
             }
             p = c;
             size = half;
@@ -173,8 +211,11 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
             slot = stack_slot[level];
             // Leaving a brick's octant keeps the brick's symmetry; above the bricks it was pushed.
             if (symmetric != 0u && level < brick_level) {
-                acc = stack_sym[level];
-                inv = sym_inverse(acc);
+                mask = (slot >> 3u) & 0xffu;
+                info = (slot >> 11u) & 0x7ffu;
+                acc = slot >> 22u;
+                imap = inverse_map(acc);
+                slot = slot & 7u;
             }
         }
         if (done) { break; }

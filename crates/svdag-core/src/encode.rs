@@ -15,6 +15,8 @@ use crate::error::EncodingError;
 use crate::progress::Progress;
 use crate::symmetry::Symmetry;
 use crate::tdag::Tdag;
+use crate::tdag_layout::{self, TDAG_SYMMETRY_BITS};
+use crate::trace::kernel::{tdag_brick, tdag_child, tdag_node};
 use crate::tree::{Dag, InteriorLevel, NodeLevels, Svo};
 use crate::{Brick, ChildMask, Depth, Error, NodeId, Result, StructureKind, VoxelSet, morton};
 use rayon::prelude::*;
@@ -22,11 +24,6 @@ use rustc_hash::FxHashMap;
 
 /// Low bits of a header word that hold the child mask.
 pub const HEADER_MASK_BITS: u32 = 0xff;
-
-/// In a TDAG's pointer words, the low bits that hold the child's word offset; the bits above hold
-/// the child's symmetry (`0..48`). A TDAG therefore holds at most `2^26` words (256 MiB).
-pub const TDAG_OFFSET_BITS: u32 = 26;
-const TDAG_OFFSET_MASK: u32 = (1 << TDAG_OFFSET_BITS) - 1;
 
 /// An encoded SVO or DAG: the word buffer with its depth and kind.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -39,7 +36,8 @@ pub struct WordBuffer {
 /// Where the nodes of each level start, as found by [`WordBuffer::validate`].
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Layout {
-    /// For each level `0..=D−2`, the word index of each node, ascending.
+    /// For each level `0..=D−2`, the word index of each node, ascending (in a TDAG the interior
+    /// levels' entries are bit positions, `32 ×` the word index plus the bit, in index order).
     pub node_starts: Vec<Vec<u32>>,
 }
 
@@ -63,49 +61,16 @@ impl WordBuffer {
         Self::encode(dag.levels(), StructureKind::Dag, &crate::NoProgress)
     }
 
-    /// Encodes a transform-aware DAG: the brick encoding, each pointer word holding the child's
-    /// word offset in its low [`TDAG_OFFSET_BITS`] and the child's symmetry above them.
+    /// Encodes a transform-aware DAG in its compact layout (`docs/formats.md`): level
+    /// descriptors, nodes grouped by child mask and found by index, bit-packed child references
+    /// (index and symmetry, or an index into a level's table of distinct references), bricks.
+    /// [`Error::TooLargeForTdag`] past [`TDAG_MAX_WORDS`](crate::TDAG_MAX_WORDS) words or
+    /// [`TDAG_MAX_LEVEL_NODES`](crate::TDAG_MAX_LEVEL_NODES) nodes a level.
     pub fn from_tdag(tdag: &Tdag) -> Result<Self> {
-        let t = &tdag.0;
-        let mut starts: Vec<Vec<u32>> = Vec::with_capacity(t.interior.len() + 1);
-        let mut cursor: u64 = 0;
-        for level in &t.interior {
-            starts.push(
-                level
-                    .iter()
-                    .map(|n| {
-                        let s = cursor as u32;
-                        cursor += 1 + n.children.len() as u64;
-                        s
-                    })
-                    .collect(),
-            );
-        }
-        let total = cursor + 2 * t.bricks.len() as u64;
-        if total > u64::from(TDAG_OFFSET_MASK) {
-            return Err(Error::TooLargeForTdag { words: total });
-        }
-        starts.push((0..t.bricks.len() as u64).map(|i| (cursor + 2 * i) as u32).collect());
-        let mut words = Vec::with_capacity(total as usize);
-        for (l, level) in t.interior.iter().enumerate() {
-            for n in level {
-                words.push(u32::from(n.mask));
-                words.extend(
-                    n.children
-                        .iter()
-                        .map(|&(c, sym)| starts[l + 1][c as usize] | u32::from(sym.index()) << TDAG_OFFSET_BITS),
-                );
-            }
-        }
-        for b in &t.bricks {
-            words.extend(Brick(*b).words());
-        }
-        Ok(WordBuffer { depth: t.depth, kind: StructureKind::Tdag, words })
-    }
-
-    /// The word offset a pointer word leads to.
-    fn target(&self, ptr: u32) -> u32 {
-        if self.kind == StructureKind::Tdag { ptr & TDAG_OFFSET_MASK } else { ptr }
+        let plan = tdag_layout::plan(&tdag.0);
+        plan.check_fits()?;
+        let words = tdag_layout::write(&tdag.0, &plan);
+        Ok(WordBuffer { depth: tdag.depth(), kind: StructureKind::Tdag, words })
     }
 
     /// Encodes levels, polling `progress` for cancellation at every level.
@@ -209,6 +174,9 @@ impl WordBuffer {
     /// one-parent and the DAG's distinct-nodes checks, the costly part, which a buffer that was
     /// checked when it was made does not need again.
     fn walk(&self, kind_checks: bool) -> Result<Layout, EncodingError> {
+        if self.kind == StructureKind::Tdag {
+            return tdag_layout::check(&self.words, self.depth, kind_checks);
+        }
         let words = &self.words;
         let len = words.len();
         let bl = self.depth.brick_level();
@@ -244,15 +212,7 @@ impl WordBuffer {
                     if end > len {
                         return Err(EncodingError::Truncated { node, level, len });
                     }
-                    let pointers = &words[t as usize + 1..end];
-                    if self.kind == StructureKind::Tdag {
-                        if let Some(&p) = pointers.iter().find(|&&p| p >> TDAG_OFFSET_BITS >= 48) {
-                            return Err(EncodingError::BadSymmetry { node, level, pointer: p });
-                        }
-                        next_targets.extend(pointers.iter().map(|&p| p & TDAG_OFFSET_MASK));
-                    } else {
-                        next_targets.extend_from_slice(pointers);
-                    }
+                    next_targets.extend_from_slice(&words[t as usize + 1..end]);
                     cursor = end as u64;
                 } else {
                     let end = t as usize + 2;
@@ -308,7 +268,7 @@ impl WordBuffer {
         }
         let parts: Vec<Vec<u64>> = frontier
             .par_iter()
-            .map(|&(node, prefix)| Voxels::below(words, false, split, bl, node, prefix).collect())
+            .map(|&(node, prefix)| Voxels::below(words, split, bl, node, prefix).collect())
             .collect();
         let codes: Vec<u64> = parts.concat();
         VoxelSet::from_sorted(self.depth, codes).expect("a valid buffer expands to sorted codes")
@@ -326,7 +286,7 @@ impl WordBuffer {
     /// # Ok::<(), svdag_core::Error>(())
     /// ```
     pub fn voxels(&self) -> Voxels<'_> {
-        Voxels::below(&self.words, self.kind == StructureKind::Tdag, 0, self.depth.brick_level(), 0, 0)
+        Voxels::of(self)
     }
 
     /// Whether voxel `[x, y, z]` is set; coordinates outside the `2^D` grid are not.
@@ -348,24 +308,40 @@ impl WordBuffer {
         let code = morton::encode(voxel[0], voxel[1], voxel[2]);
         let d = self.depth.get();
         let words = &self.words;
+        let slot_at = |level: u32| ((code >> (3 * (d - 1 - level))) & 7) as u8;
+        let brick_bit = |node: usize, bit: usize| words[node + bit / 32] >> (bit % 32) & 1 == 1;
+        if self.kind == StructureKind::Tdag {
+            // The real node is `acc` applied to the stored one.
+            let mut acc = Symmetry::IDENTITY;
+            let (mut child, mut class_bits) = (0u32, 0u32); // the root's code
+            for level in 0..self.depth.brick_level() {
+                let [pos, mask, info] = tdag_node(words, level, child, class_bits);
+                class_bits = (info >> 8) & 7;
+                let slot = u32::from(acc.inverse().slot(slot_at(level)));
+                if mask >> slot & 1 == 0 {
+                    return false;
+                }
+                let v = tdag_child(words, info, pos, (mask & ((1 << slot) - 1)).count_ones());
+                if level + 1 == self.depth.brick_level() {
+                    child = v; // an oriented brick: no symmetry of its own
+                } else {
+                    acc = Symmetry::from_index((v & 63) as u8).then(acc);
+                    child = v >> TDAG_SYMMETRY_BITS;
+                }
+            }
+            let bit = acc.inverse().brick(1 << (code & 63)).trailing_zeros() as usize;
+            return brick_bit(tdag_brick(self.depth.brick_level(), child) as usize, bit);
+        }
         let mut node = 0usize;
-        // The real node is `acc` applied to the stored one (the identity but in a TDAG).
-        let mut acc = Symmetry::IDENTITY;
         for level in 0..self.depth.brick_level() {
-            let real = ((code >> (3 * (d - 1 - level))) & 7) as u8;
-            let slot = u32::from(acc.inverse().slot(real));
+            let slot = u32::from(slot_at(level));
             let mask = words[node] & HEADER_MASK_BITS;
             if mask >> slot & 1 == 0 {
                 return false;
             }
-            let ptr = words[node + 1 + (mask & ((1 << slot) - 1)).count_ones() as usize];
-            if self.kind == StructureKind::Tdag {
-                acc = Symmetry::from_index((ptr >> TDAG_OFFSET_BITS) as u8).then(acc);
-            }
-            node = self.target(ptr) as usize;
+            node = words[node + 1 + (mask & ((1 << slot) - 1)).count_ones() as usize] as usize;
         }
-        let bit = acc.inverse().brick(1 << (code & 63)).trailing_zeros() as usize;
-        words[node + bit / 32] >> (bit % 32) & 1 == 1
+        brick_bit(node, (code & 63) as usize)
     }
 
     /// The number of voxels the structure holds, counted through the number of paths to each
@@ -376,16 +352,20 @@ impl WordBuffer {
 
     /// [`voxel_count`](Self::voxel_count) over the buffer's own layout.
     pub(crate) fn voxel_count_in(&self, layout: &Layout) -> u64 {
+        if self.kind == StructureKind::Tdag {
+            return tdag_layout::voxel_count(&self.words, self.depth);
+        }
         let words = &self.words;
         let bl = self.depth.brick_level() as usize;
         let mut mult: Vec<u64> = vec![1; layout.node_starts[0].len()];
         for l in 0..bl {
+            let mut below = vec![0u64; layout.node_starts[l + 1].len()];
             let next = &layout.node_starts[l + 1];
-            let mut below = vec![0u64; next.len()];
             for (&s, &m) in layout.node_starts[l].iter().zip(&mult) {
-                let n = (words[s as usize] & HEADER_MASK_BITS).count_ones() as usize;
-                for &ptr in &words[s as usize + 1..s as usize + 1 + n] {
-                    let i = next.binary_search(&self.target(ptr)).expect("validated pointer");
+                let s = s as usize;
+                let n = (words[s] & HEADER_MASK_BITS).count_ones() as usize;
+                for &ptr in &words[s + 1..s + 1 + n] {
+                    let i = next.binary_search(&ptr).expect("validated pointer");
                     below[i] = below[i].saturating_add(m);
                 }
             }
@@ -471,26 +451,62 @@ fn check_distinct(words: &[u32], starts: &[u32], level: u32, interior: bool) -> 
 #[derive(Clone, Debug)]
 pub struct Voxels<'a> {
     words: &'a [u32],
-    /// Whether pointers carry symmetries (a TDAG).
+    /// Whether the buffer is a TDAG (compact layout, references carrying symmetries).
     symmetric: bool,
     brick_level: u32,
-    /// Interior nodes being visited: word index, level, path prefix, real slots not yet visited,
-    /// and the symmetry that makes the real node of the stored one.
-    stack: Vec<(u32, u32, u64, u8, Symmetry)>,
+    /// Interior nodes being visited, innermost last.
+    stack: Vec<Visit>,
     /// The brick being read out: its path prefix and the real bits not yet yielded.
     brick: (u64, u64),
 }
 
+/// An interior node being visited by [`Voxels`].
+#[derive(Clone, Copy, Debug)]
+struct Visit {
+    /// Word index (a TDAG: bit position of the node's references).
+    node: u32,
+    /// Stored child mask.
+    mask: u8,
+    /// A TDAG level's info word (reference width, table flag).
+    info: u32,
+    level: u32,
+    /// Path from the root.
+    prefix: u64,
+    /// Real slots not yet visited.
+    pending: u8,
+    /// The symmetry that makes the real node of the stored one.
+    acc: Symmetry,
+}
+
 impl<'a> Voxels<'a> {
-    /// The voxels below node `node` at `level` (stored as it is), whose path from the root is
+    /// Every voxel of `buffer`.
+    fn of(buffer: &'a WordBuffer) -> Self {
+        let words = &buffer.words[..];
+        let bl = buffer.depth.brick_level();
+        if buffer.kind != StructureKind::Tdag {
+            return Self::below(words, 0, bl, 0, 0);
+        }
+        let mut v = Voxels { words, symmetric: true, brick_level: bl, stack: Vec::with_capacity(24), brick: (0, 0) };
+        if bl == 0 {
+            let b = tdag_brick(0, 0) as usize;
+            v.brick = (0, Brick::from_words(words[b], words[b + 1]).0);
+        } else {
+            let [node, mask, info] = tdag_node(words, 0, 0, 0);
+            let mask = mask as u8;
+            v.stack.push(Visit { node, mask, info, level: 0, prefix: 0, pending: mask, acc: Symmetry::IDENTITY });
+        }
+        v
+    }
+
+    /// The voxels below node `node` at `level` of an SVO or DAG, whose path from the root is
     /// `prefix`.
-    fn below(words: &'a [u32], symmetric: bool, level: u32, brick_level: u32, node: u32, prefix: u64) -> Self {
-        let mut v = Voxels { words, symmetric, brick_level, stack: Vec::with_capacity(24), brick: (0, 0) };
+    fn below(words: &'a [u32], level: u32, brick_level: u32, node: u32, prefix: u64) -> Self {
+        let mut v = Voxels { words, symmetric: false, brick_level, stack: Vec::with_capacity(24), brick: (0, 0) };
         if level == brick_level {
             v.brick = (prefix, Brick::from_words(words[node as usize], words[node as usize + 1]).0);
         } else {
             let mask = (words[node as usize] & HEADER_MASK_BITS) as u8;
-            v.stack.push((node, level, prefix, mask, Symmetry::IDENTITY));
+            v.stack.push(Visit { node, mask, info: 0, level, prefix, pending: mask, acc: Symmetry::IDENTITY });
         }
         v
     }
@@ -508,30 +524,42 @@ impl Iterator for Voxels<'_> {
                 return Some(*prefix << 6 | u64::from(bit));
             }
             let top = self.stack.last_mut()?;
-            let (node, level, prefix, pending, acc) = *top;
-            if pending == 0 {
+            let at = *top;
+            if at.pending == 0 {
                 self.stack.pop();
                 continue;
             }
-            let real = pending.trailing_zeros() as u8;
-            top.3 &= pending - 1;
-            let mask = self.words[node as usize] & HEADER_MASK_BITS;
-            let slot = if self.symmetric { u32::from(acc.inverse().slot(real)) } else { u32::from(real) };
-            let ptr = self.words[(node + 1 + (mask & ((1 << slot) - 1)).count_ones()) as usize];
-            let (child, child_acc) = if self.symmetric {
-                (ptr & TDAG_OFFSET_MASK, Symmetry::from_index((ptr >> TDAG_OFFSET_BITS) as u8).then(acc))
+            let real = at.pending.trailing_zeros() as u8;
+            top.pending &= at.pending - 1;
+            let path = at.prefix << 3 | u64::from(real);
+            let last = at.level + 1 == self.brick_level;
+            let words = self.words;
+            if !self.symmetric {
+                let rank = (u32::from(at.mask) & ((1 << real) - 1)).count_ones();
+                let c = words[(at.node + 1 + rank) as usize];
+                if last {
+                    self.brick = (path, Brick::from_words(words[c as usize], words[c as usize + 1]).0);
+                } else {
+                    let mask = (words[c as usize] & HEADER_MASK_BITS) as u8;
+                    let v =
+                        Visit { node: c, mask, info: 0, level: at.level + 1, prefix: path, pending: mask, acc: at.acc };
+                    self.stack.push(v);
+                }
+                continue;
+            }
+            let slot = at.acc.inverse().slot(real);
+            let rank = (u32::from(at.mask) & ((1 << slot) - 1)).count_ones();
+            let v = tdag_child(words, at.info, at.node, rank);
+            if last {
+                // An oriented brick: stored as its parent sees it.
+                let b = tdag_brick(self.brick_level, v) as usize;
+                self.brick = (path, at.acc.brick(Brick::from_words(words[b], words[b + 1]).0));
             } else {
-                (ptr, acc)
-            };
-            let path = prefix << 3 | u64::from(real);
-            let c = child as usize;
-            if level + 1 == self.brick_level {
-                let stored = Brick::from_words(self.words[c], self.words[c + 1]).0;
-                self.brick = (path, if self.symmetric { child_acc.brick(stored) } else { stored });
-            } else {
-                let stored = (self.words[c] & HEADER_MASK_BITS) as u8;
-                let m = if self.symmetric { child_acc.mask(stored) } else { stored };
-                self.stack.push((child, level + 1, path, m, child_acc));
+                let (child, acc) = (v >> TDAG_SYMMETRY_BITS, Symmetry::from_index((v & 63) as u8).then(at.acc));
+                let [node, mask, info] = tdag_node(words, at.level + 1, child, (at.info >> 8) & 7);
+                let mask = mask as u8;
+                let v = Visit { node, mask, info, level: at.level + 1, prefix: path, pending: acc.mask(mask), acc };
+                self.stack.push(v);
             }
         }
     }

@@ -128,8 +128,11 @@ pub enum Error {
         /// Words the structure would need.
         words: u64,
     },
-    /// A TDAG needs more words than its 26-bit child offsets address.
-    #[error("the TDAG needs {words} words, more than its 26-bit child offsets address (2^26)")]
+    /// A TDAG needs more words (or a level more nodes) than its 32-bit bit positions and
+    /// references address.
+    #[error(
+        "the TDAG needs {words} words or nodes a level, more than its 32-bit bit positions (2^27 words) and references (2^26 nodes a level) address"
+    )]
     TooLargeForTdag {
         /// Words the structure would need.
         words: u64,
@@ -532,16 +535,19 @@ pub enum SvdagFileProblem {
     #[error("not an .svdag file (wrong magic bytes)")]
     BadMagic,
     /// The format version is not one this build reads.
-    #[error("unsupported .svdag version {found} (this build reads version {supported})")]
+    #[error("unsupported .svdag version {found} (this build reads versions 1 to {supported})")]
     UnsupportedVersion {
         /// The version in the file.
         found: u32,
         /// The version this build reads.
         supported: u32,
     },
-    /// The structure kind is neither 0 (SVO) nor 1 (DAG).
+    /// The structure kind is none of 0 (SVO), 1 (DAG) and 2 (TDAG).
     #[error("bad header: unknown structure kind {0}")]
     UnknownKind(u32),
+    /// A version-1 TDAG: its plain layout (word pointers carrying symmetries) is no longer read.
+    #[error("a version-1 TDAG (plain layout, no longer read): rebuild it from its source with this version")]
+    PlainTdag,
     /// The depth is outside the supported range.
     #[error("bad header: depth {0} out of range")]
     DepthOutOfRange(u32),
@@ -642,15 +648,13 @@ pub enum EncodingError {
         /// Its level.
         level: u32,
     },
-    /// A TDAG pointer word whose symmetry is not one of the 48.
-    #[error("node at word {node} (level {level}): pointer {pointer:#010x} names no symmetry")]
-    BadSymmetry {
-        /// Word index of the node.
-        node: u32,
-        /// Its level.
+    /// A TDAG buffer breaks its compact layout (`docs/formats.md`).
+    #[error("TDAG level {level}: {problem}")]
+    BadTdag {
+        /// The level the problem is found at.
         level: u32,
-        /// The pointer word.
-        pointer: u32,
+        /// What is wrong.
+        problem: TdagProblem,
     },
     /// A buffer of one kind was given where the other was needed.
     #[error("expected {expected} words, found {found} words")]
@@ -679,4 +683,124 @@ impl Error {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io { path: path.into(), source }
     }
+}
+
+/// What is wrong with a TDAG word buffer ([`EncodingError::BadTdag`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TdagProblem {
+    /// More words than 32-bit bit positions address.
+    #[error("{words} words, more than a TDAG holds (2^27)")]
+    TooManyWords {
+        /// Words of the buffer.
+        words: u64,
+    },
+    /// The buffer is shorter than its directory.
+    #[error("{len} words, shorter than the {needed}-word directory")]
+    Directory {
+        /// Words of the buffer.
+        len: u64,
+        /// Words of the directory.
+        needed: u64,
+    },
+    /// The directory names another number of levels than the depth has.
+    #[error("the directory holds {found} interior levels, the depth {expected}")]
+    LevelCount {
+        /// Levels in the directory.
+        found: u32,
+        /// `D − 2`.
+        expected: u32,
+    },
+    /// Reserved bits of a descriptor's first word are set.
+    #[error("descriptor word {info:#010x} has reserved bits set")]
+    ReservedBits {
+        /// The word.
+        info: u32,
+    },
+    /// The root level holds another number of nodes than one.
+    #[error("{found} nodes where the root level holds {expected}")]
+    NodeCount {
+        /// Nodes found.
+        found: u64,
+        /// Nodes expected.
+        expected: u64,
+    },
+    /// The class count is out of range or disagrees with the node count.
+    #[error("{classes} classes for {nodes} nodes")]
+    ClassCount {
+        /// Classes.
+        classes: u32,
+        /// Nodes.
+        nodes: u32,
+    },
+    /// A class is empty, out of order, or has an empty mask below the root.
+    #[error("class {class} is empty, out of order or has no children")]
+    Class {
+        /// The class.
+        class: u32,
+    },
+    /// An entry past the last class is not blank.
+    #[error("unused class entry {class} is not blank")]
+    UnusedClass {
+        /// The entry.
+        class: u32,
+    },
+    /// A level without a pair table names one.
+    #[error("the level has no pair table but names one")]
+    UnusedTable,
+    /// A region does not start where the one before it ends.
+    #[error("the {what} must start at word {expected}, not {found}")]
+    Misplaced {
+        /// Which region.
+        what: &'static str,
+        /// Where it must start.
+        expected: u64,
+        /// Where it is said to start.
+        found: u32,
+    },
+    /// The regions run past the end of the buffer.
+    #[error("its regions need {needed} words, the buffer has {len}")]
+    Truncated {
+        /// Words needed.
+        needed: u64,
+        /// Words of the buffer.
+        len: u64,
+    },
+    /// A reference width is not the one the level needs.
+    #[error("references are {found} bits wide, the level needs {expected}")]
+    RefBits {
+        /// Width found.
+        found: u32,
+        /// Width needed.
+        expected: u32,
+    },
+    /// A reference leads to no node of the next level, names no symmetry, or indexes past the
+    /// pair table (node `u32::MAX`: an entry of the pair table itself).
+    #[error("reference {rank} of node {node} ({value:#010x}) leads nowhere")]
+    Reference {
+        /// Index of the node in its level.
+        node: u32,
+        /// Rank of the reference among the node's.
+        rank: u32,
+        /// The value read.
+        value: u32,
+    },
+    /// The pair table holds an entry twice.
+    #[error("the pair table holds an entry twice")]
+    DuplicateTableEntry,
+    /// Two nodes of the level are identical, so the TDAG is not minimal.
+    #[error("node {node} repeats an earlier node of its level")]
+    DuplicateNode {
+        /// Index of the repeated node.
+        node: u32,
+    },
+    /// A node is referenced by no node of the level above.
+    #[error("node {node} is referenced by no node of the level above")]
+    Unreferenced {
+        /// Index of the node.
+        node: u32,
+    },
+    /// Bits after a class's last reference are not zero.
+    #[error("padding bits after a class's references are set")]
+    Padding,
 }

@@ -3,7 +3,7 @@
 //! | bytes | field |
 //! |---|---|
 //! | 0–7 | magic `\x89SVDAG\r\n` (catches text-mode transfers like PNG's) |
-//! | 8–11 | format version, `u32` = 1 |
+//! | 8–11 | format version, `u32` = 2 (1 is still read for SVOs and DAGs) |
 //! | 12–15 | structure kind, `u32`: 0 = SVO, 1 = DAG, 2 = TDAG |
 //! | 16–19 | depth `D`, `u32` |
 //! | 20–23 | reserved, 0 |
@@ -29,8 +29,11 @@ use std::path::Path;
 
 /// The magic bytes at the start of every `.svdag` file.
 pub const MAGIC: [u8; 8] = *b"\x89SVDAG\r\n";
-/// The format version this build writes and reads.
-pub const VERSION: u32 = 1;
+/// The format version this build writes (and the newest it reads). Version 2 changed only the
+/// TDAG's body (the compact layout); version-1 SVO and DAG files still load.
+pub const VERSION: u32 = 2;
+/// The oldest version this build reads.
+const OLDEST_VERSION: u32 = 1;
 /// Header size in bytes.
 pub const HEADER_BYTES: usize = 80;
 
@@ -150,7 +153,7 @@ impl SvdagFile {
         let u32_at = |i: usize| u32::from_le_bytes(h[i..i + 4].try_into().expect("4 bytes"));
         let u64_at = |i: usize| u64::from_le_bytes(h[i..i + 8].try_into().expect("8 bytes"));
         let f64_at = |i: usize| f64::from_le_bytes(h[i..i + 8].try_into().expect("8 bytes"));
-        if got < 12 || u32_at(8) != VERSION {
+        if got < 12 || !(OLDEST_VERSION..=VERSION).contains(&u32_at(8)) {
             let found = if got >= 12 { u32_at(8) } else { 0 };
             return Err(problem(SvdagFileProblem::UnsupportedVersion { found, supported: VERSION }));
         }
@@ -160,6 +163,7 @@ impl SvdagFile {
         let kind = match u32_at(12) {
             0 => StructureKind::Svo,
             1 => StructureKind::Dag,
+            2 if u32_at(8) == 1 => return Err(problem(SvdagFileProblem::PlainTdag)),
             2 => StructureKind::Tdag,
             k => return Err(problem(SvdagFileProblem::UnknownKind(k))),
         };

@@ -64,6 +64,7 @@ mod stats;
 mod stream;
 mod symmetry;
 mod tdag;
+mod tdag_layout;
 mod trace;
 mod tree;
 mod types;
@@ -74,10 +75,10 @@ mod voxels;
 pub use budget::{
     BUDGET_ENV, BuildPlan, Estimate, HEADROOM, Limit, MemoryBudget, STREAMING_DEPTH, estimate, plan_build,
 };
-pub use encode::{HEADER_MASK_BITS, Layout, TDAG_OFFSET_BITS, Voxels, WordBuffer};
+pub use encode::{HEADER_MASK_BITS, Layout, Voxels, WordBuffer};
 pub use error::{
     BudgetedWork, EncodingError, Error, GltfBufferProblem, GltfPrimitiveProblem, MeshProblem, OctreeHeaderProblem,
-    OctreeProblem, ParseError, Result, SvdagFileProblem, VoxelProblem,
+    OctreeProblem, ParseError, Result, SvdagFileProblem, TdagProblem, VoxelProblem,
 };
 pub use file::SvdagFile;
 pub use fsutil::{remove_pending_outputs, write_atomically};
@@ -93,6 +94,10 @@ pub use progress::{NoProgress, Progress, Stage};
 pub use stats::{LevelStats, Stats, StructureStats, Timings};
 pub use stream::{StreamOptions, StreamedDag, build_dag_streaming};
 pub use tdag::Tdag;
+pub use tdag_layout::{
+    TDAG_CLASS_WORDS, TDAG_DIRECTORY_WORDS, TDAG_LEVEL_WORDS, TDAG_MAX_CLASSES, TDAG_MAX_LEVEL_NODES, TDAG_MAX_WORDS,
+    TDAG_SYMMETRY_BITS,
+};
 pub use trace::{AxisDir, Camera, Frame, Hit, Params, ShadeMode, View, ortho_projection, render};
 pub use tree::{Dag, InteriorLevel, NodeLevels, Reducer, Svo};
 pub use types::{Brick, ChildMask, Depth, Level, NodeId, Octant, StructureKind};

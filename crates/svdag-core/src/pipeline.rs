@@ -80,7 +80,7 @@ pub struct Model {
     svo: Option<Svo>,
     dag: WordBuffer,
     /// The TDAG's words, made with the statistics; the words it would need when they exceed its
-    /// 26-bit offsets.
+    /// layout's limits (2^27 words, 2^26 nodes a level).
     tdag: std::result::Result<WordBuffer, u64>,
     stats: Stats,
 }
@@ -98,16 +98,17 @@ impl Model {
         let buffer = timed(progress, Stage::Encode, &mut timings.encode, || {
             WordBuffer::encode(dag.levels(), StructureKind::Dag, progress)
         })?;
-        // The TDAG once, for its statistics and its words.
+        // The TDAG once, for its statistics and its words (the step's time includes the encoding).
         let start = Instant::now();
-        let tdag = Tdag::from_dag(&dag);
-        timings.tdag = start.elapsed().as_secs_f64() * 1e3;
-        let stats = Stats::of_dag_and_tdag(name, &dag, &tdag, timings);
-        let tdag = match WordBuffer::from_tdag(&tdag) {
+        let tdag_levels = Tdag::from_dag(&dag);
+        let tdag = match WordBuffer::from_tdag(&tdag_levels) {
             Ok(words) => Ok(words),
             Err(Error::TooLargeForTdag { words }) => Err(words),
             Err(e) => return Err(e),
         };
+        timings.tdag = start.elapsed().as_secs_f64() * 1e3;
+        let tdag_bytes = tdag.as_ref().map_or_else(|&words| 4 * words, WordBuffer::bytes);
+        let stats = Stats::of_dag_and_tdag(name, &dag, &tdag_levels, tdag_bytes, timings);
         Ok(Model { kind, frame, voxels, svo, dag: buffer, tdag, stats })
     }
 
@@ -186,7 +187,7 @@ impl Model {
     }
 
     /// The transform-aware DAG's word buffer ([`Error::TooLargeForTdag`] when it would exceed its
-    /// 26-bit offsets).
+    /// layout's limits: 2^27 words, 2^26 nodes a level).
     pub fn tdag_buffer(&self) -> Result<&WordBuffer> {
         self.tdag.as_ref().map_err(|&words| Error::TooLargeForTdag { words })
     }

@@ -85,11 +85,19 @@ impl Stats {
         let start = std::time::Instant::now();
         let tdag = crate::Tdag::from_dag(dag);
         timings.tdag = start.elapsed().as_secs_f64() * 1e3;
-        Self::of_dag_and_tdag(input.into(), dag, &tdag, timings)
+        let bytes = tdag.bytes();
+        Self::of_dag_and_tdag(input.into(), dag, &tdag, bytes, timings)
     }
 
-    /// The figures of a minimal DAG and of the TDAG already made from it.
-    pub(crate) fn of_dag_and_tdag(input: String, dag: &crate::Dag, tdag: &crate::Tdag, timings: Timings) -> Stats {
+    /// The figures of a minimal DAG and of the TDAG already made from it, whose word buffer takes
+    /// `tdag_bytes`.
+    pub(crate) fn of_dag_and_tdag(
+        input: String,
+        dag: &crate::Dag,
+        tdag: &crate::Tdag,
+        tdag_bytes: u64,
+        timings: Timings,
+    ) -> Stats {
         let mut s = Self::of_levels(input, dag.levels(), timings);
         let counts = tdag.level_counts();
         for (l, c) in s.levels.iter_mut().zip(&counts) {
@@ -98,7 +106,7 @@ impl Stats {
         let d = s.depth as usize;
         s.levels[d - 1].tdag_nodes = tdag.distinct_octants();
         s.levels[d].tdag_nodes = s.levels[d].dag_nodes;
-        s.tdag = StructureStats { nodes: s.levels.iter().map(|l| l.tdag_nodes).sum(), bytes: tdag.bytes() };
+        s.tdag = StructureStats { nodes: s.levels.iter().map(|l| l.tdag_nodes).sum(), bytes: tdag_bytes };
         s
     }
 

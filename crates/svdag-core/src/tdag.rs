@@ -10,6 +10,10 @@
 //!   `(c, t)` into `(c, t.then(T))`.
 //! - The root is stored as it is (its symmetry is the identity), so a word buffer needs no root
 //!   symmetry; only the references below it carry one.
+//! - A node equal to an image of itself (its **stabilizer** holds more than the identity: most
+//!   bricks of a few voxels, symmetric shapes) is made of its stored form by several symmetries;
+//!   a reference always carries the smallest, so that equal nodes have equal keys and the TDAG is
+//!   minimal under the group (the word buffer's checker tests it, level by level).
 //! - The result is lossless: [`TdagLevels::expand_codes`] (a slow reference walk) gives the voxels
 //!   back, tested on random sets and real models against the DAG's expansion.
 
@@ -56,9 +60,10 @@ impl Tdag {
         self.0.bricks.len()
     }
 
-    /// Bytes of its word buffer ([`WordBuffer::from_tdag`](crate::WordBuffer::from_tdag)).
+    /// Bytes of its word buffer ([`WordBuffer::from_tdag`](crate::WordBuffer::from_tdag)); for a
+    /// TDAG past the layout's limits, the bytes it would take.
     pub fn bytes(&self) -> u64 {
-        self.0.plain_bytes()
+        4 * crate::tdag_layout::plan(&self.0).words()
     }
 
     /// Distinct 2³ voxel masks up to symmetry (the TDAG's level `D − 1`, counted like the DAG's).
@@ -93,7 +98,7 @@ pub(crate) struct TNode {
 #[derive(Clone, Debug)]
 pub(crate) struct TdagLevels {
     pub(crate) depth: Depth,
-    #[cfg_attr(not(test), allow(dead_code))] // read by the layout estimates of the measurements
+    #[allow(dead_code)] // which group merged it, for the measurements
     pub(crate) group: SymmetryGroup,
     /// Levels `0..D−2`.
     pub(crate) interior: Vec<Vec<TNode>>,
@@ -117,40 +122,80 @@ fn key(mask: u8, children: &[(u8, Ref)]) -> Key {
 /// Nodes canonicalised at once: bounds the memory of a level's candidates.
 const CHUNK: usize = 1 << 20;
 
+/// A set of symmetries, bit `i` for symmetry `i`.
+type SymSet = u64;
+
+/// The symmetries of `set`.
+fn members_of(set: SymSet) -> impl Iterator<Item = Symmetry> {
+    (0..48u8).filter(move |&i| set >> i & 1 == 1).map(Symmetry::from_index)
+}
+
+/// The normal form of a reference `(c, s)` to a stored node whose **stabilizer** (the symmetries
+/// that map it onto itself) is `stab`: every `g then s`, `g` in `stab`, makes the same real node,
+/// and the smallest is the one stored, so that equal nodes have equal keys.
+fn normalize(stab: SymSet, s: Symmetry) -> Symmetry {
+    if stab == 1 {
+        return s; // only the identity: the usual case
+    }
+    members_of(stab).map(|g| g.then(s)).min().expect("a stabilizer holds the identity")
+}
+
+/// The stabilizer of a stored node, from `hits`, the symmetries that map one of its real
+/// occurrences `n` onto it, and `t0` one of them: `t0⁻¹ then t` for each `t`.
+fn stabilizer(hits: SymSet, t0: Symmetry) -> SymSet {
+    members_of(hits).fold(0, |set, t| set | 1 << t0.inverse().then(t).index())
+}
+
+/// The reference to a real node: the stored node `id` and the smallest symmetry that makes the
+/// real node of it (`t⁻¹` for every `t` among `hits`, those that map the real node onto it).
+fn reference(id: u32, hits: SymSet) -> Ref {
+    (id, members_of(hits).map(Symmetry::inverse).min().expect("a node has its canonical form"))
+}
+
 /// Reduces the minimal DAG `dag` under `group`.
 pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
     let members: Vec<Symmetry> = group.members().collect();
     let identity = [Symmetry::IDENTITY];
     let bl = dag.depth().brick_level() as usize;
-    // Bricks: the smallest image, and the symmetry back from it (the root stays as it is).
+    // Bricks: the smallest image, with every symmetry that gives it (the root stays as it is).
     let brick_members: &[Symmetry] = if bl == 0 { &identity } else { &members };
-    let canonical: Vec<(u64, Symmetry)> = dag
+    let canonical: Vec<(u64, Symmetry, SymSet)> = dag
         .bricks()
         .par_iter()
-        .map(|b| brick_members.iter().map(|&t| (t.brick(b.0), t)).min().expect("a group is not empty"))
+        .map(|b| {
+            let least = brick_members.iter().map(|&t| t.brick(b.0)).min().expect("a group is not empty");
+            let hits: SymSet =
+                brick_members.iter().filter(|t| t.brick(b.0) == least).fold(0, |set, t| set | 1 << t.index());
+            (least, Symmetry::from_index(hits.trailing_zeros() as u8), hits)
+        })
         .collect();
     let mut brick_ids: FxHashMap<u64, u32> = FxHashMap::default();
     let mut bricks = Vec::new();
+    // The stabilizer of each stored node of the level below.
+    let mut stabs: Vec<SymSet> = Vec::new();
     let mut below: Vec<Ref> = canonical
         .into_iter()
-        .map(|(c, t)| {
+        .map(|(c, t0, hits)| {
             let next = bricks.len() as u32;
             let id = *brick_ids.entry(c).or_insert(next);
             if id == next {
                 bricks.push(c);
+                stabs.push(stabilizer(hits, t0));
             }
-            (id, t.inverse())
+            reference(id, hits)
         })
         .collect();
     let mut interior = Vec::with_capacity(bl);
     for (l, level) in dag.interior_levels().iter().enumerate().rev() {
         let group_here: &[Symmetry] = if l == 0 { &identity } else { &members };
-        // Each node's smallest image, on all cores, a chunk at a time; then ids in node order.
+        // Each node's smallest image and the symmetries that give it, on all cores, a chunk at a
+        // time; then ids in node order.
         let mut ids: FxHashMap<Key, u32> = FxHashMap::default();
         let mut stored: Vec<TNode> = Vec::new();
+        let mut stored_stabs: Vec<SymSet> = Vec::new();
         let mut refs: Vec<Ref> = Vec::with_capacity(level.len());
         for chunk in (0..level.len()).step_by(CHUNK) {
-            let best: Vec<(Key, Symmetry)> = (chunk..(chunk + CHUNK).min(level.len()))
+            let best: Vec<(Key, Symmetry, SymSet)> = (chunk..(chunk + CHUNK).min(level.len()))
                 .into_par_iter()
                 .map_init(
                     || Vec::with_capacity(8),
@@ -158,7 +203,7 @@ pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
                         let id = NodeId(i as u32);
                         let mask = level.mask(id);
                         let kids = level.children(id);
-                        let mut best: Option<(Key, Symmetry)> = None;
+                        let mut best: Option<(Key, Symmetry, SymSet)> = None;
                         // The mask leads the key: only the symmetries that give the smallest mask
                         // can give the smallest key.
                         let least = group_here.iter().map(|t| t.mask(mask.0)).min().expect("a group is not empty");
@@ -166,19 +211,22 @@ pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
                             children.clear();
                             for (slot, c) in mask.slots().zip(kids) {
                                 let (cid, ct) = below[c.index()];
-                                children.push((t.slot(slot.index()), (cid, ct.then(t))));
+                                let s = normalize(stabs[cid as usize], ct.then(t));
+                                children.push((t.slot(slot.index()), (cid, s)));
                             }
                             children.sort_unstable_by_key(|&(s, _)| s);
                             let k = key(least, children);
-                            if best.as_ref().is_none_or(|b| k < b.0) {
-                                best = Some((k, t));
+                            match &mut best {
+                                Some(b) if k == b.0 => b.2 |= 1 << t.index(),
+                                Some(b) if k > b.0 => {}
+                                _ => best = Some((k, t, 1 << t.index())),
                             }
                         }
                         best.expect("a group is not empty")
                     },
                 )
                 .collect();
-            for (k, t) in best {
+            for (k, t0, hits) in best {
                 let next = stored.len() as u32;
                 let id = *ids.entry(k).or_insert(next);
                 if id == next {
@@ -187,11 +235,13 @@ pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
                         .map(|i| (k[1 + i] >> 6, Symmetry::from_index((k[1 + i] & 63) as u8)))
                         .collect();
                     stored.push(TNode { mask: m, children });
+                    stored_stabs.push(stabilizer(hits, t0));
                 }
-                refs.push((id, t.inverse()));
+                refs.push(reference(id, hits));
             }
         }
         below = refs;
+        stabs = stored_stabs;
         interior.push(stored);
     }
     interior.reverse();
@@ -205,47 +255,12 @@ impl TdagLevels {
         self.interior.iter().map(|l| l.len() as u64).chain([self.bricks.len() as u64]).collect()
     }
 
+    #[cfg_attr(not(test), allow(dead_code))]
     /// Bytes of the brick encoding with each pointer word also holding its symmetry (as a DAG of
-    /// the same nodes would take): the size before any compact child reference.
+    /// the same nodes would take): the size before the compact layout, for the measurements.
     pub(crate) fn plain_bytes(&self) -> u64 {
         let interior: u64 = self.interior.iter().flatten().map(|n| 1 + n.children.len() as u64).sum();
         4 * (interior + 2 * self.bricks.len() as u64)
-    }
-
-    #[cfg_attr(not(test), allow(dead_code))]
-    /// Bytes of an SSVDAG-style layout in 16-bit units, to see what short references would save:
-    /// a node is a 16-bit header (mask and the short/long bit of each child) and one reference a
-    /// child, short (16 bits: an index into its level's table of the most referenced nodes and the
-    /// symmetry) or long (32 bits: a word offset and the symmetry); each table entry is 4 bytes.
-    /// The table size of each level is chosen to save the most.
-    pub(crate) fn short_ref_bytes(&self) -> u64 {
-        let sym_bits = match self.group {
-            SymmetryGroup::Identity => 0,
-            SymmetryGroup::Mirrors => 3,
-            SymmetryGroup::Full => 6,
-        };
-        let max_table = 1u64 << (16 - sym_bits);
-        let mut bytes = 8 * self.bricks.len() as u64;
-        for (l, level) in self.interior.iter().enumerate() {
-            let below = self.interior.get(l + 1).map_or(self.bricks.len(), Vec::len);
-            let mut refs = vec![0u64; below];
-            for n in level {
-                for &(c, _) in &n.children {
-                    refs[c as usize] += 1;
-                }
-            }
-            refs.sort_unstable_by(|a, b| b.cmp(a));
-            let total: u64 = refs.iter().sum();
-            // With a table of the k most referenced: 2 bytes for their references, 4 for the rest,
-            // 4 for each entry.
-            let (mut best, mut short) = (4 * total, 0u64);
-            for (k, &r) in refs.iter().take(max_table as usize).enumerate() {
-                short += r;
-                best = best.min(2 * short + 4 * (total - short) + 4 * (k as u64 + 1));
-            }
-            bytes += 2 * level.len() as u64 + best;
-        }
-        bytes
     }
 
     #[cfg_attr(not(test), allow(dead_code))]
@@ -337,6 +352,68 @@ mod tests {
         assert!(counts[1].1 < counts[0].1, "{counts:?}");
     }
 
+    /// The voxels of stored node `id` at `level`, in its stored orientation, as coordinates in
+    /// its cube, sorted.
+    fn subtree(t: &TdagLevels, level: usize, id: u32) -> Vec<[u32; 3]> {
+        let bl = t.depth.brick_level() as usize;
+        let mut out = Vec::new();
+        if level == bl {
+            let b = t.bricks[id as usize];
+            for bit in 0..64u32 {
+                if b >> bit & 1 == 1 {
+                    let (hi, lo) = (bit >> 3, bit & 7);
+                    out.push([0, 1, 2].map(|a| (hi >> a & 1) * 2 + (lo >> a & 1)));
+                }
+            }
+        } else {
+            let half = 1u32 << (t.depth.get() as usize - level - 1);
+            let node = &t.interior[level][id as usize];
+            let slots = (0..8u8).filter(|s| node.mask >> s & 1 == 1);
+            for (slot, &(c, sym)) in slots.zip(&node.children) {
+                for p in subtree(t, level + 1, c) {
+                    let q = sym.apply(p, half);
+                    out.push([0, 1, 2].map(|a| q[a] + (u32::from(slot) >> a & 1) * half));
+                }
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
+    #[test]
+    fn no_two_stored_nodes_are_images_of_each_other() {
+        // Small grids, so that every subtree can be expanded: the TDAG is minimal under the 48
+        // symmetries (the references' normal form lets self-symmetric children merge too).
+        let mut x = 777u64;
+        for (d, n) in [(4u32, 40usize), (5, 300), (6, 900)] {
+            let depth = Depth::new(d).unwrap();
+            let codes = (0..n)
+                .map(|_| {
+                    x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                    (x >> 20) % depth.cell_count()
+                })
+                .collect();
+            let voxels = VoxelSet::from_unsorted(depth, codes).unwrap();
+            let t = reduce(Svo::build(&voxels).reduce(Reducer::Hash).levels(), SymmetryGroup::Full);
+            for level in 1..=depth.brick_level() as usize {
+                let count = t.interior.get(level).map_or(t.bricks.len(), Vec::len);
+                let side = 1u32 << (d as usize - level);
+                let sets: Vec<Vec<[u32; 3]>> = (0..count as u32).map(|i| subtree(&t, level, i)).collect();
+                let index: FxHashMap<&Vec<[u32; 3]>, usize> = sets.iter().enumerate().map(|(i, v)| (v, i)).collect();
+                assert_eq!(index.len(), count, "d{d} level {level}: two stored nodes hold the same voxels");
+                for (i, set) in sets.iter().enumerate() {
+                    for g in SymmetryGroup::Full.members() {
+                        let mut image: Vec<[u32; 3]> = set.iter().map(|&p| g.apply(p, side)).collect();
+                        image.sort_unstable();
+                        if let Some(&j) = index.get(&image) {
+                            assert_eq!(i, j, "d{d} level {level}: node {j} is node {i} under {g:?}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn bunny_shrinks_under_symmetries() {
         let mesh = Mesh::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj")).unwrap();
@@ -370,14 +447,18 @@ mod tests {
                     let start = std::time::Instant::now();
                     let t = reduce(dag.levels(), group);
                     let nodes: u64 = t.level_counts().iter().sum();
+                    let plan = crate::tdag_layout::plan(&t);
+                    let compact = (4 * plan.words(), plan.check_fits().is_ok());
                     println!(
-                        "{name} {}³ {group:?}: {nodes} nodes (per level {:?}), {} plain bytes, {} with short references, {:.2} s",
+                        "{name} {}³ {group:?}: {nodes} nodes (per level {:?}), {} plain bytes, {compact:?} compact, {:.2} s",
                         depth.grid(),
                         t.level_counts(),
                         t.plain_bytes(),
-                        t.short_ref_bytes(),
                         start.elapsed().as_secs_f64()
                     );
+                    if group == SymmetryGroup::Full {
+                        println!("  {}", plan.describe());
+                    }
                 }
             }
         }

@@ -80,7 +80,9 @@ proptest! {
         prop_assert!(words.voxels().eq(voxels.codes().iter().copied()));
         prop_assert_eq!(words.voxel_count(), voxels.len() as u64);
         let dag_words = WordBuffer::from_dag(&dag).unwrap();
-        prop_assert!(words.bytes() <= dag_words.bytes(), "never larger than the DAG");
+        // Never larger than the DAG but for the level descriptors.
+        let directory = svdag_core::TDAG_DIRECTORY_WORDS + svdag_core::TDAG_LEVEL_WORDS * voxels.depth().brick_level();
+        prop_assert!(words.bytes() <= dag_words.bytes() + 4 * u64::from(directory), "never larger than the DAG");
         let g = voxels.depth().grid();
         for k in 0..64u64 {
             let code = (k * 2_654_435_761) % voxels.depth().cell_count();

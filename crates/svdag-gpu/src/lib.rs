@@ -37,6 +37,8 @@ pub const WORDS_WGSL: &str = include_str!("../../../shaders/words.wgsl");
 pub const WORDS_SPLIT_WGSL: &str = include_str!("../../../shaders/words_split.wgsl");
 /// `shaders/symmetry.wgsl`: the 48 symmetries of the cube (TDAG child references).
 pub const SYMMETRY_WGSL: &str = include_str!("../../../shaders/symmetry.wgsl");
+/// `shaders/tdag.wgsl`: reading the TDAG's compact layout.
+pub const TDAG_WGSL: &str = include_str!("../../../shaders/tdag.wgsl");
 /// `shaders/trace.wgsl`: the traversal.
 pub const TRACE_WGSL: &str = include_str!("../../../shaders/trace.wgsl");
 /// `shaders/shade.wgsl`: ray generation and shading modes.
@@ -54,6 +56,7 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("params.wgsl", PARAMS_WGSL),
     ("words.wgsl", WORDS_WGSL),
     ("symmetry.wgsl", SYMMETRY_WGSL),
+    ("tdag.wgsl", TDAG_WGSL),
     ("trace.wgsl", TRACE_WGSL),
     ("shade.wgsl", SHADE_WGSL),
     ("render.wgsl", RENDER_WGSL),
@@ -61,7 +64,7 @@ pub const SHADERS: &[(&str, &str)] = &[
 
 /// The traversal kernel: every WGSL module concatenated (WGSL has no imports), reading the word
 /// buffer through one binding, or through up to [`MAX_WORD_BINDINGS`] when `split`; `symmetric`
-/// builds the variant for TDAGs (pointer words carry symmetries). The variant is the constant
+/// builds the variant for TDAGs (their compact layout, references carrying symmetries). The variant is the constant
 /// `SYMMETRIC` that the traversal's callers pass, so that the SVO and DAG variants carry none of
 /// the symmetry code (on lavapipe it made every frame 70 % slower when it was only a uniform).
 pub fn kernel_wgsl(split: bool, symmetric: bool) -> String {

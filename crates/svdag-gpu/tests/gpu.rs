@@ -140,12 +140,16 @@ fn split_bindings_render_the_same_image() {
     let limit = (svo.bytes() / 3).next_power_of_two();
     let split = GpuWords::upload_with_binding_limit(&gpu, &svo, limit).unwrap();
     assert!(split.binding_count() >= 2, "{} ranges", split.binding_count());
-    for mode in [ShadeMode::Shaded, ShadeMode::Ao] {
-        let view = View::new(Camera::DEFAULT, 96, 80, mode);
-        let a = renderer.render(&gpu, &whole, &view).unwrap().frame;
-        let b = renderer.render(&gpu, &split, &view).unwrap().frame;
-        assert_eq!(a, b, "{}: split bindings change the image", mode.name());
-    }
+    // Shaded and AO images of one binding and of the ranges are the same.
+    let same_images = |whole: &GpuWords, split: &GpuWords, what: &str| {
+        for mode in [ShadeMode::Shaded, ShadeMode::Ao] {
+            let view = View::new(Camera::DEFAULT, 96, 80, mode);
+            let a = renderer.render(&gpu, whole, &view).unwrap().frame;
+            let b = renderer.render(&gpu, split, &view).unwrap().frame;
+            assert_eq!(a, b, "{what} {}: split bindings change the image", mode.name());
+        }
+    };
+    same_images(&whole, &split, "SVO");
     // Past all the ranges the kernel binds: a clear error naming both sizes.
     let err = GpuWords::upload_with_binding_limit(&gpu, &svo, 1024).err().expect("too large");
     let msg = err.to_string();
@@ -159,6 +163,12 @@ fn split_bindings_render_the_same_image() {
     let a = renderer.render(&gpu, &whole, &view).unwrap().frame;
     let b = renderer.render(&gpu, &split, &view).unwrap().frame;
     assert_eq!(a, b, "{} ranges change the image", split.binding_count());
+    // The TDAG's variant: its bit-packed references straddle range boundaries too.
+    let tdag = tdag_of(&buffers(&bunny(7)).1);
+    let whole = GpuWords::upload(&gpu, &tdag).unwrap();
+    let split = GpuWords::upload_with_binding_limit(&gpu, &tdag, (tdag.bytes() / 5).next_power_of_two()).unwrap();
+    assert!(split.binding_count() >= 3, "{} ranges", split.binding_count());
+    same_images(&whole, &split, "TDAG");
 }
 
 #[test]

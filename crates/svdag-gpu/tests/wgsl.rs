@@ -59,8 +59,11 @@ fn wgsl_constants_match_rust() {
     let m = validate("kernel", &svdag_gpu::kernel_wgsl(true, true));
     use naga::Literal::{F32, U32};
     assert_eq!(constant(&m, "HEADER_MASK_BITS"), U32(svdag_gpu::HEADER_MASK_BITS));
-    assert_eq!(constant(&m, "TDAG_OFFSET_BITS"), U32(svdag_core::TDAG_OFFSET_BITS));
-    assert_eq!(constant(&m, "TDAG_OFFSET_MASK"), U32((1 << svdag_core::TDAG_OFFSET_BITS) - 1));
+    assert_eq!(constant(&m, "TDAG_DIRECTORY_WORDS"), U32(svdag_core::TDAG_DIRECTORY_WORDS));
+    assert_eq!(constant(&m, "TDAG_LEVEL_WORDS"), U32(svdag_core::TDAG_LEVEL_WORDS));
+    assert_eq!(constant(&m, "TDAG_SYMMETRY_BITS"), U32(svdag_core::TDAG_SYMMETRY_BITS));
+    assert_eq!(constant(&m, "DESC_CLASSES"), U32(kernel::DESC_CLASSES));
+    assert_eq!(constant(&m, "TDAG_CLASS_WORDS"), U32(kernel::TDAG_CLASS_WORDS));
     assert_eq!(constant(&m, "MISS"), U32(kernel::MISS));
     assert_eq!(constant(&m, "INSIDE"), U32(kernel::INSIDE));
     assert_eq!(constant(&m, "MAX_STEPS"), U32(kernel::MAX_STEPS));

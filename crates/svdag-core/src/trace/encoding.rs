@@ -20,8 +20,3 @@ pub fn brick_octant_mask(lo: u32, hi: u32, upper: u32) -> u32 {
     let w = if upper >= 4 { hi } else { lo };
     (w >> ((upper & 3) * 8)) & 0xff
 }
-
-/// A TDAG pointer word: the child's word offset in the low bits, its symmetry above.
-pub const TDAG_OFFSET_BITS: u32 = crate::encode::TDAG_OFFSET_BITS;
-/// The offset bits of a TDAG pointer word.
-pub const TDAG_OFFSET_MASK: u32 = (1 << TDAG_OFFSET_BITS) - 1;

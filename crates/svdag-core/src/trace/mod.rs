@@ -7,6 +7,7 @@
 //! | `params.rs` | `params.wgsl` |
 //! | `words.rs` | `words.wgsl` / `words_split.wgsl` |
 //! | `symmetry.rs` | `symmetry.wgsl` |
+//! | `tdag.rs` | `tdag.wgsl` |
 //! | `trace.rs` | `trace.wgsl` |
 //! | `shade.rs` | `shade.wgsl` |
 //! | `render.rs` | `render.wgsl` (and the CPU driver, [`render`]) |
@@ -32,6 +33,7 @@ mod params;
 mod render;
 mod shade;
 mod symmetry;
+mod tdag;
 mod trace;
 mod words;
 
@@ -319,6 +321,7 @@ pub mod kernel {
     pub use super::render::to_rgba8;
     pub use super::shade::*;
     pub use super::symmetry::*;
+    pub use super::tdag::*;
     pub use super::trace::*;
     pub use super::{INSIDE, MAX_STEPS, MIN_DIR, MISS, STACK_DEPTH};
 }

@@ -91,8 +91,8 @@ pub struct Params {
     pub ao_radius: f32,
     /// Sample-pattern seed.
     pub seed: u32,
-    /// 1 when the word buffer is a TDAG (pointer words carry symmetries; set by the caller that
-    /// knows the buffer, as [`render`](crate::render) and the GPU uploader do).
+    /// 1 when the word buffer is a TDAG (its compact layout, references carrying symmetries; set by
+    /// the caller that knows the buffer, as [`render`](crate::render) and the GPU uploader do).
     pub symmetric: u32,
     /// Padding to a 16-byte multiple.
     pub pad: u32,

@@ -1,8 +1,9 @@
 //! Twin of `shaders/trace.wgsl`: the traversal, a stack walk over the word buffer, front to back,
 //! in mirrored space.
 
-use super::encoding::{TDAG_OFFSET_BITS, TDAG_OFFSET_MASK, brick_octant_mask, child_mask, child_rank, has_child};
-use super::symmetry::{sym_inverse, sym_slot, sym_then};
+use super::encoding::{brick_octant_mask, child_mask, child_rank, has_child};
+use super::symmetry::{inverse_map, map_slot, sym_then};
+use super::tdag::{TDAG_SYMMETRY_BITS, tdag_brick, tdag_child, tdag_node};
 use super::words::word;
 use super::{Hit, INSIDE, MAX_STEPS, MIN_DIR, MISS, STACK_DEPTH, mul, sub};
 
@@ -59,9 +60,9 @@ pub fn first_axis(step: u32) -> u32 {
     }
 }
 
-/// Whether stored slot `slot` of the node `node` at `level` is present, and the child's value: the
-/// child's pointer word above the bricks (a TDAG's holds the symmetry too), the child's 8-bit voxel
-/// mask inside a brick.
+/// Whether stored slot `slot` of the node `node` at `level` of an SVO or DAG is present, and the
+/// child's value: the child's pointer word above the bricks, the child's 8-bit voxel mask inside a
+/// brick (a TDAG's bricks too, through [`tdag_child_of`]).
 pub fn child_of(words: &[u32], level: u32, node: u32, slot: u32, brick_level: u32) -> (bool, u32) {
     if level < brick_level {
         let mask = child_mask(word(words, node));
@@ -77,11 +78,35 @@ pub fn child_of(words: &[u32], level: u32, node: u32, slot: u32, brick_level: u3
     (has_child(node, slot), 0)
 }
 
+/// [`child_of`] in a TDAG: above the bricks `node` is the bit position of the node's references,
+/// `mask` its stored child mask and `info` its level's info word; the child's value is its
+/// reference (code and symmetry).
+#[allow(clippy::too_many_arguments)] // the WGSL function's parameters, one for one
+pub fn tdag_child_of(
+    words: &[u32],
+    level: u32,
+    node: u32,
+    mask: u32,
+    info: u32,
+    slot: u32,
+    brick_level: u32,
+) -> (bool, u32) {
+    if level < brick_level {
+        if !has_child(mask, slot) {
+            return (false, 0);
+        }
+        return (true, tdag_child(words, info, node, child_rank(mask, slot)));
+    }
+    child_of(words, level, node, slot, brick_level)
+}
+
 /// The first node at level `max_level` (clamped to `1..=depth`) that the ray `o + t d`,
 /// `0 <= t <= t_max`, enters: a stack walk over the word buffer, front to back. With `symmetric`
-/// (a TDAG) every pointer word carries its child's symmetry, and the walk keeps, per level, the
-/// symmetry `acc` that makes the real node of the stored one: the real slot `r` is stored slot
-/// `sym_slot(inverse(acc), r)`.
+/// (a TDAG, compact layout) every child reference carries its child's symmetry, and the walk keeps,
+/// per level, the symmetry `acc` that makes the real node of the stored one: the real slot `r` is
+/// stored slot `inverse(acc)(r)`, read from `imap`, the slot map of `inverse(acc)`. Above the
+/// bricks a TDAG's stack entry packs the slot, the node's mask (bits 3–10), its info word
+/// (reference width, next class bits: bits 11–21) and `acc` (bits 22–27).
 #[allow(clippy::too_many_arguments)] // the WGSL function's parameters, one for one
 pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, max_level: u32, symmetric: u32) -> Hit {
     let grid_u = 1u32 << depth;
@@ -104,11 +129,19 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
     let brick_level = depth - 2;
     let mut stack_node = [0u32; STACK_DEPTH];
     let mut stack_slot = [0u32; STACK_DEPTH];
-    let mut stack_sym = [0u32; STACK_DEPTH];
     let mut acc = 0u32;
-    let mut inv = 0u32;
+    let mut imap = inverse_map(0);
     let mut level = 0u32;
     let mut node = 0u32;
+    let mut mask = 0u32;
+    let mut info = 0u32;
+    if symmetric != 0 {
+        if brick_level > 0 {
+            [node, mask, info] = tdag_node(words, 0, 0, 0);
+        } else {
+            node = tdag_brick(0, 0);
+        }
+    }
     let mut p = [0u32; 3];
     let mut size = grid_u;
     let mut slot = first_child(&r, p, size >> 1, t_in);
@@ -122,9 +155,13 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
         let c = add_u(p, scale_u(slot_offset(slot), half));
         let mut stored = slot ^ r.mirror;
         if symmetric != 0 {
-            stored = sym_slot(inv, stored);
+            stored = map_slot(imap, stored);
         }
-        let (present, child) = child_of(words, level, node, stored, brick_level);
+        let (present, child) = if symmetric != 0 {
+            tdag_child_of(words, level, node, mask, info, stored, brick_level)
+        } else {
+            child_of(words, level, node, stored, brick_level)
+        };
         if present {
             if level + 1 == target {
                 hit.level = target;
@@ -137,10 +174,15 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
             stack_slot[level as usize] = slot;
             node = child;
             if symmetric != 0 && level < brick_level {
-                stack_sym[level as usize] = acc;
-                node = child & TDAG_OFFSET_MASK;
-                acc = sym_then(child >> TDAG_OFFSET_BITS, acc);
-                inv = sym_inverse(acc);
+                stack_slot[level as usize] = slot | mask << 3 | (info & 0x7ff) << 11 | acc << 22;
+                if level + 1 < brick_level {
+                    acc = sym_then(child & 63, acc);
+                    imap = inverse_map(acc);
+                    [node, mask, info] = tdag_node(words, level + 1, child >> TDAG_SYMMETRY_BITS, (info >> 8) & 7);
+                } else {
+                    // An oriented brick: stored as its parent sees it, no symmetry to compose.
+                    node = tdag_brick(brick_level, child);
+                }
             }
             p = c;
             size = half;
@@ -172,8 +214,11 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
             slot = stack_slot[level as usize];
             // Leaving a brick's octant keeps the brick's symmetry; above the bricks it was pushed.
             if symmetric != 0 && level < brick_level {
-                acc = stack_sym[level as usize];
-                inv = sym_inverse(acc);
+                mask = (slot >> 3) & 0xff;
+                info = (slot >> 11) & 0x7ff;
+                acc = slot >> 22;
+                imap = inverse_map(acc);
+                slot &= 7;
             }
         }
     }
