@@ -104,11 +104,28 @@ impl MemoryBudget {
     }
 
     /// `SVDAG_MEMORY_BUDGET_MB` when set, else [`HEADROOM`] of the available memory, else (when
-    /// the system does not say) unlimited.
+    /// the system does not say) unlimited. A value that is not a whole number is passed over here;
+    /// [`try_from_environment`](Self::try_from_environment) refuses it (the CLI checks it so at
+    /// start).
     pub fn from_environment() -> MemoryBudget {
-        if let Some(mb) = std::env::var(BUDGET_ENV).ok().and_then(|v| v.trim().parse::<u64>().ok()) {
-            return MemoryBudget::bytes(mb.saturating_mul(1 << 20));
+        Self::try_from_environment().unwrap_or_else(|_| Self::of_available_memory())
+    }
+
+    /// [`from_environment`](Self::from_environment), but [`ParseError::EnvNumber`](crate::ParseError::EnvNumber) when
+    /// `SVDAG_MEMORY_BUDGET_MB` is set to something other than a whole number of megabytes.
+    /// (Tested through the CLI, whose tests set the variable in a child process's environment.)
+    pub fn try_from_environment() -> Result<MemoryBudget, crate::ParseError> {
+        match std::env::var(BUDGET_ENV) {
+            Ok(v) => match v.trim().parse::<u64>() {
+                Ok(mb) => Ok(MemoryBudget::bytes(mb.saturating_mul(1 << 20))),
+                Err(_) => Err(crate::ParseError::EnvNumber { name: BUDGET_ENV, found: v }),
+            },
+            Err(_) => Ok(Self::of_available_memory()),
         }
+    }
+
+    /// [`HEADROOM`] of the available memory, or unlimited when the system does not say.
+    fn of_available_memory() -> MemoryBudget {
         match available_memory() {
             Some(a) => MemoryBudget::bytes((a as f64 * HEADROOM) as u64),
             None => MemoryBudget::UNLIMITED,

@@ -388,6 +388,14 @@ pub enum ParseError {
     /// A camera whose eye is its target, or whose up vector is zero or parallel to the view.
     #[error("degenerate camera: the eye must differ from the target and up must not be zero or along the view")]
     CameraDegenerate,
+    /// An environment variable that must be a whole number is not one.
+    #[error("{name}={found:?} is not a whole number")]
+    EnvNumber {
+        /// The variable.
+        name: &'static str,
+        /// Its value.
+        found: String,
+    },
 }
 
 /// What is wrong with an ooc_svo_builder `.octree` / `.octreenodes` / `.octreedata` triple.

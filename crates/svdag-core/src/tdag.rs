@@ -125,9 +125,18 @@ const CHUNK: usize = 1 << 20;
 /// A set of symmetries, bit `i` for symmetry `i`.
 type SymSet = u64;
 
+/// A child as the merge reads it: its slot, the stored node and symmetry of its reference, and
+/// that node's stabilizer.
+type Kid = (u8, u32, Symmetry, SymSet);
+
 /// The symmetries of `set`.
 fn members_of(set: SymSet) -> impl Iterator<Item = Symmetry> {
-    (0..48u8).filter(move |&i| set >> i & 1 == 1).map(Symmetry::from_index)
+    // Set bit by set bit: most sets hold one symmetry.
+    std::iter::successors((set != 0).then_some(set), |&rest| {
+        let rest = rest & (rest - 1);
+        (rest != 0).then_some(rest)
+    })
+    .map(|rest| Symmetry::from_index(rest.trailing_zeros() as u8))
 }
 
 /// The normal form of a reference `(c, s)` to a stored node whose **stabilizer** (the symmetries
@@ -163,9 +172,15 @@ pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
         .bricks()
         .par_iter()
         .map(|b| {
-            let least = brick_members.iter().map(|&t| t.brick(b.0)).min().expect("a group is not empty");
+            // Each image once (eight table look-ups each), then the least and who gives it.
+            let mut images = [0u64; 48];
+            for (image, t) in images.iter_mut().zip(brick_members) {
+                *image = t.brick(b.0);
+            }
+            let images = &images[..brick_members.len()];
+            let least = *images.iter().min().expect("a group is not empty");
             let hits: SymSet =
-                brick_members.iter().filter(|t| t.brick(b.0) == least).fold(0, |set, t| set | 1 << t.index());
+                images.iter().enumerate().filter(|&(_, &m)| m == least).fold(0, |set, (i, _)| set | 1 << i);
             (least, Symmetry::from_index(hits.trailing_zeros() as u8), hits)
         })
         .collect();
@@ -198,21 +213,24 @@ pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
             let best: Vec<(Key, Symmetry, SymSet)> = (chunk..(chunk + CHUNK).min(level.len()))
                 .into_par_iter()
                 .map_init(
-                    || Vec::with_capacity(8),
-                    |children: &mut Vec<(u8, Ref)>, i| {
+                    || (Vec::with_capacity(8), Vec::with_capacity(8)),
+                    |(kids, children): &mut (Vec<Kid>, Vec<(u8, Ref)>), i| {
                         let id = NodeId(i as u32);
                         let mask = level.mask(id);
-                        let kids = level.children(id);
+                        // The children's references and stabilizers, read once for all candidates.
+                        kids.clear();
+                        for (slot, c) in mask.slots().zip(level.children(id)) {
+                            let (cid, ct) = below[c.index()];
+                            kids.push((slot.index(), cid, ct, stabs[cid as usize]));
+                        }
                         let mut best: Option<(Key, Symmetry, SymSet)> = None;
                         // The mask leads the key: only the symmetries that give the smallest mask
                         // can give the smallest key.
                         let least = group_here.iter().map(|t| t.mask(mask.0)).min().expect("a group is not empty");
                         for &t in group_here.iter().filter(|t| t.mask(mask.0) == least) {
                             children.clear();
-                            for (slot, c) in mask.slots().zip(kids) {
-                                let (cid, ct) = below[c.index()];
-                                let s = normalize(stabs[cid as usize], ct.then(t));
-                                children.push((t.slot(slot.index()), (cid, s)));
+                            for &(slot, cid, ct, stab) in kids.iter() {
+                                children.push((t.slot(slot), (cid, normalize(stab, ct.then(t)))));
                             }
                             children.sort_unstable_by_key(|&(s, _)| s);
                             let k = key(least, children);
@@ -457,7 +475,17 @@ mod tests {
                         start.elapsed().as_secs_f64()
                     );
                     if group == SymmetryGroup::Full {
-                        println!("  {}", plan.describe());
+                        let start = std::time::Instant::now();
+                        let plan = crate::tdag_layout::plan(&t);
+                        let planned = start.elapsed().as_secs_f64();
+                        let words = crate::tdag_layout::write(&t, &plan);
+                        println!(
+                            "  {}; plan {:.3} s, write {:.3} s ({} words)",
+                            plan.describe(),
+                            planned,
+                            start.elapsed().as_secs_f64() - planned,
+                            words.len()
+                        );
                     }
                 }
             }

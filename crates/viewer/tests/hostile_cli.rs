@@ -56,6 +56,15 @@ fn unbounded_options_are_refused() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("image pixels") && err.contains("SVDAG_MEMORY_BUDGET_MB"), "{err}");
     assert!(listing(dir.path()).is_empty());
+    // A budget that is not a number is refused, not passed over.
+    let o = svdag()
+        .args(["render", "-d", "5", "--cpu", "-o", &out])
+        .env("SVDAG_MEMORY_BUDGET_MB", "lots")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("SVDAG_MEMORY_BUDGET_MB=\"lots\" is not a whole number"), "{err}");
+    assert!(listing(dir.path()).is_empty());
     // A degenerate camera.
     let o =
         svdag().args(["render", "-d", "5", "--cpu", "--camera", "0,0,2,0,0,0,0,0,1,45", "-o", &out]).output().unwrap();

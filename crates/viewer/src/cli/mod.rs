@@ -26,6 +26,8 @@ pub fn run(args: impl IntoIterator<Item = impl Into<OsString> + Clone>) -> anyho
             return Ok(ExitCode::from(code));
         }
     };
+    // A budget variable that is set but unreadable is refused before any work, not passed over.
+    svdag_core::MemoryBudget::try_from_environment()?;
     commands::run(cli).map_err(advise)?;
     Ok(ExitCode::SUCCESS)
 }
