@@ -174,11 +174,12 @@ fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
         bail!("{}: verification failed: {} ({})", model.name(), c.kind.describe(), c.detail);
     }
     out!(
-        "{}: verified ({} voxels, SVO {} B, DAG {} B)",
+        "{}: verified ({} voxels, SVO {} B, DAG {} B, TDAG {} B)",
         model.name(),
         report.voxels,
         4 * report.svo_words,
-        4 * report.dag_words
+        4 * report.dag_words,
+        model.stats().tdag.bytes
     )?;
     Ok(())
 }
