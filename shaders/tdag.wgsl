@@ -23,8 +23,9 @@ fn tdag_level(l: u32) -> u32 {
 }
 
 // The w-bit value (1 <= w <= 32) that starts at bit `pos` of the buffer. Both words are read
-// without a branch (a reference is never in the buffer's last word: bricks follow); the Rust twin
-// reads the second only when the value straddles, which gives the same value.
+// without a branch; the second is used only when the value straddles, so that a read one past
+// the end (the last reference of the last class) is harmless under wgpu's bounds checks. The
+// Rust twin reads the second only when it is used, which gives the same value.
 fn read_bits(pos: u32, w: u32) -> u32 {
     let i = pos >> 5u;
     let s = pos & 31u;
