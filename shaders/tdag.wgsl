@@ -49,6 +49,11 @@ fn tdag_node(l: u32, code: u32, class_bits: u32) -> vec3<u32> {
     return vec3<u32>(word(record) * 32u + local * countOneBits(mask) * w, mask, form >> 8u);
 }
 
+// The class bits of the next level's codes, from a node's info word.
+fn tdag_next_class_bits(info: u32) -> u32 {
+    return (info >> 8u) & 7u;
+}
+
 // Child reference `rank` of the node whose references start at bit `pos` (`info`: its level's
 // info word): the child's code shifted left by 6, or'ed with its symmetry; from the last interior
 // level, the index of an oriented brick.

@@ -171,7 +171,7 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
                 if (level + 1u < brick_level) {
                     acc = sym_then(child.y & 63u, acc);
                     imap = inverse_map(acc);
-                    let n = tdag_node(level + 1u, child.y >> TDAG_SYMMETRY_BITS, (info >> 8u) & 7u);
+                    let n = tdag_node(level + 1u, child.y >> TDAG_SYMMETRY_BITS, tdag_next_class_bits(info));
                     node = n.x;
                     mask = n.y;
                     info = n.z;

@@ -16,7 +16,7 @@ use crate::progress::Progress;
 use crate::symmetry::Symmetry;
 use crate::tdag::Tdag;
 use crate::tdag_layout::{self, TDAG_SYMMETRY_BITS};
-use crate::trace::kernel::{tdag_brick, tdag_child, tdag_node};
+use crate::trace::kernel::{tdag_brick, tdag_child, tdag_next_class_bits, tdag_node};
 use crate::tree::{Dag, InteriorLevel, NodeLevels, Svo};
 use crate::{Brick, ChildMask, Depth, Error, NodeId, Result, StructureKind, VoxelSet, morton};
 use rayon::prelude::*;
@@ -37,7 +37,7 @@ pub struct WordBuffer {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Layout {
     /// For each level `0..=D−2`, the word index of each node, ascending (in a TDAG the interior
-    /// levels' entries are bit positions, `32 ×` the word index plus the bit, in index order).
+    /// levels' entries are bit positions, `32 ×` the word index plus the bit, in ordinal order).
     pub node_starts: Vec<Vec<u32>>,
 }
 
@@ -62,8 +62,8 @@ impl WordBuffer {
     }
 
     /// Encodes a transform-aware DAG in its compact layout (`docs/formats.md`): level
-    /// descriptors, nodes grouped by child mask and found by index, bit-packed child references
-    /// (index and symmetry, or an index into a level's table of distinct references), bricks.
+    /// descriptors, nodes grouped by child mask and found by their code, bit-packed child
+    /// references (code and symmetry; from the last interior level, an oriented brick's index).
     /// [`Error::TooLargeForTdag`] past [`TDAG_MAX_WORDS`](crate::TDAG_MAX_WORDS) words or
     /// [`TDAG_MAX_LEVEL_NODES`](crate::TDAG_MAX_LEVEL_NODES) nodes a level.
     pub fn from_tdag(tdag: &Tdag) -> Result<Self> {
@@ -225,7 +225,7 @@ impl WordBuffer {
                     cursor = end as u64;
                 }
             }
-            if kind_checks && self.kind != StructureKind::Svo {
+            if kind_checks && self.kind == StructureKind::Dag {
                 check_distinct(words, &targets, level, level < bl)?;
             }
             node_starts.push(std::mem::replace(&mut targets, next_targets));
@@ -316,7 +316,7 @@ impl WordBuffer {
             let (mut child, mut class_bits) = (0u32, 0u32); // the root's code
             for level in 0..self.depth.brick_level() {
                 let [pos, mask, info] = tdag_node(words, level, child, class_bits);
-                class_bits = (info >> 8) & 7;
+                class_bits = tdag_next_class_bits(info);
                 let slot = u32::from(acc.inverse().slot(slot_at(level)));
                 if mask >> slot & 1 == 0 {
                     return false;
@@ -385,7 +385,7 @@ impl WordBuffer {
     /// (encoded, or [`from_words`](Self::from_words)), so only the layout walk runs again.
     pub fn decode(&self) -> Result<NodeLevels, EncodingError> {
         if self.kind == StructureKind::Tdag {
-            // Its pointers carry symmetries that plain levels cannot hold.
+            // Its references carry symmetries that plain levels cannot hold.
             return Err(EncodingError::WrongKind { expected: StructureKind::Dag, found: self.kind });
         }
         let layout = self.walk(false)?;
@@ -467,7 +467,7 @@ struct Visit {
     node: u32,
     /// Stored child mask.
     mask: u8,
-    /// A TDAG level's info word (reference width, table flag).
+    /// A TDAG node's info word (reference width, the next level's class bits).
     info: u32,
     level: u32,
     /// Path from the root.
@@ -556,7 +556,7 @@ impl Iterator for Voxels<'_> {
                 self.brick = (path, at.acc.brick(Brick::from_words(words[b], words[b + 1]).0));
             } else {
                 let (child, acc) = (v >> TDAG_SYMMETRY_BITS, Symmetry::from_index((v & 63) as u8).then(at.acc));
-                let [node, mask, info] = tdag_node(words, at.level + 1, child, (at.info >> 8) & 7);
+                let [node, mask, info] = tdag_node(words, at.level + 1, child, tdag_next_class_bits(at.info));
                 let mask = mask as u8;
                 let v = Visit { node, mask, info, level: at.level + 1, prefix: path, pending: acc.mask(mask), acc };
                 self.stack.push(v);

@@ -753,9 +753,6 @@ pub enum TdagProblem {
         /// The entry.
         class: u32,
     },
-    /// A level without a pair table names one.
-    #[error("the level has no pair table but names one")]
-    UnusedTable,
     /// A region does not start where the one before it ends.
     #[error("the {what} must start at word {expected}, not {found}")]
     Misplaced {
@@ -782,8 +779,8 @@ pub enum TdagProblem {
         /// Width needed.
         expected: u32,
     },
-    /// A reference leads to no node of the next level, names no symmetry, or indexes past the
-    /// pair table (node `u32::MAX`: an entry of the pair table itself).
+    /// A reference leads to no node of the next level, names no symmetry, or (from the last
+    /// interior level) to no brick.
     #[error("reference {rank} of node {node} ({value:#010x}) leads nowhere")]
     Reference {
         /// Index of the node in its level.
@@ -793,9 +790,6 @@ pub enum TdagProblem {
         /// The value read.
         value: u32,
     },
-    /// The pair table holds an entry twice.
-    #[error("the pair table holds an entry twice")]
-    DuplicateTableEntry,
     /// Two nodes of the level are identical, so the TDAG is not minimal.
     #[error("node {node} repeats an earlier node of its level")]
     DuplicateNode {

@@ -464,28 +464,22 @@ mod tests {
                 for group in [SymmetryGroup::Identity, SymmetryGroup::Mirrors, SymmetryGroup::Full] {
                     let start = std::time::Instant::now();
                     let t = reduce(dag.levels(), group);
+                    let merged = start.elapsed().as_secs_f64();
                     let nodes: u64 = t.level_counts().iter().sum();
                     let plan = crate::tdag_layout::plan(&t);
+                    let planned = start.elapsed().as_secs_f64() - merged;
                     let compact = (4 * plan.words(), plan.check_fits().is_ok());
                     println!(
-                        "{name} {}³ {group:?}: {nodes} nodes (per level {:?}), {} plain bytes, {compact:?} compact, {:.2} s",
+                        "{name} {}³ {group:?}: {nodes} nodes (per level {:?}), {} plain bytes, {compact:?} compact, merge {merged:.2} s, plan {planned:.3} s",
                         depth.grid(),
                         t.level_counts(),
                         t.plain_bytes(),
-                        start.elapsed().as_secs_f64()
                     );
                     if group == SymmetryGroup::Full {
                         let start = std::time::Instant::now();
-                        let plan = crate::tdag_layout::plan(&t);
-                        let planned = start.elapsed().as_secs_f64();
                         let words = crate::tdag_layout::write(&t, &plan);
-                        println!(
-                            "  {}; plan {:.3} s, write {:.3} s ({} words)",
-                            plan.describe(),
-                            planned,
-                            start.elapsed().as_secs_f64() - planned,
-                            words.len()
-                        );
+                        let written = start.elapsed().as_secs_f64();
+                        println!("  {}; write {written:.3} s ({} words)", plan.describe(), words.len());
                     }
                 }
             }

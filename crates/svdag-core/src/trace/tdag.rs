@@ -40,6 +40,11 @@ pub fn tdag_node(words: &[u32], l: u32, code: u32, class_bits: u32) -> [u32; 3] 
     [word(words, record) * 32 + local * mask.count_ones() * w, mask, form >> 8]
 }
 
+/// The class bits of the next level's codes, from a node's info word.
+pub fn tdag_next_class_bits(info: u32) -> u32 {
+    (info >> 8) & 7
+}
+
 /// Child reference `rank` of the node whose references start at bit `pos` (`info`: its level's
 /// info word): the child's code shifted left by 6, or'ed with its symmetry; from the last interior
 /// level, the index of an oriented brick.

@@ -3,7 +3,7 @@
 
 use super::encoding::{brick_octant_mask, child_mask, child_rank, has_child};
 use super::symmetry::{inverse_map, map_slot, sym_then};
-use super::tdag::{TDAG_SYMMETRY_BITS, tdag_brick, tdag_child, tdag_node};
+use super::tdag::{TDAG_SYMMETRY_BITS, tdag_brick, tdag_child, tdag_next_class_bits, tdag_node};
 use super::words::word;
 use super::{Hit, INSIDE, MAX_STEPS, MIN_DIR, MISS, STACK_DEPTH, mul, sub};
 
@@ -178,7 +178,8 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
                 if level + 1 < brick_level {
                     acc = sym_then(child & 63, acc);
                     imap = inverse_map(acc);
-                    [node, mask, info] = tdag_node(words, level + 1, child >> TDAG_SYMMETRY_BITS, (info >> 8) & 7);
+                    [node, mask, info] =
+                        tdag_node(words, level + 1, child >> TDAG_SYMMETRY_BITS, tdag_next_class_bits(info));
                 } else {
                     // An oriented brick: stored as its parent sees it, no symmetry to compose.
                     node = tdag_brick(brick_level, child);
