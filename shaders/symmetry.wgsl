@@ -2,48 +2,49 @@
 // svdag-core's `symmetry` module, mirrored by svdag_core::trace::symmetry function by function).
 // A symmetry is an axis permutation followed by reflections, index perm * 8 + reflection bits:
 // q[a] = p[perm[a]], then q[a] flipped where reflection bit a is set. 0 is the identity.
+// A traversal keeps, for the node it is in, the slot map from real (mirrored-ray) child slots to
+// stored ones: 3 bits a slot, slot 0 lowest. Every such map is affine over the slot's three bits,
+// so it is composed with a child's symmetry by shifts and masks on all eight fields at once, and
+// three of its fields determine it: no table, no memory read (on lavapipe a table look-up a
+// descent cost more than all of the arithmetic).
 
-// Permutation `i` of the axes in 4 bits, perm[0] | perm[1] << 2 (perm[2] = 3 - both), for
-// i = 0..6 from the lowest bits: composition by shifts, no branch (a switch over the
-// permutations cost every descent a divergent branch).
-const PERMS: u32 = 0x629184u;
-// The index of the permutation whose 4-bit form is k, 3 bits at bit 3 (k & 3) + 12 (k >> 2):
-// the 4-bit form's perm[0] + 4 perm[1].
-const PERM_INDEX: u32 = 0x19140110u;
-
-// The slot map (where each child slot goes, 3 bits a slot, slot 0 lowest) of the inverse of each
-// symmetry, generated from the definition in Rust and tested against it: what a traversal keeps
-// for the node it is in, so that the stored slot of real slot r is one shift away.
-var<private> INVERSE_MAPS: array<u32, 48> = array<u32, 48>(
-    0xfac688u, 0xde54c1u, 0xb3e21au, 0x977053u, 0x688facu, 0x4c1de5u, 0x21ab3eu, 0x053977u,
-    0xf9ab08u, 0xdd3941u, 0x6be22cu, 0x4f7065u, 0xb08f9au, 0x941dd3u, 0x22c6beu, 0x0654f7u,
-    0xf74650u, 0xbe62c2u, 0xd3d419u, 0x9af08bu, 0x650f74u, 0x2c2be6u, 0x419d3du, 0x08b9afu,
-    0xf59d10u, 0xbcb982u, 0x67d434u, 0x2ef0a6u, 0xd10f59u, 0x982bcbu, 0x43467du, 0x0a62efu,
-    0xef2a60u, 0x7d6344u, 0xcbb829u, 0x59f10du, 0xa60ef2u, 0x3447d6u, 0x829cbbu, 0x10d59fu,
-    0xee9ca0u, 0x7cd584u, 0xa7b832u, 0x35f116u, 0xca0ee9u, 0x5847cdu, 0x832a7bu, 0x11635fu
-);
-
-// The slot map of the inverse of symmetry `sym`.
-fn inverse_map(sym: u32) -> u32 {
-    return INVERSE_MAPS[sym];
-}
+// The inverse of permutation `i` of the axes in 4 bits, inv[0] | inv[1] << 2 (inv[2] = 3 - both),
+// for i = 0..6 from the lowest bits.
+const INVERSE_PERMS: u32 = 0x692184u;
+// Bit 0 of every 3-bit field of a slot map.
+const SLOT_BIT0: u32 = 0x249249u;
+// The identity slot map.
+const IDENTITY_MAP: u32 = 0xfac688u;
 
 // Where child slot `slot` goes under the slot map `map`.
 fn map_slot(map: u32, slot: u32) -> u32 {
     return (map >> (3u * slot)) & 7u;
 }
 
-// First symmetry `a`, then `b`: permutation pa∘pb, reflections ra moved by pb, then rb.
-fn sym_then(a: u32, b: u32) -> u32 {
-    let pa = (PERMS >> (4u * (a >> 3u))) & 15u;
-    let pb = (PERMS >> (4u * (b >> 3u))) & 15u;
-    let pa_all = pa | ((3u - (pa & 3u) - (pa >> 2u)) << 4u);
-    let pb0 = pb & 3u;
-    let pb1 = pb >> 2u;
-    let pb2 = 3u - pb0 - pb1;
-    let pc0 = (pa_all >> (2u * pb0)) & 3u;
-    let pc1 = (pa_all >> (2u * pb1)) & 3u;
-    let ra = a & 7u;
-    let rc = (((ra >> pb0) & 1u) | (((ra >> pb1) & 1u) << 1u) | (((ra >> pb2) & 1u) << 2u)) ^ (b & 7u);
-    return ((PERM_INDEX >> (3u * (pc0 + 4u * pc1))) & 7u) * 8u + rc;
+// The slot map of a child whose reference carries symmetry `sym`, from its parent's `map`: the
+// parent's map, then the inverse of `sym` (reflections undone first, then the inverse
+// permutation gathers the bit planes).
+fn child_map(map: u32, sym: u32) -> u32 {
+    let x = map ^ ((sym & 7u) * SLOT_BIT0);
+    let p = (INVERSE_PERMS >> (4u * (sym >> 3u))) & 15u;
+    let p0 = p & 3u;
+    let p1 = p >> 2u;
+    let p2 = 3u - p0 - p1;
+    return ((x >> p0) & SLOT_BIT0) | (((x >> p1) & SLOT_BIT0) << 1u) | (((x >> p2) & SLOT_BIT0) << 2u);
+}
+
+// The 9 bits that determine a slot map (its fields for slots 0, 1 and 2), as the stack keeps it.
+fn pack_map(map: u32) -> u32 {
+    return map & 0x1ffu;
+}
+
+// The slot map that pack_map packed: field 0 is the reflection f0, fields 1 and 2 give the images
+// m1, m2 of the x and y bits, the z bit's is the remaining one; the field of slot s is f0 ^ the
+// images of its set bits.
+fn unpack_map(packed: u32) -> u32 {
+    let f0 = packed & 7u;
+    let m1 = f0 ^ ((packed >> 3u) & 7u);
+    let m2 = f0 ^ (packed >> 6u);
+    let m4 = 7u ^ m1 ^ m2;
+    return (f0 * SLOT_BIT0) ^ (m1 * 0x208208u) ^ (m2 * 0x240240u) ^ (m4 * 0x249000u);
 }

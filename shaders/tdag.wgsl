@@ -1,21 +1,30 @@
 // Reading the TDAG's compact word buffer (defined in Rust in svdag-core's `tdag_layout` module,
 // layout in docs/formats.md; mirrored by svdag_core::trace::tdag function by function):
 // - words 0..3: the brick count, the interior levels B = D-2, a reserved zero;
-// - a 98-word descriptor per interior level l at word 3 + 98 l: the info word (reference width
-//   w in bits 0-7, class count bits 16-23, class bits bits 24-28), the level's node count, then
-//   per class its first word, its form (child mask in bits 0-7, w in bits 8-15, the next level's
-//   class bits in bits 16-18) and its node count;
-// - the oriented bricks at word 3 + 98 B, two words each;
+// - a 46-word descriptor per interior level l at word 3 + 46 l: the info word (reference width w
+//   in bits 0-7; at the root level the root's child mask in bits 8-15), the level's node count,
+//   then per class (the 22 canonical child masks, ascending) its record (first word in bits 0-26,
+//   w - 1 in bits 27-31) and its node count;
+// - the oriented bricks at word 3 + 46 B, two words each;
 // - each level's nodes class by class, each popcount(mask) references of w bits, bit-packed (bit
 //   b is bit b % 32 of word b / 32): child code << 6 | symmetry (a child's code: its class in the
-//   low class bits of its level, then its index in the class); from the last interior level, an
-//   oriented brick's index.
+//   low 5 bits, then its index in the class); from the last interior level, an oriented brick's
+//   index.
 
 const TDAG_DIRECTORY_WORDS: u32 = 3u;
-const TDAG_LEVEL_WORDS: u32 = 98u;
-const TDAG_CLASS_WORDS: u32 = 3u;
+const TDAG_LEVEL_WORDS: u32 = 46u;
+const TDAG_CLASS_WORDS: u32 = 2u;
+const TDAG_CLASS_BITS: u32 = 5u;
 const TDAG_SYMMETRY_BITS: u32 = 6u;
 const DESC_CLASSES: u32 = 2u;
+const RECORD_START_BITS: u32 = 27u;
+// The 22 canonical child masks, ascending, four to a word.
+const TDAG_CLASS_MASKS_0: u32 = 0x06030100u;
+const TDAG_CLASS_MASKS_1: u32 = 0x17160f07u;
+const TDAG_CLASS_MASKS_2: u32 = 0x1e1b1918u;
+const TDAG_CLASS_MASKS_3: u32 = 0x3f3d3c1fu;
+const TDAG_CLASS_MASKS_4: u32 = 0x7e6f6b69u;
+const TDAG_CLASS_MASKS_5: u32 = 0x0000ff7fu;
 
 // Word index of the descriptor of interior level `l`.
 fn tdag_level(l: u32) -> u32 {
@@ -35,30 +44,46 @@ fn read_bits(pos: u32, w: u32) -> u32 {
     return v & (0xffffffffu >> (32u - w));
 }
 
-// Node `code` of interior level `l`, whose codes have `class_bits` class bits (its parent's
-// info word says how many): the bit position of its first child reference (x), its child mask
-// (y) and its info word (z: the level's reference width in bits 0-7, the class bits of the next
-// level's codes in bits 8-10), from the two words of its class record that the descent needs.
-fn tdag_node(l: u32, code: u32, class_bits: u32) -> vec3<u32> {
-    let node_class = code & ((1u << class_bits) - 1u);
-    let local = code >> class_bits;
-    let record = tdag_level(l) + DESC_CLASSES + TDAG_CLASS_WORDS * node_class;
-    let form = word(record + 1u);
-    let mask = form & 0xffu;
-    let w = (form >> 8u) & 0xffu;
-    return vec3<u32>(word(record) * 32u + local * countOneBits(mask) * w, mask, form >> 8u);
+// The child mask of class `c` below the root, chosen by arithmetic rather than a memory
+// read (a read a descent is what the kernel pays for on lavapipe; the arithmetic is nearly free).
+fn tdag_class_mask(c: u32) -> u32 {
+    let q = min(c >> 2u, 5u);
+    var v = select(TDAG_CLASS_MASKS_0, TDAG_CLASS_MASKS_1, q == 1u);
+    v = select(v, TDAG_CLASS_MASKS_2, q == 2u);
+    v = select(v, TDAG_CLASS_MASKS_3, q == 3u);
+    v = select(v, TDAG_CLASS_MASKS_4, q == 4u);
+    v = select(v, TDAG_CLASS_MASKS_5, q == 5u);
+    return (v >> (8u * (c & 3u))) & 0xffu;
 }
 
-// The class bits of the next level's codes, from a node's info word.
-fn tdag_next_class_bits(info: u32) -> u32 {
-    return (info >> 8u) & 7u;
+// The bit position of the first child reference (x), the child mask (y) and the reference width
+// (z) of a node of class record `record` with index `local` in its class, mask `mask`.
+fn node_at(record: u32, local: u32, mask: u32) -> vec3<u32> {
+    let w = (record >> RECORD_START_BITS) + 1u;
+    let start = record & ((1u << RECORD_START_BITS) - 1u);
+    return vec3<u32>(start * 32u + local * countOneBits(mask) * w, mask, w);
 }
 
-// Child reference `rank` of the node whose references start at bit `pos` (`info`: its level's
-// info word): the child's code shifted left by 6, or'ed with its symmetry; from the last interior
-// level, the index of an oriented brick.
-fn tdag_child(info: u32, pos: u32, rank: u32) -> u32 {
-    let w = info & 0xffu;
+// The root (level 0): its references start where class 0 of level 0 does; its mask is in the
+// level's info word (bits 8-15), as it is the one node not brought to a canonical form.
+fn tdag_root() -> vec3<u32> {
+    let d = tdag_level(0u);
+    return node_at(word(d + DESC_CLASSES), 0u, (word(d) >> 8u) & 0xffu);
+}
+
+// Node `code` of interior level `l` >= 1 (its class in the low TDAG_CLASS_BITS, its index in the
+// class above them): the bit position of its first child reference, its child mask and the
+// level's reference width; one read of the class record, the mask from the class.
+fn tdag_node(l: u32, code: u32) -> vec3<u32> {
+    let c = code & ((1u << TDAG_CLASS_BITS) - 1u);
+    let record = word(tdag_level(l) + DESC_CLASSES + TDAG_CLASS_WORDS * c);
+    return node_at(record, code >> TDAG_CLASS_BITS, tdag_class_mask(c));
+}
+
+// Child reference `rank` of the node whose references start at bit `pos` and are `w` bits wide:
+// the child's code shifted left by 6, or'ed with its symmetry; from the last interior level, the
+// index of an oriented brick.
+fn tdag_child(w: u32, pos: u32, rank: u32) -> u32 {
     return read_bits(pos + rank * w, w);
 }
 

@@ -78,12 +78,12 @@ fn child_of(level: u32, node: u32, slot: u32, brick_level: u32) -> vec2<u32> {
 }
 
 // child_of in a TDAG: above the bricks `node` is the bit position of the node's references,
-// `mask` its stored child mask and `info` its level's info word; the child's value is its
+// `mask` its stored child mask and `w` its level's reference width; the child's value is its
 // reference (code and symmetry).
-fn tdag_child_of(level: u32, node: u32, mask: u32, info: u32, slot: u32, brick_level: u32) -> vec2<u32> {
+fn tdag_child_of(level: u32, node: u32, mask: u32, w: u32, slot: u32, brick_level: u32) -> vec2<u32> {
     if (level < brick_level) {
         if (!has_child(mask, slot)) { return vec2<u32>(0u, 0u); }
-        return vec2<u32>(1u, tdag_child(info, node, child_rank(mask, slot)));
+        return vec2<u32>(1u, tdag_child(w, node, child_rank(mask, slot)));
     }
     return child_of(level, node, slot, brick_level);
 }
@@ -91,10 +91,10 @@ fn tdag_child_of(level: u32, node: u32, mask: u32, info: u32, slot: u32, brick_l
 // The first node at level max_level (clamped to 1..=depth) that the ray o + t d, 0 <= t <= t_max,
 // enters.
 // With `symmetric` (a TDAG, compact layout) every child reference carries its child's symmetry,
-// and the walk keeps, per level, the symmetry `acc` that makes the real node of the stored one.
-// The stored slot of real slot r is inverse(acc)(r), read from imap, the slot map of
-// inverse(acc). Above the bricks a TDAG's stack entry packs the slot, the node's mask (bits 3-10),
-// its info word (reference width, next class bits: bits 11-21) and acc (bits 22-27).
+// and the walk keeps, per level, the slot map `imap` from real (mirrored) slots to the stored
+// node's: the ray's mirror at the root, composed with the inverse of each symmetry on the way
+// down (symmetry.wgsl). Above the bricks a TDAG's stack entry packs the slot, the node's mask
+// (bits 3-10), its level's reference width (bits 11-16) and the map's 9 bits (bits 17-25).
 fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, symmetric: u32) -> Hit {
     let grid_u = 1u << depth;
     let grid = f32(grid_u);
@@ -121,18 +121,17 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
     let brick_level = depth - 2u;
     var stack_node: array<u32, STACK_DEPTH>;
     var stack_slot: array<u32, STACK_DEPTH>;
-    var acc = 0u;
-    var imap = inverse_map(0u);
+    var imap = IDENTITY_MAP ^ (r.mirror * SLOT_BIT0);
     var level = 0u;
     var node = 0u;
     var mask = 0u;
-    var info = 0u;
+    var w = 0u;
     if (symmetric != 0u) {
         if (brick_level > 0u) {
-            let n = tdag_node(0u, 0u, 0u);
+            let n = tdag_root();
             node = n.x;
             mask = n.y;
-            info = n.z;
+            w = n.z;
         } else {
             node = tdag_brick(0u, 0u);
         }
@@ -146,11 +145,12 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
         if (steps > MAX_STEPS || t_in > t_max) { break; }
         let half = size >> 1u;
         let c = p + slot_offset(slot) * half;
+        // A TDAG's map holds the mirror too.
         var stored = slot ^ r.mirror;
-        if (symmetric != 0u) { stored = map_slot(imap, stored); }
+        if (symmetric != 0u) { stored = map_slot(imap, slot); }
         var child: vec2<u32>;
         if (symmetric != 0u) {
-            child = tdag_child_of(level, node, mask, info, stored, brick_level);
+            child = tdag_child_of(level, node, mask, w, stored, brick_level);
         } else {
             child = child_of(level, node, stored, brick_level);
         }
@@ -167,14 +167,13 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
             stack_slot[level] = slot;
             node = child.y;
             if (symmetric != 0u && level < brick_level) {
-                stack_slot[level] = slot | (mask << 3u) | ((info & 0x7ffu) << 11u) | (acc << 22u);
+                stack_slot[level] = slot | (mask << 3u) | (w << 11u) | (pack_map(imap) << 17u);
                 if (level + 1u < brick_level) {
-                    acc = sym_then(child.y & 63u, acc);
-                    imap = inverse_map(acc);
-                    let n = tdag_node(level + 1u, child.y >> TDAG_SYMMETRY_BITS, tdag_next_class_bits(info));
+                    imap = child_map(imap, child.y & 63u);
+                    let n = tdag_node(level + 1u, child.y >> TDAG_SYMMETRY_BITS);
                     node = n.x;
                     mask = n.y;
-                    info = n.z;
+                    w = n.z;
                 } else {
                     // An oriented brick: stored as its parent sees it, no symmetry to compose.
                     node = tdag_brick(brick_level, child.y);
@@ -212,9 +211,8 @@ fn trace(o: vec3<f32>, d: vec3<f32>, t_max: f32, depth: u32, max_level: u32, sym
             // Leaving a brick's octant keeps the brick's symmetry; above the bricks it was pushed.
             if (symmetric != 0u && level < brick_level) {
                 mask = (slot >> 3u) & 0xffu;
-                info = (slot >> 11u) & 0x7ffu;
-                acc = slot >> 22u;
-                imap = inverse_map(acc);
+                w = (slot >> 11u) & 63u;
+                imap = unpack_map(slot >> 17u);
                 slot = slot & 7u;
             }
         }

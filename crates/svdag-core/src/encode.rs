@@ -16,7 +16,7 @@ use crate::progress::Progress;
 use crate::symmetry::Symmetry;
 use crate::tdag::Tdag;
 use crate::tdag_layout::{self, TDAG_SYMMETRY_BITS};
-use crate::trace::kernel::{tdag_brick, tdag_child, tdag_next_class_bits, tdag_node};
+use crate::trace::kernel::{tdag_brick, tdag_child, tdag_node, tdag_root};
 use crate::tree::{Dag, InteriorLevel, NodeLevels, Svo};
 use crate::{Brick, ChildMask, Depth, Error, NodeId, Result, StructureKind, VoxelSet, morton};
 use rayon::prelude::*;
@@ -65,7 +65,7 @@ impl WordBuffer {
     /// descriptors, nodes grouped by child mask and found by their code, bit-packed child
     /// references (code and symmetry; from the last interior level, an oriented brick's index).
     /// [`Error::TooLargeForTdag`] past [`TDAG_MAX_WORDS`](crate::TDAG_MAX_WORDS) words or
-    /// [`TDAG_MAX_LEVEL_NODES`](crate::TDAG_MAX_LEVEL_NODES) nodes a level.
+    /// [`TDAG_MAX_CLASS_NODES`](crate::TDAG_MAX_CLASS_NODES) nodes in one class of a level.
     pub fn from_tdag(tdag: &Tdag) -> Result<Self> {
         let plan = tdag_layout::plan(&tdag.0);
         plan.check_fits()?;
@@ -313,15 +313,14 @@ impl WordBuffer {
         if self.kind == StructureKind::Tdag {
             // The real node is `acc` applied to the stored one.
             let mut acc = Symmetry::IDENTITY;
-            let (mut child, mut class_bits) = (0u32, 0u32); // the root's code
+            let mut child = 0u32; // the root's code
             for level in 0..self.depth.brick_level() {
-                let [pos, mask, info] = tdag_node(words, level, child, class_bits);
-                class_bits = tdag_next_class_bits(info);
+                let [pos, mask, w] = if level == 0 { tdag_root(words) } else { tdag_node(words, level, child) };
                 let slot = u32::from(acc.inverse().slot(slot_at(level)));
                 if mask >> slot & 1 == 0 {
                     return false;
                 }
-                let v = tdag_child(words, info, pos, (mask & ((1 << slot) - 1)).count_ones());
+                let v = tdag_child(words, w, pos, (mask & ((1 << slot) - 1)).count_ones());
                 if level + 1 == self.depth.brick_level() {
                     child = v; // an oriented brick: no symmetry of its own
                 } else {
@@ -467,8 +466,8 @@ struct Visit {
     node: u32,
     /// Stored child mask.
     mask: u8,
-    /// A TDAG node's info word (reference width, the next level's class bits).
-    info: u32,
+    /// A TDAG node's reference width.
+    width: u32,
     level: u32,
     /// Path from the root.
     prefix: u64,
@@ -491,9 +490,9 @@ impl<'a> Voxels<'a> {
             let b = tdag_brick(0, 0) as usize;
             v.brick = (0, Brick::from_words(words[b], words[b + 1]).0);
         } else {
-            let [node, mask, info] = tdag_node(words, 0, 0, 0);
+            let [node, mask, width] = tdag_root(words);
             let mask = mask as u8;
-            v.stack.push(Visit { node, mask, info, level: 0, prefix: 0, pending: mask, acc: Symmetry::IDENTITY });
+            v.stack.push(Visit { node, mask, width, level: 0, prefix: 0, pending: mask, acc: Symmetry::IDENTITY });
         }
         v
     }
@@ -506,7 +505,7 @@ impl<'a> Voxels<'a> {
             v.brick = (prefix, Brick::from_words(words[node as usize], words[node as usize + 1]).0);
         } else {
             let mask = (words[node as usize] & HEADER_MASK_BITS) as u8;
-            v.stack.push(Visit { node, mask, info: 0, level, prefix, pending: mask, acc: Symmetry::IDENTITY });
+            v.stack.push(Visit { node, mask, width: 0, level, prefix, pending: mask, acc: Symmetry::IDENTITY });
         }
         v
     }
@@ -541,24 +540,31 @@ impl Iterator for Voxels<'_> {
                     self.brick = (path, Brick::from_words(words[c as usize], words[c as usize + 1]).0);
                 } else {
                     let mask = (words[c as usize] & HEADER_MASK_BITS) as u8;
-                    let v =
-                        Visit { node: c, mask, info: 0, level: at.level + 1, prefix: path, pending: mask, acc: at.acc };
+                    let v = Visit {
+                        node: c,
+                        mask,
+                        width: 0,
+                        level: at.level + 1,
+                        prefix: path,
+                        pending: mask,
+                        acc: at.acc,
+                    };
                     self.stack.push(v);
                 }
                 continue;
             }
             let slot = at.acc.inverse().slot(real);
             let rank = (u32::from(at.mask) & ((1 << slot) - 1)).count_ones();
-            let v = tdag_child(words, at.info, at.node, rank);
+            let v = tdag_child(words, at.width, at.node, rank);
             if last {
                 // An oriented brick: stored as its parent sees it.
                 let b = tdag_brick(self.brick_level, v) as usize;
                 self.brick = (path, at.acc.brick(Brick::from_words(words[b], words[b + 1]).0));
             } else {
                 let (child, acc) = (v >> TDAG_SYMMETRY_BITS, Symmetry::from_index((v & 63) as u8).then(at.acc));
-                let [node, mask, info] = tdag_node(words, at.level + 1, child, tdag_next_class_bits(at.info));
+                let [node, mask, width] = tdag_node(words, at.level + 1, child);
                 let mask = mask as u8;
-                let v = Visit { node, mask, info, level: at.level + 1, prefix: path, pending: acc.mask(mask), acc };
+                let v = Visit { node, mask, width, level: at.level + 1, prefix: path, pending: acc.mask(mask), acc };
                 self.stack.push(v);
             }
         }

@@ -131,7 +131,7 @@ pub enum Error {
     /// A TDAG needs more words (or a level more nodes) than its 32-bit bit positions and
     /// references address.
     #[error(
-        "the TDAG needs {words} words or nodes a level, more than its 32-bit bit positions (2^27 words) and references (2^26 nodes a level) address"
+        "the TDAG needs {words} words or nodes a level, more than its 32-bit bit positions (2^27 words) and references (2^21 nodes in one class of a level) address"
     )]
     TooLargeForTdag {
         /// Words the structure would need.
@@ -553,9 +553,13 @@ pub enum SvdagFileProblem {
     /// The structure kind is none of 0 (SVO), 1 (DAG) and 2 (TDAG).
     #[error("bad header: unknown structure kind {0}")]
     UnknownKind(u32),
-    /// A version-1 TDAG: its plain layout (word pointers carrying symmetries) is no longer read.
-    #[error("a version-1 TDAG (plain layout, no longer read): rebuild it from its source with this version")]
-    PlainTdag,
+    /// A TDAG of an older layout, no longer read: version 1 (word pointers carrying symmetries)
+    /// or version 2 (per-level class numbers, two-word class records).
+    #[error("a version-{version} TDAG (an older layout, no longer read): rebuild it from its source with this version")]
+    OldTdagLayout {
+        /// The version in the file.
+        version: u32,
+    },
     /// The depth is outside the supported range.
     #[error("bad header: depth {0} out of range")]
     DepthOutOfRange(u32),
@@ -733,24 +737,17 @@ pub enum TdagProblem {
         /// Nodes expected.
         expected: u64,
     },
-    /// The class count is out of range or disagrees with the node count.
-    #[error("{classes} classes for {nodes} nodes")]
-    ClassCount {
-        /// Classes.
-        classes: u32,
-        /// Nodes.
-        nodes: u32,
+    /// A level's codes (class and index in it) and a symmetry do not fit 32 bits.
+    #[error("codes of {bits} bits leave no room for a symmetry in 32")]
+    CodeWidth {
+        /// Bits of the level's codes.
+        bits: u32,
     },
-    /// A class is empty, out of order, or has an empty mask below the root.
-    #[error("class {class} is empty, out of order or has no children")]
+    /// A class record names another reference width than the level's, or holds nodes it cannot
+    /// (an empty mask below the root; at the root level, any class but 0, which holds the root).
+    #[error("class {class} disagrees with its level (width, or nodes it cannot hold)")]
     Class {
         /// The class.
-        class: u32,
-    },
-    /// An entry past the last class is not blank.
-    #[error("unused class entry {class} is not blank")]
-    UnusedClass {
-        /// The entry.
         class: u32,
     },
     /// A region does not start where the one before it ends.

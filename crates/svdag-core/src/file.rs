@@ -29,9 +29,11 @@ use std::path::Path;
 
 /// The magic bytes at the start of every `.svdag` file.
 pub const MAGIC: [u8; 8] = *b"\x89SVDAG\r\n";
-/// The format version this build writes (and the newest it reads). Version 2 changed only the
-/// TDAG's body (the compact layout); version-1 SVO and DAG files still load.
-pub const VERSION: u32 = 2;
+/// The format version this build writes (and the newest it reads). Versions 2 and 3 changed only
+/// the TDAG's body (the compact layout, then one class numbering for every level); SVO and DAG
+/// files of every version still load, older TDAGs are refused with
+/// [`SvdagFileProblem::OldTdagLayout`](crate::SvdagFileProblem::OldTdagLayout).
+pub const VERSION: u32 = 3;
 /// The oldest version this build reads.
 const OLDEST_VERSION: u32 = 1;
 /// Header size in bytes.
@@ -163,7 +165,7 @@ impl SvdagFile {
         let kind = match u32_at(12) {
             0 => StructureKind::Svo,
             1 => StructureKind::Dag,
-            2 if u32_at(8) == 1 => return Err(problem(SvdagFileProblem::PlainTdag)),
+            2 if u32_at(8) < 3 => return Err(problem(SvdagFileProblem::OldTdagLayout { version: u32_at(8) })),
             2 => StructureKind::Tdag,
             k => return Err(problem(SvdagFileProblem::UnknownKind(k))),
         };

@@ -95,8 +95,8 @@ pub use stats::{LevelStats, Stats, StructureStats, Timings};
 pub use stream::{StreamOptions, StreamedDag, build_dag_streaming};
 pub use tdag::Tdag;
 pub use tdag_layout::{
-    TDAG_CLASS_WORDS, TDAG_DIRECTORY_WORDS, TDAG_LEVEL_WORDS, TDAG_MAX_CLASSES, TDAG_MAX_LEVEL_NODES, TDAG_MAX_WORDS,
-    TDAG_SYMMETRY_BITS,
+    TDAG_CLASS_BITS, TDAG_CLASS_MASKS, TDAG_CLASS_WORDS, TDAG_CLASSES, TDAG_DIRECTORY_WORDS, TDAG_LEVEL_WORDS,
+    TDAG_MAX_CLASS_NODES, TDAG_MAX_WORDS, TDAG_SYMMETRY_BITS,
 };
 pub use trace::{AxisDir, Camera, Frame, Hit, Params, ShadeMode, View, ortho_projection, render};
 pub use tree::{Dag, InteriorLevel, NodeLevels, Reducer, Svo};

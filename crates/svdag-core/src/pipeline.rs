@@ -80,7 +80,7 @@ pub struct Model {
     svo: Option<Svo>,
     dag: WordBuffer,
     /// The TDAG's words, made with the statistics; the words it would need when they exceed its
-    /// layout's limits (2^27 words, 2^26 nodes a level).
+    /// layout's limits (2^27 words, 2^21 nodes in one class of a level).
     tdag: std::result::Result<WordBuffer, u64>,
     stats: Stats,
 }
@@ -187,7 +187,7 @@ impl Model {
     }
 
     /// The transform-aware DAG's word buffer ([`Error::TooLargeForTdag`] when it would exceed its
-    /// layout's limits: 2^27 words, 2^26 nodes a level).
+    /// layout's limits: 2^27 words, 2^21 nodes in one class of a level).
     pub fn tdag_buffer(&self) -> Result<&WordBuffer> {
         self.tdag.as_ref().map_err(|&words| Error::TooLargeForTdag { words })
     }

@@ -190,6 +190,13 @@ mod tests {
     }
 
     #[test]
+    fn the_tdag_classes_are_the_orbits_of_child_masks() {
+        let minima: std::collections::BTreeSet<u8> =
+            (0..=255u8).map(|m| SymmetryGroup::Full.members().map(|t| t.mask(m)).min().expect("48")).collect();
+        assert_eq!(minima.into_iter().collect::<Vec<_>>(), crate::TDAG_CLASS_MASKS);
+    }
+
+    #[test]
     fn every_symmetry_against_the_slow_definition() {
         let mut x = 0x9e37_79b9_7f4a_7c15u64;
         let mut next = || {

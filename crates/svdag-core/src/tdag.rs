@@ -107,7 +107,9 @@ pub(crate) struct TdagLevels {
 }
 
 /// A node's key: mask, then `id << 6 | symmetry` of each child in slot order (unused entries 0).
-/// Ids stay below 2^26 (the most a TDAG's offsets address).
+/// Ids must stay below 2^26 for the key to be exact: a level of a TDAG within the layout's limits
+/// holds at most 22 classes of 2^21 nodes, fewer (past them, only the byte estimate is used, and
+/// above 2^26 nodes a level it would be wrong; not reached below 128K³).
 type Key = [u32; 9];
 
 fn key(mask: u8, children: &[(u8, Ref)]) -> Key {

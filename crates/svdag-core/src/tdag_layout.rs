@@ -2,13 +2,18 @@
 //! raw words. The kernel reads it through `shaders/tdag.wgsl` (twin: `trace/tdag.rs`).
 //!
 //! Terms (the full layout is in `docs/formats.md`):
-//! - a **class** is the set of a level's nodes that share one child mask. A level's nodes are
-//!   stored class by class (masks ascending), so all nodes of a class have the same size and a node
-//!   needs no pointer: it is found from its **code**, its class in the level's low class bits and
-//!   its index within the class above them, at bit `32 start(c) + index · popcount(mask(c)) · w`.
-//!   Canonical masks under the 48 symmetries fall into at most 22 classes; a level has room for
-//!   [`TDAG_MAX_CLASSES`]. (A first version numbered nodes level-wide and found the class by a
-//!   binary search: 5 dependent reads a descent made the kernel 2.5 × slower on lavapipe.)
+//! - a **class** is the set of a level's nodes that share one child mask. Below the root every
+//!   stored node is in canonical form, so its mask is one of the [`TDAG_CLASS_MASKS`], the
+//!   smallest masks of the 22 orbits of the 48 symmetries; a level's nodes are stored class by
+//!   class (masks ascending), so all nodes of a class have the same size and a node needs no
+//!   pointer: it is found from its **code**, its class in the low [`TDAG_CLASS_BITS`] and its index
+//!   within the class above them, at bit `32 start(c) + index · popcount(mask(c)) · w`. The class
+//!   numbers are the same at every level, so the kernel knows a class's mask without reading it
+//!   and a descent reads one word, the class record (a first version numbered nodes level-wide
+//!   and found the class by a binary search: 5 dependent reads a descent made the kernel 2.5 ×
+//!   slower on lavapipe; per-level class numbers with the mask in a second record word cost a
+//!   read more). The root, the one node not brought to a canonical form, keeps its mask in its
+//!   level's info word.
 //! - a **reference** is a `w`-bit field, `w` fixed per level: the child's code shifted left by
 //!   [`TDAG_SYMMETRY_BITS`] or'ed with its symmetry; from the last interior level, the index of an
 //!   **oriented brick**: the bricks are stored in each orientation their parents use (each
@@ -20,47 +25,68 @@
 
 use crate::error::{EncodingError, TdagProblem};
 use crate::tdag::TdagLevels;
-use crate::trace::kernel::{tdag_child, tdag_node};
+use crate::trace::kernel::{RECORD_START_BITS, tdag_child, tdag_node, tdag_root};
 use crate::{Depth, Error, Layout};
 use rustc_hash::{FxHashMap, FxHashSet};
 
 /// Words before the level descriptors: the brick count, the number of interior levels `D − 2`
 /// and a reserved zero word.
 pub const TDAG_DIRECTORY_WORDS: u32 = 3;
-/// Mask classes a level's descriptor has room for.
-pub const TDAG_MAX_CLASSES: u32 = 32;
-/// Words of one class record in a descriptor: first word, form (child mask in bits 0–7, the
-/// level's reference width in bits 8–15, the next level's class bits in bits 16–18), node count.
-pub const TDAG_CLASS_WORDS: u32 = 3;
+/// The child masks of the classes, in class order: the smallest mask of each orbit of the 48
+/// symmetries, ascending (the `symmetry` module's tests derive them).
+pub const TDAG_CLASS_MASKS: [u8; 22] =
+    [0, 1, 3, 6, 7, 15, 22, 23, 24, 25, 27, 30, 31, 60, 61, 63, 105, 107, 111, 126, 127, 255];
+/// Classes a level's descriptor holds, [`TDAG_CLASS_MASKS`]`.len()`.
+pub const TDAG_CLASSES: u32 = TDAG_CLASS_MASKS.len() as u32;
+/// Low bits of a node's code that hold its class.
+pub const TDAG_CLASS_BITS: u32 = 5;
+/// [`TDAG_CLASS_MASKS`] four to a word, lowest byte first: the constants the kernel picks a
+/// class's mask from.
+pub const TDAG_CLASS_MASK_WORDS: [u32; 6] = {
+    let mut w = [0u32; 6];
+    let mut c = 0;
+    while c < TDAG_CLASS_MASKS.len() {
+        w[c / 4] |= (TDAG_CLASS_MASKS[c] as u32) << (8 * (c % 4));
+        c += 1;
+    }
+    w
+};
+/// Words of one class record in a descriptor: the record (first word in bits 0–26, the level's
+/// reference width less one in bits 27–31) and the node count.
+pub const TDAG_CLASS_WORDS: u32 = 2;
 /// Words of one interior level's descriptor.
-pub const TDAG_LEVEL_WORDS: u32 = DESC_CLASSES + TDAG_CLASS_WORDS * TDAG_MAX_CLASSES;
+pub const TDAG_LEVEL_WORDS: u32 = DESC_CLASSES + TDAG_CLASS_WORDS * TDAG_CLASSES;
 /// Bits of a symmetry in a child reference (`0..48`).
 pub const TDAG_SYMMETRY_BITS: u32 = 6;
-/// Most words a TDAG holds: every bit position must fit 32 bits.
+/// Most words a TDAG holds: every bit position must fit 32 bits (and every first word the 27
+/// bits of a class record).
 pub const TDAG_MAX_WORDS: u64 = 1 << 27;
-/// Most nodes a TDAG level holds: a child's code and symmetry must fit 32 bits.
-pub const TDAG_MAX_LEVEL_NODES: u64 = 1 << (32 - TDAG_SYMMETRY_BITS);
+/// Most nodes one class of a TDAG level holds: a child's code (index and class) and symmetry
+/// must fit 32 bits.
+pub const TDAG_MAX_CLASS_NODES: u64 = 1 << (32 - TDAG_SYMMETRY_BITS - TDAG_CLASS_BITS);
 
 // Offsets inside a level descriptor.
-/// The info word: reference width (bits 0–7), class count (bits 16–23), class bits of a code
-/// (bits 24–28).
+/// The info word: reference width (bits 0–7); at the root level, the root's child mask (bits
+/// 8–15).
 pub const DESC_INFO: u32 = 0;
 /// Nodes of the level.
 pub const DESC_NODES: u32 = 1;
-/// The class records: first word, form, node count (zero past the last class).
+/// The class records, two words each.
 pub const DESC_CLASSES: u32 = 2;
-/// Bits of the info word that carry a field.
-const INFO_FIELDS: u32 = 0xff | 0xff << 16 | 31 << 24;
 
 /// Bits that tell `n` values apart (0 for one value).
 fn bits_for(n: u64) -> u32 {
     if n <= 1 { 0 } else { 64 - (n - 1).leading_zeros() }
 }
 
-/// How a level's nodes are coded: its class bits and the width of a code.
-fn code_bits(class_counts: impl Iterator<Item = u64> + Clone) -> (u32, u32) {
-    let class_bits = bits_for(class_counts.clone().count() as u64);
-    (class_bits, bits_for(class_counts.max().unwrap_or(0)) + class_bits)
+/// The class of a child mask below the root.
+fn class_of(mask: u8) -> Option<u32> {
+    TDAG_CLASS_MASKS.binary_search(&mask).ok().map(|c| c as u32)
+}
+
+/// The width of a level's codes, from its class sizes.
+fn code_bits(class_counts: impl Iterator<Item = u64>) -> u32 {
+    bits_for(class_counts.max().unwrap_or(0)) + TDAG_CLASS_BITS
 }
 
 /// The reference width of level `l` of `levels` interior levels: below the last, a code of the
@@ -73,9 +99,9 @@ fn ref_bits(l: usize, levels: usize, next_code_bits: u32, bricks: u64) -> u32 {
 struct LevelPlan {
     /// Stored node ids in their new order (class by class).
     order: Vec<u32>,
-    /// Each class: mask, first ordinal, node count.
+    /// Each of the [`TDAG_CLASSES`] classes: mask, first ordinal, node count (at the root level,
+    /// class 0 holds the root whatever its mask).
     classes: Vec<(u8, u32, u32)>,
-    class_bits: u32,
     /// Reference width.
     ref_bits: u32,
 }
@@ -90,7 +116,8 @@ pub(crate) struct Plan {
     bricks: Vec<u64>,
     brick_index: FxHashMap<(u32, u8), u32>,
     total_words: u64,
-    /// Whether it fits the layout's limits (words, nodes a level, classes a level).
+    /// Whether it fits the layout's limits (words, nodes a class) and every mask below the root
+    /// is canonical (the `measure` test also plans structures merged under smaller groups).
     fits: bool,
 }
 
@@ -112,7 +139,9 @@ impl Plan {
             .levels
             .iter()
             .enumerate()
-            .map(|(l, lp)| format!("l{l}: {} classes, {} bits", lp.classes.len(), lp.ref_bits))
+            .map(|(l, lp)| {
+                format!("l{l}: {} classes, {} bits", lp.classes.iter().filter(|c| c.2 > 0).count(), lp.ref_bits)
+            })
             .collect();
         format!("{}; {} oriented bricks", parts.join("; "), self.bricks.len())
     }
@@ -133,32 +162,41 @@ pub(crate) fn plan(t: &TdagLevels) -> Plan {
     let mut levels = Vec::with_capacity(bl);
     let mut codes = Vec::with_capacity(bl);
     let mut code_widths = Vec::with_capacity(bl);
-    for level in &t.interior {
-        fits &= level.len() as u64 <= TDAG_MAX_LEVEL_NODES;
+    for (l, level) in t.interior.iter().enumerate() {
+        // Each node's class: below the root, that of its (canonical) mask.
+        let class: Vec<u32> = level
+            .iter()
+            .map(|n| {
+                let c = if l == 0 { Some(0) } else { class_of(n.mask) };
+                fits &= c.is_some();
+                c.unwrap_or(0)
+            })
+            .collect();
         let mut order: Vec<u32> = (0..level.len() as u32).collect();
-        order.sort_by_key(|&i| level[i as usize].mask); // stable: first occurrence within a class
-        let mut classes: Vec<(u8, u32, u32)> = Vec::new();
-        for (new, &old) in order.iter().enumerate() {
-            let m = level[old as usize].mask;
-            match classes.last_mut() {
-                Some(last) if last.0 == m => last.2 += 1,
-                _ => classes.push((m, new as u32, 1)),
-            }
+        order.sort_by_key(|&i| class[i as usize]); // stable: first occurrence within a class
+        let mut counts = [0u32; TDAG_CLASSES as usize];
+        for &c in &class {
+            counts[c as usize] += 1;
         }
-        // Canonical masks fall into 22 classes; only a level merged under a smaller group (the
-        // measurements) could hold more.
-        fits &= classes.len() as u32 <= TDAG_MAX_CLASSES;
-        let (class_bits, width) = code_bits(classes.iter().map(|c| u64::from(c.2)));
-        fits &= width <= 32 - TDAG_SYMMETRY_BITS;
+        let mut classes: Vec<(u8, u32, u32)> = Vec::with_capacity(TDAG_CLASSES as usize);
+        let mut first = 0u32;
+        for (&m, &count) in TDAG_CLASS_MASKS.iter().zip(&counts) {
+            let m = if l == 0 { level.first().map_or(0, |n| n.mask) } else { m };
+            classes.push((m, first, count));
+            first += count;
+        }
+        let largest = classes.iter().map(|c| u64::from(c.2)).max().unwrap_or(0);
+        fits &= largest <= TDAG_MAX_CLASS_NODES;
+        let width = code_bits(classes.iter().map(|c| u64::from(c.2)));
         let mut code = vec![0u32; order.len()];
         for (c, &(_, first, count)) in classes.iter().enumerate() {
             for local in 0..count {
-                code[order[(first + local) as usize] as usize] = local << class_bits | c as u32;
+                code[order[(first + local) as usize] as usize] = local << TDAG_CLASS_BITS | c as u32;
             }
         }
         codes.push(code);
         code_widths.push(width);
-        levels.push(LevelPlan { order, classes, class_bits, ref_bits: 0 });
+        levels.push(LevelPlan { order, classes, ref_bits: 0 });
     }
     // The oriented bricks, in the order the last interior level first references them.
     let mut bricks = Vec::new();
@@ -179,7 +217,6 @@ pub(crate) fn plan(t: &TdagLevels) -> Plan {
     } else {
         bricks = t.bricks.clone(); // depth 2: the root is the brick, as it is
     }
-    fits &= bricks.len() as u64 <= TDAG_MAX_LEVEL_NODES;
     let mut total = u64::from(TDAG_DIRECTORY_WORDS) + u64::from(TDAG_LEVEL_WORDS) * bl as u64 + 2 * bricks.len() as u64;
     for (l, lp) in levels.iter_mut().enumerate() {
         lp.ref_bits = ref_bits(l, bl, code_widths.get(l + 1).copied().unwrap_or(0), bricks.len() as u64);
@@ -229,14 +266,13 @@ pub(crate) fn write(t: &TdagLevels, plan: &Plan) -> Vec<u32> {
     for (l, lp) in plan.levels.iter().enumerate() {
         let d = (TDAG_DIRECTORY_WORDS + TDAG_LEVEL_WORDS * l as u32) as usize;
         let level = &t.interior[l];
-        words[d + DESC_INFO as usize] = lp.ref_bits | (lp.classes.len() as u32) << 16 | lp.class_bits << 24;
-        let next_class_bits = plan.levels.get(l + 1).map_or(0, |n| n.class_bits);
+        let root_mask = if l == 0 { u32::from(lp.classes[0].0) << 8 } else { 0 };
+        words[d + DESC_INFO as usize] = lp.ref_bits | root_mask;
         words[d + DESC_NODES as usize] = level.len() as u32;
-        for (c, &(mask, first, count)) in lp.classes.iter().enumerate() {
+        for (c, &(_, first, count)) in lp.classes.iter().enumerate() {
             let record = d + (DESC_CLASSES + TDAG_CLASS_WORDS * c as u32) as usize;
-            words[record] = words.len() as u32;
-            words[record + 1] = u32::from(mask) | lp.ref_bits << 8 | next_class_bits << 16;
-            words[record + 2] = count;
+            words[record] = words.len() as u32 | (lp.ref_bits - 1) << RECORD_START_BITS;
+            words[record + 1] = count;
             let mut bw = BitWriter { words: &mut words, used: 0 };
             for &old in &lp.order[first as usize..(first + count) as usize] {
                 for r in &level[old as usize].children {
@@ -251,9 +287,10 @@ pub(crate) fn write(t: &TdagLevels, plan: &Plan) -> Vec<u32> {
 
 /// One interior level of a buffer, as its descriptor says.
 struct LevelView {
+    /// Which level.
+    l: u32,
     w: u32,
-    class_bits: u32,
-    /// mask, node count, first word
+    /// Each class: mask, node count, first word.
     classes: Vec<(u8, u32, u32)>,
 }
 
@@ -270,8 +307,8 @@ impl LevelView {
 
     /// The ordinal of the node with code `code`, if there is one.
     fn ordinal(&self, firsts: &[u32], code: u32) -> Option<u32> {
-        let class = code & ((1u32 << self.class_bits) - 1);
-        let local = code >> self.class_bits;
+        let class = code & ((1u32 << TDAG_CLASS_BITS) - 1);
+        let local = code >> TDAG_CLASS_BITS;
         let (_, count, _) = *self.classes.get(class as usize)?;
         (local < count).then(|| firsts[class as usize] + local)
     }
@@ -281,7 +318,13 @@ impl LevelView {
         self.classes
             .iter()
             .enumerate()
-            .flat_map(move |(c, &(_, count, _))| (0..count).map(move |i| i << self.class_bits | c as u32))
+            .flat_map(move |(c, &(_, count, _))| (0..count).map(move |i| i << TDAG_CLASS_BITS | c as u32))
+    }
+
+    /// The node of code `code`, as the kernel reads it: the bit position of its references, its
+    /// mask and the reference width.
+    fn node(&self, words: &[u32], code: u32) -> [u32; 3] {
+        if self.l == 0 { tdag_root(words) } else { tdag_node(words, self.l, code) }
     }
 }
 
@@ -291,13 +334,14 @@ fn views(words: &[u32], bl: u32) -> Vec<LevelView> {
         .map(|l| {
             let d = (TDAG_DIRECTORY_WORDS + TDAG_LEVEL_WORDS * l) as usize;
             let info = words[d];
-            let classes = (0..(info >> 16) & 0xff)
+            let classes = (0..TDAG_CLASSES)
                 .map(|c| {
                     let r = d + (DESC_CLASSES + TDAG_CLASS_WORDS * c) as usize;
-                    ((words[r + 1] & 0xff) as u8, words[r + 2], words[r])
+                    let mask = if l == 0 { (info >> 8) as u8 } else { TDAG_CLASS_MASKS[c as usize] };
+                    (mask, words[r + 1], words[r] & ((1 << RECORD_START_BITS) - 1))
                 })
                 .collect();
-            LevelView { w: info & 0xff, class_bits: (info >> 24) & 31, classes }
+            LevelView { l, w: info & 0xff, classes }
         })
         .collect()
 }
@@ -333,49 +377,48 @@ pub(crate) fn check(words: &[u32], depth: Depth, distinct: bool) -> Result<Layou
     if cursor > len {
         return Err(bad(bl, TdagProblem::Truncated { needed: cursor, len }));
     }
+    // The reference widths the class sizes call for.
+    let count_at = |l: u32, c: u32| {
+        words[(TDAG_DIRECTORY_WORDS + TDAG_LEVEL_WORDS * l + DESC_CLASSES) as usize
+            + (TDAG_CLASS_WORDS * c + 1) as usize]
+    };
+    let code_widths: Vec<u32> =
+        (0..bl).map(|l| code_bits((0..TDAG_CLASSES).map(|c| u64::from(count_at(l, c))))).collect();
     // The descriptors, and the tiling of the buffer they describe.
     for l in 0..bl {
         let d = (TDAG_DIRECTORY_WORDS + TDAG_LEVEL_WORDS * l) as usize;
         let desc = &words[d..d + TDAG_LEVEL_WORDS as usize];
         let info = desc[DESC_INFO as usize];
-        let (w, class_count) = (info & 0xff, (info >> 16) & 0xff);
-        if info & !INFO_FIELDS != 0 {
+        let w = info & 0xff;
+        if info >> if l == 0 { 16 } else { 8 } != 0 {
             return Err(bad(l, TdagProblem::ReservedBits { info }));
         }
+        let needed =
+            ref_bits(l as usize, bl as usize, code_widths.get(l as usize + 1).copied().unwrap_or(0), brick_count);
+        if w != needed {
+            return Err(bad(l, TdagProblem::RefBits { found: w, expected: needed }));
+        }
+        if code_widths[l as usize] > 32 - TDAG_SYMMETRY_BITS {
+            return Err(bad(l, TdagProblem::CodeWidth { bits: code_widths[l as usize] }));
+        }
         let nodes = desc[DESC_NODES as usize];
-        // The class bits of the next level's codes, which each class record repeats.
-        let next_class_bits = if l + 1 < bl {
-            let next = (TDAG_DIRECTORY_WORDS + TDAG_LEVEL_WORDS * (l + 1)) as usize;
-            (words[next] >> 24) & 31
-        } else {
-            0
-        };
         if l == 0 && nodes != 1 {
             return Err(bad(l, TdagProblem::NodeCount { found: u64::from(nodes), expected: 1 }));
         }
-        if class_count > TDAG_MAX_CLASSES || (nodes == 0) != (class_count == 0) {
-            return Err(bad(l, TdagProblem::ClassCount { classes: class_count, nodes }));
-        }
         let mut total = 0u64;
-        let mut last_mask: Option<u32> = None;
-        for c in 0..TDAG_MAX_CLASSES {
+        for c in 0..TDAG_CLASSES {
             let r = (DESC_CLASSES + TDAG_CLASS_WORDS * c) as usize;
-            let (start, mask, count) = (desc[r], desc[r + 1], desc[r + 2]);
-            if c >= class_count {
-                if (start, mask, count) != (0, 0, 0) {
-                    return Err(bad(l, TdagProblem::UnusedClass { class: c }));
-                }
-                continue;
-            }
-            let (form, mask) = (mask, mask & 0xff);
-            let ascending = last_mask.is_none_or(|m| m < mask);
-            if count == 0 || form >> 8 != w | next_class_bits << 8 || !ascending || (mask == 0 && l != 0) {
+            let (record, count) = (desc[r], desc[r + 1]);
+            let start = record & ((1 << RECORD_START_BITS) - 1);
+            let mask = if l == 0 { (info >> 8) & 0xff } else { u32::from(TDAG_CLASS_MASKS[c as usize]) };
+            // The root is class 0 of its level; below it, no node is empty.
+            let misfiled = if l == 0 { count != u32::from(c == 0) } else { mask == 0 && count != 0 };
+            if record >> RECORD_START_BITS != w - 1 || misfiled {
                 return Err(bad(l, TdagProblem::Class { class: c }));
             }
             if u64::from(start) != cursor {
                 return Err(bad(l, TdagProblem::Misplaced { what: "class", expected: cursor, found: start }));
             }
-            last_mask = Some(mask);
             total += u64::from(count);
             cursor += (u64::from(count) * u64::from(mask.count_ones()) * u64::from(w)).div_ceil(32);
             if cursor > len {
@@ -385,27 +428,17 @@ pub(crate) fn check(words: &[u32], depth: Depth, distinct: bool) -> Result<Layou
         if total != u64::from(nodes) {
             return Err(bad(l, TdagProblem::NodeCount { found: total, expected: u64::from(nodes) }));
         }
-        let counts = (0..class_count).map(|c| u64::from(desc[(DESC_CLASSES + TDAG_CLASS_WORDS * c + 2) as usize]));
-        let (expected_bits, code_width) = code_bits(counts);
-        if (info >> 24) & 31 != expected_bits || code_width > 32 - TDAG_SYMMETRY_BITS {
-            return Err(bad(l, TdagProblem::ClassCount { classes: class_count, nodes }));
-        }
     }
     if cursor < len {
         return Err(EncodingError::TrailingWords { extra: (len - cursor) as usize });
     }
-    // The widths, then every reference.
+    // Every reference.
     let levels = views(words, bl);
     let firsts: Vec<Vec<u32>> = levels.iter().map(LevelView::firsts).collect();
     let mut node_starts: Vec<Vec<u32>> = Vec::with_capacity(bl as usize + 1);
     for l in 0..bl as usize {
         let lv = &levels[l];
         let next = levels.get(l + 1);
-        let next_code_bits = next.map_or(0, |n| code_bits(n.classes.iter().map(|c| u64::from(c.1))).1);
-        let needed = ref_bits(l, bl as usize, next_code_bits, brick_count);
-        if lv.w != needed {
-            return Err(bad(l as u32, TdagProblem::RefBits { found: lv.w, expected: needed }));
-        }
         // The ordinal of the node (or the brick) a reference leads to, if any.
         let target = |v: u32| match next {
             Some(n) => n.ordinal(&firsts[l + 1], v >> TDAG_SYMMETRY_BITS).filter(|_| v & 63 < 48),
@@ -416,9 +449,9 @@ pub(crate) fn check(words: &[u32], depth: Depth, distinct: bool) -> Result<Layou
         let mut seen: FxHashSet<(u32, Vec<u32>)> = FxHashSet::default();
         let mut starts = Vec::with_capacity(lv.len() as usize);
         for (ordinal, code) in lv.codes().enumerate() {
-            let [pos, mask, info] = tdag_node(words, l as u32, code, lv.class_bits);
+            let [pos, mask, w] = lv.node(words, code);
             starts.push(pos);
-            let refs: Vec<u32> = (0..mask.count_ones()).map(|r| tdag_child(words, info, pos, r)).collect();
+            let refs: Vec<u32> = (0..mask.count_ones()).map(|r| tdag_child(words, w, pos, r)).collect();
             for (r, &v) in refs.iter().enumerate() {
                 let Some(child) = target(v) else {
                     return Err(bad(
@@ -471,9 +504,9 @@ pub(crate) fn voxel_count(words: &[u32], depth: Depth) -> u64 {
         let next = levels.get(l + 1);
         let mut below = vec![0u64; next.map_or(words[0] as usize, |n| n.len() as usize)];
         for (code, &m) in lv.codes().zip(&mult) {
-            let [pos, mask, info] = tdag_node(words, l as u32, code, lv.class_bits);
+            let [pos, mask, w] = lv.node(words, code);
             for r in 0..mask.count_ones() {
-                let v = tdag_child(words, info, pos, r);
+                let v = tdag_child(words, w, pos, r);
                 let i = next.map_or(Some(v), |n| n.ordinal(&firsts[l + 1], v >> TDAG_SYMMETRY_BITS));
                 let i = i.expect("a checked buffer") as usize;
                 below[i] = below[i].saturating_add(m);
@@ -540,7 +573,8 @@ mod tests {
         let (depth, words) = sample();
         check(&words, depth, true).unwrap();
         let d1 = (TDAG_DIRECTORY_WORDS + TDAG_LEVEL_WORDS) as usize;
-        let root_refs = words[(TDAG_DIRECTORY_WORDS + DESC_CLASSES) as usize] as usize;
+        let root_refs =
+            (words[(TDAG_DIRECTORY_WORDS + DESC_CLASSES) as usize] & ((1 << RECORD_START_BITS) - 1)) as usize;
         let reserved = 2;
         let edit = |f: &dyn Fn(&mut Vec<u32>)| {
             let mut w = words.clone();
@@ -550,10 +584,11 @@ mod tests {
         // The root's first reference names symmetry 63.
         let w = edit(&|w| w[root_refs] |= 63);
         assert!(matches!(problem(depth, &w), TdagProblem::Reference { node: 0, rank: 0, .. }));
-        // Another reference width.
-        let w = edit(&|w| w[d1] += 1);
-        // (the class records repeat it, so the first class is found wrong first)
-        assert!(matches!(problem(depth, &w), TdagProblem::Class { class: 0 }));
+        // Another reference width, in the info word or in one class record.
+        assert!(matches!(problem(depth, &edit(&|w| w[d1] += 1)), TdagProblem::RefBits { .. }));
+        let record_5 = d1 + (DESC_CLASSES + TDAG_CLASS_WORDS * 5) as usize;
+        let w = edit(&|w| w[record_5] ^= 1 << RECORD_START_BITS);
+        assert!(matches!(problem(depth, &w), TdagProblem::Class { class: 5 }));
         // Another level count, and a directory cut short.
         assert!(matches!(problem(depth, &edit(&|w| w[1] = 7)), TdagProblem::LevelCount { found: 7, expected: 4 }));
         assert!(matches!(problem(depth, &words[..50]), TdagProblem::Directory { .. }));
@@ -562,10 +597,14 @@ mod tests {
         assert!(matches!(problem(depth, &edit(&|w| w[0] += 1)), TdagProblem::Misplaced { what: "class", .. }));
         assert!(matches!(problem(depth, &edit(&|w| w[reserved] = 1)), TdagProblem::ReservedBits { info: 1 }));
         assert!(matches!(check(&edit(&|w| w.push(0)), depth, true), Err(EncodingError::TrailingWords { extra: 1 })));
-        // A reserved descriptor bit; an unused class entry that is not blank.
+        // A reserved descriptor bit (below the root, the root's mask bits too); nodes in the
+        // class of the empty mask below the root, or in a class but 0 at the root level.
         assert!(matches!(problem(depth, &edit(&|w| w[d1] |= 1 << 30)), TdagProblem::ReservedBits { .. }));
-        let last_class = d1 + (DESC_CLASSES + TDAG_CLASS_WORDS * (TDAG_MAX_CLASSES - 1) + 2) as usize;
-        assert!(matches!(problem(depth, &edit(&|w| w[last_class] = 3)), TdagProblem::UnusedClass { class: 31 }));
+        assert!(matches!(problem(depth, &edit(&|w| w[d1] |= 1 << 8)), TdagProblem::ReservedBits { .. }));
+        let count_0 = d1 + (DESC_CLASSES + 1) as usize;
+        assert!(matches!(problem(depth, &edit(&|w| w[count_0] = 1)), TdagProblem::Class { class: 0 }));
+        let root_count_3 = (TDAG_DIRECTORY_WORDS + DESC_CLASSES + TDAG_CLASS_WORDS * 3 + 1) as usize;
+        assert!(matches!(problem(depth, &edit(&|w| w[root_count_3] = 1)), TdagProblem::Class { class: 3 }));
         // Every prefix fails cleanly (no panic), and so does every single flipped bit.
         for n in 0..words.len() {
             assert!(check(&words[..n], depth, true).is_err(), "prefix of {n} words");

@@ -251,7 +251,7 @@ fn svdag_round_trip_and_corruption() {
     let mut bad = good.clone();
     bad[8] = 9;
     std::fs::write(&path, &bad).unwrap();
-    assert_eq!(svdag_problem(SvdagFile::load(&path)), SvdagFileProblem::UnsupportedVersion { found: 9, supported: 2 });
+    assert_eq!(svdag_problem(SvdagFile::load(&path)), SvdagFileProblem::UnsupportedVersion { found: 9, supported: 3 });
     let mut bad = good.clone();
     let last = bad.len() - 1;
     bad[last] ^= 0x40;

@@ -64,6 +64,14 @@ fn wgsl_constants_match_rust() {
     assert_eq!(constant(&m, "TDAG_SYMMETRY_BITS"), U32(svdag_core::TDAG_SYMMETRY_BITS));
     assert_eq!(constant(&m, "DESC_CLASSES"), U32(kernel::DESC_CLASSES));
     assert_eq!(constant(&m, "TDAG_CLASS_WORDS"), U32(kernel::TDAG_CLASS_WORDS));
+    assert_eq!(constant(&m, "TDAG_CLASS_BITS"), U32(kernel::TDAG_CLASS_BITS));
+    assert_eq!(constant(&m, "RECORD_START_BITS"), U32(kernel::RECORD_START_BITS));
+    for (i, &w) in kernel::TDAG_CLASS_MASK_WORDS.iter().enumerate() {
+        assert_eq!(constant(&m, &format!("TDAG_CLASS_MASKS_{i}")), U32(w), "class masks word {i}");
+    }
+    assert_eq!(constant(&m, "INVERSE_PERMS"), U32(kernel::INVERSE_PERMS));
+    assert_eq!(constant(&m, "SLOT_BIT0"), U32(kernel::SLOT_BIT0));
+    assert_eq!(constant(&m, "IDENTITY_MAP"), U32(kernel::IDENTITY_MAP));
     assert_eq!(constant(&m, "MISS"), U32(kernel::MISS));
     assert_eq!(constant(&m, "INSIDE"), U32(kernel::INSIDE));
     assert_eq!(constant(&m, "MAX_STEPS"), U32(kernel::MAX_STEPS));

@@ -5,8 +5,13 @@
 
 use super::words::word;
 pub use crate::tdag_layout::{
-    DESC_CLASSES, TDAG_CLASS_WORDS, TDAG_DIRECTORY_WORDS, TDAG_LEVEL_WORDS, TDAG_SYMMETRY_BITS,
+    DESC_CLASSES, TDAG_CLASS_BITS, TDAG_CLASS_MASK_WORDS, TDAG_CLASS_WORDS, TDAG_DIRECTORY_WORDS, TDAG_LEVEL_WORDS,
+    TDAG_SYMMETRY_BITS,
 };
+
+/// Bits of a class record that hold its first word; the level's reference width less one is
+/// above them.
+pub const RECORD_START_BITS: u32 = 27;
 
 /// Word index of the descriptor of interior level `l`.
 pub fn tdag_level(l: u32) -> u32 {
@@ -25,31 +30,42 @@ pub fn read_bits(words: &[u32], pos: u32, w: u32) -> u32 {
     v & (0xffff_ffff >> (32 - w))
 }
 
-/// Node `code` of interior level `l`, whose codes have `class_bits` class bits (its parent's
-/// info word says how many): the bit position of its first child reference, its child mask and
-/// its info word (the level's reference width in bits 0–7, the class bits of the next level's
-/// codes in bits 8–10). All nodes of a class have the same size, so no pointer is stored; the
-/// class record holds everything the descent needs, two reads.
-pub fn tdag_node(words: &[u32], l: u32, code: u32, class_bits: u32) -> [u32; 3] {
-    let node_class = code & ((1 << class_bits) - 1);
-    let local = code >> class_bits;
-    let record = tdag_level(l) + DESC_CLASSES + TDAG_CLASS_WORDS * node_class;
-    let form = word(words, record + 1);
-    let mask = form & 0xff;
-    let w = (form >> 8) & 0xff;
-    [word(words, record) * 32 + local * mask.count_ones() * w, mask, form >> 8]
+/// The child mask of class `class` below the root: the canonical masks in ascending order, four
+/// to a word (`TDAG_CLASS_MASK_WORDS`), chosen by arithmetic rather than a memory read.
+pub fn tdag_class_mask(class: u32) -> u32 {
+    let q = (class >> 2).min(5);
+    (TDAG_CLASS_MASK_WORDS[q as usize] >> (8 * (class & 3))) & 0xff
 }
 
-/// The class bits of the next level's codes, from a node's info word.
-pub fn tdag_next_class_bits(info: u32) -> u32 {
-    (info >> 8) & 7
+/// The bit position of the first child reference (x), the child mask (y) and the reference width
+/// (z) of a node of class record `record` with index `local` in its class, mask `mask`.
+fn node_at(record: u32, local: u32, mask: u32) -> [u32; 3] {
+    let w = (record >> RECORD_START_BITS) + 1;
+    let start = record & ((1 << RECORD_START_BITS) - 1);
+    [start * 32 + local * mask.count_ones() * w, mask, w]
 }
 
-/// Child reference `rank` of the node whose references start at bit `pos` (`info`: its level's
-/// info word): the child's code shifted left by 6, or'ed with its symmetry; from the last interior
-/// level, the index of an oriented brick.
-pub fn tdag_child(words: &[u32], info: u32, pos: u32, rank: u32) -> u32 {
-    let w = info & 0xff;
+/// The root (level 0): its references start where class 0 of level 0 does; its mask is in the
+/// level's info word (bits 8–15), as it is the one node not brought to a canonical form.
+pub fn tdag_root(words: &[u32]) -> [u32; 3] {
+    let d = tdag_level(0);
+    node_at(word(words, d + DESC_CLASSES), 0, (word(words, d) >> 8) & 0xff)
+}
+
+/// Node `code` of interior level `l >= 1` (its class in the low [`TDAG_CLASS_BITS`], its index in
+/// the class above them): the bit position of its first child reference, its child mask and the
+/// level's reference width. All nodes of a class have the same size, so no pointer is stored; one
+/// read of the class record, the mask from the class.
+pub fn tdag_node(words: &[u32], l: u32, code: u32) -> [u32; 3] {
+    let class = code & ((1 << TDAG_CLASS_BITS) - 1);
+    let record = word(words, tdag_level(l) + DESC_CLASSES + TDAG_CLASS_WORDS * class);
+    node_at(record, code >> TDAG_CLASS_BITS, tdag_class_mask(class))
+}
+
+/// Child reference `rank` of the node whose references start at bit `pos` and are `w` bits wide:
+/// the child's code shifted left by 6, or'ed with its symmetry; from the last interior level, the
+/// index of an oriented brick.
+pub fn tdag_child(words: &[u32], w: u32, pos: u32, rank: u32) -> u32 {
     read_bits(words, pos + rank * w, w)
 }
 

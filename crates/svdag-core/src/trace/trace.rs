@@ -2,8 +2,8 @@
 //! in mirrored space.
 
 use super::encoding::{brick_octant_mask, child_mask, child_rank, has_child};
-use super::symmetry::{inverse_map, map_slot, sym_then};
-use super::tdag::{TDAG_SYMMETRY_BITS, tdag_brick, tdag_child, tdag_next_class_bits, tdag_node};
+use super::symmetry::{IDENTITY_MAP, SLOT_BIT0, child_map, map_slot, pack_map, unpack_map};
+use super::tdag::{TDAG_SYMMETRY_BITS, tdag_brick, tdag_child, tdag_node, tdag_root};
 use super::words::word;
 use super::{Hit, INSIDE, MAX_STEPS, MIN_DIR, MISS, STACK_DEPTH, mul, sub};
 
@@ -79,7 +79,7 @@ pub fn child_of(words: &[u32], level: u32, node: u32, slot: u32, brick_level: u3
 }
 
 /// [`child_of`] in a TDAG: above the bricks `node` is the bit position of the node's references,
-/// `mask` its stored child mask and `info` its level's info word; the child's value is its
+/// `mask` its stored child mask and `w` its level's reference width; the child's value is its
 /// reference (code and symmetry).
 #[allow(clippy::too_many_arguments)] // the WGSL function's parameters, one for one
 pub fn tdag_child_of(
@@ -87,7 +87,7 @@ pub fn tdag_child_of(
     level: u32,
     node: u32,
     mask: u32,
-    info: u32,
+    w: u32,
     slot: u32,
     brick_level: u32,
 ) -> (bool, u32) {
@@ -95,7 +95,7 @@ pub fn tdag_child_of(
         if !has_child(mask, slot) {
             return (false, 0);
         }
-        return (true, tdag_child(words, info, node, child_rank(mask, slot)));
+        return (true, tdag_child(words, w, node, child_rank(mask, slot)));
     }
     child_of(words, level, node, slot, brick_level)
 }
@@ -103,10 +103,10 @@ pub fn tdag_child_of(
 /// The first node at level `max_level` (clamped to `1..=depth`) that the ray `o + t d`,
 /// `0 <= t <= t_max`, enters: a stack walk over the word buffer, front to back. With `symmetric`
 /// (a TDAG, compact layout) every child reference carries its child's symmetry, and the walk keeps,
-/// per level, the symmetry `acc` that makes the real node of the stored one: the real slot `r` is
-/// stored slot `inverse(acc)(r)`, read from `imap`, the slot map of `inverse(acc)`. Above the
-/// bricks a TDAG's stack entry packs the slot, the node's mask (bits 3–10), its info word
-/// (reference width, next class bits: bits 11–21) and `acc` (bits 22–27).
+/// per level, the slot map `imap` from real (mirrored) slots to the stored node's: the ray's
+/// mirror at the root, composed with the inverse of each symmetry on the way down. Above the
+/// bricks a TDAG's stack entry packs the slot, the node's mask (bits 3–10), its level's reference
+/// width (bits 11–16) and the map's 9 bits (bits 17–25).
 #[allow(clippy::too_many_arguments)] // the WGSL function's parameters, one for one
 pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, max_level: u32, symmetric: u32) -> Hit {
     let grid_u = 1u32 << depth;
@@ -129,15 +129,14 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
     let brick_level = depth - 2;
     let mut stack_node = [0u32; STACK_DEPTH];
     let mut stack_slot = [0u32; STACK_DEPTH];
-    let mut acc = 0u32;
-    let mut imap = inverse_map(0);
+    let mut imap = IDENTITY_MAP ^ (r.mirror * SLOT_BIT0);
     let mut level = 0u32;
     let mut node = 0u32;
     let mut mask = 0u32;
-    let mut info = 0u32;
+    let mut w = 0u32;
     if symmetric != 0 {
         if brick_level > 0 {
-            [node, mask, info] = tdag_node(words, 0, 0, 0);
+            [node, mask, w] = tdag_root(words);
         } else {
             node = tdag_brick(0, 0);
         }
@@ -153,12 +152,13 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
         }
         let half = size >> 1;
         let c = add_u(p, scale_u(slot_offset(slot), half));
+        // A TDAG's map holds the mirror too.
         let mut stored = slot ^ r.mirror;
         if symmetric != 0 {
-            stored = map_slot(imap, stored);
+            stored = map_slot(imap, slot);
         }
         let (present, child) = if symmetric != 0 {
-            tdag_child_of(words, level, node, mask, info, stored, brick_level)
+            tdag_child_of(words, level, node, mask, w, stored, brick_level)
         } else {
             child_of(words, level, node, stored, brick_level)
         };
@@ -174,12 +174,10 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
             stack_slot[level as usize] = slot;
             node = child;
             if symmetric != 0 && level < brick_level {
-                stack_slot[level as usize] = slot | mask << 3 | (info & 0x7ff) << 11 | acc << 22;
+                stack_slot[level as usize] = slot | mask << 3 | w << 11 | pack_map(imap) << 17;
                 if level + 1 < brick_level {
-                    acc = sym_then(child & 63, acc);
-                    imap = inverse_map(acc);
-                    [node, mask, info] =
-                        tdag_node(words, level + 1, child >> TDAG_SYMMETRY_BITS, tdag_next_class_bits(info));
+                    imap = child_map(imap, child & 63);
+                    [node, mask, w] = tdag_node(words, level + 1, child >> TDAG_SYMMETRY_BITS);
                 } else {
                     // An oriented brick: stored as its parent sees it, no symmetry to compose.
                     node = tdag_brick(brick_level, child);
@@ -216,9 +214,8 @@ pub fn trace(words: &[u32], o: [f32; 3], d: [f32; 3], t_max: f32, depth: u32, ma
             // Leaving a brick's octant keeps the brick's symmetry; above the bricks it was pushed.
             if symmetric != 0 && level < brick_level {
                 mask = (slot >> 3) & 0xff;
-                info = (slot >> 11) & 0x7ff;
-                acc = slot >> 22;
-                imap = inverse_map(acc);
+                w = (slot >> 11) & 63;
+                imap = unpack_map(slot >> 17);
                 slot &= 7;
             }
         }
