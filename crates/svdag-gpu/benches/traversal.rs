@@ -6,7 +6,10 @@
 //! and the dragon from `../shared/models` when present (else it says it skipped it).
 //!
 //! `cargo bench -p svdag-gpu --bench traversal` — env: `SVDAG_BENCH_DEPTH` (11), `SVDAG_BENCH_ROUNDS`
-//! (7), `SVDAG_BENCH_SIZE` (512).
+//! (7), `SVDAG_BENCH_SIZE` (512), `SVDAG_BENCH_QUICK` (set: the bunny alone, DAG against TDAG, the
+//! median and quartiles of the per-round TDAG/DAG ratios instead of the table — each round's pair
+//! shares the machine's state, so the ratios spread less than the times; for comparing kernel
+//! variants).
 #![allow(missing_docs)]
 
 use std::path::PathBuf;
@@ -30,7 +33,10 @@ fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut models = vec![root.join("tests/fixtures/models/bunny.obj")];
     let dragon = root.join("../shared/models/dragon.obj");
-    if dragon.exists() {
+    let quick = std::env::var_os("SVDAG_BENCH_QUICK").is_some();
+    if quick {
+        println!("(quick: the bunny alone, DAG against TDAG)");
+    } else if dragon.exists() {
         models.push(dragon);
     } else {
         println!("(dragon skipped: {} is absent)", dragon.display());
@@ -43,10 +49,12 @@ fn main() {
         depth.grid()
     );
     println!();
-    println!(
-        "| model | rays | SVO ms/frame | DAG ms/frame | TDAG ms/frame | DAG/SVO | TDAG/DAG | DAG MRays/s | TDAG MRays/s | SVO MB | DAG MB | TDAG MB |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    if !quick {
+        println!(
+            "| model | rays | SVO ms/frame | DAG ms/frame | TDAG ms/frame | DAG/SVO | TDAG/DAG | DAG MRays/s | TDAG MRays/s | SVO MB | DAG MB | TDAG MB |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    }
     for path in models {
         let mesh = Mesh::load(&path).expect("mesh");
         let voxels = voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).expect("voxelize");
@@ -64,9 +72,23 @@ fn main() {
             let rays = frame.ray_count(mode, view.ao_samples) as f64;
             let mut times = [Vec::new(), Vec::new(), Vec::new()];
             for _ in 0..rounds {
-                for (k, words) in gpu_bufs.iter().enumerate() {
+                for (k, words) in gpu_bufs.iter().enumerate().skip(usize::from(quick)) {
                     times[k].push(renderer.time_frames(&gpu, words, &view, 3).expect("time").median_ms);
                 }
+            }
+            if quick {
+                let mut ratios: Vec<f64> = times[1].iter().zip(&times[2]).map(|(d, t)| t / d).collect();
+                ratios.sort_by(f64::total_cmp);
+                let n = ratios.len();
+                println!(
+                    "{mode:?}: TDAG/DAG {:.3} (quartiles {:.3}–{:.3}), DAG {:.2} ms, TDAG {:.2} ms",
+                    ratios[n / 2],
+                    ratios[n / 4],
+                    ratios[3 * n / 4],
+                    median(times[1].clone()),
+                    median(times[2].clone())
+                );
+                continue;
             }
             let [svo_ms, dag_ms, tdag_ms] = times.map(median);
             let label = match mode {
