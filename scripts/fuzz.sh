@@ -10,7 +10,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs=${FUZZ_SECONDS:-600}
-targets=${FUZZ_TARGETS:-"svdag_file octree obj gltf options"}
+targets=${FUZZ_TARGETS:-"svdag_file octree obj gltf options materials"}
 jobs=${FUZZ_PARALLEL:-2}
 rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
 command -v cargo-fuzz >/dev/null 2>&1 || cargo +nightly install cargo-fuzz --locked
@@ -19,7 +19,7 @@ command -v cargo-fuzz >/dev/null 2>&1 || cargo +nightly install cargo-fuzz --loc
 cargo build -q -p svdag-viewer
 svdag=target/debug/svdag
 c=fuzz/corpus
-mkdir -p $c/svdag_file $c/octree $c/obj $c/gltf $c/options fuzz/logs
+mkdir -p $c/svdag_file $c/octree $c/obj $c/gltf $c/options $c/materials fuzz/logs
 tetra=$c/obj/tetra.obj
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n' > "$tetra"
 printf 'o a\nv 0 0 0\nv 2 0 0\nv 2 2 0\nv 0 2 0\nf -4 -3 -2 -1\no b\nv 0 0 1\nv 1 1 1\nv 0 1 1\nf 5/1/1 6/1/1 7/1/1\n' > $c/obj/quad.obj
@@ -36,6 +36,21 @@ open(out, "wb").write(struct.pack("<HI", len(h), len(n)) + h + n + d)
 PY
 done
 cp tests/fixtures/gltf/tetra.gltf tests/fixtures/gltf/tetra.glb $c/gltf/
+# Materials: an MTL library (first byte even) and small PNGs of several colour types (odd).
+{ printf '\0'; cat assets/models/spot.mtl; printf 'newmtl b\nKd 0.1 0.2 0.3\nmap_Kd -s 1 1 1 t.png\n'; } > $c/materials/spot.mtl
+python3 - "$c/materials" <<'PY'
+import struct, sys, zlib
+def chunk(t, d): return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xffffffff)
+for ct, ch, depth in [(0, 1, 8), (2, 3, 8), (4, 2, 8), (6, 4, 8), (6, 4, 16), (3, 1, 8), (0, 1, 1)]:
+    w = h = 3
+    row = bytes(range(w * ch * depth // 8 or 1))
+    raw = b"".join(b"\0" + row for _ in range(h))
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, ct, 0, 0, 0))
+    if ct == 3:
+        png += chunk(b"PLTE", bytes(range(9)))
+    png += chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+    open(f"{sys.argv[1]}/t{ct}-{depth}.png", "wb").write(b"\x01" + png)
+PY
 for s in "1.8,1.4,2.0,0.5,0.5,0.5,0,1,0,45" "0,0,-3,0.5,0.5,0.5,0,1,0,90" "+z" "-y" "shaded" "ao" "hash"; do
   printf '%s' "$s" > "$c/options/$(printf '%s' "$s" | md5sum | cut -c1-8)"
 done

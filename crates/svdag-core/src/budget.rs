@@ -42,6 +42,8 @@ pub enum Limit {
     HeaderWords,
     /// Pixels of an image (hits and colour: [`Limit::PIXEL_BYTES`] each).
     ImagePixels,
+    /// Texels of a decoded texture (4 bytes each).
+    TextureTexels,
 }
 
 impl Limit {
@@ -59,6 +61,7 @@ impl Limit {
             Limit::Triangles => b / Limit::TRIANGLE_BYTES,
             Limit::HeaderWords => b / 4,
             Limit::ImagePixels => b / Limit::PIXEL_BYTES,
+            Limit::TextureTexels => b / 4,
         }
     }
 
@@ -76,6 +79,7 @@ impl std::fmt::Display for Limit {
             Limit::Triangles => "triangles after instancing",
             Limit::HeaderWords => "words announced by a header",
             Limit::ImagePixels => "image pixels",
+            Limit::TextureTexels => "texture texels",
         })
     }
 }

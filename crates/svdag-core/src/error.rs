@@ -287,6 +287,57 @@ pub enum MeshProblem {
     /// The mesh format was left out of this build (a Cargo feature).
     #[error("support for {0} was not compiled in (Cargo feature of svdag-core)")]
     FormatDisabled(&'static str),
+    /// A line of an OBJ's material library does not parse.
+    #[error("material library {file}, line {line}: {what}")]
+    MtlLine {
+        /// The library, as the OBJ names it.
+        file: String,
+        /// The line, from 1.
+        line: usize,
+        /// What is wrong.
+        what: &'static str,
+    },
+    /// A file the mesh refers to (a material library, a texture) cannot be loaded.
+    /// [`Mesh::load_geometry`](crate::Mesh::load_geometry) loads the mesh without its colours.
+    #[error("{kind} {uri} cannot be loaded: {reason} (loading the geometry alone ignores it)")]
+    Resource {
+        /// `material library` or `texture`.
+        kind: &'static str,
+        /// Where it is, as the mesh names it.
+        uri: String,
+        /// Why.
+        reason: ResourceProblem,
+    },
+    /// The colours of a mesh built in code are inconsistent with its triangles.
+    #[error("appearance: expected {0}")]
+    Appearance(&'static str),
+    /// A material names a material that the library does not define.
+    #[error("material {0:?} is not in the material libraries")]
+    UnknownMaterial(String),
+}
+
+/// Why a file a mesh refers to cannot be loaded.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ResourceProblem {
+    /// Its path leaves the mesh's folder (absolute, or through `..`).
+    #[error("its path leaves the mesh's folder")]
+    OutsideFolder,
+    /// It is not a regular file.
+    #[error("not a regular file")]
+    NotARegularFile,
+    /// It is larger than the input limit.
+    #[error("larger than the input limit")]
+    TooLarge,
+    /// It cannot be read.
+    #[error("{0}")]
+    Io(#[source] std::io::Error),
+    /// Its content does not decode.
+    #[error("it does not decode: {0}")]
+    Decode(String),
+    /// Its format is not one this build reads.
+    #[error("{0}")]
+    Unsupported(&'static str),
 }
 
 /// Why a glTF buffer cannot be loaded.

@@ -41,6 +41,15 @@ pub(crate) fn read_input(path: &Path, budget: &MemoryBudget) -> Result<Vec<u8>> 
     Ok(bytes)
 }
 
+/// `base/relative` when `relative` is a plain relative path that stays inside `base` (no root, no
+/// drive, no `..`): the one policy for files a mesh refers to (glTF buffers, OBJ material
+/// libraries, textures).
+pub(crate) fn inside(base: &Path, relative: &str) -> Option<PathBuf> {
+    use std::path::Component;
+    let rel = Path::new(relative);
+    rel.components().all(|c| matches!(c, Component::Normal(_) | Component::CurDir)).then(|| base.join(rel))
+}
+
 /// Named temporaries on disk right now, for [`remove_pending_outputs`].
 static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 

@@ -51,6 +51,7 @@
 #![forbid(unsafe_code)]
 
 mod budget;
+mod colours;
 mod encode;
 mod error;
 mod file;
@@ -75,14 +76,15 @@ mod voxels;
 pub use budget::{
     BUDGET_ENV, BuildPlan, Estimate, HEADROOM, Limit, MemoryBudget, STREAMING_DEPTH, estimate, plan_build,
 };
+pub use colours::{BLOCK_VOXELS, ColourCodec, EncodedColours, encode_colours, encode_colours_with};
 pub use encode::{HEADER_MASK_BITS, Layout, Voxels, WordBuffer};
 pub use error::{
     BudgetedWork, EncodingError, Error, GltfBufferProblem, GltfPrimitiveProblem, MeshProblem, OctreeHeaderProblem,
-    OctreeProblem, ParseError, Result, SvdagFileProblem, TdagProblem, VoxelProblem,
+    OctreeProblem, ParseError, ResourceProblem, Result, SvdagFileProblem, TdagProblem, VoxelProblem,
 };
 pub use file::SvdagFile;
 pub use fsutil::{remove_pending_outputs, write_atomically};
-pub use mesh::{Bounds, Mesh};
+pub use mesh::{Appearance, Bounds, Material, Mesh, Texture, Wrap, decode_srgb, encode_srgb};
 pub use morton::{decode as morton_decode, encode as morton_encode};
 pub use ooc::{
     DATA_RECORD_BYTES, NODE_RECORD_BYTES, OctreeHeader, OctreeImport, OctreePaths, VoxelPayload,
@@ -102,7 +104,7 @@ pub use trace::{AxisDir, Camera, Frame, Hit, Params, ShadeMode, View, ortho_proj
 pub use tree::{Dag, InteriorLevel, NodeLevels, Reducer, Svo};
 pub use types::{Brick, ChildMask, Depth, Level, NodeId, Octant, StructureKind};
 pub use verify::{Check, CheckKind, VerifyReport, verify};
-pub use voxelize::{GridFrame, voxelize};
+pub use voxelize::{GridFrame, voxelize, voxelize_coloured};
 pub use voxels::VoxelSet;
 
 /// The kernel twins and constants of the CPU tracer, for tests that diff them with the WGSL.

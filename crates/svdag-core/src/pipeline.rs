@@ -258,7 +258,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
     match kind {
         InputKind::Mesh => {
             let depth = options.depth.ok_or_else(|| Error::DepthRequired { path: path.to_owned() })?;
-            let mesh = timed(progress, Stage::Load, &mut t.load, || Mesh::load_within(path, &options.budget))?;
+            let mesh = timed(progress, Stage::Load, &mut t.load, || Mesh::load_geometry_within(path, &options.budget))?;
             let options = BuildOptions { depth: Some(depth), ..*options };
             let mut model = build_mesh(name, mesh, &options, progress)?;
             model.set_load_time(t.load);

@@ -15,7 +15,7 @@
 //!   small bitmap indexed by local Morton code (so it is read out already sorted), on all cores.
 //!   Nothing of the size of the whole grid is ever allocated.
 
-use crate::mesh::{Bounds, Mesh};
+use crate::mesh::{Appearance, Bounds, Mesh};
 use crate::progress::{Progress, Stage};
 use crate::{Depth, Error, Result, VoxelSet, morton};
 use rayon::prelude::*;
@@ -111,6 +111,52 @@ pub fn voxelize(mesh: &Mesh, frame: &GridFrame, depth: Depth, progress: &dyn Pro
     VoxelSet::from_sorted(depth, codes)
 }
 
+/// [`voxelize`] with each voxel's colour (issue 11), in the voxel set's order (ascending Morton
+/// code, the order a DAG's voxels are counted in): the 8-bit sRGB colour of the mesh's surface at
+/// the point **closest to the voxel's centre** over the triangles that overlap the voxel (ties in
+/// distance, rounded to `f32`, go to the lower triangle index), the surface colour being
+/// [`Appearance::colour`] there. Every voxel's colour depends only on the mesh, so it is the same
+/// for any thread count and for the streaming and in-memory paths. A mesh without an
+/// [`Appearance`] gives white voxels.
+///
+/// ```
+/// use svdag_core::{Appearance, Depth, GridFrame, Material, Mesh, NoProgress, voxelize_coloured};
+/// let mut mesh = Mesh::from_parts("t", vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]])?;
+/// mesh.appearance = Some(Appearance {
+///     materials: vec![Material { base: [1.0, 0.0, 0.0, 1.0], texture: None }],
+///     triangle_materials: vec![0],
+///     ..Default::default()
+/// });
+/// let (voxels, colours) = voxelize_coloured(&mesh, &GridFrame::UNIT, Depth::new(3)?, &NoProgress)?;
+/// assert_eq!((voxels.len(), colours.len()), (43, 43));
+/// assert!(colours.iter().all(|&c| c == [255, 0, 0]));
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
+pub fn voxelize_coloured(
+    mesh: &Mesh,
+    frame: &GridFrame,
+    depth: Depth,
+    progress: &dyn Progress,
+) -> Result<(VoxelSet, Vec<[u8; 3]>)> {
+    let white;
+    let appearance = match &mesh.appearance {
+        Some(a) => a,
+        None => {
+            white = Appearance {
+                materials: vec![crate::mesh::Material::default()],
+                triangle_materials: vec![0; mesh.triangles.len()],
+                ..Default::default()
+            };
+            &white
+        }
+    };
+    let binned = Binned::new(mesh, frame, depth);
+    progress.begin(Stage::Voxelize, binned.cell_count() as u64);
+    let (codes, colours) = binned.rasterize_coloured(0..binned.cell_count(), appearance, progress)?;
+    progress.finish(Stage::Voxelize);
+    Ok((VoxelSet::from_sorted(depth, codes)?, colours))
+}
+
 /// A mesh's triangles in grid units, binned into the Morton-ordered sub-cubes ("cells" of
 /// `2^cell_bits` voxels a side) that their candidate cells overlap. Cells can then be rasterised
 /// in any contiguous run — all of them, or those of one aligned region for streaming builds.
@@ -189,12 +235,11 @@ impl Binned {
                     if progress.cancelled() {
                         return Err(Error::Cancelled);
                     }
-                    let sub = self.pairs[range.start].0;
-                    let [sx, sy, sz] = morton::decode(sub);
-                    let origin = [sx << s, sy << s, sz << s];
-                    let last = origin.map(|o| o + (1 << s) - 1);
+                    let (sub, origin, last) = self.subcube(range.start);
                     for &(_, t) in &self.pairs[range.clone()] {
-                        rasterize(&self.tris[t as usize], self.grid_max, origin, last, bitmap);
+                        rasterize(&self.tris[t as usize], self.grid_max, origin, last, |code, _| {
+                            bitmap[(code >> 6) as usize] |= 1 << (code & 63);
+                        });
                     }
                     let base = sub << local_bits;
                     let mut out = Vec::new();
@@ -211,16 +256,152 @@ impl Binned {
                 },
             )
             .collect();
-        let mut total = 0;
-        for p in &parts {
-            total += p.as_ref().map_err(|_| Error::Cancelled)?.len();
-        }
-        let mut codes = Vec::with_capacity(total);
-        for p in parts {
-            codes.extend_from_slice(&p?);
-        }
-        Ok(codes)
+        let parts = parts.into_iter().map(|p| p.map(|c| (c, Vec::<()>::new()))).collect();
+        concat(parts).map(|(codes, _)| codes)
     }
+
+    /// The Morton code, first and last cell of the sub-cube of `pairs[first]`.
+    fn subcube(&self, first: usize) -> (u64, [u32; 3], [u32; 3]) {
+        let s = self.cell_bits;
+        let sub = self.pairs[first].0;
+        let [sx, sy, sz] = morton::decode(sub);
+        let origin = [sx << s, sy << s, sz << s];
+        (sub, origin, origin.map(|o| o + (1 << s) - 1))
+    }
+}
+
+/// The sub-cubes' codes (and colours) in order, or the first error (a cancellation).
+fn concat<T: Copy>(parts: Vec<Result<(Vec<u64>, Vec<T>)>>) -> Result<(Vec<u64>, Vec<T>)> {
+    let mut totals = (0, 0);
+    for p in &parts {
+        let (c, k) = p.as_ref().map_err(|_| Error::Cancelled)?;
+        totals = (totals.0 + c.len(), totals.1 + k.len());
+    }
+    let (mut codes, mut values) = (Vec::with_capacity(totals.0), Vec::with_capacity(totals.1));
+    for p in parts {
+        let (c, k) = p?;
+        codes.extend_from_slice(&c);
+        values.extend_from_slice(&k);
+    }
+    Ok((codes, values))
+}
+
+impl Binned {
+    /// [`Binned::rasterize`] with each voxel's colour (the rule of [`voxelize_coloured`]): the
+    /// codes and, in the same order, the colours.
+    pub(crate) fn rasterize_coloured(
+        &self,
+        cells: std::ops::Range<usize>,
+        appearance: &Appearance,
+        progress: &dyn Progress,
+    ) -> Result<(Vec<u64>, Vec<[u8; 3]>)> {
+        let s = self.cell_bits;
+        let words = 1usize << (3 * s - 6);
+        let local_bits = 3 * s;
+        type Part = (Vec<u64>, Vec<[u8; 3]>);
+        thread_local! {
+            // Per cell of a sub-cube, the best (squared distance as f32 bits, triangle) so far:
+            // 16 MiB at 128³, allocated once a thread and left all-ones after each sub-cube.
+            static BEST: std::cell::RefCell<Vec<u64>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        let parts: Vec<Result<Part>> = self.groups[cells]
+            .par_iter()
+            .map_init(
+                || vec![0u64; words],
+                |bitmap, range| {
+                    BEST.with_borrow_mut(|best| {
+                        if best.len() != 1usize << local_bits {
+                            *best = vec![u64::MAX; 1usize << local_bits];
+                        }
+                        if progress.cancelled() {
+                            return Err(Error::Cancelled);
+                        }
+                        let (sub, origin, last) = self.subcube(range.start);
+                        for &(_, t) in &self.pairs[range.clone()] {
+                            let v = &self.tris[t as usize];
+                            rasterize(v, self.grid_max, origin, last, |code, c| {
+                                bitmap[(code >> 6) as usize] |= 1 << (code & 63);
+                                let centre = c.map(|x| f64::from(x) + 0.5);
+                                let (d2, _) = closest_point(v, centre);
+                                let key = u64::from((d2 as f32).to_bits()) << 32 | u64::from(t);
+                                let slot = &mut best[code as usize];
+                                *slot = (*slot).min(key);
+                            });
+                        }
+                        let base = sub << local_bits;
+                        let (mut codes, mut colours) = (Vec::new(), Vec::new());
+                        for (wi, word) in bitmap.iter_mut().enumerate() {
+                            let mut m = *word;
+                            while m != 0 {
+                                let local = (wi as u64) << 6 | u64::from(m.trailing_zeros());
+                                m &= m - 1;
+                                let key = std::mem::replace(&mut best[local as usize], u64::MAX);
+                                let t = (key & 0xffff_ffff) as usize;
+                                let c = morton::decode(base | local);
+                                let (_, bary) = closest_point(&self.tris[t], c.map(|x| f64::from(x) + 0.5));
+                                codes.push(base | local);
+                                colours.push(appearance.colour(t, bary));
+                            }
+                            *word = 0;
+                        }
+                        progress.advance(1);
+                        Ok((codes, colours))
+                    })
+                },
+            )
+            .collect();
+        concat(parts)
+    }
+}
+
+/// The squared distance from `p` to the triangle `v` and the barycentric coordinates of the
+/// triangle's point closest to it (Ericson, *Real-Time Collision Detection*, 5.1.5: the Voronoi
+/// region of `p`, then its projection), in `f64`. A degenerate triangle gives one of its points.
+fn closest_point(v: &[[f64; 3]; 3], p: [f64; 3]) -> (f64, [f64; 3]) {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let (a, b, c) = (v[0], v[1], v[2]);
+    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
+    let bary = (|| {
+        let (d1, d2) = (dot(ab, ap), dot(ac, ap));
+        if d1 <= 0.0 && d2 <= 0.0 {
+            return [1.0, 0.0, 0.0];
+        }
+        let bp = sub(p, b);
+        let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+        if d3 >= 0.0 && d4 <= d3 {
+            return [0.0, 1.0, 0.0];
+        }
+        let vc = d1 * d4 - d3 * d2;
+        if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+            let t = d1 / (d1 - d3);
+            return [1.0 - t, t, 0.0];
+        }
+        let cp = sub(p, c);
+        let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+        if d6 >= 0.0 && d5 <= d6 {
+            return [0.0, 0.0, 1.0];
+        }
+        let vb = d5 * d2 - d1 * d6;
+        if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+            let t = d2 / (d2 - d6);
+            return [1.0 - t, 0.0, t];
+        }
+        let va = d3 * d6 - d5 * d4;
+        if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+            let t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+            return [0.0, 1.0 - t, t];
+        }
+        let sum = va + vb + vc;
+        if sum == 0.0 || !sum.is_finite() {
+            return [1.0, 0.0, 0.0]; // degenerate: collinear corners
+        }
+        let (w1, w2) = (vb / sum, vc / sum);
+        [1.0 - w1 - w2, w1, w2]
+    })();
+    let q = [0, 1, 2].map(|k| bary[0] * a[k] + bary[1] * b[k] + bary[2] * c[k]);
+    let d = sub(p, q);
+    (dot(d, d), bary)
 }
 
 /// Candidate cells of a triangle: `floor` of its grid bounds, clamped to the grid.
@@ -287,8 +468,15 @@ impl Overlap {
     }
 }
 
-/// Sets the bits of every cell of the sub-cube `[origin, last]` that the triangle touches.
-fn rasterize(v: &[[f64; 3]; 3], grid_max: u32, origin: [u32; 3], last: [u32; 3], bitmap: &mut [u64]) {
+/// Calls `on_cell` with the local Morton code and the cell of every cell of the sub-cube
+/// `[origin, last]` that the triangle touches.
+fn rasterize(
+    v: &[[f64; 3]; 3],
+    grid_max: u32,
+    origin: [u32; 3],
+    last: [u32; 3],
+    mut on_cell: impl FnMut(u64, [u32; 3]),
+) {
     let (mut lo, mut hi) = cell_bounds(v, grid_max);
     for k in 0..3 {
         lo[k] = lo[k].max(origin[k]);
@@ -298,10 +486,7 @@ fn rasterize(v: &[[f64; 3]; 3], grid_max: u32, origin: [u32; 3], last: [u32; 3],
         }
     }
     let t = Overlap::new(v);
-    let mut set = |c: [u32; 3]| {
-        let code = morton::encode(c[0] - origin[0], c[1] - origin[1], c[2] - origin[2]);
-        bitmap[(code >> 6) as usize] |= 1 << (code & 63);
-    };
+    let mut set = |c: [u32; 3]| on_cell(morton::encode(c[0] - origin[0], c[1] - origin[1], c[2] - origin[2]), c);
     // Walk columns along the normal's dominant axis `w`: the projection onto the plane across `w`
     // does not depend on the position along `w`, and the plane test bounds that position to a
     // couple of cells, so few cells are tested that are not set.

@@ -49,11 +49,14 @@ fn every_recorded_input_gives_its_error() {
         assert!(start.elapsed() < Duration::from_secs(20), "{file} took {:?}", start.elapsed());
         seen += 1;
     }
-    // Every file of the folder is listed (an octree triple counts once, by its header).
+    // Every file of the folder is listed (an octree triple counts once, by its header; an OBJ's
+    // material libraries and textures count with it).
     let files = std::fs::read_dir(hostile())
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n != "expected.txt" && !n.ends_with(".octreenodes") && !n.ends_with(".octreedata"))
+        .filter(|n| {
+            n != "expected.txt" && ![".octreenodes", ".octreedata", ".mtl", ".png"].iter().any(|x| n.ends_with(x))
+        })
         .count();
     assert_eq!(seen, files, "every file in tests/fixtures/hostile is in expected.txt");
 }

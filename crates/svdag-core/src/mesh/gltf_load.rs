@@ -5,23 +5,31 @@
 //! budget). Buffers are read from data URIs, the GLB chunk, or files inside the glTF's folder
 //! (absolute URIs and `..` are refused), each within the input-size limit.
 
-use super::Mesh;
+use super::{Appearance, Material, Mesh, Texture, Wrap};
 use crate::budget::{Limit, MemoryBudget};
 use crate::error::{GltfBufferProblem, GltfPrimitiveProblem, MeshProblem};
 use crate::{Error, Result};
 use gltf::json;
 use gltf::json::validation::Checked;
-use std::path::{Component, Path};
+use rustc_hash::FxHashMap;
+use std::path::Path;
 
 /// Loads the default scene (else the first) of the glTF file at `path`.
-pub(super) fn load(path: &Path, budget: &MemoryBudget) -> Result<Mesh> {
+/// With `colours`, also its materials, textures and vertex colours.
+pub(super) fn load(path: &Path, budget: &MemoryBudget, colours: bool) -> Result<Mesh> {
     let bytes = crate::fsutil::read_input(path, budget)?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
-    from_slice(path, &bytes, base, budget)
+    from_slice(path, &bytes, base, budget, colours)
 }
 
 /// Loads glTF or GLB bytes whose external buffers live in `base`; `path` names it in errors.
-pub(super) fn from_slice(path: &Path, bytes: &[u8], base: &Path, budget: &MemoryBudget) -> Result<Mesh> {
+pub(super) fn from_slice(
+    path: &Path,
+    bytes: &[u8],
+    base: &Path,
+    budget: &MemoryBudget,
+    colours_too: bool,
+) -> Result<Mesh> {
     let err = |problem: MeshProblem| Error::Mesh { path: path.to_owned(), problem };
     // The gltf crate subtracts the header size from the declared length unchecked.
     if bytes.starts_with(b"glTF") {
@@ -42,6 +50,17 @@ pub(super) fn from_slice(path: &Path, bytes: &[u8], base: &Path, budget: &Memory
     .map_err(err)?;
     let max_triangles = budget.limit().map_or(u64::MAX, |b| b / Limit::TRIANGLE_BYTES);
     let mut mesh = Mesh::default();
+    let mut colours = Colours {
+        path,
+        base,
+        budget,
+        appearance: Appearance::default(),
+        materials: FxHashMap::default(),
+        uv_sets: Vec::new(),
+        textures: FxHashMap::default(),
+        any_uv: false,
+        any_colour: false,
+    };
     // Depth-first over the scene's node trees; `on_path` marks the nodes between the root and the
     // current one, so a node that is its own ancestor is a cycle.
     let mut on_path = vec![false; root.nodes.len()];
@@ -62,9 +81,18 @@ pub(super) fn from_slice(path: &Path, bytes: &[u8], base: &Path, budget: &Memory
                 let index = m.value();
                 let gm = root.meshes.get(index).ok_or_else(|| err(MeshProblem::GltfIndex { what: "mesh", index }))?;
                 for (primitive, prim) in gm.primitives.iter().enumerate() {
-                    add_primitive(&mut mesh, root, prim, &buffers, &world).map_err(|reason| {
+                    let first = mesh.triangles.len();
+                    let vertices = mesh.positions.len() as u32;
+                    let prim_err = |reason| {
                         err(MeshProblem::GltfPrimitive { mesh: gm.name.clone().unwrap_or_default(), primitive, reason })
-                    })?;
+                    };
+                    add_primitive(&mut mesh, root, prim, &buffers, &world).map_err(prim_err)?;
+                    if colours_too {
+                        colours.add(root, prim, &buffers, &mesh.triangles[first..], vertices).map_err(|e| match e {
+                            ColourError::Primitive(reason) => prim_err(reason),
+                            ColourError::Load(e) => e,
+                        })?;
+                    }
                     if mesh.triangles.len() as u64 > max_triangles {
                         return Err(Error::LimitExceeded {
                             limit: Limit::Triangles,
@@ -80,7 +108,206 @@ pub(super) fn from_slice(path: &Path, bytes: &[u8], base: &Path, budget: &Memory
             }
         }
     }
+    mesh.appearance = colours.finish();
     Ok(mesh)
+}
+
+/// The colours of the primitives loaded so far (issue 11): each triangle's material (glTF
+/// `baseColorFactor` and `baseColorTexture`, the texture's `TEXCOORD_n` set and sampler wrap
+/// modes), its corners' texture coordinates and `COLOR_0` vertex colours. Textures are PNG
+/// images from data URIs, files inside the glTF's folder or buffer views, each decoded once.
+struct Colours<'a> {
+    path: &'a Path,
+    base: &'a Path,
+    budget: &'a MemoryBudget,
+    appearance: Appearance,
+    /// Appearance material of each glTF material loaded, and of "no material" (last).
+    materials: FxHashMap<Option<usize>, usize>,
+    /// The texture-coordinate set each appearance material samples its texture with.
+    uv_sets: Vec<u32>,
+    /// Appearance texture of each glTF texture loaded.
+    textures: FxHashMap<usize, usize>,
+    any_uv: bool,
+    any_colour: bool,
+}
+
+/// Why a primitive's colours cannot be read: a bad reference or accessor, or a texture that
+/// cannot be loaded.
+enum ColourError {
+    Primitive(GltfPrimitiveProblem),
+    Load(Error),
+}
+
+impl From<GltfPrimitiveProblem> for ColourError {
+    fn from(p: GltfPrimitiveProblem) -> Self {
+        ColourError::Primitive(p)
+    }
+}
+
+impl From<Error> for ColourError {
+    fn from(e: Error) -> Self {
+        ColourError::Load(e)
+    }
+}
+
+impl Colours<'_> {
+    /// Adds the colours of `triangles`, a primitive's, whose vertices start at `first_vertex`.
+    /// The outer result is a texture that cannot be loaded; the inner one a bad accessor.
+    fn add(
+        &mut self,
+        root: &json::Root,
+        prim: &json::mesh::Primitive,
+        buffers: &[Vec<u8>],
+        triangles: &[[u32; 3]],
+        first_vertex: u32,
+    ) -> std::result::Result<(), ColourError> {
+        use json::accessor::ComponentType as C;
+        let material = self.material(root, buffers, prim.material.map(|m| m.value()))?;
+        let find = |semantic: json::mesh::Semantic| {
+            prim.attributes.iter().find(|(k, _)| **k == Checked::Valid(semantic.clone())).map(|(_, v)| v.value())
+        };
+        let uv_set = self.uv_sets[material];
+        let uvs = match find(json::mesh::Semantic::TexCoords(uv_set)) {
+            Some(a) if self.appearance.materials[material].texture.is_some() => {
+                let (e, ct, _) = attribute(root, buffers, a, &[C::F32, C::U8, C::U16], &[2])?;
+                Some((e, ct, a))
+            }
+            _ => None,
+        };
+        let colours = match find(json::mesh::Semantic::Colors(0)) {
+            Some(a) => {
+                let (e, ct, _) = attribute(root, buffers, a, &[C::F32, C::U8, C::U16], &[3, 4])?;
+                Some((e, ct, a))
+            }
+            None => None,
+        };
+        let vertices = triangles.iter().flatten().map(|&v| v - first_vertex + 1).max().unwrap_or(0) as usize;
+        for (e, _, a) in uvs.iter().chain(colours.iter()) {
+            if e.count < vertices {
+                return Err(
+                    GltfPrimitiveProblem::BadAccessor { accessor: *a, why: "fewer elements than vertices" }.into()
+                );
+            }
+        }
+        let a = &mut self.appearance;
+        for tri in triangles {
+            a.triangle_materials.push(material as u32);
+            for &v in tri {
+                let local = (v - first_vertex) as usize;
+                a.corner_uvs.push(uvs.as_ref().map_or([0.0; 2], |(e, ct, _)| {
+                    let f = e.floats(local, *ct);
+                    [f[0], f[1]]
+                }));
+                a.corner_colours.push(colours.as_ref().map_or([1.0; 4], |(e, ct, _)| e.floats(local, *ct)));
+            }
+        }
+        self.any_uv |= uvs.is_some();
+        self.any_colour |= colours.is_some();
+        Ok(())
+    }
+
+    /// The appearance material of glTF material `index` (`None`: the default, white), loading it
+    /// and its texture on first use.
+    fn material(
+        &mut self,
+        root: &json::Root,
+        buffers: &[Vec<u8>],
+        index: Option<usize>,
+    ) -> std::result::Result<usize, ColourError> {
+        if let Some(&m) = self.materials.get(&index) {
+            return Ok(m);
+        }
+        let mut material = Material::default();
+        let mut uv_set = 0;
+        if let Some(i) = index {
+            let m = root.materials.get(i).ok_or(GltfPrimitiveProblem::BadReference { what: "material", index: i })?;
+            let pbr = &m.pbr_metallic_roughness;
+            material.base = pbr.base_color_factor.0;
+            if let Some(info) = &pbr.base_color_texture {
+                uv_set = info.tex_coord;
+                material.texture = Some(self.texture(root, buffers, info.index.value())?);
+            }
+        }
+        self.appearance.materials.push(material);
+        self.uv_sets.push(uv_set);
+        let m = self.appearance.materials.len() - 1;
+        self.materials.insert(index, m);
+        Ok(m)
+    }
+
+    /// The appearance texture of glTF texture `index`, decoded on first use.
+    fn texture(
+        &mut self,
+        root: &json::Root,
+        buffers: &[Vec<u8>],
+        index: usize,
+    ) -> std::result::Result<usize, ColourError> {
+        use crate::error::ResourceProblem as R;
+        if let Some(&t) = self.textures.get(&index) {
+            return Ok(t);
+        }
+        let bad = |what, index| GltfPrimitiveProblem::BadReference { what, index };
+        let texture = root.textures.get(index).ok_or(bad("texture", index))?;
+        let image_index = texture.source.value();
+        let image = root.images.get(image_index).ok_or(bad("image", image_index))?;
+        let path = self.path;
+        let fail = |uri: &str, reason| Error::Mesh {
+            path: path.to_owned(),
+            problem: MeshProblem::Resource { kind: "texture", uri: uri.to_owned(), reason },
+        };
+        let (uri, bytes): (String, Vec<u8>) = match (&image.uri, image.buffer_view) {
+            (Some(u), _) if u.starts_with("data:") => {
+                let bytes = decode_data_uri(u).ok_or_else(|| fail("data URI", R::Decode("a bad data URI".into())))?;
+                ("data URI".into(), bytes)
+            }
+            (Some(u), _) => {
+                let file =
+                    crate::fsutil::inside(self.base, &percent_decode(u)).ok_or_else(|| fail(u, R::OutsideFolder))?;
+                let bytes = crate::fsutil::read_input(&file, self.budget).map_err(|e| match e {
+                    Error::Io { source, .. } => fail(u, R::Io(source)),
+                    Error::NotARegularFile { .. } => fail(u, R::NotARegularFile),
+                    _ => fail(u, R::TooLarge),
+                })?;
+                (u.clone(), bytes)
+            }
+            (None, Some(v)) => {
+                let view = root.buffer_views.get(v.value()).ok_or(bad("buffer view", v.value()))?;
+                let buffer = buffers.get(view.buffer.value()).ok_or(bad("buffer", view.buffer.value()))?;
+                let start = view.byte_offset.map_or(0, |o| o.0);
+                let end = start.checked_add(view.byte_length.0).filter(|&e| e <= buffer.len() as u64);
+                let end = end.ok_or(bad("buffer view", v.value()))?;
+                (format!("buffer view {}", v.value()), buffer[start as usize..end as usize].to_vec())
+            }
+            (None, None) => return Err(bad("image source", image_index).into()),
+        };
+        if !bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+            return Err(fail(&uri, R::Unsupported("only PNG textures are read")).into());
+        }
+        let mut t = Texture::from_png(self.path, &uri, &bytes, self.budget)?;
+        if let Some(sampler) = texture.sampler.and_then(|s| root.samplers.get(s.value())) {
+            let mode = |w: &Checked<json::texture::WrappingMode>| match w {
+                Checked::Valid(json::texture::WrappingMode::ClampToEdge) => Wrap::ClampToEdge,
+                Checked::Valid(json::texture::WrappingMode::MirroredRepeat) => Wrap::MirroredRepeat,
+                _ => Wrap::Repeat,
+            };
+            t.wrap = [mode(&sampler.wrap_s), mode(&sampler.wrap_t)];
+        }
+        self.appearance.textures.push(t);
+        let t = self.appearance.textures.len() - 1;
+        self.textures.insert(index, t);
+        Ok(t)
+    }
+
+    /// The appearance, if anything can colour the mesh.
+    fn finish(mut self) -> Option<Appearance> {
+        if !self.any_uv {
+            self.appearance.corner_uvs.clear();
+        }
+        if !self.any_colour {
+            self.appearance.corner_colours.clear();
+        }
+        self.appearance.is_coloured().then_some(self.appearance)
+    }
 }
 
 /// Every buffer's bytes, in document order.
@@ -111,7 +338,8 @@ fn load_buffers(
                 }
                 Some(u) => {
                     let relative = percent_decode(u);
-                    let file = inside(base, &relative).ok_or_else(|| fail(u, GltfBufferProblem::OutsideFolder))?;
+                    let file = crate::fsutil::inside(base, &relative)
+                        .ok_or_else(|| fail(u, GltfBufferProblem::OutsideFolder))?;
                     let limited = MemoryBudget::bytes(max);
                     let data = crate::fsutil::read_input(&file, &limited).map_err(|e| match e {
                         Error::Io { source, .. } => fail(u, GltfBufferProblem::Io(source)),
@@ -127,13 +355,6 @@ fn load_buffers(
             Ok(data)
         })
         .collect()
-}
-
-/// `base/relative` when `relative` is a plain relative path that stays inside `base` (no root, no
-/// drive, no `..`).
-fn inside(base: &Path, relative: &str) -> Option<std::path::PathBuf> {
-    let rel = Path::new(relative);
-    rel.components().all(|c| matches!(c, Component::Normal(_) | Component::CurDir)).then(|| base.join(rel))
 }
 
 /// The bytes of a `data:[<mime>];base64,<data>` URI (base64 only, as glTF writers emit).
@@ -172,6 +393,7 @@ struct Elements<'a> {
     bytes: &'a [u8],
     stride: usize,
     count: usize,
+    components: usize,
 }
 
 impl Elements<'_> {
@@ -189,20 +411,38 @@ fn elements<'a>(
     accept: &[json::accessor::ComponentType],
     components: usize,
 ) -> Result<(Elements<'a>, json::accessor::ComponentType), GltfPrimitiveProblem> {
+    let (e, ct, normalized) = attribute(root, buffers, index, accept, &[components])?;
+    if normalized {
+        return Err(GltfPrimitiveProblem::BadAccessor { accessor: index, why: "unsupported component type" });
+    }
+    Ok((e, ct))
+}
+
+/// [`elements`] for an attribute of any of `dims` components a element, normalized integers
+/// allowed: the elements, their component type, whether normalized.
+fn attribute<'a>(
+    root: &json::Root,
+    buffers: &'a [Vec<u8>],
+    index: usize,
+    accept: &[json::accessor::ComponentType],
+    dims: &[usize],
+) -> Result<(Elements<'a>, json::accessor::ComponentType, bool), GltfPrimitiveProblem> {
     use GltfPrimitiveProblem as P;
     let acc = root.accessors.get(index).ok_or(P::BadReference { what: "accessor", index })?;
     let Checked::Valid(json::accessor::GenericComponentType(ct)) = acc.component_type else {
         return Err(P::BadAccessor { accessor: index, why: "unknown component type" });
     };
-    if !accept.contains(&ct) || acc.normalized {
+    if !accept.contains(&ct) || (acc.normalized && ct == json::accessor::ComponentType::F32) {
         return Err(P::BadAccessor { accessor: index, why: "unsupported component type" });
     }
-    let dims = match acc.type_ {
+    let components = match acc.type_ {
         Checked::Valid(json::accessor::Type::Scalar) => 1,
+        Checked::Valid(json::accessor::Type::Vec2) => 2,
         Checked::Valid(json::accessor::Type::Vec3) => 3,
+        Checked::Valid(json::accessor::Type::Vec4) => 4,
         _ => 0,
     };
-    if dims != components {
+    if !dims.contains(&components) {
         return Err(P::BadAccessor { accessor: index, why: "wrong element type" });
     }
     if acc.sparse.is_some() {
@@ -230,7 +470,25 @@ fn elements<'a>(
     }
     let start = (view_start + offset) as usize;
     let bytes = &buffer[start.min(view_end as usize)..view_end as usize];
-    Ok((Elements { bytes, stride, count: count as usize }, ct))
+    Ok((Elements { bytes, stride, count: count as usize, components }, ct, acc.normalized))
+}
+
+impl Elements<'_> {
+    /// Element `i` as floats: `F32` as it is, normalized unsigned integers divided by their
+    /// maximum (the glTF rule for `TEXCOORD_n` and `COLOR_n`).
+    fn floats(&self, i: usize, ct: json::accessor::ComponentType) -> [f32; 4] {
+        use json::accessor::ComponentType as C;
+        let e = self.element(i);
+        let mut out = [0.0, 0.0, 0.0, 1.0];
+        for (k, o) in out.iter_mut().enumerate().take(self.components) {
+            *o = match ct {
+                C::U8 => f32::from(e[k]) / 255.0,
+                C::U16 => f32::from(u16::from_le_bytes([e[2 * k], e[2 * k + 1]])) / 65535.0,
+                _ => f32::from_le_bytes(e[4 * k..4 * k + 4].try_into().expect("4 bytes")),
+            };
+        }
+        out
+    }
 }
 
 fn add_primitive(

@@ -9,13 +9,18 @@ use crate::budget::{Limit, MemoryBudget};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
-/// A triangle soup: positions and index triples.
+pub use appearance::{Appearance, Material, Texture, Wrap, decode_srgb, encode_srgb};
+
+/// A triangle soup: positions and index triples, and optionally their surface colours.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
     /// Vertex positions.
     pub positions: Vec<[f32; 3]>,
     /// Triangles as indices into `positions`.
     pub triangles: Vec<[u32; 3]>,
+    /// Materials, textures and per-corner colour data; `None` for a mesh without any (then every
+    /// voxel is uncoloured and no colours are stored).
+    pub appearance: Option<Appearance>,
 }
 
 /// Axis-aligned bounds of a mesh's positions.
@@ -39,29 +44,59 @@ impl Mesh {
     pub fn load_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Mesh> {
         let path = path.as_ref();
         match extension(path).as_deref() {
-            Some("obj") => Self::obj_within(path, budget),
-            Some("gltf" | "glb") => Self::gltf_within(path, budget),
+            Some("obj") => Self::obj_within(path, budget, true),
+            Some("gltf" | "glb") => Self::gltf_within(path, budget, true),
             _ => Err(Error::UnsupportedFormat { path: path.to_owned() }),
         }
     }
 
-    /// Loads every object of a Wavefront OBJ file, triangulating polygons. Materials are ignored.
+    /// Loads a mesh like [`Mesh::load`], without its colours: no material library or texture is
+    /// read, and the mesh has no [`Appearance`] (what `--colours none` loads).
+    pub fn load_geometry(path: impl AsRef<Path>) -> Result<Mesh> {
+        Self::load_geometry_within(path, &MemoryBudget::from_environment())
+    }
+
+    /// [`Mesh::load_geometry`] within `budget`. (The pipeline loads meshes this way until colours
+    /// reach the structures it builds: issue 11.)
+    pub fn load_geometry_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Mesh> {
+        let path = path.as_ref();
+        let mut mesh = match extension(path).as_deref() {
+            Some("obj") => Self::obj_within(path, budget, false)?,
+            Some("gltf" | "glb") => Self::gltf_within(path, budget, false)?,
+            _ => Self::load_within(path, budget)?,
+        };
+        mesh.appearance = None;
+        Ok(mesh)
+    }
+
+    /// Loads every object of a Wavefront OBJ file, triangulating polygons, with its colours: the
+    /// `mtllib` libraries (relative to the file's folder, refused when they leave it), each face's
+    /// `usemtl` material (`Kd` and `map_Kd`, PNG textures relative to their library) and texture
+    /// coordinates. A mesh without materials, or whose materials are all plain white, has no
+    /// [`Appearance`].
     ///
     /// ```
     /// let bunny = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj");
     /// let mesh = svdag_core::Mesh::load_obj(bunny)?;
     /// assert_eq!(mesh.triangles.len(), 69_451);
+    /// assert!(mesh.appearance.is_none());
     /// # Ok::<(), svdag_core::Error>(())
     /// ```
     pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh> {
-        Self::obj_within(path.as_ref(), &MemoryBudget::from_environment())
+        Self::obj_within(path.as_ref(), &MemoryBudget::from_environment(), true)
     }
 
-    fn obj_within(path: &Path, budget: &MemoryBudget) -> Result<Mesh> {
+    fn obj_within(path: &Path, budget: &MemoryBudget, colours: bool) -> Result<Mesh> {
         use std::io::Read;
         let (file, len) = crate::fsutil::open_input(path, budget)?;
-        let mesh = Self::load_obj_from(path, &mut std::io::BufReader::new(file.take(len)))?;
+        let (mut mesh, materials) = Self::parse_obj(path, &mut std::io::BufReader::new(file.take(len)))?;
         Limit::Triangles.check(mesh.triangles.len() as u64, budget)?;
+        #[cfg(feature = "obj")]
+        if colours {
+            mesh.appearance = obj_appearance(path, &materials, budget)?;
+            mesh.check(path)?;
+        }
+        let _ = (colours, materials);
         Ok(mesh)
     }
 
@@ -73,13 +108,32 @@ impl Mesh {
     }
 
     /// Loads OBJ text from a reader (`name` goes into errors): positions and faces, polygons
-    /// fanned into triangles; materials and every other statement are ignored.
+    /// fanned into triangles. A reader has no folder to find material libraries in, so the mesh
+    /// has no colours; [`Mesh::appearance`] can be set afterwards.
     #[cfg(feature = "obj")]
     pub fn load_obj_from(name: impl AsRef<Path>, reader: &mut impl std::io::BufRead) -> Result<Mesh> {
-        let path = name.as_ref();
-        let mesh = obj_load::parse(path, reader)?;
+        Ok(Self::parse_obj(name.as_ref(), reader)?.0)
+    }
+
+    /// Parses an MTL material library from a reader (`name` goes into errors) and returns how many
+    /// materials it defines. (The part of [`Mesh::load_obj`] that reads libraries; for fuzzing.)
+    #[doc(hidden)]
+    #[cfg(feature = "obj")]
+    pub fn load_mtl_from(name: &str, reader: &mut impl std::io::BufRead) -> Result<usize> {
+        let path = Path::new(name);
+        mtl_load::parse(name, reader).map(|m| m.len()).map_err(|problem| Error::Mesh { path: path.to_owned(), problem })
+    }
+
+    #[cfg(feature = "obj")]
+    fn parse_obj(path: &Path, reader: &mut impl std::io::BufRead) -> Result<(Mesh, obj_load::ObjMaterials)> {
+        let (mesh, materials) = obj_load::parse(path, reader)?;
         mesh.check(path)?;
-        Ok(mesh)
+        Ok((mesh, materials))
+    }
+
+    #[cfg(not(feature = "obj"))]
+    fn parse_obj(path: &Path, reader: &mut impl std::io::BufRead) -> Result<(Mesh, ())> {
+        Ok((Self::load_obj_from(path, reader)?, ()))
     }
 
     /// Loads the default scene (else the first) of a glTF 2.0 file (`.gltf` with external or
@@ -87,19 +141,19 @@ impl Mesh {
     /// triangles, triangle strip or triangle fan counts, indexed or not; other modes are skipped.
     /// Without the `gltf` feature: [`MeshProblem::FormatDisabled`](crate::MeshProblem::FormatDisabled).
     pub fn load_gltf(path: impl AsRef<Path>) -> Result<Mesh> {
-        Self::gltf_within(path.as_ref(), &MemoryBudget::from_environment())
+        Self::gltf_within(path.as_ref(), &MemoryBudget::from_environment(), true)
     }
 
-    fn gltf_within(path: &Path, budget: &MemoryBudget) -> Result<Mesh> {
+    fn gltf_within(path: &Path, budget: &MemoryBudget, colours: bool) -> Result<Mesh> {
         #[cfg(feature = "gltf")]
         {
-            let mesh = gltf_load::load(path, budget)?;
+            let mesh = gltf_load::load(path, budget, colours)?;
             mesh.check(path)?;
             Ok(mesh)
         }
         #[cfg(not(feature = "gltf"))]
         {
-            let _ = budget;
+            let _ = (budget, colours);
             Err(Error::Mesh { path: path.to_owned(), problem: crate::MeshProblem::FormatDisabled("glTF") })
         }
     }
@@ -110,7 +164,7 @@ impl Mesh {
     pub fn load_gltf_from(name: &Path, bytes: &[u8], base: &Path, budget: &MemoryBudget) -> Result<Mesh> {
         #[cfg(feature = "gltf")]
         {
-            let mesh = gltf_load::from_slice(name, bytes, base, budget)?;
+            let mesh = gltf_load::from_slice(name, bytes, base, budget, true)?;
             mesh.check(name)?;
             Ok(mesh)
         }
@@ -124,7 +178,7 @@ impl Mesh {
     /// A mesh from positions and triangles, checked like a loaded one (`name` goes into errors).
     pub fn from_parts(name: impl Into<PathBuf>, positions: Vec<[f32; 3]>, triangles: Vec<[u32; 3]>) -> Result<Mesh> {
         let name = name.into();
-        let mesh = Mesh { positions, triangles };
+        let mesh = Mesh { positions, triangles, appearance: None };
         for (t, tri) in mesh.triangles.iter().enumerate() {
             if let Some(&i) = tri.iter().find(|&&i| i as usize >= mesh.positions.len()) {
                 return Err(Error::VertexIndexOutOfRange {
@@ -142,6 +196,9 @@ impl Mesh {
     fn check(&self, path: &Path) -> Result<()> {
         if self.triangles.is_empty() {
             return Err(Error::EmptyMesh { path: path.to_owned() });
+        }
+        if let Some(a) = &self.appearance {
+            a.check(self.triangles.len(), path)?;
         }
         if let Some((index, &position)) =
             self.positions.iter().enumerate().find(|(_, p)| !p.iter().all(|c| c.is_finite()))
@@ -168,11 +225,103 @@ impl Mesh {
     }
 }
 
+/// The colours an OBJ's materials give (see [`Mesh::load_obj`]).
+#[cfg(feature = "obj")]
+fn obj_appearance(path: &Path, m: &obj_load::ObjMaterials, budget: &MemoryBudget) -> Result<Option<Appearance>> {
+    use crate::error::{MeshProblem, ResourceProblem};
+    if m.names.is_empty() {
+        return Ok(None);
+    }
+    let folder = path.parent().unwrap_or(Path::new(""));
+    let fail = |kind, uri: &str, reason| Error::Mesh {
+        path: path.to_owned(),
+        problem: MeshProblem::Resource { kind, uri: uri.to_owned(), reason },
+    };
+    let read = |kind, uri: &str| -> Result<Vec<u8>> {
+        let file = crate::fsutil::inside(folder, uri).ok_or_else(|| fail(kind, uri, ResourceProblem::OutsideFolder))?;
+        crate::fsutil::read_input(&file, budget).map_err(|e| match e {
+            Error::Io { source, .. } => fail(kind, uri, ResourceProblem::Io(source)),
+            Error::NotARegularFile { .. } => fail(kind, uri, ResourceProblem::NotARegularFile),
+            _ => fail(kind, uri, ResourceProblem::TooLarge),
+        })
+    };
+    // Each library's materials, with the library's folder (relative to the OBJ's) for textures.
+    let mut defined: Vec<(mtl_load::MtlMaterial, String)> = Vec::new();
+    for lib in &m.libraries {
+        let bytes = read("material library", lib)?;
+        let parsed =
+            mtl_load::parse(lib, &mut &bytes[..]).map_err(|problem| Error::Mesh { path: path.to_owned(), problem })?;
+        let dir = Path::new(lib).parent().map(|d| d.to_string_lossy().into_owned()).unwrap_or_default();
+        defined.extend(parsed.into_iter().map(|mat| (mat, dir.clone())));
+    }
+    let mut appearance = Appearance::default();
+    let mut texture_files: Vec<String> = Vec::new();
+    for name in &m.names {
+        // The first library that defines a name wins, as in most readers.
+        let (mat, dir) = defined.iter().find(|(d, _)| d.name == *name).ok_or_else(|| Error::Mesh {
+            path: path.to_owned(),
+            problem: MeshProblem::UnknownMaterial(name.clone()),
+        })?;
+        let kd = mat.kd.unwrap_or([1.0; 3]);
+        let texture = match &mat.map_kd {
+            None => None,
+            Some(map) => {
+                let uri = if dir.is_empty() { map.clone() } else { format!("{dir}/{map}") };
+                Some(match texture_files.iter().position(|t| *t == uri) {
+                    Some(i) => i,
+                    None => {
+                        let bytes = read("texture", &uri)?;
+                        if !bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+                            return Err(fail(
+                                "texture",
+                                &uri,
+                                ResourceProblem::Unsupported("only PNG textures are read"),
+                            ));
+                        }
+                        appearance.textures.push(Texture::from_png(path, &uri, &bytes, budget)?);
+                        texture_files.push(uri);
+                        texture_files.len() - 1
+                    }
+                })
+            }
+        };
+        appearance.materials.push(Material { base: [kd[0], kd[1], kd[2], 1.0], texture });
+    }
+    // Faces before any usemtl get a plain white material.
+    let default = appearance.materials.len() as u32;
+    if m.triangle_names.contains(&u32::MAX) {
+        appearance.materials.push(Material::default());
+    }
+    appearance.triangle_materials = m.triangle_names.iter().map(|&n| if n == u32::MAX { default } else { n }).collect();
+    if m.corner_uvs.iter().any(|&i| i != u32::MAX) {
+        appearance.corner_uvs =
+            m.corner_uvs.iter().map(|&i| if i == u32::MAX { [0.0; 2] } else { m.uvs[i as usize] }).collect();
+    }
+    Ok(appearance.is_coloured().then_some(appearance))
+}
+
+#[cfg(feature = "obj")]
+/// The next line of a line-oriented text format (OBJ, MTL) into `buf`, without its `#` comment;
+/// `None` at the end of the input.
+fn next_line<'b>(reader: &mut impl std::io::BufRead, buf: &'b mut Vec<u8>) -> std::io::Result<Option<&'b [u8]>> {
+    buf.clear();
+    if reader.read_until(b'\n', buf)? == 0 {
+        return Ok(None);
+    }
+    Ok(Some(match buf.iter().position(|&b| b == b'#') {
+        Some(i) => &buf[..i],
+        None => &buf[..],
+    }))
+}
+
 /// The lower-case extension of a path.
 pub(crate) fn extension(path: &Path) -> Option<String> {
     path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase)
 }
 
+mod appearance;
+#[cfg(feature = "obj")]
+mod mtl_load;
 #[cfg(feature = "obj")]
 mod obj_load;
 

@@ -1,0 +1,265 @@
+//! Lossless codecs for voxel colours (issue 11): an array of 8-bit sRGB colours in voxel order
+//! (ascending Morton code, the order a DAG's voxels are counted in), stored apart from the
+//! geometry, which stays the minimal DAG.
+//!
+//! Terms:
+//! - the **palette** is the list of distinct colours, ascending as 24-bit numbers `r << 16 | g <<
+//!   8 | b`;
+//! - a **block** is a run of [`BLOCK_VOXELS`] consecutive voxels (the last one may be shorter);
+//!   Morton order keeps a block's voxels close in space, so a block uses few colours;
+//! - [`ColourCodec::Rgb8`] stores 24 bits a voxel; [`ColourCodec::Palette`] the palette and one
+//!   index of `⌈log2 P⌉` bits a voxel; [`ColourCodec::BlockPalette`] the palette, and per block
+//!   its own colours (indices into the palette) and one index of `⌈log2 k⌉` bits a voxel into
+//!   them. [`encode_colours`] takes the smallest.
+//!
+//! Every codec reads back any one voxel's colour from its words with a fixed number of reads
+//! ([`EncodedColours::get`]), which is what a traversal needs at a hit.
+
+/// Voxels of a block of [`ColourCodec::BlockPalette`].
+pub const BLOCK_VOXELS: usize = 64;
+
+/// How an array of colours is stored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ColourCodec {
+    /// Three bytes a voxel.
+    Rgb8,
+    /// The palette and an index a voxel.
+    Palette,
+    /// The palette, each block's colours and an index a voxel into them.
+    BlockPalette,
+}
+
+impl ColourCodec {
+    /// The codec's name, as `stats` prints it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ColourCodec::Rgb8 => "rgb8",
+            ColourCodec::Palette => "palette",
+            ColourCodec::BlockPalette => "block_palette",
+        }
+    }
+}
+
+/// Colours encoded by one codec, as `u32` words (a GPU buffer as it is).
+///
+/// Layout (little-endian words; bit `b` of a bit field is bit `b % 32` of word `b / 32` of its
+/// region):
+/// - `Rgb8`: 24 bits a voxel, `r << 16 | g << 8 | b`, bit-packed.
+/// - `Palette`: word 0 the palette size `P`, then `P` palette words, then the indices, `⌈log2 P⌉`
+///   bits each, bit-packed from the next word on.
+/// - `BlockPalette`: word 0 `P`, then `P` palette words, then three words a block (the bit offset
+///   of its colours in the colour region, the bit offset of its indices in the index region, its
+///   colour count `k`), then the colour region (each block's colours, ascending, as palette
+///   indices of `⌈log2 P⌉` bits), then the index region (`⌈log2 k⌉` bits a voxel). The regions'
+///   starts follow from `P` and the voxel count.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct EncodedColours {
+    /// The codec.
+    pub codec: ColourCodec,
+    /// Voxels.
+    pub voxels: u64,
+    /// The words.
+    pub words: Vec<u32>,
+    /// Where the `BlockPalette` regions start: the block records, the colour region, the index
+    /// region (words); zero for the other codecs.
+    regions: [usize; 3],
+}
+
+/// Bits that tell `n` values apart (0 for one value).
+fn bits_for(n: u64) -> u32 {
+    if n <= 1 { 0 } else { 64 - (n - 1).leading_zeros() }
+}
+
+fn pack(c: [u8; 3]) -> u32 {
+    u32::from(c[0]) << 16 | u32::from(c[1]) << 8 | u32::from(c[2])
+}
+
+fn unpack(w: u32) -> [u8; 3] {
+    [(w >> 16) as u8, (w >> 8) as u8, w as u8]
+}
+
+/// Appends `w`-bit fields (`w <= 32`) to words.
+struct Bits {
+    words: Vec<u32>,
+    len: u64,
+}
+
+impl Bits {
+    fn new() -> Bits {
+        Bits { words: Vec::new(), len: 0 }
+    }
+
+    fn push(&mut self, v: u32, w: u32) {
+        if w == 0 {
+            return;
+        }
+        let (i, s) = ((self.len / 32) as usize, (self.len % 32) as u32);
+        if s == 0 {
+            self.words.push(0);
+        }
+        self.words[i] |= v << s;
+        if s + w > 32 {
+            self.words.push(v >> (32 - s));
+        }
+        self.len += u64::from(w);
+    }
+}
+
+/// The `w`-bit field at bit `pos` of `words` (zero past the end).
+fn read(words: &[u32], pos: u64, w: u32) -> u32 {
+    if w == 0 {
+        return 0;
+    }
+    let (i, s) = ((pos / 32) as usize, (pos % 32) as u32);
+    let lo = words.get(i).copied().unwrap_or(0) >> s;
+    let v = if s + w > 32 { lo | words.get(i + 1).copied().unwrap_or(0) << (32 - s) } else { lo };
+    v & (u32::MAX >> (32 - w))
+}
+
+/// Encodes `colours` by `codec`.
+pub fn encode_colours_with(colours: &[[u8; 3]], codec: ColourCodec) -> EncodedColours {
+    let voxels = colours.len() as u64;
+    if codec == ColourCodec::Rgb8 {
+        let mut bits = Bits::new();
+        for &c in colours {
+            bits.push(pack(c), 24);
+        }
+        return EncodedColours { codec, voxels, words: bits.words, regions: [0; 3] };
+    }
+    let mut palette: Vec<u32> = colours.iter().map(|&c| pack(c)).collect();
+    palette.sort_unstable();
+    palette.dedup();
+    let index = |c: [u8; 3]| palette.binary_search(&pack(c)).expect("in the palette") as u32;
+    let pbits = bits_for(palette.len() as u64);
+    let mut words = vec![palette.len() as u32];
+    words.extend_from_slice(&palette);
+    if codec == ColourCodec::Palette {
+        let mut bits = Bits::new();
+        for &c in colours {
+            bits.push(index(c), pbits);
+        }
+        words.extend(bits.words);
+        return EncodedColours { codec, voxels, words, regions: [0; 3] };
+    }
+    let (mut records, mut local, mut indices) = (Vec::new(), Bits::new(), Bits::new());
+    let mut block_colours: Vec<u32> = Vec::with_capacity(BLOCK_VOXELS);
+    for block in colours.chunks(BLOCK_VOXELS) {
+        block_colours.clear();
+        block_colours.extend(block.iter().map(|&c| index(c)));
+        block_colours.sort_unstable();
+        block_colours.dedup();
+        let k = block_colours.len() as u32;
+        records.push(u32::try_from(local.len).expect("colour region under 2^32 bits"));
+        records.push(u32::try_from(indices.len).expect("index region under 2^32 bits"));
+        records.push(k);
+        for &p in &block_colours {
+            local.push(p, pbits);
+        }
+        let kbits = bits_for(u64::from(k));
+        for &c in block {
+            let i = block_colours.binary_search(&index(c)).expect("in the block") as u32;
+            indices.push(i, kbits);
+        }
+    }
+    let start = words.len();
+    let regions = [start, start + records.len(), start + records.len() + local.words.len()];
+    words.extend(records);
+    words.extend(local.words);
+    words.extend(indices.words);
+    EncodedColours { codec, voxels, words, regions }
+}
+
+/// Encodes `colours` losslessly by whichever codec takes the fewest words.
+pub fn encode_colours(colours: &[[u8; 3]]) -> EncodedColours {
+    [ColourCodec::BlockPalette, ColourCodec::Palette, ColourCodec::Rgb8]
+        .into_iter()
+        .map(|c| encode_colours_with(colours, c))
+        .min_by_key(|e| e.words.len())
+        .expect("three codecs")
+}
+
+impl EncodedColours {
+    /// Bytes of the words.
+    pub fn bytes(&self) -> u64 {
+        4 * self.words.len() as u64
+    }
+
+    /// Bits a voxel (0 for no voxels).
+    pub fn bits_per_voxel(&self) -> f64 {
+        if self.voxels == 0 { 0.0 } else { 8.0 * self.bytes() as f64 / self.voxels as f64 }
+    }
+
+    /// The colour of voxel `i` (its rank in voxel order), `None` past the last voxel. At most four
+    /// reads of the words, whatever the codec.
+    pub fn get(&self, i: u64) -> Option<[u8; 3]> {
+        if i >= self.voxels {
+            return None;
+        }
+        let w = &self.words;
+        if self.codec == ColourCodec::Rgb8 {
+            return Some(unpack(read(w, 24 * i, 24)));
+        }
+        let palette_len = u64::from(*w.first()?);
+        let pbits = bits_for(palette_len);
+        let palette = |p: u32| w.get(1 + p as usize).copied().map(unpack);
+        match self.codec {
+            ColourCodec::Rgb8 => unreachable!("answered above"),
+            ColourCodec::Palette => {
+                let start = 32 * (1 + palette_len);
+                palette(read(w, start + i * u64::from(pbits), pbits))
+            }
+            ColourCodec::BlockPalette => {
+                let [records, local, indices] = self.regions;
+                let b = records + 3 * (i as usize / BLOCK_VOXELS);
+                let (colours_at, indices_at, k) = (*w.get(b)?, *w.get(b + 1)?, *w.get(b + 2)?);
+                let kbits = bits_for(u64::from(k));
+                let j =
+                    read(&w[indices..], u64::from(indices_at) + (i % BLOCK_VOXELS as u64) * u64::from(kbits), kbits);
+                palette(read(&w[local..], u64::from(colours_at) + u64::from(j) * u64::from(pbits), pbits))
+            }
+        }
+    }
+
+    /// Every colour, in voxel order.
+    pub fn decode(&self) -> Vec<[u8; 3]> {
+        (0..self.voxels).map(|i| self.get(i).expect("an encoded voxel")).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(n: usize, spread: u32) -> Vec<[u8; 3]> {
+        let mut x = 7u64;
+        (0..n)
+            .map(|i| {
+                x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                // Slowly drifting colours with some noise: what a textured surface gives.
+                let base = (i / 50) as u32;
+                let v = base.wrapping_mul(2_654_435_761) ^ ((x >> 40) as u32 % spread);
+                unpack(v & 0xff_ffff)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_codec_round_trips() {
+        for (n, spread) in [(0, 1), (1, 1), (63, 3), (64, 5), (65, 1), (1000, 7), (5000, 1 << 20)] {
+            let colours = sample(n, spread);
+            for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
+                let e = encode_colours_with(&colours, codec);
+                assert_eq!(e.decode(), colours, "{codec:?}, {n} voxels");
+                assert_eq!(e.get(n as u64), None);
+            }
+            let best = encode_colours(&colours);
+            assert_eq!(best.decode(), colours);
+            assert!(best.bytes() <= 3 * colours.len() as u64 + 4, "never larger than RGB8");
+        }
+        // Few colours in runs: the block palette wins; all distinct: RGB8.
+        assert_eq!(encode_colours(&sample(10_000, 3)).codec, ColourCodec::BlockPalette);
+        let distinct: Vec<[u8; 3]> = (0..5000u32).map(|i| unpack(i.wrapping_mul(2_654_435_761) & 0xff_ffff)).collect();
+        assert_eq!(encode_colours(&distinct).codec, ColourCodec::Rgb8);
+    }
+}

@@ -1,0 +1,260 @@
+//! A mesh's surface colour (issue 11): materials, textures, per-corner texture coordinates and
+//! vertex colours, and the colour at a point of a triangle.
+//!
+//! Terms and conventions:
+//! - **Linear** colours are what materials and vertex colours hold (glTF's `baseColorFactor` and
+//!   `COLOR_0` are linear by definition; an OBJ's `Kd` is taken as linear too, as most renderers
+//!   do); texels are **sRGB**-encoded 8-bit values, decoded to linear before they are filtered.
+//! - The colour at a point is `base × texture(uv) × vertex colour`, all linear, then encoded as
+//!   8-bit sRGB: what a voxel stores. Alpha is read and ignored (voxels are opaque).
+//! - **Texture coordinates** are kept with `v` pointing down the image (glTF's convention): an
+//!   OBJ's `vt` is flipped (`v → 1 − v`) when read. A texture is sampled bilinearly at texel
+//!   centres, each axis wrapped by its [`Wrap`] mode.
+//! - Every step is a plain function of its inputs in `f32`/`f64`, so a colour is the same whatever
+//!   the thread count or the order the triangles are visited in.
+
+use crate::budget::{Limit, MemoryBudget};
+use crate::error::{MeshProblem, ResourceProblem};
+use crate::{Error, Result};
+use std::path::Path;
+
+/// How a texture coordinate outside `0..1` is brought inside (glTF's sampler modes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Wrap {
+    /// The fractional part (glTF's default, an OBJ's only mode).
+    #[default]
+    Repeat,
+    /// Clamped to the edge texels.
+    ClampToEdge,
+    /// Repeated, every other copy mirrored.
+    MirroredRepeat,
+}
+
+/// A decoded texture: sRGB-encoded RGBA texels, rows from the top.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Texture {
+    /// Width in texels (at least 1).
+    pub width: u32,
+    /// Height in texels (at least 1).
+    pub height: u32,
+    /// `width × height` texels, row by row from the top.
+    pub texels: Vec<[u8; 4]>,
+    /// Wrap modes along `u` and `v`.
+    pub wrap: [Wrap; 2],
+}
+
+/// A surface material: a linear base colour and an optional texture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Linear RGBA base colour (glTF `baseColorFactor`, OBJ `Kd` with alpha 1).
+    pub base: [f32; 4],
+    /// Index into [`Appearance::textures`] of the base-colour texture.
+    pub texture: Option<usize>,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material { base: [1.0; 4], texture: None }
+    }
+}
+
+/// Everything that colours a mesh's surface, triangle by triangle.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Appearance {
+    /// The materials.
+    pub materials: Vec<Material>,
+    /// The textures materials name.
+    pub textures: Vec<Texture>,
+    /// Each triangle's index into `materials`.
+    pub triangle_materials: Vec<u32>,
+    /// Texture coordinates of each triangle's corners (`v` down the image), three a triangle; empty
+    /// when the mesh has none (a texture is then sampled at `(0, 0)`).
+    pub corner_uvs: Vec<[f32; 2]>,
+    /// Linear RGBA vertex colours of each triangle's corners, three a triangle; empty when none.
+    pub corner_colours: Vec<[f32; 4]>,
+}
+
+impl Appearance {
+    /// Checks the indices against `triangles` triangles: every material and texture index in range,
+    /// the corner arrays empty or three a triangle, every coordinate finite.
+    pub(crate) fn check(&self, triangles: usize, path: &Path) -> Result<()> {
+        let bad = |what: &'static str| Error::Mesh { path: path.to_owned(), problem: MeshProblem::Appearance(what) };
+        if self.triangle_materials.len() != triangles {
+            return Err(bad("a material index for every triangle"));
+        }
+        if self.triangle_materials.iter().any(|&m| m as usize >= self.materials.len()) {
+            return Err(bad("material indices within the materials"));
+        }
+        if self.materials.iter().any(|m| m.texture.is_some_and(|t| t >= self.textures.len())) {
+            return Err(bad("texture indices within the textures"));
+        }
+        if self
+            .textures
+            .iter()
+            .any(|t| t.width == 0 || t.height == 0 || t.texels.len() as u64 != u64::from(t.width) * u64::from(t.height))
+        {
+            return Err(bad("textures of width × height texels"));
+        }
+        for (len, what) in [
+            (self.corner_uvs.len(), "three texture coordinates a triangle"),
+            (self.corner_colours.len(), "three vertex colours a triangle"),
+        ] {
+            if len != 0 && len != 3 * triangles {
+                return Err(bad(what));
+            }
+        }
+        let finite = self
+            .corner_uvs
+            .iter()
+            .flatten()
+            .chain(self.corner_colours.iter().flatten())
+            .chain(self.materials.iter().flat_map(|m| m.base.iter()));
+        if !finite.into_iter().all(|c| c.is_finite()) {
+            return Err(bad("finite texture coordinates and colours"));
+        }
+        Ok(())
+    }
+
+    /// Whether any triangle can have another colour than white: the bundled bunny and other
+    /// meshes without materials have no appearance at all.
+    pub fn is_coloured(&self) -> bool {
+        !self.corner_colours.is_empty() || self.materials.iter().any(|m| m.texture.is_some() || m.base[..3] != [1.0; 3])
+    }
+
+    /// The 8-bit sRGB colour of triangle `tri` at barycentric coordinates `bary` (weights of its
+    /// three corners, summing to 1).
+    pub fn colour(&self, tri: usize, bary: [f64; 3]) -> [u8; 3] {
+        let material = &self.materials[self.triangle_materials[tri] as usize];
+        let mut c = material.base;
+        if let Some(t) = material.texture {
+            let uv = if self.corner_uvs.is_empty() {
+                [0.0, 0.0]
+            } else {
+                let k = &self.corner_uvs[3 * tri..3 * tri + 3];
+                let at = |a: usize| {
+                    bary[0] * f64::from(k[0][a]) + bary[1] * f64::from(k[1][a]) + bary[2] * f64::from(k[2][a])
+                };
+                [at(0), at(1)]
+            };
+            let texel = self.textures[t].sample(uv);
+            c = [c[0] * texel[0], c[1] * texel[1], c[2] * texel[2], c[3]];
+        }
+        if !self.corner_colours.is_empty() {
+            let k = &self.corner_colours[3 * tri..3 * tri + 3];
+            for (a, ca) in c.iter_mut().enumerate().take(3) {
+                let v = bary[0] * f64::from(k[0][a]) + bary[1] * f64::from(k[1][a]) + bary[2] * f64::from(k[2][a]);
+                *ca *= v as f32;
+            }
+        }
+        [encode_srgb(c[0]), encode_srgb(c[1]), encode_srgb(c[2])]
+    }
+}
+
+impl Texture {
+    /// Decodes PNG `bytes` (any bit depth and colour type; 16-bit samples keep their high byte)
+    /// within `budget`'s texel limit; errors name the mesh (`mesh`) and the texture (`name`).
+    pub fn from_png(mesh: &Path, name: &str, bytes: &[u8], budget: &MemoryBudget) -> Result<Texture> {
+        let fail = |reason| Error::Mesh {
+            path: mesh.to_owned(),
+            problem: MeshProblem::Resource { kind: "texture", uri: name.to_owned(), reason },
+        };
+        let decode = |e: png::DecodingError| fail(ResourceProblem::Decode(e.to_string()));
+        let max_texels = Limit::TextureTexels.max(budget);
+        let mut decoder = png::Decoder::new_with_limits(
+            std::io::Cursor::new(bytes),
+            png::Limits { bytes: usize::try_from(max_texels.saturating_mul(8)).unwrap_or(usize::MAX) },
+        );
+        decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+        let mut reader = decoder.read_info().map_err(decode)?;
+        let (width, height) = (reader.info().width, reader.info().height);
+        Limit::TextureTexels.check(u64::from(width) * u64::from(height), budget)?;
+        let size =
+            reader.output_buffer_size().ok_or_else(|| fail(ResourceProblem::Decode("image too large".into())))?;
+        let mut buf = vec![0u8; size];
+        let frame = reader.next_frame(&mut buf).map_err(decode)?;
+        let channels = frame.color_type.samples();
+        let texels = buf[..frame.buffer_size()]
+            .chunks_exact(channels)
+            .map(|p| match channels {
+                1 => [p[0], p[0], p[0], 255],
+                2 => [p[0], p[0], p[0], p[1]],
+                3 => [p[0], p[1], p[2], 255],
+                _ => [p[0], p[1], p[2], p[3]],
+            })
+            .collect::<Vec<_>>();
+        if texels.len() as u64 != u64::from(width) * u64::from(height) {
+            return Err(fail(ResourceProblem::Decode("fewer texels than the header announces".into())));
+        }
+        Ok(Texture { width, height, texels, wrap: [Wrap::Repeat; 2] })
+    }
+
+    /// The linear RGBA colour at `uv` (`v` down the image), bilinear between texel centres; a
+    /// coordinate that is not finite counts as 0.
+    pub fn sample(&self, uv: [f64; 2]) -> [f32; 4] {
+        let uv = uv.map(|c| if c.is_finite() { c } else { 0.0 });
+        let (w, h) = (self.width as i64, self.height as i64);
+        let x = uv[0] * w as f64 - 0.5;
+        let y = uv[1] * h as f64 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
+        let (x0, y0) = (clamp_i64(x0), clamp_i64(y0));
+        let at = |xi: i64, yi: i64| {
+            let (xi, yi) = (wrapped(self.wrap[0], xi, w), wrapped(self.wrap[1], yi, h));
+            let t = self.texels[(yi * w + xi) as usize];
+            [decode_srgb(t[0]), decode_srgb(t[1]), decode_srgb(t[2]), f32::from(t[3]) / 255.0]
+        };
+        let (a, b, c, d) = (at(x0, y0), at(x0 + 1, y0), at(x0, y0 + 1), at(x0 + 1, y0 + 1));
+        let mut out = [0f32; 4];
+        for k in 0..4 {
+            let top = a[k] + (b[k] - a[k]) * fx;
+            let bottom = c[k] + (d[k] - c[k]) * fx;
+            out[k] = top + (bottom - top) * fy;
+        }
+        out
+    }
+}
+
+/// A texel coordinate far outside any texture kept finite (the wrap modes are periodic).
+fn clamp_i64(v: f64) -> i64 {
+    if v.is_finite() { v.clamp(-1e15, 1e15) as i64 } else { 0 }
+}
+
+/// Texel index `i` brought into `0..n` by `mode`.
+fn wrapped(mode: Wrap, i: i64, n: i64) -> i64 {
+    match mode {
+        Wrap::Repeat => i.rem_euclid(n),
+        Wrap::ClampToEdge => i.clamp(0, n - 1),
+        Wrap::MirroredRepeat => {
+            let k = i.rem_euclid(2 * n);
+            if k < n { k } else { 2 * n - 1 - k }
+        }
+    }
+}
+
+/// An 8-bit sRGB value as linear light (the sRGB transfer function; a table of the 256 values).
+pub fn decode_srgb(v: u8) -> f32 {
+    static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        std::array::from_fn(|i| {
+            let c = i as f32 / 255.0;
+            if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+        })
+    })[usize::from(v)]
+}
+
+/// Linear light (clamped to `0..=1`; NaN as 0) as the nearest 8-bit sRGB value: the count of the
+/// 255 thresholds, the linear values of the sRGB midpoints `(k + ½) / 255`, at or below it (a
+/// binary search, no `powf` a call).
+pub fn encode_srgb(c: f32) -> u8 {
+    static THRESHOLDS: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
+    let t = THRESHOLDS.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let v = (k as f64 + 0.5) / 255.0;
+            (if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }) as f32
+        })
+    });
+    if c.is_nan() {
+        return 0;
+    }
+    t.partition_point(|&x| x <= c) as u8
+}

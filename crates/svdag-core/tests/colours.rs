@@ -1,0 +1,278 @@
+//! Colour sources (issue 11): OBJ materials and PNG textures, the sRGB conversions, texture
+//! sampling and its wrap modes, and the colour at a point of a triangle.
+
+use std::path::Path;
+use svdag_core::{Appearance, Material, MemoryBudget, Mesh, Texture, Wrap, decode_srgb, encode_srgb};
+
+fn spot() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models/spot.obj")
+}
+
+/// A PNG of `w × h` RGB texels.
+fn png(w: u32, h: u32, texels: &[[u8; 3]]) -> Vec<u8> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().unwrap();
+        writer.write_image_data(&texels.concat()).unwrap();
+    }
+    out
+}
+
+#[test]
+fn srgb_round_trips_every_byte() {
+    for v in 0..=255u8 {
+        assert_eq!(encode_srgb(decode_srgb(v)), v, "{v}");
+    }
+    assert_eq!((encode_srgb(-1.0), encode_srgb(2.0), encode_srgb(f32::NAN)), (0, 255, 0));
+}
+
+#[test]
+fn sampling_hits_texel_centres_and_wraps() {
+    let texels = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]];
+    let bytes = png(2, 2, &texels);
+    let mut t = Texture::from_png(Path::new("t"), "t.png", &bytes, &MemoryBudget::UNLIMITED).unwrap();
+    assert_eq!((t.width, t.height), (2, 2));
+    let rgb = |c: [f32; 4]| [encode_srgb(c[0]), encode_srgb(c[1]), encode_srgb(c[2])];
+    // Texel centres, v down the image.
+    for (i, uv) in [[0.25, 0.25], [0.75, 0.25], [0.25, 0.75], [0.75, 0.75]].into_iter().enumerate() {
+        assert_eq!(rgb(t.sample(uv)), texels[i], "texel {i}");
+        // One period away under repeat.
+        assert_eq!(rgb(t.sample([uv[0] + 3.0, uv[1] - 2.0])), texels[i], "texel {i} repeated");
+    }
+    // Halfway between red and green: the average in linear light, not in sRGB bytes.
+    let mid = t.sample([0.5, 0.25]);
+    assert!((mid[0] - 0.5).abs() < 1e-6 && (mid[1] - 0.5).abs() < 1e-6 && mid[2] == 0.0, "{mid:?}");
+    // Past the right edge: clamp keeps the edge texel, mirror reflects, repeat wraps to column 0.
+    t.wrap = [Wrap::ClampToEdge; 2];
+    assert_eq!(rgb(t.sample([1.75, 0.25])), texels[1]);
+    t.wrap = [Wrap::MirroredRepeat; 2];
+    assert_eq!(rgb(t.sample([1.25, 0.25])), texels[1]);
+    assert_eq!(rgb(t.sample([1.75, 0.25])), texels[0]);
+    t.wrap = [Wrap::Repeat; 2];
+    assert_eq!(rgb(t.sample([1.25, 0.25])), texels[0]);
+    // Far-off and non-finite coordinates give some colour in range, never a panic or a NaN (a
+    // fuzzing finding).
+    assert!(t.sample([1e30, f64::NAN]).iter().all(|c| (0.0..=1.0).contains(c)));
+}
+
+#[test]
+fn an_obj_material_colours_its_faces_with_vt_pointing_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let texels = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]];
+    std::fs::write(dir.path().join("t.png"), png(2, 2, &texels)).unwrap();
+    std::fs::create_dir(dir.path().join("lib")).unwrap();
+    // The texture is found relative to the library, the library relative to the OBJ.
+    std::fs::write(
+        dir.path().join("lib/m.mtl"),
+        "newmtl tex\nKd 1 1 1\nmap_Kd ../t.png\nnewmtl half\nKd 0.5 0.5 0.5\n",
+    )
+    .unwrap();
+    // OBJ's vt has v pointing up: (0.25, 0.75) is the top-left texel.
+    let obj = "mtllib lib/m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.25 0.75\nvt 0.75 0.25\nusemtl tex\nf 1/1 2/1 3/1\nf 1/2 2/2 3/2\nusemtl half\nf 1 2 3\n";
+    std::fs::write(dir.path().join("m.obj"), obj).unwrap();
+    let mesh = Mesh::load(dir.path().join("m.obj"));
+    // `../t.png` from `lib/` is inside the OBJ's folder only by resolving `..`, which is refused.
+    assert!(
+        matches!(mesh, Err(svdag_core::Error::Mesh { problem: svdag_core::MeshProblem::Resource { .. }, .. })),
+        "{mesh:?}"
+    );
+    std::fs::write(dir.path().join("lib/m.mtl"), "newmtl tex\nKd 1 1 1\nmap_Kd t.png\nnewmtl half\nKd 0.5 0.5 0.5\n")
+        .unwrap();
+    std::fs::rename(dir.path().join("t.png"), dir.path().join("lib/t.png")).unwrap();
+    let mesh = Mesh::load(dir.path().join("m.obj")).unwrap();
+    let a = mesh.appearance.as_ref().expect("coloured");
+    let third = [1.0 / 3.0; 3];
+    assert_eq!(a.colour(0, third), texels[0]);
+    assert_eq!(a.colour(1, third), texels[3]);
+    assert_eq!(a.colour(2, third), [encode_srgb(0.5); 3]);
+    // Without colours, the same file loads its geometry alone.
+    let plain = Mesh::load_geometry(dir.path().join("m.obj")).unwrap();
+    assert_eq!((plain.triangles, plain.appearance), (mesh.triangles.clone(), None));
+}
+
+#[test]
+fn spot_loads_with_its_texture_and_the_bunny_without_colours() {
+    let mesh = Mesh::load(spot()).unwrap();
+    let a = mesh.appearance.as_ref().expect("Spot is textured");
+    assert_eq!((a.textures.len(), a.textures[0].width, a.textures[0].height), (1, 1024, 1024));
+    assert_eq!((a.corner_uvs.len(), a.triangle_materials.len()), (3 * mesh.triangles.len(), mesh.triangles.len()));
+    // Its colours are the texture's: at a corner whose vt is a texel centre, that texel.
+    let t = &a.textures[0];
+    for tri in [0usize, 1000, 5000] {
+        let uv = a.corner_uvs[3 * tri];
+        let (x, y) = ((f64::from(uv[0]) * 1024.0).floor() as usize, (f64::from(uv[1]) * 1024.0).floor() as usize);
+        let centre = [(x as f64 + 0.5) / 1024.0, (y as f64 + 0.5) / 1024.0];
+        let texel = t.texels[y.min(1023) * 1024 + x.min(1023)];
+        let s = t.sample(centre);
+        assert_eq!([encode_srgb(s[0]), encode_srgb(s[1]), encode_srgb(s[2])], [texel[0], texel[1], texel[2]]);
+        let c = a.colour(tri, [1.0, 0.0, 0.0]);
+        let s = t.sample([f64::from(uv[0]), f64::from(uv[1])]);
+        assert_eq!(c, [encode_srgb(s[0]), encode_srgb(s[1]), encode_srgb(s[2])]);
+    }
+    let bunny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/models/bunny.obj");
+    assert!(Mesh::load(bunny).unwrap().appearance.is_none());
+}
+
+#[test]
+fn base_and_vertex_colours_multiply_in_linear_light() {
+    let mut mesh = Mesh::from_parts("t", vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]]).unwrap();
+    mesh.appearance = Some(Appearance {
+        materials: vec![Material { base: [0.2, 0.4, 0.6, 1.0], texture: None }],
+        triangle_materials: vec![0],
+        corner_colours: vec![[1.0, 0.5, 0.0, 1.0]; 3],
+        ..Default::default()
+    });
+    let a = mesh.appearance.as_ref().unwrap();
+    assert_eq!(a.colour(0, [0.2, 0.3, 0.5]), [encode_srgb(0.2), encode_srgb(0.2), encode_srgb(0.0)]);
+    assert!(a.is_coloured());
+    assert!(
+        !Appearance { materials: vec![Material::default()], triangle_materials: vec![0], ..Default::default() }
+            .is_coloured()
+    );
+}
+
+mod voxel_colours {
+    use super::*;
+    use svdag_core::{Depth, GridFrame, NoProgress, voxelize, voxelize_coloured};
+
+    fn spot_mesh() -> Mesh {
+        Mesh::load(spot()).unwrap()
+    }
+
+    #[test]
+    fn same_voxels_as_geometry_and_same_colours_on_any_thread_count() {
+        let mesh = spot_mesh();
+        let frame = GridFrame::enclosing(&mesh.bounds());
+        let depth = Depth::new(8).unwrap();
+        let plain = voxelize(&mesh, &frame, depth, &NoProgress).unwrap();
+        let run = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| voxelize_coloured(&mesh, &frame, depth, &NoProgress).unwrap())
+        };
+        let (voxels, colours) = run(1);
+        assert_eq!(voxels, plain);
+        assert_eq!(colours.len(), voxels.len());
+        assert_eq!(run(3).1, colours, "three threads give the same colours as one");
+        // Spot is not one colour.
+        let distinct: std::collections::BTreeSet<[u8; 3]> = colours.iter().copied().collect();
+        assert!(distinct.len() > 100, "{} distinct colours", distinct.len());
+    }
+
+    #[test]
+    fn each_voxel_takes_the_nearest_overlapping_triangle() {
+        // The slow rule: voxelize each triangle alone, and for every voxel keep the triangle
+        // whose surface comes nearest its centre (ties to the lower index).
+        let mesh = spot_mesh();
+        let frame = GridFrame::enclosing(&mesh.bounds());
+        let depth = Depth::new(5).unwrap();
+        let (voxels, colours) = voxelize_coloured(&mesh, &frame, depth, &NoProgress).unwrap();
+        let a = mesh.appearance.clone().unwrap();
+        let mut best: std::collections::BTreeMap<u64, (f32, usize, [f64; 3])> = Default::default();
+        let grid = |p: [f32; 3]| frame.to_grid(depth, p);
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            let one = Mesh::from_parts("t", tri.iter().map(|&i| mesh.positions[i as usize]).collect(), vec![[0, 1, 2]])
+                .unwrap();
+            let v = tri.map(|i| grid(mesh.positions[i as usize]));
+            for &code in voxelize(&one, &frame, depth, &NoProgress).unwrap().codes() {
+                let c = svdag_core::morton_decode(code).map(|x| f64::from(x) + 0.5);
+                // Nearest point by brute force over a fine barycentric grid, refined.
+                let (d2, bary) = nearest_by_search(&v, c);
+                let e = best.entry(code).or_insert((f32::INFINITY, usize::MAX, [0.0; 3]));
+                if (d2 as f32, t) < (e.0, e.1) {
+                    *e = (d2 as f32, t, bary);
+                }
+            }
+        }
+        assert_eq!(best.len(), voxels.len());
+        let mut mismatched = 0;
+        for ((_, &(_, t, bary)), &got) in best.iter().zip(&colours) {
+            let want = a.colour(t, bary);
+            // The search's nearest point is within a hair of the exact one: allow one step of
+            // the 8-bit value where the texture changes there.
+            if want.iter().zip(got).any(|(&w, g)| w.abs_diff(g) > 1) {
+                mismatched += 1;
+            }
+        }
+        assert!(mismatched * 200 < colours.len(), "{mismatched} of {} voxels differ", colours.len());
+    }
+
+    /// The nearest point of triangle `v` to `p`, by a barycentric grid search refined around its
+    /// best cell (independent of the closed-form solution the voxelizer uses).
+    fn nearest_by_search(v: &[[f64; 3]; 3], p: [f64; 3]) -> (f64, [f64; 3]) {
+        let at = |b: [f64; 3]| {
+            let q = [0, 1, 2].map(|k| b[0] * v[0][k] + b[1] * v[1][k] + b[2] * v[2][k]);
+            (0..3).map(|k| (q[k] - p[k]).powi(2)).sum::<f64>()
+        };
+        let (mut centre, mut step) = ([1.0 / 3.0, 1.0 / 3.0], 0.5f64);
+        let mut best = (f64::INFINITY, [1.0, 0.0, 0.0]);
+        for _ in 0..40 {
+            for i in -4..=4 {
+                for j in -4..=4 {
+                    let (b1, b2) = (centre[0] + f64::from(i) * step / 4.0, centre[1] + f64::from(j) * step / 4.0);
+                    let (b1, b2) = (b1.clamp(0.0, 1.0), b2.clamp(0.0, 1.0));
+                    let (b1, b2) = if b1 + b2 > 1.0 { (b1 / (b1 + b2), b2 / (b1 + b2)) } else { (b1, b2) };
+                    let b = [1.0 - b1 - b2, b1, b2];
+                    let d = at(b);
+                    if d < best.0 {
+                        best = (d, b);
+                    }
+                }
+            }
+            centre = [best.1[1], best.1[2]];
+            step *= 0.5;
+        }
+        best
+    }
+}
+
+#[test]
+fn gltf_base_colour_texture_sampler_and_vertex_colours() {
+    use base64::Engine;
+    let b64 = |b: &[u8]| base64::engine::general_purpose::STANDARD.encode(b);
+    // One triangle: positions (f32 vec3), TEXCOORD_1 (f32 vec2), COLOR_0 (normalized u8 vec4).
+    let mut buf = Vec::new();
+    for p in [[0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+        p.iter().for_each(|c| buf.extend_from_slice(&c.to_le_bytes()));
+    }
+    // Every corner samples u = 1.25, past the right edge (clamped by the sampler), v = 0.25.
+    for _ in 0..3 {
+        [1.25f32, 0.25].iter().for_each(|c| buf.extend_from_slice(&c.to_le_bytes()));
+    }
+    buf.extend_from_slice(&[255, 128, 0, 255, 255, 128, 0, 255, 255, 128, 0, 255]);
+    let texels = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]];
+    let gltf = serde_json::json!({
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_1": 1, "COLOR_0": 2}, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.5, 1.0, 1.0, 1.0], "baseColorTexture": {"index": 0, "texCoord": 1}}}],
+        "textures": [{"source": 0, "sampler": 0}],
+        "samplers": [{"wrapS": 33071, "wrapT": 10497}],
+        "images": [{"uri": format!("data:image/png;base64,{}", b64(&png(2, 2, &texels)))}],
+        "buffers": [{"byteLength": buf.len(), "uri": format!("data:application/octet-stream;base64,{}", b64(&buf))}],
+        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 24}, {"buffer": 0, "byteOffset": 60, "byteLength": 12}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"},
+            {"bufferView": 2, "componentType": 5121, "normalized": true, "count": 3, "type": "VEC4"}
+        ]
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.gltf");
+    std::fs::write(&path, gltf.to_string()).unwrap();
+    let mesh = Mesh::load(&path).unwrap();
+    let a = mesh.appearance.as_ref().expect("coloured");
+    assert_eq!((a.textures.len(), a.textures[0].wrap), (1, [Wrap::ClampToEdge, Wrap::Repeat]));
+    // Clamped to the right column, top row: green; × base (0.5, 1, 1) × vertex (1, 128/255, 0).
+    let want = [encode_srgb(0.0), encode_srgb(128.0 / 255.0), encode_srgb(0.0)];
+    assert_eq!(a.colour(0, [1.0 / 3.0; 3]), want);
+    // The same file without colours; and a JPEG texture is refused with its name.
+    assert!(Mesh::load_geometry(&path).unwrap().appearance.is_none());
+    let mut jpeg = gltf.clone();
+    jpeg["images"][0]["uri"] = format!("data:image/jpeg;base64,{}", b64(b"\xff\xd8\xff\xe0 not really")).into();
+    std::fs::write(&path, jpeg.to_string()).unwrap();
+    let err = Mesh::load(&path).unwrap_err().to_string();
+    assert!(err.contains("only PNG textures are read"), "{err}");
+    assert!(Mesh::load_geometry(&path).is_ok());
+}

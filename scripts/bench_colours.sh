@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Voxel colours (issue 11): coloured against plain voxelization time and the lossless codecs'
+# bytes, for the bundled textured Spot (or MESH) at DEPTH (11 = 2048³).
+#   bash scripts/bench_colours.sh [MESH] [DEPTH] [RUNS]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+echo "$(date -u +%F), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores"
+cargo run -q --release -p svdag-core --example voxel_colours -- "${1:-assets/models/spot.obj}" "${2:-11}" "${3:-3}"
