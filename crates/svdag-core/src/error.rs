@@ -67,6 +67,13 @@ pub enum Error {
         /// The depth asked for.
         depth: u32,
     },
+    /// Colours were asked for on a build that takes the streaming path, which does not build
+    /// them yet (issue 11).
+    #[error("{}: colours are built on the in-memory path only, so far: add --in-memory (if it fits), or --colours none", path.display())]
+    ColoursNeedInMemory {
+        /// The mesh.
+        path: PathBuf,
+    },
     /// A mesh input was given without a voxelization depth.
     #[error("{}: a mesh needs a depth to be voxelized at", path.display())]
     DepthRequired {
@@ -743,6 +750,21 @@ pub enum EncodingError {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    /// Whether the error is about a mesh's colours alone (a material library, a texture, a
+    /// material name, a texture's size), so that the geometry would load without them.
+    pub fn is_colour_problem(&self) -> bool {
+        matches!(
+            self,
+            Error::Mesh {
+                problem: MeshProblem::Resource { .. }
+                    | MeshProblem::MtlLine { .. }
+                    | MeshProblem::UnknownMaterial(_)
+                    | MeshProblem::Appearance(_),
+                ..
+            } | Error::LimitExceeded { limit: crate::Limit::TextureTexels, .. }
+        )
+    }
+
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io { path: path.into(), source }
     }

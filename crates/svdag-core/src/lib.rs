@@ -91,9 +91,9 @@ pub use ooc::{
     export as export_octree, import as import_octree, import_within as import_octree_within,
     read_header as read_octree_header,
 };
-pub use pipeline::{BuildOptions, BuildPath, InputKind, Model, build, build_mesh};
+pub use pipeline::{BuildOptions, BuildPath, ColourMode, InputKind, Model, build, build_mesh};
 pub use progress::{NoProgress, Progress, Stage};
-pub use stats::{LevelStats, Stats, StructureStats, Timings};
+pub use stats::{ColourStats, LevelStats, Stats, StructureStats, Timings};
 pub use stream::{StreamOptions, StreamedDag, build_dag_streaming};
 pub use tdag::Tdag;
 pub use tdag_layout::{

@@ -11,7 +11,7 @@ use crate::mesh::{Mesh, extension};
 use crate::progress::{Progress, Stage};
 use crate::stats::{Stats, Timings};
 use crate::voxelize::GridFrame;
-use crate::{Dag, Depth, Error, Reducer, Result, StructureKind, Svo, Tdag, VoxelSet, WordBuffer, ooc};
+use crate::{Dag, Depth, EncodedColours, Error, Reducer, Result, StructureKind, Svo, Tdag, VoxelSet, WordBuffer, ooc};
 use std::borrow::Cow;
 use std::path::Path;
 use std::time::Instant;
@@ -53,6 +53,37 @@ pub enum BuildPath {
     Streaming,
 }
 
+/// Whether a mesh build makes voxel colours (issue 11).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ColourMode {
+    /// Lossless colours when the mesh has any and the build is in memory; a mesh whose material
+    /// libraries or textures cannot be loaded, or a streaming build, gets none, with a note
+    /// ([`Model::colour_note`]).
+    #[default]
+    Auto,
+    /// No colours: material libraries and textures are not read.
+    None,
+    /// Lossless colours, required: a colour file that cannot be loaded, or a streaming build, is
+    /// an error.
+    Lossless,
+}
+
+impl std::str::FromStr for ColourMode {
+    type Err = crate::ParseError;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s {
+            "auto" => Ok(ColourMode::Auto),
+            "none" => Ok(ColourMode::None),
+            "lossless" => Ok(ColourMode::Lossless),
+            _ => Err(crate::ParseError::UnknownName {
+                what: "colour mode",
+                found: s.to_owned(),
+                expected: "auto, none, lossless",
+            }),
+        }
+    }
+}
+
 /// How to build.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct BuildOptions {
@@ -66,6 +97,8 @@ pub struct BuildOptions {
     pub force: bool,
     /// The memory budget builds are planned against.
     pub budget: MemoryBudget,
+    /// Whether mesh builds make voxel colours.
+    pub colours: ColourMode,
 }
 
 /// An input built into its minimal DAG, with what the build kept on the way.
@@ -83,6 +116,10 @@ pub struct Model {
     /// layout's limits (2^27 words, 2^21 nodes in one class of a level).
     tdag: std::result::Result<WordBuffer, u64>,
     stats: Stats,
+    /// The voxel colours, in voxel order, losslessly encoded.
+    colours: Option<EncodedColours>,
+    /// Why a mesh with colours was built without them ([`ColourMode::Auto`]).
+    colour_note: Option<String>,
 }
 
 impl Model {
@@ -109,7 +146,7 @@ impl Model {
         timings.tdag = start.elapsed().as_secs_f64() * 1e3;
         let tdag_bytes = tdag.as_ref().map_or_else(|&words| 4 * words, WordBuffer::bytes);
         let stats = Stats::of_dag_and_tdag(name, &dag, &tdag_levels, tdag_bytes, timings);
-        Ok(Model { kind, frame, voxels, svo, dag: buffer, tdag, stats })
+        Ok(Model { kind, frame, voxels, svo, dag: buffer, tdag, stats, colours: None, colour_note: None })
     }
 
     /// The input's name, as given (the path, or the name a mesh was built under).
@@ -141,6 +178,18 @@ impl Model {
     /// milliseconds, as the statistics' `load` timing.
     pub fn set_load_time(&mut self, ms: f64) {
         self.stats.timings_ms.load = ms;
+    }
+
+    /// The voxel colours in voxel order (ascending Morton code: the order in which the DAG's
+    /// voxels are counted), losslessly encoded; `None` for a build without colours.
+    pub fn colours(&self) -> Option<&EncodedColours> {
+        self.colours.as_ref()
+    }
+
+    /// Why the input's colours were left out under [`ColourMode::Auto`] (a colour file that
+    /// cannot be loaded, a streaming build), for the user to read.
+    pub fn colour_note(&self) -> Option<&str> {
+        self.colour_note.as_deref()
     }
 
     /// The minimal DAG's word buffer.
@@ -258,10 +307,22 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
     match kind {
         InputKind::Mesh => {
             let depth = options.depth.ok_or_else(|| Error::DepthRequired { path: path.to_owned() })?;
-            let mesh = timed(progress, Stage::Load, &mut t.load, || Mesh::load_geometry_within(path, &options.budget))?;
+            let mut note = None;
+            let mesh = timed(progress, Stage::Load, &mut t.load, || match options.colours {
+                ColourMode::None => Mesh::load_geometry_within(path, &options.budget),
+                ColourMode::Lossless => Mesh::load_within(path, &options.budget),
+                ColourMode::Auto => match Mesh::load_within(path, &options.budget) {
+                    Err(e) if e.is_colour_problem() => {
+                        note = Some(format!("colours left out: {e}"));
+                        Mesh::load_geometry_within(path, &options.budget)
+                    }
+                    other => other,
+                },
+            })?;
             let options = BuildOptions { depth: Some(depth), ..*options };
             let mut model = build_mesh(name, mesh, &options, progress)?;
             model.set_load_time(t.load);
+            model.colour_note = model.colour_note.take().or(note);
             Ok(model)
         }
         InputKind::Octree => {
@@ -336,17 +397,42 @@ pub fn build_mesh(
     let stream_options = crate::stream::StreamOptions::default();
     let estimate = budget::estimate(&mesh, &frame, depth, stream_options.region_bits);
     let plan = budget::plan_build(&name, estimate, depth, options.path, &options.budget, options.force)?;
+    let coloured = mesh.appearance.is_some() && options.colours != ColourMode::None;
     if plan.streaming {
+        if coloured && options.colours == ColourMode::Lossless {
+            return Err(Error::ColoursNeedInMemory { path: name.into() });
+        }
         let s = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
             crate::stream::build_dag_streaming(&mesh, &frame, depth, &stream_options, progress)
         })?;
         drop(mesh);
         t.reduce = s.reduce_seconds * 1e3;
-        return Model::new(name, InputKind::Mesh, frame, (None, None), s.dag, t, progress);
+        let mut model = Model::new(name, InputKind::Mesh, frame, (None, None), s.dag, t, progress)?;
+        if coloured {
+            model.colour_note =
+                Some("colours left out: they are built on the in-memory path only, so far (--in-memory)".into());
+        }
+        return Ok(model);
     }
-    let voxels = timed(progress, Stage::Voxelize, &mut t.voxelize, || crate::voxelize(&mesh, &frame, depth, progress))?;
+    // With colours, the voxelization gives each voxel's colour too (its time includes them).
+    let (voxels, colours) = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
+        if coloured {
+            crate::voxelize_coloured(&mesh, &frame, depth, progress).map(|(v, c)| (v, Some(c)))
+        } else {
+            crate::voxelize(&mesh, &frame, depth, progress).map(|v| (v, None))
+        }
+    })?;
     drop(mesh);
+    let colours = colours.map(|c| {
+        let start = Instant::now();
+        let encoded = crate::encode_colours(&c);
+        t.colours = start.elapsed().as_secs_f64() * 1e3;
+        encoded
+    });
     let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
     let dag = timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
-    Model::new(name, InputKind::Mesh, frame, (Some(voxels), Some(svo)), dag, t, progress)
+    let mut model = Model::new(name, InputKind::Mesh, frame, (Some(voxels), Some(svo)), dag, t, progress)?;
+    model.stats.colours = colours.as_ref().map(crate::stats::ColourStats::of);
+    model.colours = colours;
+    Ok(model)
 }

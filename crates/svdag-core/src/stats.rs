@@ -48,6 +48,33 @@ pub struct Timings {
     pub encode: f64,
     /// Merging the DAG under the cube's symmetries (the TDAG).
     pub tdag: f64,
+    /// Encoding the voxel colours (their voxelization is in `voxelize`); 0 without colours.
+    pub colours: f64,
+}
+
+/// What a build's voxel colours take (issue 11).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ColourStats {
+    /// The codec: `rgb8`, `palette` or `block_palette`.
+    pub codec: &'static str,
+    /// Bytes of the encoded colours.
+    pub bytes: u64,
+    /// Bits a voxel.
+    pub bits_per_voxel: f64,
+    /// PSNR against the lossless colours, in dB; `None` (JSON `null`) for a lossless codec.
+    pub psnr_db: Option<f64>,
+}
+
+impl ColourStats {
+    /// The figures of encoded colours.
+    pub fn of(colours: &crate::EncodedColours) -> ColourStats {
+        ColourStats {
+            codec: colours.codec.name(),
+            bytes: colours.bytes(),
+            bits_per_voxel: colours.bits_per_voxel(),
+            psnr_db: None,
+        }
+    }
 }
 
 /// Per-level and total figures of a voxel set's SVO and minimal DAG.
@@ -73,6 +100,8 @@ pub struct Stats {
     pub dag_to_svo_bytes: f64,
     /// DAG bits per voxel.
     pub dag_bits_per_voxel: f64,
+    /// The voxel colours, when the build made them; JSON `null` otherwise.
+    pub colours: Option<ColourStats>,
     /// Step timings.
     pub timings_ms: Timings,
 }
@@ -159,6 +188,7 @@ impl Stats {
             tdag: StructureStats { nodes: 0, bytes: 0 },
             dag_to_svo_bytes: if svo.bytes > 0 { dag_s.bytes as f64 / svo.bytes as f64 } else { 0.0 },
             dag_bits_per_voxel: if voxels > 0 { 8.0 * dag_s.bytes as f64 / voxels as f64 } else { 0.0 },
+            colours: None,
             timings_ms: timings,
         }
     }

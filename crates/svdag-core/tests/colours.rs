@@ -276,3 +276,55 @@ fn gltf_base_colour_texture_sampler_and_vertex_colours() {
     assert!(err.contains("only PNG textures are read"), "{err}");
     assert!(Mesh::load_geometry(&path).is_ok());
 }
+
+mod pipeline {
+    use super::*;
+    use svdag_core::{BuildOptions, BuildPath, ColourMode, Depth, Error, NoProgress, build, voxelize_coloured};
+
+    fn options(colours: ColourMode, path: BuildPath) -> BuildOptions {
+        BuildOptions { depth: Some(Depth::new(7).unwrap()), colours, path, ..Default::default() }
+    }
+
+    #[test]
+    fn builds_carry_colours_when_asked_and_cost_nothing_otherwise() {
+        let model = build(spot(), &options(ColourMode::Auto, BuildPath::Auto), &NoProgress).unwrap();
+        let colours = model.colours().expect("Spot is coloured by default");
+        assert_eq!(colours.voxels, model.stats().voxels);
+        // The colours are the voxelizer's, in voxel order.
+        let mesh = Mesh::load(spot()).unwrap();
+        let frame = model.frame();
+        let (voxels, expected) = voxelize_coloured(&mesh, &frame, model.depth(), &NoProgress).unwrap();
+        assert_eq!(voxels.codes().len() as u64, colours.voxels);
+        assert_eq!(colours.decode(), expected);
+        let stats = model.stats().colours.as_ref().expect("colour figures");
+        assert_eq!((stats.bytes, stats.psnr_db), (colours.bytes(), None));
+        let json: serde_json::Value = serde_json::from_str(&model.stats().to_json()).unwrap();
+        assert_eq!(json["colours"]["codec"], colours.codec.name());
+        // None: no colours, the same geometry.
+        let plain = build(spot(), &options(ColourMode::None, BuildPath::Auto), &NoProgress).unwrap();
+        assert!(plain.colours().is_none() && plain.stats().colours.is_none());
+        assert_eq!(plain.dag().words(), model.dag().words());
+        // A colourless mesh: nothing, whatever the mode; JSON null.
+        let bunny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/models/bunny.obj");
+        let b = build(&bunny, &options(ColourMode::Lossless, BuildPath::Auto), &NoProgress).unwrap();
+        assert!(b.colours().is_none() && b.colour_note().is_none());
+        let json: serde_json::Value = serde_json::from_str(&b.stats().to_json()).unwrap();
+        assert!(json["colours"].is_null());
+    }
+
+    #[test]
+    fn streaming_and_unloadable_colours_are_notes_under_auto_and_errors_when_required() {
+        let streamed = build(spot(), &options(ColourMode::Auto, BuildPath::Streaming), &NoProgress).unwrap();
+        assert!(streamed.colours().is_none());
+        assert!(streamed.colour_note().is_some_and(|n| n.contains("in-memory")));
+        let required = build(spot(), &options(ColourMode::Lossless, BuildPath::Streaming), &NoProgress);
+        assert!(matches!(required, Err(Error::ColoursNeedInMemory { .. })), "{required:?}");
+        let hostile =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/hostile/obj-texture-not-png.obj");
+        let auto = build(&hostile, &options(ColourMode::Auto, BuildPath::Auto), &NoProgress).unwrap();
+        assert!(auto.colours().is_none());
+        assert!(auto.colour_note().is_some_and(|n| n.contains("only PNG textures are read")));
+        let lossless = build(&hostile, &options(ColourMode::Lossless, BuildPath::Auto), &NoProgress);
+        assert!(lossless.as_ref().is_err_and(Error::is_colour_problem), "{lossless:?}");
+    }
+}

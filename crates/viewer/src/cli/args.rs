@@ -2,7 +2,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
-use svdag_core::{AxisDir, BuildOptions, BuildPath, Camera, Depth, Reducer, ShadeMode, StructureKind};
+use svdag_core::{AxisDir, BuildOptions, BuildPath, Camera, ColourMode, Depth, Reducer, ShadeMode, StructureKind};
 
 /// The depth meshes are voxelized at unless `--depth` says otherwise (a 1024³ grid).
 pub const DEFAULT_MESH_DEPTH: u32 = 10;
@@ -57,6 +57,10 @@ pub struct InputArgs {
     /// of the available memory).
     #[arg(long)]
     pub force: bool,
+    /// Voxel colours from the mesh's materials and textures: auto (lossless when the mesh has
+    /// any and the build is in memory, else none, with a note), none, or lossless (required).
+    #[arg(long, default_value = "auto", value_parser = parse_colours)]
+    pub colours: ColourMode,
 }
 
 impl InputArgs {
@@ -69,7 +73,14 @@ impl InputArgs {
         } else {
             BuildPath::Auto
         };
-        BuildOptions { depth: self.depth, reducer: self.reducer, path, force: self.force, ..Default::default() }
+        BuildOptions {
+            depth: self.depth,
+            reducer: self.reducer,
+            path,
+            force: self.force,
+            colours: self.colours,
+            ..Default::default()
+        }
     }
 }
 
@@ -221,6 +232,10 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 fn parse_depth(s: &str) -> Result<Depth, String> {
     let d: u32 = s.parse().map_err(|_| format!("{s:?} is not a whole number"))?;
     Depth::new(d).map_err(|e| e.to_string())
+}
+
+fn parse_colours(s: &str) -> Result<ColourMode, String> {
+    s.parse().map_err(|e: svdag_core::ParseError| e.to_string())
 }
 
 fn parse_reducer(s: &str) -> Result<Reducer, String> {

@@ -59,7 +59,11 @@ fn load(input: &InputArgs, bars: &Bars) -> Result<Model> {
             if options.depth.is_none() && InputKind::of(path)? == InputKind::Mesh {
                 options.depth = Some(Depth::new(super::DEFAULT_MESH_DEPTH)?);
             }
-            Ok(svdag_core::build(path, &options, bars)?)
+            let model = svdag_core::build(path, &options, bars)?;
+            if let Some(note) = model.colour_note() {
+                eprintln!("svdag: {}: {note}", model.name());
+            }
+            Ok(model)
         }
         None => {
             options.depth = Some(options.depth.unwrap_or(Depth::new(default_model::DEPTH)?));
@@ -147,14 +151,18 @@ fn print_table(s: &Stats) -> std::io::Result<()> {
         8.0 * s.tdag.bytes as f64 / s.voxels.max(1) as f64,
         s.tdag.bytes as f64 / s.dag.bytes.max(1) as f64
     )?;
+    if let Some(c) = &s.colours {
+        out!("colours: {} {} bytes ({:.2} bit/voxel)", c.codec, c.bytes, c.bits_per_voxel)?;
+    }
     let t = &s.timings_ms;
     out!(
-        "time (ms): load {:.1}, voxelize {:.1}, build_svo {:.1}, reduce {:.1}, encode {:.1}",
+        "time (ms): load {:.1}, voxelize {:.1}, build_svo {:.1}, reduce {:.1}, encode {:.1}{}",
         t.load,
         t.voxelize,
         t.build_svo,
         t.reduce,
-        t.encode
+        t.encode,
+        if s.colours.is_some() { format!(", colours {:.1}", t.colours) } else { String::new() }
     )
 }
 
