@@ -328,3 +328,21 @@ mod pipeline {
         assert!(lossless.as_ref().is_err_and(Error::is_colour_problem), "{lossless:?}");
     }
 }
+
+#[test]
+fn faces_before_any_material_or_texture_coordinate_are_white() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("m.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    let obj =
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5 0.5\nf 1 2 3\nf 1 2 3\nusemtl red\nf 1/1 2/1 3/1\nf 1 2 3 1\n";
+    std::fs::write(dir.path().join("m.obj"), obj).unwrap();
+    let mesh = Mesh::load(dir.path().join("m.obj")).unwrap();
+    let a = mesh.appearance.as_ref().expect("coloured");
+    assert_eq!(mesh.triangles.len(), 5);
+    assert_eq!((a.triangle_materials.len(), a.corner_uvs.len()), (5, 15));
+    let third = [1.0 / 3.0; 3];
+    let colours: Vec<[u8; 3]> = (0..5).map(|t| a.colour(t, third)).collect();
+    assert_eq!(colours, [[255, 255, 255], [255, 255, 255], [255, 0, 0], [255, 0, 0], [255, 0, 0]]);
+    assert_eq!(a.corner_uvs[6], [0.5, 0.5]);
+    assert_eq!(a.corner_uvs[0], [0.0, 0.0]);
+}

@@ -287,15 +287,26 @@ fn obj_appearance(path: &Path, m: &obj_load::ObjMaterials, budget: &MemoryBudget
         };
         appearance.materials.push(Material { base: [kd[0], kd[1], kd[2], 1.0], texture });
     }
-    // Faces before any usemtl get a plain white material.
+    // Faces before any usemtl get a plain white material (`names` is not empty, so some face has
+    // a material, and `triangle_names` covers every triangle up to the last one read).
     let default = appearance.materials.len() as u32;
-    if m.triangle_names.contains(&u32::MAX) {
+    let triangles = m.triangles;
+    if m.triangle_names.len() < triangles || m.triangle_names.contains(&u32::MAX) {
         appearance.materials.push(Material::default());
     }
-    appearance.triangle_materials = m.triangle_names.iter().map(|&n| if n == u32::MAX { default } else { n }).collect();
-    if m.corner_uvs.iter().any(|&i| i != u32::MAX) {
-        appearance.corner_uvs =
-            m.corner_uvs.iter().map(|&i| if i == u32::MAX { [0.0; 2] } else { m.uvs[i as usize] }).collect();
+    appearance.triangle_materials = (0..triangles)
+        .map(|t| match m.triangle_names.get(t) {
+            Some(&n) if n != u32::MAX => n,
+            _ => default,
+        })
+        .collect();
+    if !m.corner_uvs.is_empty() {
+        appearance.corner_uvs = (0..3 * triangles)
+            .map(|c| match m.corner_uvs.get(c) {
+                Some(&i) if i != u32::MAX => m.uvs[i as usize],
+                _ => [0.0; 2],
+            })
+            .collect();
     }
     Ok(appearance.is_coloured().then_some(appearance))
 }

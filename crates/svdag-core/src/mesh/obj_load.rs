@@ -14,15 +14,19 @@ use std::path::Path;
 /// What an OBJ says about its colours, before its libraries are read.
 #[derive(Clone, Debug, Default)]
 pub(super) struct ObjMaterials {
+    /// Triangles of the mesh.
+    pub(super) triangles: usize,
     /// `mtllib` files, as written, in order.
     pub(super) libraries: Vec<String>,
     /// Material names `usemtl` gives, in order of first use.
     pub(super) names: Vec<String>,
-    /// Each triangle's index into `names`, or `u32::MAX` before any `usemtl`.
+    /// Each triangle's index into `names`, or `u32::MAX` before any `usemtl`; empty when no
+    /// face has a material.
     pub(super) triangle_names: Vec<u32>,
     /// Texture coordinates (`vt`), `v` flipped to point down the image.
     pub(super) uvs: Vec<[f32; 2]>,
-    /// Each triangle corner's index into `uvs`, or `u32::MAX` where the face gives none.
+    /// Each triangle corner's index into `uvs`, or `u32::MAX` where the face gives none; empty
+    /// when no face gives any.
     pub(super) corner_uvs: Vec<u32>,
 }
 
@@ -38,7 +42,13 @@ pub(super) fn parse(path: &Path, reader: &mut impl BufRead) -> Result<(Mesh, Obj
     // Face corners as read, three a triangle: vertex and texture-coordinate indices, checked at
     // the end (positive indices may name vertices that come later in the file).
     let mut corners: Vec<u64> = Vec::new();
-    let mut corner_vt: Vec<u64> = Vec::new();
+    // Texture-coordinate indices of the corners (`NONE` where a face gives none), and the
+    // material of each triangle: both kept only from the first face that needs them (earlier
+    // ones are filled in then), so that a mesh without colours pays nothing for them.
+    let mut corner_vt: Vec<u32> = Vec::new();
+    let mut face_vt: Vec<u32> = Vec::new();
+    let (mut any_vt, mut any_material) = (false, false);
+    const NONE: u32 = u32::MAX;
     let mut buf = Vec::new();
     let mut line_no = 0usize;
     while let Some(text) = super::next_line(reader, &mut buf).map_err(|e| Error::io(path, e))? {
@@ -94,6 +104,7 @@ pub(super) fn parse(path: &Path, reader: &mut impl BufRead) -> Result<(Mesh, Obj
             }
             Some(b"f") => {
                 let first = corners.len();
+                face_vt.clear();
                 for t in tokens {
                     let mut parts = t.split(|&b| b == b'/');
                     let v = parts.next().unwrap_or(t);
@@ -101,10 +112,14 @@ pub(super) fn parse(path: &Path, reader: &mut impl BufRead) -> Result<(Mesh, Obj
                     corners.push(index);
                     let vt = match parts.next() {
                         Some(vt) if !vt.is_empty() => face_index(vt, materials.uvs.len() as u64)
-                            .map_err(|_| bad(line_no, "a face's texture-coordinate index is not one of the vt read"))?,
-                        _ => u64::MAX,
+                            .ok()
+                            .and_then(|i| u32::try_from(i).ok().filter(|&i| i != NONE))
+                            .ok_or_else(|| {
+                                bad(line_no, "a face's texture-coordinate index is not one of the vt read")
+                            })?,
+                        _ => NONE,
                     };
-                    corner_vt.push(vt);
+                    face_vt.push(vt);
                 }
                 let n = corners.len() - first;
                 if n < 3 {
@@ -112,11 +127,22 @@ pub(super) fn parse(path: &Path, reader: &mut impl BufRead) -> Result<(Mesh, Obj
                 }
                 // Fan the polygon into triangles, in corner order.
                 let polygon = corners.split_off(first);
-                let polygon_vt = corner_vt.split_off(first);
+                if !any_vt && face_vt.iter().any(|&v| v != NONE) {
+                    any_vt = true;
+                    corner_vt.resize(first, NONE);
+                }
+                if !any_material && current != NONE {
+                    any_material = true;
+                    materials.triangle_names.resize(first / 3, NONE);
+                }
                 for k in 1..n - 1 {
                     corners.extend([polygon[0], polygon[k], polygon[k + 1]]);
-                    corner_vt.extend([polygon_vt[0], polygon_vt[k], polygon_vt[k + 1]]);
-                    materials.triangle_names.push(current);
+                    if any_vt {
+                        corner_vt.extend([face_vt[0], face_vt[k], face_vt[k + 1]]);
+                    }
+                    if any_material {
+                        materials.triangle_names.push(current);
+                    }
                 }
             }
             _ => {}
@@ -143,10 +169,11 @@ pub(super) fn parse(path: &Path, reader: &mut impl BufRead) -> Result<(Mesh, Obj
     // Texture coordinates may be named before they are read, as vertices may; past the last is
     // an error (reported at the end of the file, where it is found).
     let uv_count = materials.uvs.len() as u64;
-    if corner_vt.iter().any(|&i| i != u64::MAX && i >= uv_count) {
+    if corner_vt.iter().any(|&i| i != NONE && u64::from(i) >= uv_count) {
         return Err(bad(line_no, "a face's texture-coordinate index names no vt of the file"));
     }
-    materials.corner_uvs = corner_vt.into_iter().map(|i| if i == u64::MAX { u32::MAX } else { i as u32 }).collect();
+    materials.corner_uvs = corner_vt;
+    materials.triangles = mesh.triangles.len();
     Ok((mesh, materials))
 }
 
