@@ -31,6 +31,20 @@ pub enum ColourCodec {
 }
 
 impl ColourCodec {
+    /// The codec's number in an `.svdag` file's colour section.
+    pub fn id(self) -> u32 {
+        match self {
+            ColourCodec::Rgb8 => 0,
+            ColourCodec::Palette => 1,
+            ColourCodec::BlockPalette => 2,
+        }
+    }
+
+    /// The codec of number `id`.
+    pub fn from_id(id: u32) -> Option<ColourCodec> {
+        [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette].into_iter().find(|c| c.id() == id)
+    }
+
     /// The codec's name, as `stats` prints it.
     pub fn name(self) -> &'static str {
         match self {
@@ -180,6 +194,90 @@ pub fn encode_colours(colours: &[[u8; 3]]) -> EncodedColours {
 }
 
 impl EncodedColours {
+    /// Colours of `voxels` voxels as `codec` stored them in `words` (an `.svdag` file's colour
+    /// section), checked field by field: the palette strictly ascending 24-bit colours, every
+    /// block record the running sum of the ones before it, every block's colours ascending palette
+    /// indices, every index in range, the regions exactly as long as they must be and their
+    /// padding bits zero. What is wrong, otherwise.
+    pub fn from_words(codec: ColourCodec, voxels: u64, words: Vec<u32>) -> Result<EncodedColours, &'static str> {
+        let bit_len = |bits: u64| bits.div_ceil(32) as usize;
+        let padding_zero =
+            |region: &[u32], bits: u64| bits.is_multiple_of(32) || region.last().is_none_or(|&w| w >> (bits % 32) == 0);
+        if codec == ColourCodec::Rgb8 {
+            let bits = voxels.checked_mul(24).ok_or("too many voxels")?;
+            if words.len() != bit_len(bits) || !padding_zero(&words, bits) {
+                return Err("the colours are not 24 bits a voxel");
+            }
+            return Ok(EncodedColours { codec, voxels, words, regions: [0; 3] });
+        }
+        let palette_len = *words.first().ok_or("no palette size")? as usize;
+        if palette_len > 1 << 24 || (palette_len == 0) != (voxels == 0) || words.len() < 1 + palette_len {
+            return Err("the palette size does not fit the colours");
+        }
+        let palette = &words[1..1 + palette_len];
+        if palette.iter().any(|&c| c >> 24 != 0) || palette.windows(2).any(|p| p[0] >= p[1]) {
+            return Err("the palette is not ascending 24-bit colours");
+        }
+        let pbits = bits_for(palette_len as u64);
+        let rest = &words[1 + palette_len..];
+        if codec == ColourCodec::Palette {
+            let bits = voxels.checked_mul(u64::from(pbits)).ok_or("too many voxels")?;
+            if rest.len() != bit_len(bits) || !padding_zero(rest, bits) {
+                return Err("the indices do not fill their region");
+            }
+            if (0..voxels).any(|i| read(rest, i * u64::from(pbits), pbits) as usize >= palette_len) {
+                return Err("an index past the palette");
+            }
+            return Ok(EncodedColours { codec, voxels, words, regions: [0; 3] });
+        }
+        let blocks = usize::try_from(voxels.div_ceil(BLOCK_VOXELS as u64)).map_err(|_| "too many voxels")?;
+        let records = blocks.checked_mul(3).filter(|&r| r <= rest.len()).ok_or("the block records are cut short")?;
+        let (mut colour_bits, mut index_bits) = (0u64, 0u64);
+        for b in 0..blocks {
+            let (at, idx, k) = (rest[3 * b], rest[3 * b + 1], rest[3 * b + 2]);
+            let len = (voxels - (b * BLOCK_VOXELS) as u64).min(BLOCK_VOXELS as u64);
+            if u64::from(at) != colour_bits
+                || u64::from(idx) != index_bits
+                || k == 0
+                || u64::from(k) > len.min(palette_len as u64)
+            {
+                return Err("a block record disagrees with the ones before it");
+            }
+            colour_bits += u64::from(k) * u64::from(pbits);
+            index_bits += len * u64::from(bits_for(u64::from(k)));
+            if colour_bits > u64::from(u32::MAX) || index_bits > u64::from(u32::MAX) {
+                return Err("the regions pass 2^32 bits");
+            }
+        }
+        let local = &rest[records..];
+        if local.len() != bit_len(colour_bits) + bit_len(index_bits) {
+            return Err("the colour and index regions are not as long as the blocks need");
+        }
+        let (colours_region, indices_region) = local.split_at(bit_len(colour_bits));
+        if !padding_zero(colours_region, colour_bits) || !padding_zero(indices_region, index_bits) {
+            return Err("padding bits are set");
+        }
+        for b in 0..blocks {
+            let (at, idx, k) = (u64::from(rest[3 * b]), u64::from(rest[3 * b + 1]), rest[3 * b + 2]);
+            let mut last: Option<u32> = None;
+            for j in 0..u64::from(k) {
+                let p = read(colours_region, at + j * u64::from(pbits), pbits);
+                if p as usize >= palette_len || last.is_some_and(|l| l >= p) {
+                    return Err("a block's colours are not ascending palette indices");
+                }
+                last = Some(p);
+            }
+            let kbits = bits_for(u64::from(k));
+            let len = (voxels - (b * BLOCK_VOXELS) as u64).min(BLOCK_VOXELS as u64);
+            if (0..len).any(|i| read(indices_region, idx + i * u64::from(kbits), kbits) >= k) {
+                return Err("an index past its block's colours");
+            }
+        }
+        let start = 1 + palette_len;
+        let regions = [start, start + records, start + records + bit_len(colour_bits)];
+        Ok(EncodedColours { codec, voxels, words, regions })
+    }
+
     /// Bytes of the words.
     pub fn bytes(&self) -> u64 {
         4 * self.words.len() as u64
@@ -261,5 +359,36 @@ mod tests {
         assert_eq!(encode_colours(&sample(10_000, 3)).codec, ColourCodec::BlockPalette);
         let distinct: Vec<[u8; 3]> = (0..5000u32).map(|i| unpack(i.wrapping_mul(2_654_435_761) & 0xff_ffff)).collect();
         assert_eq!(encode_colours(&distinct).codec, ColourCodec::Rgb8);
+    }
+
+    #[test]
+    fn stored_words_are_checked() {
+        for (n, spread) in [(0, 1), (1, 1), (64, 5), (1000, 7), (3000, 1 << 20)] {
+            let colours = sample(n, spread);
+            for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
+                let e = encode_colours_with(&colours, codec);
+                let back = EncodedColours::from_words(codec, e.voxels, e.words.clone()).unwrap();
+                assert_eq!(back, e, "{codec:?}, {n} voxels");
+                // Every single flipped bit and every prefix is refused or still decodes, never
+                // a panic; a word more or less is refused.
+                for i in 0..e.words.len().min(300) {
+                    for bit in [0, 5, 17, 31] {
+                        let mut w = e.words.clone();
+                        w[i] ^= 1 << bit;
+                        if let Ok(c) = EncodedColours::from_words(codec, e.voxels, w) {
+                            let _ = c.decode();
+                        }
+                    }
+                }
+                let mut longer = e.words.clone();
+                longer.push(0);
+                assert!(EncodedColours::from_words(codec, e.voxels, longer).is_err());
+                if !e.words.is_empty() {
+                    assert!(
+                        EncodedColours::from_words(codec, e.voxels, e.words[..e.words.len() - 1].to_vec()).is_err()
+                    );
+                }
+            }
+        }
     }
 }

@@ -74,6 +74,14 @@ pub enum Error {
         /// The mesh.
         path: PathBuf,
     },
+    /// Colours given for another number of voxels than the structure has.
+    #[error("{colours} colours for {voxels} voxels")]
+    ColourCount {
+        /// Colours given.
+        colours: u64,
+        /// Voxels of the structure.
+        voxels: u64,
+    },
     /// A mesh input was given without a voxelization depth.
     #[error("{}: a mesh needs a depth to be voxelized at", path.display())]
     DepthRequired {
@@ -611,6 +619,9 @@ pub enum SvdagFileProblem {
     /// The structure kind is none of 0 (SVO), 1 (DAG) and 2 (TDAG).
     #[error("bad header: unknown structure kind {0}")]
     UnknownKind(u32),
+    /// The colour section is malformed (what is wrong).
+    #[error("bad colour section: {0}")]
+    BadColours(&'static str),
     /// A TDAG of an older layout, no longer read: version 1 (word pointers carrying symmetries)
     /// or version 2 (per-level class numbers, two-word class records).
     #[error("a version-{version} TDAG (an older layout, no longer read): rebuild it from its source with this version")]

@@ -23,7 +23,7 @@ use crate::encode::WordBuffer;
 use crate::error::SvdagFileProblem;
 use crate::fsutil::write_atomically;
 use crate::voxelize::GridFrame;
-use crate::{Depth, Error, Result, StructureKind};
+use crate::{ColourCodec, Depth, EncodedColours, Error, Result, StructureKind};
 use std::io::Read;
 use std::path::Path;
 
@@ -61,7 +61,16 @@ pub struct SvdagFile {
     frame: GridFrame,
     voxels: u64,
     buffer: WordBuffer,
+    /// The voxel colours, in voxel order (the optional colour section).
+    colours: Option<EncodedColours>,
 }
+
+/// Bit of the header's flags word (bytes 20–23): a colour section follows the body.
+const FLAG_COLOURS: u32 = 1;
+/// The colour section's first word, `COLR` in ASCII.
+const COLOUR_MAGIC: u32 = u32::from_le_bytes(*b"COLR");
+/// Words of the colour section before its colours: magic, codec, voxels (2), words (2).
+const COLOUR_HEADER_WORDS: usize = 6;
 
 fn header_bytes(file: &SvdagFile) -> [u8; HEADER_BYTES] {
     let mut h = [0u8; HEADER_BYTES];
@@ -78,6 +87,9 @@ fn header_bytes(file: &SvdagFile) -> [u8; HEADER_BYTES] {
         h[24 + 8 * k..32 + 8 * k].copy_from_slice(&file.frame.origin[k].to_le_bytes());
     }
     h[48..56].copy_from_slice(&file.frame.side.to_le_bytes());
+    if file.colours.is_some() {
+        h[20..24].copy_from_slice(&FLAG_COLOURS.to_le_bytes());
+    }
     h[56..64].copy_from_slice(&file.voxels.to_le_bytes());
     h[64..72].copy_from_slice(&(file.buffer.words().len() as u64).to_le_bytes());
     h
@@ -90,7 +102,20 @@ impl SvdagFile {
     /// A file of `buffer` placed in `frame`; its voxel count is counted from the buffer.
     pub fn new(frame: GridFrame, buffer: WordBuffer) -> SvdagFile {
         let voxels = buffer.voxel_count();
-        SvdagFile { frame, voxels, buffer }
+        SvdagFile { frame, voxels, buffer, colours: None }
+    }
+
+    /// The file with voxel colours (in voxel order), which must be one a voxel.
+    pub fn with_colours(self, colours: EncodedColours) -> Result<SvdagFile> {
+        if colours.voxels != self.voxels {
+            return Err(Error::ColourCount { colours: colours.voxels, voxels: self.voxels });
+        }
+        Ok(SvdagFile { colours: Some(colours), ..self })
+    }
+
+    /// The voxel colours, when the file has them.
+    pub fn colours(&self) -> Option<&EncodedColours> {
+        self.colours.as_ref()
     }
 
     /// The world cube the grid spans.
@@ -124,11 +149,18 @@ impl SvdagFile {
             crc.update(&bytes);
         }
         header[72..76].copy_from_slice(&crc.finalize().to_le_bytes());
+        let section = self.colours.as_ref().map(colour_section);
         write_atomically(path, |w| {
             w.write_all(&header)?;
             for chunk in self.buffer.words().chunks(CHUNK_WORDS) {
                 le_bytes(chunk, &mut bytes);
                 w.write_all(&bytes)?;
+            }
+            if let Some(section) = &section {
+                for chunk in section.chunks(CHUNK_WORDS) {
+                    le_bytes(chunk, &mut bytes);
+                    w.write_all(&bytes)?;
+                }
             }
             Ok(())
         })
@@ -175,14 +207,16 @@ impl SvdagFile {
         if !(origin.iter().all(|c| c.is_finite()) && side.is_finite() && side > 0.0) {
             return Err(problem(SvdagFileProblem::BadFrame { origin, side }));
         }
-        if h[20..24] != [0; 4] || h[76..80] != [0; 4] {
+        let flags = u32_at(20);
+        // Flags came with version 3; before, the word was reserved.
+        if (flags & !FLAG_COLOURS != 0 || (flags != 0 && u32_at(8) < 3)) || h[76..80] != [0; 4] {
             return Err(problem(SvdagFileProblem::ReservedNotZero));
         }
         let voxels = u64_at(56);
         let words = u64_at(64);
         Limit::HeaderWords.check(words, budget)?;
         let expected = (HEADER_BYTES as u64).saturating_add(words.saturating_mul(4));
-        if expected != len {
+        if (flags == 0 && expected != len) || expected > len {
             return Err(problem(SvdagFileProblem::SizeMismatch { expected, actual: len }));
         }
         let words = usize::try_from(words)
@@ -208,8 +242,83 @@ impl SvdagFile {
         if body_voxels != voxels {
             return Err(problem(SvdagFileProblem::VoxelCountMismatch { header: voxels, body: body_voxels }));
         }
-        Ok(SvdagFile { frame: GridFrame { origin, side }, voxels, buffer })
+        let colours = if flags & FLAG_COLOURS != 0 {
+            Some(read_colour_section(&mut f, len - expected, voxels, budget).map_err(|e| match e {
+                SectionError::Io(e) => Error::io(path, e),
+                SectionError::Limit(e) => e,
+                SectionError::Bad(p) => problem(p),
+            })?)
+        } else {
+            None
+        };
+        Ok(SvdagFile { frame: GridFrame { origin, side }, voxels, buffer, colours })
     }
+}
+
+/// The colour section's words: magic, codec, voxels, word count, the colours, and the CRC-32 of
+/// the section's bytes before it.
+fn colour_section(c: &EncodedColours) -> Vec<u32> {
+    let (v, w) = (c.voxels, c.words.len() as u64);
+    let mut out = vec![COLOUR_MAGIC, c.codec.id(), v as u32, (v >> 32) as u32, w as u32, (w >> 32) as u32];
+    out.extend_from_slice(&c.words);
+    let mut crc = crc32fast::Hasher::new();
+    let mut bytes = Vec::new();
+    le_bytes(&out, &mut bytes);
+    crc.update(&bytes);
+    out.push(crc.finalize());
+    out
+}
+
+/// Why a colour section cannot be read.
+enum SectionError {
+    Io(std::io::Error),
+    Limit(Error),
+    Bad(SvdagFileProblem),
+}
+
+/// Reads the colour section, the `left` bytes after the body, for `voxels` voxels.
+fn read_colour_section(
+    f: &mut impl Read,
+    left: u64,
+    voxels: u64,
+    budget: &MemoryBudget,
+) -> std::result::Result<EncodedColours, SectionError> {
+    let bad = |what| SectionError::Bad(SvdagFileProblem::BadColours(what));
+    let mut head = [0u8; 4 * COLOUR_HEADER_WORDS];
+    if left < head.len() as u64 + 4 {
+        return Err(bad("the colour section is cut short"));
+    }
+    f.read_exact(&mut head).map_err(SectionError::Io)?;
+    let word = |i: usize| u32::from_le_bytes(head[4 * i..4 * i + 4].try_into().expect("4 bytes"));
+    if word(0) != COLOUR_MAGIC {
+        return Err(bad("the colour section does not start with COLR"));
+    }
+    let codec = ColourCodec::from_id(word(1)).ok_or(bad("an unknown colour codec"))?;
+    let section_voxels = u64::from(word(2)) | u64::from(word(3)) << 32;
+    let words = u64::from(word(4)) | u64::from(word(5)) << 32;
+    if section_voxels != voxels {
+        return Err(bad("the colour section's voxel count is not the header's"));
+    }
+    Limit::HeaderWords.check(words, budget).map_err(SectionError::Limit)?;
+    if left != head.len() as u64 + 4 * words + 4 {
+        return Err(bad("the colour section's length is not the one it announces"));
+    }
+    let mut crc = crc32fast::Hasher::new();
+    crc.update(&head);
+    let mut colours = Vec::with_capacity(words as usize);
+    let mut bytes = vec![0u8; 4 * CHUNK_WORDS];
+    while (colours.len() as u64) < words {
+        let n = (words as usize - colours.len()).min(CHUNK_WORDS);
+        f.read_exact(&mut bytes[..4 * n]).map_err(SectionError::Io)?;
+        crc.update(&bytes[..4 * n]);
+        colours.extend(bytes[..4 * n].chunks_exact(4).map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes"))));
+    }
+    let mut stored = [0u8; 4];
+    f.read_exact(&mut stored).map_err(SectionError::Io)?;
+    if crc.finalize() != u32::from_le_bytes(stored) {
+        return Err(bad("the colour section's checksum does not match"));
+    }
+    EncodedColours::from_words(codec, voxels, colours).map_err(bad)
 }
 
 fn le_bytes(words: &[u32], out: &mut Vec<u8>) {

@@ -260,7 +260,17 @@ impl Model {
             StructureKind::Svo => self.svo_buffer(budget)?,
             StructureKind::Tdag => self.tdag_buffer()?.clone(),
         };
-        Ok(SvdagFile::new(self.frame, buffer))
+        let file = SvdagFile::new(self.frame, buffer);
+        match &self.colours {
+            Some(c) => file.with_colours(c.clone()),
+            None => Ok(file),
+        }
+    }
+
+    /// Gives the model the colours an input file carried.
+    fn set_colours(&mut self, colours: Option<EncodedColours>) {
+        self.stats.colours = colours.as_ref().map(crate::stats::ColourStats::of);
+        self.colours = colours;
     }
 }
 
@@ -338,37 +348,44 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             let file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::load_within(path, &options.budget))?;
             check_depth(file.buffer().depth())?;
             let frame = file.frame();
-            match file.buffer().kind() {
-                StructureKind::Dag => {
-                    let dag = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_dag()?))?;
-                    drop(file);
-                    Model::new(name, kind, frame, (None, None), dag, t, progress)
+            let colours = if options.colours == ColourMode::None { None } else { file.colours().cloned() };
+            let mut model = (|| -> Result<Model> {
+                match file.buffer().kind() {
+                    StructureKind::Dag => {
+                        let dag =
+                            timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_dag()?))?;
+                        drop(file);
+                        Model::new(name, kind, frame, (None, None), dag, t, progress)
+                    }
+                    StructureKind::Svo => {
+                        let svo =
+                            timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_svo()?))?;
+                        drop(file);
+                        let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
+                            svo.reduce_cancellable(options.reducer, progress)
+                        })?;
+                        Model::new(name, kind, frame, (None, Some(svo)), dag, t, progress)
+                    }
+                    StructureKind::Tdag => {
+                        // Back to the minimal DAG through the voxels (a TDAG stores fewer, symmetric nodes).
+                        let voxels = file.voxels();
+                        options.budget.check(BudgetedWork::Expansion, &name, budget::expansion_bytes(voxels))?;
+                        // Expansion and SVO in one timed step (two would leave only the second's time).
+                        let (voxels, svo) = timed(progress, Stage::BuildSvo, &mut t.build_svo, || {
+                            let voxels = file.buffer().expand();
+                            let svo = Svo::build_cancellable(&voxels, progress)?;
+                            Ok((voxels, svo))
+                        })?;
+                        drop(file);
+                        let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
+                            svo.reduce_cancellable(options.reducer, progress)
+                        })?;
+                        Model::new(name, kind, frame, (Some(voxels), Some(svo)), dag, t, progress)
+                    }
                 }
-                StructureKind::Svo => {
-                    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_svo()?))?;
-                    drop(file);
-                    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
-                        svo.reduce_cancellable(options.reducer, progress)
-                    })?;
-                    Model::new(name, kind, frame, (None, Some(svo)), dag, t, progress)
-                }
-                StructureKind::Tdag => {
-                    // Back to the minimal DAG through the voxels (a TDAG stores fewer, symmetric nodes).
-                    let voxels = file.voxels();
-                    options.budget.check(BudgetedWork::Expansion, &name, budget::expansion_bytes(voxels))?;
-                    // Expansion and SVO in one timed step (two would leave only the second's time).
-                    let (voxels, svo) = timed(progress, Stage::BuildSvo, &mut t.build_svo, || {
-                        let voxels = file.buffer().expand();
-                        let svo = Svo::build_cancellable(&voxels, progress)?;
-                        Ok((voxels, svo))
-                    })?;
-                    drop(file);
-                    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
-                        svo.reduce_cancellable(options.reducer, progress)
-                    })?;
-                    Model::new(name, kind, frame, (Some(voxels), Some(svo)), dag, t, progress)
-                }
-            }
+            })()?;
+            model.set_colours(colours);
+            Ok(model)
         }
     }
 }

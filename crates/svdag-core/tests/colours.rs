@@ -346,3 +346,83 @@ fn faces_before_any_material_or_texture_coordinate_are_white() {
     assert_eq!(a.corner_uvs[6], [0.5, 0.5]);
     assert_eq!(a.corner_uvs[0], [0.0, 0.0]);
 }
+
+mod files {
+    use super::*;
+    use svdag_core::{
+        BuildOptions, ColourMode, Depth, Error, NoProgress, StructureKind, SvdagFile, SvdagFileProblem, build,
+    };
+
+    fn problem(r: svdag_core::Result<SvdagFile>) -> SvdagFileProblem {
+        match r {
+            Err(Error::SvdagFile { problem, .. }) => problem,
+            other => panic!("expected a file problem, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn svdag_files_carry_colours_and_refuse_broken_sections() {
+        let options = BuildOptions { depth: Some(Depth::new(6).unwrap()), ..Default::default() };
+        let model = build(spot(), &options, &NoProgress).unwrap();
+        let colours = model.colours().unwrap().clone();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("spot.svdag");
+        for kind in [StructureKind::Dag, StructureKind::Svo, StructureKind::Tdag] {
+            let file = model.to_file(kind, &MemoryBudget::UNLIMITED).unwrap();
+            file.save(&path).unwrap();
+            let back = SvdagFile::load(&path).unwrap();
+            assert_eq!(back.colours(), Some(&colours), "{kind:?}");
+            assert_eq!(back, file);
+        }
+        // Built again from the file, the model keeps them (unless colours are off).
+        let again = build(&path, &BuildOptions::default(), &NoProgress).unwrap();
+        assert_eq!(again.colours(), Some(&colours));
+        assert_eq!(again.stats().colours, model.stats().colours);
+        let off = build(&path, &BuildOptions { colours: ColourMode::None, ..Default::default() }, &NoProgress).unwrap();
+        assert!(off.colours().is_none());
+        // A file without colours is byte for byte what it was.
+        let plain = build(spot(), &BuildOptions { colours: ColourMode::None, ..options }, &NoProgress).unwrap();
+        plain.to_file(StructureKind::Dag, &MemoryBudget::UNLIMITED).unwrap().save(&path).unwrap();
+        let plain_bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&plain_bytes[20..24], &[0; 4], "no flags without colours");
+        model.to_file(StructureKind::Dag, &MemoryBudget::UNLIMITED).unwrap().save(&path).unwrap();
+        let good = std::fs::read(&path).unwrap();
+        assert_eq!(&good[..20], &plain_bytes[..20]);
+        assert_eq!(good.len(), plain_bytes.len() + 4 * (6 + colours.words.len() + 1));
+        // Broken sections: each gives its typed problem.
+        let edit = |f: &dyn Fn(&mut Vec<u8>)| {
+            let mut b = good.clone();
+            f(&mut b);
+            std::fs::write(&path, &b).unwrap();
+            problem(SvdagFile::load(&path))
+        };
+        let section = plain_bytes.len();
+        assert_eq!(
+            edit(&|b| b[section] = b'X'),
+            SvdagFileProblem::BadColours("the colour section does not start with COLR")
+        );
+        assert_eq!(edit(&|b| b[section + 4] = 9), SvdagFileProblem::BadColours("an unknown colour codec"));
+        assert_eq!(
+            edit(&|b| b[section + 8] ^= 1),
+            SvdagFileProblem::BadColours("the colour section's voxel count is not the header's")
+        );
+        assert_eq!(
+            edit(&|b| {
+                b.pop();
+            }),
+            SvdagFileProblem::BadColours("the colour section's length is not the one it announces")
+        );
+        let last_word = good.len() - 8;
+        assert_eq!(
+            edit(&|b| b[last_word] ^= 0x10),
+            SvdagFileProblem::BadColours("the colour section's checksum does not match")
+        );
+        assert_eq!(
+            edit(&|b| b.truncate(section + 10)),
+            SvdagFileProblem::BadColours("the colour section is cut short")
+        );
+        assert_eq!(edit(&|b| b[20] = 2), SvdagFileProblem::ReservedNotZero);
+        // No flag but a section: the size says so.
+        assert!(matches!(edit(&|b| b[20] = 0), SvdagFileProblem::SizeMismatch { .. }));
+    }
+}

@@ -8,8 +8,8 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use svdag_core::{
-    BuildOptions, Camera, Depth, GridFrame, MemoryBudget, Mesh, NoProgress, Reducer, SvdagFile, Svo, VoxelSet,
-    WordBuffer, build, export_octree, import_octree_within,
+    BuildOptions, Camera, ColourCodec, Depth, GridFrame, MemoryBudget, Mesh, NoProgress, Reducer, SvdagFile, Svo,
+    VoxelSet, WordBuffer, build, encode_colours_with, export_octree, import_octree_within,
 };
 
 fn hostile() -> PathBuf {
@@ -101,13 +101,21 @@ fn mutate(bytes: &[u8], rng: &mut Lcg) -> Vec<u8> {
     b
 }
 
-/// The checksum of an `.svdag` file recomputed, so that mutants reach the checks behind it.
+/// The checksums of an `.svdag` file recomputed (the header's over header and body, the colour
+/// section's over the section), so that mutants reach the checks behind them.
 fn fix_checksum(b: &mut [u8]) {
     if b.len() >= 80 {
+        let words = u64::from_le_bytes(b[64..72].try_into().unwrap());
+        let end = usize::try_from(words).ok().and_then(|w| w.checked_mul(4)).map_or(b.len(), |n| (80 + n).min(b.len()));
         let mut h = crc32fast::Hasher::new();
         h.update(&b[..72]);
-        h.update(&b[80..]);
+        h.update(&b[80..end]);
         b[72..76].copy_from_slice(&h.finalize().to_le_bytes());
+        if b.len() >= end + 8 {
+            let last = b.len() - 4;
+            let crc = crc32fast::hash(&b[end..last]);
+            b[last..].copy_from_slice(&crc.to_le_bytes());
+        }
     }
 }
 
@@ -137,6 +145,14 @@ fn thousands_of_mutants_never_panic() {
         SvdagFile::new(GridFrame::UNIT, buffer).save(&p).unwrap();
         svdag_seeds.push(std::fs::read(&p).unwrap());
     }
+    // And a DAG with a colour section of every codec (voxel colours in runs).
+    let colours: Vec<[u8; 3]> = (0..voxels.len()).map(|i| [(i / 20) as u8, (i / 7 % 3) as u8, 9]).collect();
+    for codec in [ColourCodec::BlockPalette, ColourCodec::Palette, ColourCodec::Rgb8] {
+        let p = d.join("seed.svdag");
+        let file = SvdagFile::new(GridFrame::UNIT, WordBuffer::from_dag(&dag).unwrap());
+        file.with_colours(encode_colours_with(&colours, codec)).unwrap().save(&p).unwrap();
+        svdag_seeds.push(std::fs::read(&p).unwrap());
+    }
     export_octree(&voxels, d.join("seed")).unwrap();
     let octree: Vec<Vec<u8>> = ["octree", "octreenodes", "octreedata"]
         .iter()
@@ -155,7 +171,7 @@ fn thousands_of_mutants_never_panic() {
         let seed = if i % 2 == 0 { &gltf } else { &glb };
         let bytes = mutate(seed, &mut rng);
         run("glTF", i, &mut || Mesh::load_gltf_from(Path::new("m.gltf"), &bytes, d, &budget).is_ok());
-        let mut bytes = mutate(&svdag_seeds[i % 3], &mut rng);
+        let mut bytes = mutate(&svdag_seeds[i % svdag_seeds.len()], &mut rng);
         if i % 3 != 0 {
             fix_checksum(&mut bytes);
         }
@@ -164,6 +180,9 @@ fn thousands_of_mutants_never_panic() {
         run(".svdag", i, &mut || match SvdagFile::load_within(&p, &budget) {
             Ok(f) => {
                 let n = f.buffer().voxel_count();
+                if let Some(c) = f.colours() {
+                    assert_eq!(c.decode().len() as u64, n, "a loaded file has a colour a voxel");
+                }
                 f.buffer().voxels().take(1000).count() as u64 <= n
             }
             Err(_) => false,
