@@ -8,16 +8,27 @@ use libfuzzer_sys::fuzz_target;
 fuzz_target!(|data: &[u8]| {
     let path = common::scratch().join("in.svdag");
     std::fs::write(&path, data).expect("scratch write");
-    // Half of the inputs get a valid checksum, so that the structural checks behind it are reached.
+    // Half of the inputs get valid checksums (the header's over header and body, a colour
+    // section's over the section), so that the structural checks behind them are reached.
     if data.len() >= 80 && data[0] & 1 == 1 {
         let mut fixed = data.to_vec();
-        let crc = crc32(&fixed[..72], &fixed[80..]);
+        let words = u64::from_le_bytes(fixed[64..72].try_into().expect("8 bytes"));
+        let end = usize::try_from(words).ok().and_then(|w| w.checked_mul(4)).and_then(|n| n.checked_add(80)).map_or(fixed.len(), |e| e.min(fixed.len()));
+        let crc = crc32(&fixed[..72], &fixed[80..end]);
         fixed[72..76].copy_from_slice(&crc.to_le_bytes());
+        if fixed.len() >= end + 8 {
+            let last = fixed.len() - 4;
+            let crc = crc32(&fixed[end..last], &[]);
+            fixed[last..].copy_from_slice(&crc.to_le_bytes());
+        }
         std::fs::write(&path, &fixed).expect("scratch write");
     }
     if let Ok(file) = svdag_core::SvdagFile::load_within(&path, &common::budget()) {
         common::exercise(file.buffer());
         let _ = file.buffer().decode();
+        if let Some(c) = file.colours() {
+            assert_eq!(c.decode().len() as u64, file.voxels(), "a colour a voxel");
+        }
     }
 });
 

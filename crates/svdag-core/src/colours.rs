@@ -184,6 +184,42 @@ pub fn encode_colours_with(colours: &[[u8; 3]], codec: ColourCodec) -> EncodedCo
     EncodedColours { codec, voxels, words, regions }
 }
 
+/// The lossy step of `--colours lossy` (issue 11): each 64-voxel block's colours merged where
+/// they differ by at most `max_error` in every channel, so that every voxel's colour moves by at
+/// most `max_error` a channel (the quality knob; 0 changes nothing). Greedy in voxel order: a
+/// colour joins the first of its block's kept colours within `max_error`, else is kept itself;
+/// deterministic, and fewer colours a block make the block palette smaller.
+pub fn quantize_colours(colours: &[[u8; 3]], max_error: u8) -> Vec<[u8; 3]> {
+    let mut out = Vec::with_capacity(colours.len());
+    let mut kept: Vec<[u8; 3]> = Vec::with_capacity(BLOCK_VOXELS);
+    for block in colours.chunks(BLOCK_VOXELS) {
+        kept.clear();
+        for &c in block {
+            let near = kept.iter().find(|k| (0..3).all(|a| k[a].abs_diff(c[a]) <= max_error));
+            out.push(match near {
+                Some(&k) => k,
+                None => {
+                    kept.push(c);
+                    c
+                }
+            });
+        }
+    }
+    out
+}
+
+/// The peak signal-to-noise ratio of `approx` against `exact` over every channel of every voxel,
+/// in dB (infinite where they are equal).
+pub fn colour_psnr(exact: &[[u8; 3]], approx: &[[u8; 3]]) -> f64 {
+    let sum: u64 =
+        exact.iter().zip(approx).flat_map(|(a, b)| (0..3).map(move |k| u64::from(a[k].abs_diff(b[k])).pow(2))).sum();
+    if sum == 0 {
+        return f64::INFINITY;
+    }
+    let mse = sum as f64 / (3 * exact.len()) as f64;
+    10.0 * (255.0f64 * 255.0 / mse).log10()
+}
+
 /// Encodes `colours` losslessly by whichever codec takes the fewest words.
 pub fn encode_colours(colours: &[[u8; 3]]) -> EncodedColours {
     [ColourCodec::BlockPalette, ColourCodec::Palette, ColourCodec::Rgb8]
@@ -359,6 +395,20 @@ mod tests {
         assert_eq!(encode_colours(&sample(10_000, 3)).codec, ColourCodec::BlockPalette);
         let distinct: Vec<[u8; 3]> = (0..5000u32).map(|i| unpack(i.wrapping_mul(2_654_435_761) & 0xff_ffff)).collect();
         assert_eq!(encode_colours(&distinct).codec, ColourCodec::Rgb8);
+    }
+
+    #[test]
+    fn lossy_colours_move_at_most_the_error_and_shrink() {
+        let colours = sample(20_000, 9);
+        for e in [0u8, 1, 4, 16] {
+            let q = quantize_colours(&colours, e);
+            assert_eq!(q.len(), colours.len());
+            assert!(colours.iter().zip(&q).all(|(a, b)| (0..3).all(|k| a[k].abs_diff(b[k]) <= e)), "error {e}");
+            assert!(encode_colours(&q).bytes() <= encode_colours(&colours).bytes());
+            let psnr = colour_psnr(&colours, &q);
+            assert!(if e == 0 { psnr.is_infinite() } else { psnr >= 20.0 * (255.0 / f64::from(e)).log10() }, "{psnr}");
+        }
+        assert_eq!(quantize_colours(&colours, 0), colours);
     }
 
     #[test]

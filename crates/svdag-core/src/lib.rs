@@ -76,7 +76,9 @@ mod voxels;
 pub use budget::{
     BUDGET_ENV, BuildPlan, Estimate, HEADROOM, Limit, MemoryBudget, STREAMING_DEPTH, estimate, plan_build,
 };
-pub use colours::{BLOCK_VOXELS, ColourCodec, EncodedColours, encode_colours, encode_colours_with};
+pub use colours::{
+    BLOCK_VOXELS, ColourCodec, EncodedColours, colour_psnr, encode_colours, encode_colours_with, quantize_colours,
+};
 pub use encode::{HEADER_MASK_BITS, Layout, Voxels, WordBuffer};
 pub use error::{
     BudgetedWork, EncodingError, Error, GltfBufferProblem, GltfPrimitiveProblem, MeshProblem, OctreeHeaderProblem,

@@ -66,6 +66,23 @@ pub enum ColourMode {
     /// Lossless colours, required: a colour file that cannot be loaded, or a streaming build, is
     /// an error.
     Lossless,
+    /// Lossy colours, required like [`ColourMode::Lossless`]: every voxel's colour moves by at
+    /// most `max_error` a channel ([`quantize_colours`](crate::quantize_colours)), then the
+    /// lossless codecs.
+    Lossy {
+        /// The largest change of a channel of a voxel's colour (the quality knob).
+        max_error: u8,
+    },
+}
+
+impl ColourMode {
+    /// The default `max_error` of [`ColourMode::Lossy`].
+    pub const DEFAULT_MAX_ERROR: u8 = 4;
+
+    /// Whether colours are required (an error where they cannot be made).
+    pub fn required(self) -> bool {
+        matches!(self, ColourMode::Lossless | ColourMode::Lossy { .. })
+    }
 }
 
 impl std::str::FromStr for ColourMode {
@@ -75,10 +92,11 @@ impl std::str::FromStr for ColourMode {
             "auto" => Ok(ColourMode::Auto),
             "none" => Ok(ColourMode::None),
             "lossless" => Ok(ColourMode::Lossless),
+            "lossy" => Ok(ColourMode::Lossy { max_error: ColourMode::DEFAULT_MAX_ERROR }),
             _ => Err(crate::ParseError::UnknownName {
                 what: "colour mode",
                 found: s.to_owned(),
-                expected: "auto, none, lossless",
+                expected: "auto, none, lossless, lossy",
             }),
         }
     }
@@ -320,7 +338,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             let mut note = None;
             let mesh = timed(progress, Stage::Load, &mut t.load, || match options.colours {
                 ColourMode::None => Mesh::load_geometry_within(path, &options.budget),
-                ColourMode::Lossless => Mesh::load_within(path, &options.budget),
+                ColourMode::Lossless | ColourMode::Lossy { .. } => Mesh::load_within(path, &options.budget),
                 ColourMode::Auto => match Mesh::load_within(path, &options.budget) {
                     Err(e) if e.is_colour_problem() => {
                         note = Some(format!("colours left out: {e}"));
@@ -416,7 +434,7 @@ pub fn build_mesh(
     let plan = budget::plan_build(&name, estimate, depth, options.path, &options.budget, options.force)?;
     let coloured = mesh.appearance.is_some() && options.colours != ColourMode::None;
     if plan.streaming {
-        if coloured && options.colours == ColourMode::Lossless {
+        if coloured && options.colours.required() {
             return Err(Error::ColoursNeedInMemory { path: name.into() });
         }
         let s = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
@@ -440,16 +458,25 @@ pub fn build_mesh(
         }
     })?;
     drop(mesh);
+    let mut psnr = None;
     let colours = colours.map(|c| {
         let start = Instant::now();
-        let encoded = crate::encode_colours(&c);
+        let encoded = match options.colours {
+            ColourMode::Lossy { max_error } => {
+                let q = crate::quantize_colours(&c, max_error);
+                psnr = Some(crate::colour_psnr(&c, &q)).filter(|p| p.is_finite());
+                crate::encode_colours(&q)
+            }
+            _ => crate::encode_colours(&c),
+        };
         t.colours = start.elapsed().as_secs_f64() * 1e3;
         encoded
     });
     let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
     let dag = timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
     let mut model = Model::new(name, InputKind::Mesh, frame, (Some(voxels), Some(svo)), dag, t, progress)?;
-    model.stats.colours = colours.as_ref().map(crate::stats::ColourStats::of);
+    model.stats.colours =
+        colours.as_ref().map(|c| crate::stats::ColourStats { psnr_db: psnr, ..crate::stats::ColourStats::of(c) });
     model.colours = colours;
     Ok(model)
 }

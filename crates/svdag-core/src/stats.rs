@@ -61,7 +61,8 @@ pub struct ColourStats {
     pub bytes: u64,
     /// Bits a voxel.
     pub bits_per_voxel: f64,
-    /// PSNR against the lossless colours, in dB; `None` (JSON `null`) for a lossless codec.
+    /// PSNR against the lossless colours, in dB, for lossy colours; `None` (JSON `null`) for
+    /// lossless ones (and for lossy ones equal to them, whose PSNR is infinite).
     pub psnr_db: Option<f64>,
 }
 

@@ -313,6 +313,23 @@ mod pipeline {
     }
 
     #[test]
+    fn lossy_colours_stay_within_their_error_and_report_psnr() {
+        let lossless = build(spot(), &options(ColourMode::Lossless, BuildPath::Auto), &NoProgress).unwrap();
+        let exact = lossless.colours().unwrap().decode();
+        assert!(lossless.stats().colours.as_ref().unwrap().psnr_db.is_none());
+        let lossy = build(spot(), &options(ColourMode::Lossy { max_error: 8 }, BuildPath::Auto), &NoProgress).unwrap();
+        let approx = lossy.colours().unwrap().decode();
+        assert!(exact.iter().zip(&approx).all(|(a, b)| (0..3).all(|k| a[k].abs_diff(b[k]) <= 8)));
+        let stats = lossy.stats().colours.as_ref().unwrap();
+        assert!(stats.bytes < lossless.stats().colours.as_ref().unwrap().bytes);
+        let psnr = stats.psnr_db.expect("lossy colours have a PSNR");
+        assert!(
+            (psnr - svdag_core::colour_psnr(&exact, &approx)).abs() < 1e-9 && psnr >= 20.0 * (255.0f64 / 8.0).log10()
+        );
+        assert_eq!(lossy.dag().words(), lossless.dag().words(), "colours never change the geometry");
+    }
+
+    #[test]
     fn streaming_and_unloadable_colours_are_notes_under_auto_and_errors_when_required() {
         let streamed = build(spot(), &options(ColourMode::Auto, BuildPath::Streaming), &NoProgress).unwrap();
         assert!(streamed.colours().is_none());

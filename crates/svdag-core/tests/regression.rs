@@ -106,7 +106,11 @@ fn mutate(bytes: &[u8], rng: &mut Lcg) -> Vec<u8> {
 fn fix_checksum(b: &mut [u8]) {
     if b.len() >= 80 {
         let words = u64::from_le_bytes(b[64..72].try_into().unwrap());
-        let end = usize::try_from(words).ok().and_then(|w| w.checked_mul(4)).map_or(b.len(), |n| (80 + n).min(b.len()));
+        let end = usize::try_from(words)
+            .ok()
+            .and_then(|w| w.checked_mul(4))
+            .and_then(|n| n.checked_add(80))
+            .map_or(b.len(), |e| e.min(b.len()));
         let mut h = crc32fast::Hasher::new();
         h.update(&b[..72]);
         h.update(&b[80..end]);

@@ -58,9 +58,13 @@ pub struct InputArgs {
     #[arg(long)]
     pub force: bool,
     /// Voxel colours from the mesh's materials and textures: auto (lossless when the mesh has
-    /// any and the build is in memory, else none, with a note), none, or lossless (required).
+    /// any and the build is in memory, else none, with a note), none, lossless (required), or
+    /// lossy (required; see --colour-error).
     #[arg(long, default_value = "auto", value_parser = parse_colours)]
     pub colours: ColourMode,
+    /// With --colours lossy: the largest change of a colour channel of any voxel (0–64) [default: 4].
+    #[arg(long, value_name = "E", value_parser = clap::value_parser!(u8).range(0..=64))]
+    pub colour_error: Option<u8>,
 }
 
 impl InputArgs {
@@ -78,7 +82,10 @@ impl InputArgs {
             reducer: self.reducer,
             path,
             force: self.force,
-            colours: self.colours,
+            colours: match (self.colours, self.colour_error) {
+                (ColourMode::Lossy { .. }, Some(max_error)) => ColourMode::Lossy { max_error },
+                (mode, _) => mode,
+            },
             ..Default::default()
         }
     }

@@ -53,6 +53,9 @@ fn ensure_extension(path: &Path, ext: &str, what: &str) -> Result<()> {
 }
 
 fn load(input: &InputArgs, bars: &Bars) -> Result<Model> {
+    if input.colour_error.is_some() && !matches!(input.colours, svdag_core::ColourMode::Lossy { .. }) {
+        anyhow::bail!("--colour-error needs --colours lossy");
+    }
     let mut options = input.options();
     match &input.input {
         Some(path) => {
@@ -152,7 +155,8 @@ fn print_table(s: &Stats) -> std::io::Result<()> {
         s.tdag.bytes as f64 / s.dag.bytes.max(1) as f64
     )?;
     if let Some(c) = &s.colours {
-        out!("colours: {} {} bytes ({:.2} bit/voxel)", c.codec, c.bytes, c.bits_per_voxel)?;
+        let quality = c.psnr_db.map_or_else(|| "lossless".to_string(), |p| format!("lossy, PSNR {p:.1} dB"));
+        out!("colours: {} {} bytes ({:.2} bit/voxel, {quality})", c.codec, c.bytes, c.bits_per_voxel)?;
     }
     let t = &s.timings_ms;
     out!(
