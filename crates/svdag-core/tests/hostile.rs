@@ -183,10 +183,20 @@ fn svdag_headers_that_announce_huge_bodies_are_refused_before_allocating() {
     std::fs::OpenOptions::new().write(true).open(&path).unwrap().set_len(80 + 4 * words).unwrap();
     let r = SvdagFile::load_within(&path, &MemoryBudget::bytes(1 << 30));
     assert!(matches!(r, Err(Error::LimitExceeded { .. })), "{:?}", r.err());
-    // Reserved bytes must be zero (they are not under the checksum's protection alone).
-    for at in [20, 77] {
+    // Reserved bytes and unknown flags must be zero (they are not under the checksum's
+    // protection alone); the colour flag without a colour section is a short section.
+    let mut bad = good.clone();
+    bad[20] = 1;
+    let crc = crc32fast::hash(&[&bad[..72], &bad[80..]].concat());
+    bad[72..76].copy_from_slice(&crc.to_le_bytes());
+    std::fs::write(&path, &bad).unwrap();
+    assert!(matches!(
+        SvdagFile::load(&path),
+        Err(Error::SvdagFile { problem: SvdagFileProblem::BadColours("the colour section is cut short"), .. })
+    ));
+    for (at, value) in [(20, 2), (23, 0x80), (77, 1)] {
         let mut bad = good.clone();
-        bad[at] = 1;
+        bad[at] = value;
         std::fs::write(&path, &bad).unwrap();
         assert!(matches!(
             SvdagFile::load(&path),

@@ -13,11 +13,23 @@ pub mod default_model {
     pub const NAME: &str = "spot.obj (bundled)";
     /// The OBJ text.
     pub const OBJ: &[u8] = include_bytes!("../../../assets/models/spot.obj");
+    /// Its material library and texture, which the OBJ names.
+    pub const FILES: [(&str, &[u8]); 2] = [
+        ("spot.mtl", include_bytes!("../../../assets/models/spot.mtl")),
+        ("spot_texture.png", include_bytes!("../../../assets/models/spot_texture.png")),
+    ];
     /// The depth it is built at unless told otherwise.
     pub const DEPTH: u32 = crate::cli::DEFAULT_MESH_DEPTH;
 
-    /// The mesh.
-    pub fn mesh() -> svdag_core::Result<svdag_core::Mesh> {
+    /// The mesh without its colours (what the viewer shows, so far).
+    pub fn geometry() -> svdag_core::Result<svdag_core::Mesh> {
         svdag_core::Mesh::load_obj_from(NAME, &mut std::io::Cursor::new(OBJ))
+    }
+
+    /// The mesh, with its colours.
+    pub fn mesh() -> svdag_core::Result<svdag_core::Mesh> {
+        let files = |name: &str| FILES.iter().find(|(n, _)| *n == name).map(|(_, b)| b.to_vec());
+        let budget = svdag_core::MemoryBudget::from_environment();
+        svdag_core::Mesh::load_obj_with(NAME, &mut std::io::Cursor::new(OBJ), &files, &budget)
     }
 }

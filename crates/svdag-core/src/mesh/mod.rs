@@ -93,7 +93,17 @@ impl Mesh {
         Limit::Triangles.check(mesh.triangles.len() as u64, budget)?;
         #[cfg(feature = "obj")]
         if colours {
-            mesh.appearance = obj_appearance(path, &materials, budget)?;
+            let folder = path.parent().unwrap_or(Path::new(""));
+            let read = |uri: &str| -> std::result::Result<Vec<u8>, crate::error::ResourceProblem> {
+                use crate::error::ResourceProblem;
+                let file = crate::fsutil::inside(folder, uri).ok_or(ResourceProblem::OutsideFolder)?;
+                crate::fsutil::read_input(&file, budget).map_err(|e| match e {
+                    Error::Io { source, .. } => ResourceProblem::Io(source),
+                    Error::NotARegularFile { .. } => ResourceProblem::NotARegularFile,
+                    _ => ResourceProblem::TooLarge,
+                })
+            };
+            mesh.appearance = obj_appearance(path, &materials, budget, &read)?;
             mesh.check(path)?;
         }
         let _ = (colours, materials);
@@ -122,6 +132,36 @@ impl Mesh {
     pub fn load_mtl_from(name: &str, reader: &mut impl std::io::BufRead) -> Result<usize> {
         let path = Path::new(name);
         mtl_load::parse(name, reader).map(|m| m.len()).map_err(|problem| Error::Mesh { path: path.to_owned(), problem })
+    }
+
+    /// Loads OBJ text from a reader with its colours, the files it names (material libraries,
+    /// textures, by their paths relative to the OBJ as written) coming from `files` (`None`: no
+    /// such file) rather than a folder: for meshes embedded in a program, or given by a page.
+    ///
+    /// ```
+    /// let obj = b"mtllib m.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    /// let files = |name: &str| (name == "m.mtl").then(|| b"newmtl red\nKd 1 0 0\n".to_vec());
+    /// let budget = svdag_core::MemoryBudget::UNLIMITED;
+    /// let mesh = svdag_core::Mesh::load_obj_with("m.obj", &mut &obj[..], &files, &budget)?;
+    /// assert_eq!(mesh.appearance.unwrap().colour(0, [1.0, 0.0, 0.0]), [255, 0, 0]);
+    /// # Ok::<(), svdag_core::Error>(())
+    /// ```
+    #[cfg(feature = "obj")]
+    pub fn load_obj_with(
+        name: impl AsRef<Path>,
+        reader: &mut impl std::io::BufRead,
+        files: &dyn Fn(&str) -> Option<Vec<u8>>,
+        budget: &MemoryBudget,
+    ) -> Result<Mesh> {
+        let path = name.as_ref();
+        let (mut mesh, materials) = Self::parse_obj(path, reader)?;
+        Limit::Triangles.check(mesh.triangles.len() as u64, budget)?;
+        let read = |uri: &str| {
+            files(uri).ok_or_else(|| crate::error::ResourceProblem::Io(std::io::ErrorKind::NotFound.into()))
+        };
+        mesh.appearance = obj_appearance(path, &materials, budget, &read)?;
+        mesh.check(path)?;
+        Ok(mesh)
     }
 
     #[cfg(feature = "obj")]
@@ -227,24 +267,22 @@ impl Mesh {
 
 /// The colours an OBJ's materials give (see [`Mesh::load_obj`]).
 #[cfg(feature = "obj")]
-fn obj_appearance(path: &Path, m: &obj_load::ObjMaterials, budget: &MemoryBudget) -> Result<Option<Appearance>> {
+/// `files` reads a file the OBJ names, by its path relative to the OBJ.
+fn obj_appearance(
+    path: &Path,
+    m: &obj_load::ObjMaterials,
+    budget: &MemoryBudget,
+    files: &dyn Fn(&str) -> std::result::Result<Vec<u8>, crate::error::ResourceProblem>,
+) -> Result<Option<Appearance>> {
     use crate::error::{MeshProblem, ResourceProblem};
     if m.names.is_empty() {
         return Ok(None);
     }
-    let folder = path.parent().unwrap_or(Path::new(""));
     let fail = |kind, uri: &str, reason| Error::Mesh {
         path: path.to_owned(),
         problem: MeshProblem::Resource { kind, uri: uri.to_owned(), reason },
     };
-    let read = |kind, uri: &str| -> Result<Vec<u8>> {
-        let file = crate::fsutil::inside(folder, uri).ok_or_else(|| fail(kind, uri, ResourceProblem::OutsideFolder))?;
-        crate::fsutil::read_input(&file, budget).map_err(|e| match e {
-            Error::Io { source, .. } => fail(kind, uri, ResourceProblem::Io(source)),
-            Error::NotARegularFile { .. } => fail(kind, uri, ResourceProblem::NotARegularFile),
-            _ => fail(kind, uri, ResourceProblem::TooLarge),
-        })
-    };
+    let read = |kind, uri: &str| -> Result<Vec<u8>> { files(uri).map_err(|reason| fail(kind, uri, reason)) };
     // Each library's materials, with the library's folder (relative to the OBJ's) for textures.
     let mut defined: Vec<(mtl_load::MtlMaterial, String)> = Vec::new();
     for lib in &m.libraries {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::{Arc, Mutex};
-use svdag_core::{BuildOptions, Depth, InputKind, MemoryBudget, Progress, Stage, Stats, WordBuffer};
+use svdag_core::{BuildOptions, ColourMode, Depth, InputKind, MemoryBudget, Progress, Stage, Stats, WordBuffer};
 
 /// Why a build produced nothing to show.
 #[derive(Debug, thiserror::Error)]
@@ -146,11 +146,12 @@ type Structures = (Stats, Result<WordBuffer, String>, Result<WordBuffer, String>
 
 fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> Result<Structures, BuildError> {
     let budget = MemoryBudget::from_environment();
-    let options = BuildOptions { depth: Some(depth), budget, ..Default::default() };
+    // The viewer does not show colours yet (issue 11), so it does not spend time making them.
+    let options = BuildOptions { depth: Some(depth), budget, colours: ColourMode::None, ..Default::default() };
     let model = match source {
         Source::Default => {
             let start = std::time::Instant::now();
-            let mesh = crate::default_model::mesh()?;
+            let mesh = crate::default_model::geometry()?;
             let load_ms = start.elapsed().as_secs_f64() * 1e3;
             let mut model = svdag_core::build_mesh(crate::default_model::NAME, mesh, &options, progress)?;
             model.set_load_time(load_ms);
