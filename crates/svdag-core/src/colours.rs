@@ -141,10 +141,8 @@ pub fn encode_colours_with(colours: &[[u8; 3]], codec: ColourCodec) -> EncodedCo
         }
         return EncodedColours { codec, voxels, words: bits.words, regions: [0; 3] };
     }
-    let mut palette: Vec<u32> = colours.iter().map(|&c| pack(c)).collect();
-    palette.sort_unstable();
-    palette.dedup();
-    let index = |c: [u8; 3]| palette.binary_search(&pack(c)).expect("in the palette") as u32;
+    let (palette, lookup) = palette_of(colours);
+    let index = |c: [u8; 3]| lookup[&pack(c)];
     let pbits = bits_for(palette.len() as u64);
     let mut words = vec![palette.len() as u32];
     words.extend_from_slice(&palette);
@@ -220,13 +218,54 @@ pub fn colour_psnr(exact: &[[u8; 3]], approx: &[[u8; 3]]) -> f64 {
     10.0 * (255.0f64 * 255.0 / mse).log10()
 }
 
-/// Encodes `colours` losslessly by whichever codec takes the fewest words.
+/// The palette (distinct colours, ascending) and each colour's index in it.
+fn palette_of(colours: &[[u8; 3]]) -> (Vec<u32>, rustc_hash::FxHashMap<u32, u32>) {
+    let distinct: rustc_hash::FxHashSet<u32> = colours.iter().map(|&c| pack(c)).collect();
+    let mut palette: Vec<u32> = distinct.into_iter().collect();
+    palette.sort_unstable();
+    let lookup = palette.iter().enumerate().map(|(i, &c)| (c, i as u32)).collect();
+    (palette, lookup)
+}
+
+/// Words each codec would take for `colours`, in the order rgb8, palette, block palette (from
+/// the palette size and each block's colour count, without encoding).
+fn codec_words(colours: &[[u8; 3]], palette_len: u64) -> [u64; 3] {
+    use rayon::prelude::*;
+    let n = colours.len() as u64;
+    let pbits = u64::from(bits_for(palette_len));
+    let (colour_bits, index_bits) = colours
+        .par_chunks(BLOCK_VOXELS)
+        .map(|block| {
+            let mut c: Vec<u32> = block.iter().map(|&c| pack(c)).collect();
+            c.sort_unstable();
+            c.dedup();
+            let k = c.len() as u64;
+            (k * pbits, block.len() as u64 * u64::from(bits_for(k)))
+        })
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let blocks = n.div_ceil(BLOCK_VOXELS as u64);
+    [
+        (24 * n).div_ceil(32),
+        1 + palette_len + (n * pbits).div_ceil(32),
+        1 + palette_len + 3 * blocks + colour_bits.div_ceil(32) + index_bits.div_ceil(32),
+    ]
+}
+
+/// Encodes `colours` losslessly by whichever codec takes the fewest words (sized first, then
+/// only that one encoded).
 pub fn encode_colours(colours: &[[u8; 3]]) -> EncodedColours {
-    [ColourCodec::BlockPalette, ColourCodec::Palette, ColourCodec::Rgb8]
-        .into_iter()
-        .map(|c| encode_colours_with(colours, c))
-        .min_by_key(|e| e.words.len())
-        .expect("three codecs")
+    let distinct: rustc_hash::FxHashSet<u32> = colours.iter().map(|&c| pack(c)).collect();
+    let sizes = codec_words(colours, distinct.len() as u64);
+    // Ties go to the block palette, then the palette.
+    let codec =
+        [(sizes[2], ColourCodec::BlockPalette), (sizes[1], ColourCodec::Palette), (sizes[0], ColourCodec::Rgb8)]
+            .into_iter()
+            .min_by_key(|&(w, _)| w)
+            .expect("three codecs")
+            .1;
+    let e = encode_colours_with(colours, codec);
+    debug_assert_eq!(e.words.len() as u64, sizes[codec.id() as usize], "{codec:?} sized right");
+    e
 }
 
 impl EncodedColours {
@@ -389,6 +428,12 @@ mod tests {
             }
             let best = encode_colours(&colours);
             assert_eq!(best.decode(), colours);
+            let smallest = [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette]
+                .map(|c| encode_colours_with(&colours, c).words.len())
+                .into_iter()
+                .min()
+                .unwrap();
+            assert_eq!(best.words.len(), smallest, "the smallest codec is chosen");
             assert!(best.bytes() <= 3 * colours.len() as u64 + 4, "never larger than RGB8");
         }
         // Few colours in runs: the block palette wins; all distinct: RGB8.
