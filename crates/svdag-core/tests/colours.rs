@@ -245,7 +245,7 @@ fn gltf_base_colour_texture_sampler_and_vertex_colours() {
     let texels = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]];
     let gltf = serde_json::json!({
         "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_1": 1, "COLOR_0": 2}, "material": 0}]}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}, {"attributes": {"POSITION": 0, "TEXCOORD_1": 1, "COLOR_0": 2}, "material": 0}]}],
         "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.5, 1.0, 1.0, 1.0], "baseColorTexture": {"index": 0, "texCoord": 1}}}],
         "textures": [{"source": 0, "sampler": 0}],
         "samplers": [{"wrapS": 33071, "wrapT": 10497}],
@@ -266,7 +266,9 @@ fn gltf_base_colour_texture_sampler_and_vertex_colours() {
     assert_eq!((a.textures.len(), a.textures[0].wrap), (1, [Wrap::ClampToEdge, Wrap::Repeat]));
     // Clamped to the right column, top row: green; × base (0.5, 1, 1) × vertex (1, 128/255, 0).
     let want = [encode_srgb(0.0), encode_srgb(128.0 / 255.0), encode_srgb(0.0)];
-    assert_eq!(a.colour(0, [1.0 / 3.0; 3]), want);
+    assert_eq!(a.colour(1, [1.0 / 3.0; 3]), want);
+    // The first primitive has no material, coordinates or colours: white, its corners filled in.
+    assert_eq!((a.corner_uvs.len(), a.corner_colours.len(), a.colour(0, [1.0 / 3.0; 3])), (6, 6, [255; 3]));
     // The same file without colours; and a JPEG texture is refused with its name.
     assert!(Mesh::load_geometry(&path).unwrap().appearance.is_none());
     let mut jpeg = gltf.clone();

@@ -189,20 +189,34 @@ impl Colours<'_> {
                 );
             }
         }
+        // The corner arrays start with the first primitive that has texture coordinates or vertex
+        // colours (the corners before it filled in then), so that a mesh without them pays
+        // nothing for them.
         let a = &mut self.appearance;
+        let corners = 3 * a.triangle_materials.len();
+        if uvs.is_some() && !self.any_uv {
+            self.any_uv = true;
+            a.corner_uvs.resize(corners, [0.0; 2]);
+        }
+        if colours.is_some() && !self.any_colour {
+            self.any_colour = true;
+            a.corner_colours.resize(corners, [1.0; 4]);
+        }
         for tri in triangles {
             a.triangle_materials.push(material as u32);
             for &v in tri {
                 let local = (v - first_vertex) as usize;
-                a.corner_uvs.push(uvs.as_ref().map_or([0.0; 2], |(e, ct, _)| {
-                    let f = e.floats(local, *ct);
-                    [f[0], f[1]]
-                }));
-                a.corner_colours.push(colours.as_ref().map_or([1.0; 4], |(e, ct, _)| e.floats(local, *ct)));
+                if self.any_uv {
+                    a.corner_uvs.push(uvs.as_ref().map_or([0.0; 2], |(e, ct, _)| {
+                        let f = e.floats(local, *ct);
+                        [f[0], f[1]]
+                    }));
+                }
+                if self.any_colour {
+                    a.corner_colours.push(colours.as_ref().map_or([1.0; 4], |(e, ct, _)| e.floats(local, *ct)));
+                }
             }
         }
-        self.any_uv |= uvs.is_some();
-        self.any_colour |= colours.is_some();
         Ok(())
     }
 
@@ -299,13 +313,7 @@ impl Colours<'_> {
     }
 
     /// The appearance, if anything can colour the mesh.
-    fn finish(mut self) -> Option<Appearance> {
-        if !self.any_uv {
-            self.appearance.corner_uvs.clear();
-        }
-        if !self.any_colour {
-            self.appearance.corner_colours.clear();
-        }
+    fn finish(self) -> Option<Appearance> {
         self.appearance.is_coloured().then_some(self.appearance)
     }
 }
