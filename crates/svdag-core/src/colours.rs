@@ -133,6 +133,17 @@ fn read(words: &[u32], pos: u64, w: u32) -> u32 {
 
 /// Encodes `colours` by `codec`.
 pub fn encode_colours_with(colours: &[[u8; 3]], codec: ColourCodec) -> EncodedColours {
+    let palette = if codec == ColourCodec::Rgb8 { Default::default() } else { palette_of(colours) };
+    encode_with_palette(colours, codec, palette)
+}
+
+/// [`encode_colours_with`] given the palette and each colour's index in it ([`palette_of`];
+/// unused for `Rgb8`).
+fn encode_with_palette(
+    colours: &[[u8; 3]],
+    codec: ColourCodec,
+    (palette, lookup): (Vec<u32>, rustc_hash::FxHashMap<u32, u32>),
+) -> EncodedColours {
     let voxels = colours.len() as u64;
     if codec == ColourCodec::Rgb8 {
         let mut bits = Bits::new();
@@ -141,7 +152,6 @@ pub fn encode_colours_with(colours: &[[u8; 3]], codec: ColourCodec) -> EncodedCo
         }
         return EncodedColours { codec, voxels, words: bits.words, regions: [0; 3] };
     }
-    let (palette, lookup) = palette_of(colours);
     let index = |c: [u8; 3]| lookup[&pack(c)];
     let pbits = bits_for(palette.len() as u64);
     let mut words = vec![palette.len() as u32];
@@ -254,8 +264,8 @@ fn codec_words(colours: &[[u8; 3]], palette_len: u64) -> [u64; 3] {
 /// Encodes `colours` losslessly by whichever codec takes the fewest words (sized first, then
 /// only that one encoded).
 pub fn encode_colours(colours: &[[u8; 3]]) -> EncodedColours {
-    let distinct: rustc_hash::FxHashSet<u32> = colours.iter().map(|&c| pack(c)).collect();
-    let sizes = codec_words(colours, distinct.len() as u64);
+    let palette = palette_of(colours);
+    let sizes = codec_words(colours, palette.0.len() as u64);
     // Ties go to the block palette, then the palette.
     let codec =
         [(sizes[2], ColourCodec::BlockPalette), (sizes[1], ColourCodec::Palette), (sizes[0], ColourCodec::Rgb8)]
@@ -263,7 +273,7 @@ pub fn encode_colours(colours: &[[u8; 3]]) -> EncodedColours {
             .min_by_key(|&(w, _)| w)
             .expect("three codecs")
             .1;
-    let e = encode_colours_with(colours, codec);
+    let e = encode_with_palette(colours, codec, palette);
     debug_assert_eq!(e.words.len() as u64, sizes[codec.id() as usize], "{codec:?} sized right");
     e
 }

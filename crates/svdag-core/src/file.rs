@@ -118,6 +118,11 @@ impl SvdagFile {
         self.colours.as_ref()
     }
 
+    /// The voxel colours, taken out of the file (which then has none).
+    pub fn take_colours(&mut self) -> Option<EncodedColours> {
+        self.colours.take()
+    }
+
     /// The world cube the grid spans.
     pub fn frame(&self) -> GridFrame {
         self.frame

@@ -285,9 +285,10 @@ impl Model {
         }
     }
 
-    /// Gives the model the colours an input file carried.
-    fn set_colours(&mut self, colours: Option<EncodedColours>) {
-        self.stats.colours = colours.as_ref().map(crate::stats::ColourStats::of);
+    /// Gives the model its colours and their figures (`psnr_db`: of lossy colours just made).
+    fn set_colours(&mut self, colours: Option<EncodedColours>, psnr_db: Option<f64>) {
+        self.stats.colours =
+            colours.as_ref().map(|c| crate::stats::ColourStats { psnr_db, ..crate::stats::ColourStats::of(c) });
         self.colours = colours;
     }
 }
@@ -363,46 +364,42 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             Model::new(name, kind, GridFrame::UNIT, (Some(voxels), Some(svo)), dag, t, progress)
         }
         InputKind::Svdag => {
-            let file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::load_within(path, &options.budget))?;
+            let mut file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::load_within(path, &options.budget))?;
             check_depth(file.buffer().depth())?;
             let frame = file.frame();
-            let colours = if options.colours == ColourMode::None { None } else { file.colours().cloned() };
-            let mut model = (|| -> Result<Model> {
-                match file.buffer().kind() {
-                    StructureKind::Dag => {
-                        let dag =
-                            timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_dag()?))?;
-                        drop(file);
-                        Model::new(name, kind, frame, (None, None), dag, t, progress)
-                    }
-                    StructureKind::Svo => {
-                        let svo =
-                            timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_svo()?))?;
-                        drop(file);
-                        let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
-                            svo.reduce_cancellable(options.reducer, progress)
-                        })?;
-                        Model::new(name, kind, frame, (None, Some(svo)), dag, t, progress)
-                    }
-                    StructureKind::Tdag => {
-                        // Back to the minimal DAG through the voxels (a TDAG stores fewer, symmetric nodes).
-                        let voxels = file.voxels();
-                        options.budget.check(BudgetedWork::Expansion, &name, budget::expansion_bytes(voxels))?;
-                        // Expansion and SVO in one timed step (two would leave only the second's time).
-                        let (voxels, svo) = timed(progress, Stage::BuildSvo, &mut t.build_svo, || {
-                            let voxels = file.buffer().expand();
-                            let svo = Svo::build_cancellable(&voxels, progress)?;
-                            Ok((voxels, svo))
-                        })?;
-                        drop(file);
-                        let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
-                            svo.reduce_cancellable(options.reducer, progress)
-                        })?;
-                        Model::new(name, kind, frame, (Some(voxels), Some(svo)), dag, t, progress)
-                    }
+            let colours = file.take_colours().filter(|_| options.colours != ColourMode::None);
+            let mut model = match file.buffer().kind() {
+                StructureKind::Dag => {
+                    let dag = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_dag()?))?;
+                    drop(file);
+                    Model::new(name, kind, frame, (None, None), dag, t, progress)?
                 }
-            })()?;
-            model.set_colours(colours);
+                StructureKind::Svo => {
+                    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_svo()?))?;
+                    drop(file);
+                    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
+                        svo.reduce_cancellable(options.reducer, progress)
+                    })?;
+                    Model::new(name, kind, frame, (None, Some(svo)), dag, t, progress)?
+                }
+                StructureKind::Tdag => {
+                    // Back to the minimal DAG through the voxels (a TDAG stores fewer, symmetric nodes).
+                    let voxels = file.voxels();
+                    options.budget.check(BudgetedWork::Expansion, &name, budget::expansion_bytes(voxels))?;
+                    // Expansion and SVO in one timed step (two would leave only the second's time).
+                    let (voxels, svo) = timed(progress, Stage::BuildSvo, &mut t.build_svo, || {
+                        let voxels = file.buffer().expand();
+                        let svo = Svo::build_cancellable(&voxels, progress)?;
+                        Ok((voxels, svo))
+                    })?;
+                    drop(file);
+                    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
+                        svo.reduce_cancellable(options.reducer, progress)
+                    })?;
+                    Model::new(name, kind, frame, (Some(voxels), Some(svo)), dag, t, progress)?
+                }
+            };
+            model.set_colours(colours, None);
             Ok(model)
         }
     }
@@ -475,8 +472,6 @@ pub fn build_mesh(
     let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
     let dag = timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
     let mut model = Model::new(name, InputKind::Mesh, frame, (Some(voxels), Some(svo)), dag, t, progress)?;
-    model.stats.colours =
-        colours.as_ref().map(|c| crate::stats::ColourStats { psnr_db: psnr, ..crate::stats::ColourStats::of(c) });
-    model.colours = colours;
+    model.set_colours(colours, psnr);
     Ok(model)
 }
