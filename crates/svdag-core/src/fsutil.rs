@@ -44,10 +44,28 @@ pub(crate) fn read_input(path: &Path, budget: &MemoryBudget) -> Result<Vec<u8>> 
 /// `base/relative` when `relative` is a plain relative path that stays inside `base` (no root, no
 /// drive, no `..`): the one policy for files a mesh refers to (glTF buffers, OBJ material
 /// libraries, textures).
+#[cfg(any(feature = "obj", feature = "gltf"))]
 pub(crate) fn inside(base: &Path, relative: &str) -> Option<PathBuf> {
     use std::path::Component;
     let rel = Path::new(relative);
     rel.components().all(|c| matches!(c, Component::Normal(_) | Component::CurDir)).then(|| base.join(rel))
+}
+
+/// A file a mesh refers to (a material library, a texture) read whole: `relative` inside `base`
+/// ([`inside`]) and within `budget`'s input limit, or why not.
+#[cfg(any(feature = "obj", feature = "gltf"))]
+pub(crate) fn read_inside(
+    base: &Path,
+    relative: &str,
+    budget: &MemoryBudget,
+) -> std::result::Result<Vec<u8>, crate::error::ResourceProblem> {
+    use crate::error::ResourceProblem;
+    let file = inside(base, relative).ok_or(ResourceProblem::OutsideFolder)?;
+    read_input(&file, budget).map_err(|e| match e {
+        Error::Io { source, .. } => ResourceProblem::Io(source),
+        Error::NotARegularFile { .. } => ResourceProblem::NotARegularFile,
+        _ => ResourceProblem::TooLarge,
+    })
 }
 
 /// Named temporaries on disk right now, for [`remove_pending_outputs`].

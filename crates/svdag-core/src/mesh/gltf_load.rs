@@ -275,13 +275,8 @@ impl Colours<'_> {
                 ("data URI".into(), bytes)
             }
             (Some(u), _) => {
-                let file =
-                    crate::fsutil::inside(self.base, &percent_decode(u)).ok_or_else(|| fail(u, R::OutsideFolder))?;
-                let bytes = crate::fsutil::read_input(&file, self.budget).map_err(|e| match e {
-                    Error::Io { source, .. } => fail(u, R::Io(source)),
-                    Error::NotARegularFile { .. } => fail(u, R::NotARegularFile),
-                    _ => fail(u, R::TooLarge),
-                })?;
+                let bytes = crate::fsutil::read_inside(self.base, &percent_decode(u), self.budget)
+                    .map_err(|reason| fail(u, reason))?;
                 (u.clone(), bytes)
             }
             (None, Some(v)) => {

@@ -94,19 +94,12 @@ impl Mesh {
         #[cfg(feature = "obj")]
         if colours {
             let folder = path.parent().unwrap_or(Path::new(""));
-            let read = |uri: &str| -> std::result::Result<Vec<u8>, crate::error::ResourceProblem> {
-                use crate::error::ResourceProblem;
-                let file = crate::fsutil::inside(folder, uri).ok_or(ResourceProblem::OutsideFolder)?;
-                crate::fsutil::read_input(&file, budget).map_err(|e| match e {
-                    Error::Io { source, .. } => ResourceProblem::Io(source),
-                    Error::NotARegularFile { .. } => ResourceProblem::NotARegularFile,
-                    _ => ResourceProblem::TooLarge,
-                })
-            };
+            let read = |uri: &str| crate::fsutil::read_inside(folder, uri, budget);
             mesh.appearance = obj_appearance(path, &materials, budget, &read)?;
             mesh.check(path)?;
         }
-        let _ = (colours, materials);
+        #[cfg(not(feature = "obj"))]
+        let _ = (colours, materials, &mut mesh); // unused without the `obj` feature
         Ok(mesh)
     }
 
