@@ -116,7 +116,8 @@ pub fn voxelize(mesh: &Mesh, frame: &GridFrame, depth: Depth, progress: &dyn Pro
 /// the point **closest to the voxel's centre** over the triangles that overlap the voxel (ties in
 /// distance, rounded to `f32`, go to the lower triangle index), the surface colour being
 /// [`Appearance::colour`] there. Every voxel's colour depends only on the mesh, so it is the same
-/// for any thread count and for the streaming and in-memory paths. A mesh without an
+/// for any thread count (and will be on the streaming path, which does not build colours yet).
+/// A mesh without an
 /// [`Appearance`] gives white voxels.
 ///
 /// ```
