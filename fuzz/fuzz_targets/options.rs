@@ -3,13 +3,14 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use svdag_core::{AxisDir, Camera, Depth, Reducer, ShadeMode, View, VoxelSet, WordBuffer};
+use svdag_core::{AxisDir, Camera, ColourMode, Depth, Reducer, ShadeMode, View, VoxelSet, WordBuffer};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
     let _ = text.parse::<ShadeMode>();
     let _ = text.parse::<Reducer>();
     let _ = text.parse::<AxisDir>();
+    let _ = text.parse::<ColourMode>();
     if let Ok(camera) = Camera::parse_perspective(text) {
         let voxels = VoxelSet::from_unsorted(Depth::new(3).expect("depth"), vec![0, 9, 300, 511]).expect("voxels");
         let dag = WordBuffer::from_dag(&svdag_core::Svo::build(&voxels).reduce(Reducer::Hash)).expect("encodes");
