@@ -6,3 +6,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 echo "$(date -u +%F), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores"
 cargo run -q --release -p svdag-core --example voxel_colours -- "${1:-assets/models/spot.obj}" "${2:-11}" "${3:-3}"
+# Frame time with colours against without, lavapipe (or the adapter there is), DAG and TDAG.
+export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
+cargo bench -q -p svdag-gpu --bench colours 2>/dev/null

@@ -24,7 +24,9 @@ struct Params {
     // 1 when the word buffer is a TDAG (the CPU twin reads it; the kernel has its variant's
     // constant SYMMETRIC instead).
     symmetric: u32,
-    pad: u32,
+    // 1 when hits are shaded with their voxels' colours (the coloured variant's colour buffer is
+    // bound and the view asks for them).
+    colours: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;

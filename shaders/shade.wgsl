@@ -7,6 +7,7 @@ const MODE_DEPTH: u32 = 2u;
 const MODE_STEPS: u32 = 3u;
 const MODE_SHADOWS: u32 = 4u;
 const MODE_AO: u32 = 5u;
+const MODE_ALBEDO: u32 = 6u;
 const BACKGROUND: vec3<f32> = vec3<f32>(0.10, 0.12, 0.16);
 const ALBEDO: f32 = 0.85;
 const SURFACE_OFFSET: f32 = 0.05;
@@ -92,6 +93,8 @@ fn shade(x: u32, y: u32, ray: PrimaryRay, hit: Hit) -> vec3<f32> {
         return vec3<f32>(g);
     }
     if (mode == MODE_STEPS) { return heat(f32(hit.steps) / 128.0); }
+    let albedo = surface_albedo(hit);
+    if (mode == MODE_ALBEDO) { return albedo; }
     let surface = ray.o + ray.d * hit.t + n * SURFACE_OFFSET;
     var diffuse = max(dot(n, light), 0.0);
     if (mode == MODE_SHADOWS) {
@@ -105,7 +108,7 @@ fn shade(x: u32, y: u32, ray: PrimaryRay, hit: Hit) -> vec3<f32> {
             let s = trace(surface, dir, params.ao_radius, params.depth, params.max_level, SYMMETRIC);
             if (s.level == MISS) { open = open + 1u; }
         }
-        return vec3<f32>(ALBEDO * (f32(open) / f32(max(params.ao_samples, 1u))));
+        return albedo * (f32(open) / f32(max(params.ao_samples, 1u)));
     }
-    return vec3<f32>(ALBEDO * (ambient + (1.0 - ambient) * diffuse));
+    return albedo * (ambient + (1.0 - ambient) * diffuse);
 }

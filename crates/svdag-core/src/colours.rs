@@ -404,6 +404,17 @@ impl EncodedColours {
         }
     }
 
+    /// Where the codec's regions start in the words, as the kernel finds them: `Palette` the
+    /// indices; `BlockPalette` the block records, the blocks' colours and the indices; zero for
+    /// the rest.
+    pub(crate) fn region_starts(&self) -> [usize; 3] {
+        match self.codec {
+            ColourCodec::Rgb8 => [0; 3],
+            ColourCodec::Palette => [1 + self.words.first().copied().unwrap_or(0) as usize, 0, 0],
+            ColourCodec::BlockPalette => self.regions,
+        }
+    }
+
     /// Every colour, in voxel order.
     pub fn decode(&self) -> Vec<[u8; 3]> {
         (0..self.voxels).map(|i| self.get(i).expect("an encoded voxel")).collect()

@@ -170,6 +170,12 @@ impl WordBuffer {
         self.walk(true)
     }
 
+    /// Where each level's nodes start, without the kind checks of [`validate`](Self::validate)
+    /// (a `WordBuffer` was checked when it was made).
+    pub(crate) fn layout(&self) -> Layout {
+        self.walk(false).expect("a WordBuffer is valid")
+    }
+
     /// The level-by-level walk behind [`validate`](Self::validate); `kind_checks` adds the SVO's
     /// one-parent and the DAG's distinct-nodes checks, the costly part, which a buffer that was
     /// checked when it was made does not need again.

@@ -82,6 +82,25 @@ pub enum Error {
         /// Voxels of the structure.
         voxels: u64,
     },
+    /// Colours that the tracer cannot address: more than `2^32 − 1` voxels, or a colour buffer
+    /// past its word limit.
+    #[error(
+        "{voxels} coloured voxels need a colour buffer of {words} words, past the tracer's limits (fewer than 2^32 voxels, at most {limit} words)"
+    )]
+    TooLargeForColours {
+        /// Voxels.
+        voxels: u64,
+        /// Words the buffer would take (0 when the voxels alone are too many).
+        words: u64,
+        /// [`COLOUR_BUFFER_MAX_WORDS`](crate::COLOUR_BUFFER_MAX_WORDS).
+        limit: u64,
+    },
+    /// A colour buffer given with another structure than the one it was made for.
+    #[error("the colour buffer was made for another structure than this {structure}")]
+    ColourBufferMismatch {
+        /// The structure it was given with.
+        structure: crate::StructureKind,
+    },
     /// A mesh input was given without a voxelization depth.
     #[error("{}: a mesh needs a depth to be voxelized at", path.display())]
     DepthRequired {

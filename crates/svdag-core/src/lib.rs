@@ -51,6 +51,7 @@
 #![forbid(unsafe_code)]
 
 mod budget;
+mod colour_buffer;
 mod colours;
 mod encode;
 mod error;
@@ -76,6 +77,7 @@ mod voxels;
 pub use budget::{
     BUDGET_ENV, BuildPlan, Estimate, HEADROOM, Limit, MemoryBudget, STREAMING_DEPTH, estimate, plan_build,
 };
+pub use colour_buffer::{COLOUR_BUFFER_MAX_WORDS, COLOUR_HEADER_WORDS, ColourBuffer};
 pub use colours::{
     BLOCK_VOXELS, ColourCodec, EncodedColours, colour_psnr, encode_colours, encode_colours_with, quantize_colours,
 };
@@ -102,7 +104,7 @@ pub use tdag_layout::{
     TDAG_CLASS_BITS, TDAG_CLASS_MASKS, TDAG_CLASS_WORDS, TDAG_CLASSES, TDAG_DIRECTORY_WORDS, TDAG_LEVEL_WORDS,
     TDAG_MAX_CLASS_NODES, TDAG_MAX_WORDS, TDAG_SYMMETRY_BITS,
 };
-pub use trace::{AxisDir, Camera, Frame, Hit, Params, ShadeMode, View, ortho_projection, render};
+pub use trace::{AxisDir, Camera, Frame, Hit, Params, ShadeMode, View, ortho_projection, render, render_coloured};
 pub use tree::{Dag, InteriorLevel, NodeLevels, Reducer, Svo};
 pub use types::{Brick, ChildMask, Depth, Level, NodeId, Octant, StructureKind};
 pub use verify::{Check, CheckKind, VerifyReport, verify};

@@ -11,7 +11,10 @@ use crate::mesh::{Mesh, extension};
 use crate::progress::{Progress, Stage};
 use crate::stats::{Stats, Timings};
 use crate::voxelize::GridFrame;
-use crate::{Dag, Depth, EncodedColours, Error, Reducer, Result, StructureKind, Svo, Tdag, VoxelSet, WordBuffer, ooc};
+use crate::{
+    ColourBuffer, Dag, Depth, EncodedColours, Error, Reducer, Result, StructureKind, Svo, Tdag, VoxelSet, WordBuffer,
+    ooc,
+};
 use std::borrow::Cow;
 use std::path::Path;
 use std::time::Instant;
@@ -204,6 +207,12 @@ impl Model {
         self.colours.as_ref()
     }
 
+    /// The colour buffer that lets the tracer colour `structure`'s hits (one of this model's
+    /// structures: its DAG, SVO or TDAG buffer); `None` for a build without colours.
+    pub fn colour_buffer(&self, structure: &WordBuffer) -> Result<Option<ColourBuffer>> {
+        self.colours.as_ref().map(|c| ColourBuffer::new(structure, c)).transpose()
+    }
+
     /// Why the input's colours were left out under [`ColourMode::Auto`] (a colour file that
     /// cannot be loaded, a streaming build), for the user to read.
     pub fn colour_note(&self) -> Option<&str> {
@@ -287,8 +296,9 @@ impl Model {
 
     /// Gives the model its colours and their figures (`psnr_db`: of lossy colours just made).
     fn set_colours(&mut self, colours: Option<EncodedColours>, psnr_db: Option<f64>) {
-        self.stats.colours =
-            colours.as_ref().map(|c| crate::stats::ColourStats { psnr_db, ..crate::stats::ColourStats::of(c) });
+        self.stats.colours = colours
+            .as_ref()
+            .map(|c| crate::stats::ColourStats { psnr_db, ..crate::stats::ColourStats::of(c, &self.dag) });
         self.colours = colours;
     }
 }

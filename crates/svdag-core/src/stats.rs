@@ -64,16 +64,21 @@ pub struct ColourStats {
     /// PSNR against the lossless colours, in dB, for lossy colours; `None` (JSON `null`) for
     /// lossless ones (and for lossy ones equal to them, whose PSNR is infinite).
     pub psnr_db: Option<f64>,
+    /// Bytes of the DAG's voxel counts, with which the tracer finds a hit's colour
+    /// ([`ColourBuffer::count_bytes`](crate::ColourBuffer::count_bytes)); `None` (JSON `null`)
+    /// when the tracer cannot address the colours.
+    pub dag_count_bytes: Option<u64>,
 }
 
 impl ColourStats {
-    /// The figures of encoded colours.
-    pub fn of(colours: &crate::EncodedColours) -> ColourStats {
+    /// The figures of encoded colours of `dag`'s voxels.
+    pub fn of(colours: &crate::EncodedColours, dag: &crate::WordBuffer) -> ColourStats {
         ColourStats {
             codec: colours.codec.name(),
             bytes: colours.bytes(),
             bits_per_voxel: colours.bits_per_voxel(),
             psnr_db: None,
+            dag_count_bytes: crate::ColourBuffer::new(dag, colours).ok().map(|b| b.count_bytes()),
         }
     }
 }

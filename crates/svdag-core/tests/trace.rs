@@ -77,3 +77,49 @@ fn tdag_images_equal_dag_images_in_every_mode() {
         }
     }
 }
+
+/// Colours on the CPU tracer against the voxels themselves: in the albedo mode every pixel that
+/// hits a voxel shows exactly that voxel's colour (its index among the sorted voxels, read from
+/// the lossless colours), for every structure and from every side; with colours off the image is
+/// the grey one.
+#[test]
+fn albedo_pixels_are_the_hit_voxels_colours() {
+    let mesh = Mesh::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/models/spot.obj")).unwrap();
+    let depth = Depth::new(6).unwrap();
+    let (voxels, colours) =
+        svdag_core::voxelize_coloured(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).unwrap();
+    let encoded = svdag_core::encode_colours(&colours);
+    let svo = Svo::build(&voxels);
+    let dag = svo.reduce(Reducer::Hash);
+    let g = depth.grid() as u32;
+    for buffer in [
+        WordBuffer::from_svo(&svo).unwrap(),
+        WordBuffer::from_dag(&dag).unwrap(),
+        WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(&dag)).unwrap(),
+    ] {
+        let colour_buffer = svdag_core::ColourBuffer::new(&buffer, &encoded).unwrap();
+        for axis in ["+z", "-z", "+x", "-x", "+y", "-y"] {
+            let view = View::new(Camera::Ortho(axis.parse().unwrap()), g, g, ShadeMode::Albedo);
+            let frame = svdag_core::render_coloured(&buffer, Some(&colour_buffer), &view).unwrap();
+            let mut hits = 0;
+            for (i, h) in frame.hits.iter().enumerate() {
+                if !h.is_hit() {
+                    continue;
+                }
+                hits += 1;
+                let rank = voxels.codes().binary_search(&h.morton(depth)).expect("a voxel");
+                let [r, gr, b] = colours[rank];
+                assert_eq!(&frame.rgba[4 * i..4 * i + 4], &[r, gr, b, 255], "{} {axis} pixel {i}", buffer.kind());
+            }
+            assert!(hits > 100, "the model is in view");
+        }
+        let mut view = View::new(Camera::DEFAULT, 64, 48, ShadeMode::Shaded);
+        view.colours = false;
+        assert_eq!(svdag_core::render_coloured(&buffer, Some(&colour_buffer), &view).unwrap(), render(&buffer, &view));
+        // Another structure's colour buffer is refused.
+        let other = WordBuffer::from_svo(&Svo::build(&voxels)).unwrap();
+        if buffer.kind() != other.kind() {
+            assert!(svdag_core::render_coloured(&other, Some(&colour_buffer), &view).is_err());
+        }
+    }
+}

@@ -44,6 +44,12 @@ pub enum GpuError {
         /// Which limit.
         why: String,
     },
+    /// A colour buffer attached to another structure than the one it was made for.
+    #[error("the colour buffer was made for another structure than this {kind}")]
+    ColoursNotForStructure {
+        /// The structure it was attached to.
+        kind: svdag_core::StructureKind,
+    },
     /// An image or hits buffer larger than the device allows.
     #[error("an image of {width}×{height} is too large for {adapter}: {why}")]
     ImageTooLarge {

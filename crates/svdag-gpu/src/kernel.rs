@@ -12,18 +12,37 @@ use wgpu::util::DeviceExt;
 const HITS_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 1;
 /// Binding of the output image.
 const IMAGE_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 2;
+/// Binding of the colour buffer (the coloured variants).
+const COLOURS_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 3;
 
 /// The compute pipelines of the traversal kernel: one binding or split, plain (SVO, DAG) or
-/// symmetric (TDAG); the plain single-binding one compiled at once, the others the first time a
-/// structure needs them.
+/// symmetric (TDAG), grey or coloured; the plain single-binding grey one compiled at once, the
+/// others the first time a structure needs them.
 pub struct Renderer {
-    kernels: [std::sync::OnceLock<Kernel>; 4],
+    kernels: [std::sync::OnceLock<Kernel>; 8],
 }
 
-/// The index of the kernel variant for a word buffer bound `split` over several ranges and
-/// `symmetric` (a TDAG).
-fn variant(split: bool, symmetric: bool) -> usize {
-    usize::from(split) * 2 + usize::from(symmetric)
+/// Which kernel a word buffer needs: bound `split` over several ranges, `symmetric` (a TDAG),
+/// `coloured` (a colour buffer attached).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Variant {
+    split: bool,
+    symmetric: bool,
+    coloured: bool,
+}
+
+impl Variant {
+    fn of(words: &GpuWords) -> Variant {
+        Variant {
+            split: words.ranges.len() > 1,
+            symmetric: words.kind == StructureKind::Tdag,
+            coloured: words.colours.is_some(),
+        }
+    }
+
+    fn index(self) -> usize {
+        usize::from(self.split) * 4 + usize::from(self.symmetric) * 2 + usize::from(self.coloured)
+    }
 }
 
 /// One variant of the kernel and the number of word bindings it reads.
@@ -48,14 +67,13 @@ const WORKGROUP: u32 = 8;
 /// parameters and the bind group that ties them to the word buffer. Reused from frame to frame;
 /// only the parameters change ([`Renderer::update`]).
 pub struct RenderTarget {
-    variant: usize,
+    variant: Variant,
     bind_group: wgpu::BindGroup,
     texture: wgpu::Texture,
     texture_view: wgpu::TextureView,
     hits: wgpu::Buffer,
     uniform: wgpu::Buffer,
     chunk_shift: u32,
-    symmetric: u32,
     depth: Depth,
     width: u32,
     height: u32,
@@ -91,19 +109,20 @@ impl Renderer {
                 ),
             });
         }
-        let plain = scoped(gpu, || Kernel::new(&gpu.device, false, false))?;
-        let kernels: [std::sync::OnceLock<Kernel>; 4] = Default::default();
-        let _ = kernels[0].set(plain);
+        let grey = Variant { split: false, symmetric: false, coloured: false };
+        let plain = scoped(gpu, || Kernel::new(&gpu.device, grey))?;
+        let kernels: [std::sync::OnceLock<Kernel>; 8] = Default::default();
+        let _ = kernels[grey.index()].set(plain);
         Ok(Renderer { kernels })
     }
 
     fn kernel(&self, gpu: &Gpu, words: &GpuWords) -> Result<&Kernel, GpuError> {
-        let (split, symmetric) = (words.ranges.len() > 1, words.kind == StructureKind::Tdag);
-        let slot = &self.kernels[variant(split, symmetric)];
+        let variant = Variant::of(words);
+        let slot = &self.kernels[variant.index()];
         if let Some(k) = slot.get() {
             return Ok(k);
         }
-        let k = scoped(gpu, || Kernel::new(&gpu.device, split, symmetric))?;
+        let k = scoped(gpu, || Kernel::new(&gpu.device, variant))?;
         Ok(slot.get_or_init(|| k))
     }
 
@@ -143,9 +162,8 @@ impl Renderer {
                 limits.max_storage_buffer_binding_size
             )));
         }
-        let mut params = view.params(words.depth);
-        params.chunk_shift = words.chunk_shift;
-        params.symmetric = u32::from(words.kind == StructureKind::Tdag);
+        let variant = Variant::of(words);
+        let params = variant.params(view, words.depth, words.chunk_shift);
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("svdag params"),
             contents: &params.to_bytes(),
@@ -189,20 +207,22 @@ impl Renderer {
             binding: IMAGE_BINDING,
             resource: wgpu::BindingResource::TextureView(&texture_view),
         });
+        if let Some(colours) = &words.colours {
+            entries.push(wgpu::BindGroupEntry { binding: COLOURS_BINDING, resource: colours.as_entire_binding() });
+        }
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("svdag traversal"),
             layout: &kernel.layout,
             entries: &entries,
         });
         Ok(RenderTarget {
-            variant: variant(words.ranges.len() > 1, words.kind == StructureKind::Tdag),
+            variant,
             bind_group,
             texture,
             texture_view,
             hits,
             uniform,
             chunk_shift: words.chunk_shift,
-            symmetric: u32::from(words.kind == StructureKind::Tdag),
             depth: words.depth,
             width: view.width,
             height: view.height,
@@ -212,9 +232,7 @@ impl Renderer {
     /// Sets the target's parameters from `view` (which must have the target's size).
     pub fn update(&self, gpu: &Gpu, target: &RenderTarget, view: &View) {
         debug_assert_eq!((view.width, view.height), target.size());
-        let mut params = view.params(target.depth);
-        params.chunk_shift = target.chunk_shift;
-        params.symmetric = target.symmetric;
+        let params = target.variant.params(view, target.depth, target.chunk_shift);
         gpu.queue.write_buffer(&target.uniform, 0, &params.to_bytes());
     }
 
@@ -254,7 +272,7 @@ impl Renderer {
                 end_of_pass_write_index: Some(i + 1),
             }),
         });
-        let kernel = self.kernels[targets.variant].get().expect("compiled with its target");
+        let kernel = self.kernels[targets.variant.index()].get().expect("compiled with its target");
         pass.set_pipeline(&kernel.pipeline);
         pass.set_bind_group(0, &targets.bind_group, &[]);
         pass.dispatch_workgroups(targets.width.div_ceil(WORKGROUP), targets.height.div_ceil(WORKGROUP), 1);
@@ -340,12 +358,24 @@ impl Renderer {
     }
 }
 
+impl Variant {
+    /// The kernel parameters of `view` for this variant's buffer.
+    fn params(self, view: &View, depth: Depth, chunk_shift: u32) -> svdag_core::Params {
+        let mut params = view.params(depth);
+        params.chunk_shift = chunk_shift;
+        params.symmetric = u32::from(self.symmetric);
+        params.colours = u32::from(self.coloured && view.colours);
+        params
+    }
+}
+
 impl Kernel {
-    fn new(device: &wgpu::Device, split: bool, symmetric: bool) -> Kernel {
+    fn new(device: &wgpu::Device, variant: Variant) -> Kernel {
+        let Variant { split, symmetric, coloured } = variant;
         let word_bindings = if split { MAX_WORD_BINDINGS as u32 } else { 1 };
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("svdag traversal"),
-            source: wgpu::ShaderSource::Wgsl(crate::kernel_wgsl(split, symmetric).into()),
+            source: wgpu::ShaderSource::Wgsl(crate::kernel_wgsl(split, symmetric, coloured).into()),
         });
         let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
             binding,
@@ -379,6 +409,9 @@ impl Kernel {
             },
             count: None,
         });
+        if coloured {
+            entries.push(storage(COLOURS_BINDING, true));
+        }
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("svdag traversal"),
             entries: &entries,

@@ -41,6 +41,10 @@ pub const SYMMETRY_WGSL: &str = include_str!("../../../shaders/symmetry.wgsl");
 pub const TDAG_WGSL: &str = include_str!("../../../shaders/tdag.wgsl");
 /// `shaders/trace.wgsl`: the traversal.
 pub const TRACE_WGSL: &str = include_str!("../../../shaders/trace.wgsl");
+/// `shaders/colours.wgsl`: a hit's colour from the colour buffer (the coloured variant).
+pub const COLOURS_WGSL: &str = include_str!("../../../shaders/colours.wgsl");
+/// `shaders/colours_none.wgsl`: grey hits (the variant without a colour buffer).
+pub const COLOURS_NONE_WGSL: &str = include_str!("../../../shaders/colours_none.wgsl");
 /// `shaders/shade.wgsl`: ray generation and shading modes.
 pub const SHADE_WGSL: &str = include_str!("../../../shaders/shade.wgsl");
 /// `shaders/render.wgsl`: the compute entry point.
@@ -50,7 +54,8 @@ pub const RENDER_WGSL: &str = include_str!("../../../shaders/render.wgsl");
 pub const BLIT_WGSL: &str = include_str!("../../../shaders/blit.wgsl");
 
 /// Every WGSL file of the traversal kernel, by name, in the order it concatenates them; `words`
-/// stands for `words.wgsl` or `words_split.wgsl`, whichever variant is built.
+/// stands for `words.wgsl` or `words_split.wgsl`, `colours` for `colours.wgsl` or
+/// `colours_none.wgsl`, whichever variant is built.
 pub const SHADERS: &[(&str, &str)] = &[
     ("encoding.wgsl", ENCODING_WGSL),
     ("params.wgsl", PARAMS_WGSL),
@@ -58,21 +63,25 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("symmetry.wgsl", SYMMETRY_WGSL),
     ("tdag.wgsl", TDAG_WGSL),
     ("trace.wgsl", TRACE_WGSL),
+    ("colours.wgsl", COLOURS_WGSL),
     ("shade.wgsl", SHADE_WGSL),
     ("render.wgsl", RENDER_WGSL),
 ];
 
 /// The traversal kernel: every WGSL module concatenated (WGSL has no imports), reading the word
 /// buffer through one binding, or through up to [`MAX_WORD_BINDINGS`] when `split`; `symmetric`
-/// builds the variant for TDAGs (their compact layout, references carrying symmetries). The variant is the constant
-/// `SYMMETRIC` that the traversal's callers pass, so that the SVO and DAG variants carry none of
-/// the symmetry code (on lavapipe it made every frame 70 % slower when it was only a uniform).
-pub fn kernel_wgsl(split: bool, symmetric: bool) -> String {
+/// builds the variant for TDAGs (their compact layout, references carrying symmetries), `coloured`
+/// the one that binds a colour buffer and shades hits with their voxels' colours. The symmetric
+/// variant is the constant `SYMMETRIC` that the traversal's callers pass, so that the SVO and DAG
+/// variants carry none of the symmetry code (on lavapipe it made every frame 70 % slower when it
+/// was only a uniform); a structure without colours runs a kernel without the colour code.
+pub fn kernel_wgsl(split: bool, symmetric: bool, coloured: bool) -> String {
     let variant = format!("// ---- variant ----\nconst SYMMETRIC: u32 = {}u;\n\n", u32::from(symmetric));
     let modules: String = SHADERS
         .iter()
-        .map(|&(name, src)| match (name, split) {
-            ("words.wgsl", true) => ("words_split.wgsl", WORDS_SPLIT_WGSL),
+        .map(|&(name, src)| match (name, split, coloured) {
+            ("words.wgsl", true, _) => ("words_split.wgsl", WORDS_SPLIT_WGSL),
+            ("colours.wgsl", _, false) => ("colours_none.wgsl", COLOURS_NONE_WGSL),
             _ => (name, src),
         })
         .map(|(name, src)| format!("// ---- {name} ----\n{src}\n"))

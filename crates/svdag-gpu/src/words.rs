@@ -1,20 +1,23 @@
 //! Upload of word buffers: one storage buffer, bound as one range or, when it exceeds the
-//! adapter's binding size, as up to [`MAX_WORD_BINDINGS`] ranges of `2^chunk_shift` words.
+//! adapter's binding size, as up to [`MAX_WORD_BINDINGS`] ranges of `2^chunk_shift` words; and of
+//! the colour buffer that goes with a structure that has colours, one binding.
 
 use crate::context::{Gpu, GpuError, scoped};
-use svdag_core::{Depth, StructureKind, WordBuffer};
+use svdag_core::{ColourBuffer, Depth, StructureKind, WordBuffer};
 use wgpu::util::DeviceExt;
 
 /// Storage bindings the kernel reads the word buffer through (`words0..words11`).
 pub const MAX_WORD_BINDINGS: u64 = 12;
 
-/// Storage buffers per shader stage the kernel needs: the word bindings and the hits buffer.
-pub const STORAGE_BUFFERS_NEEDED: u32 = MAX_WORD_BINDINGS as u32 + 1;
+/// Storage buffers per shader stage the kernel needs: the word bindings, the hits buffer and the
+/// colour buffer.
+pub const STORAGE_BUFFERS_NEEDED: u32 = MAX_WORD_BINDINGS as u32 + 2;
 
 /// A word buffer on the GPU, bound as up to [`MAX_WORD_BINDINGS`] ranges of `2^chunk_shift`
-/// words each.
+/// words each, and the colour buffer of its voxels when it has one ([`GpuWords::attach_colours`]).
 pub struct GpuWords {
     pub(crate) buffer: wgpu::Buffer,
+    pub(crate) colours: Option<wgpu::Buffer>,
     pub(crate) ranges: Vec<(u64, u64)>,
     pub(crate) chunk_shift: u32,
     pub(crate) depth: Depth,
@@ -85,6 +88,7 @@ impl GpuWords {
             .collect();
         Ok(GpuWords {
             buffer,
+            colours: None,
             ranges,
             chunk_shift: chunk_words.trailing_zeros(),
             depth: words.depth(),
@@ -93,12 +97,61 @@ impl GpuWords {
         })
     }
 
+    /// Uploads `colours`, the colour buffer of this structure's voxels, so that frames show them
+    /// (where the view asks for colours). [`GpuError::ColoursNotForStructure`] when it was made
+    /// for another structure; [`GpuError::TooLarge`] past one storage binding.
+    pub fn attach_colours(&mut self, gpu: &Gpu, colours: &ColourBuffer) -> Result<(), GpuError> {
+        if colours.kind() != self.kind || !colours.is_for_words(self.depth, self.words) {
+            return Err(GpuError::ColoursNotForStructure { kind: self.kind });
+        }
+        let limits = gpu.device.limits();
+        let bytes = colours.bytes().max(8);
+        let limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        if bytes > limit {
+            return Err(GpuError::TooLarge {
+                adapter: gpu.adapter_name(),
+                needed: bytes,
+                limit,
+                why: "one storage binding for the colours".into(),
+            });
+        }
+        let mut contents: Vec<u8> = bytemuck::cast_slice(colours.words()).to_vec();
+        if cfg!(target_endian = "big") {
+            contents = colours.words().iter().flat_map(|w| w.to_le_bytes()).collect();
+        }
+        contents.resize(bytes as usize, 0);
+        let buffer = scoped(gpu, || {
+            gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("svdag colours"),
+                contents: &contents,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        })?;
+        self.colours = Some(buffer);
+        Ok(())
+    }
+
+    /// Drops the colour buffer: frames are grey again and the memory is freed.
+    pub fn detach_colours(&mut self) {
+        self.colours = None;
+    }
+
+    /// Whether a colour buffer is attached.
+    pub fn has_colours(&self) -> bool {
+        self.colours.is_some()
+    }
+
+    /// Bytes of the attached colour buffer on the GPU (0 without one).
+    pub fn colour_bytes(&self) -> u64 {
+        self.colours.as_ref().map_or(0, wgpu::Buffer::size)
+    }
+
     /// The number of storage ranges used.
     pub fn binding_count(&self) -> usize {
         self.ranges.len()
     }
 
-    /// Bytes on the GPU.
+    /// Bytes of the structure on the GPU (the colours apart: [`GpuWords::colour_bytes`]).
     pub fn bytes(&self) -> u64 {
         self.words * 4
     }

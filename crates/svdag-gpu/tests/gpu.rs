@@ -189,3 +189,62 @@ fn a_single_voxel_is_found_from_every_side() {
         assert_eq!(hits[0].axis, u32::from(dir.axis), "{axis}: entered through the face across the view axis");
     }
 }
+
+/// Coloured frames: the same on the GPU as on the CPU twin wherever a pixel hits the same voxel,
+/// the same for SVO, DAG and TDAG (the TDAG's counts follow the real voxel order through its
+/// symmetries), grey again when the view turns colours off.
+#[test]
+fn coloured_frames_match_the_cpu_tracer_in_every_structure() {
+    let Some(gpu) = gpu("coloured_frames_match_the_cpu_tracer_in_every_structure") else { return };
+    let renderer = Renderer::new(&gpu).unwrap();
+    let structures = coloured_spot(7);
+    let uploads: Vec<GpuWords> = structures
+        .iter()
+        .map(|(_, words, colours)| {
+            let mut g = GpuWords::upload(&gpu, words).unwrap();
+            g.attach_colours(&gpu, colours).unwrap();
+            assert!(g.colour_bytes() >= colours.bytes());
+            g
+        })
+        .collect();
+    let (mut compared, mut off_by_one) = (0usize, 0usize);
+    for mode in [ShadeMode::Albedo, ShadeMode::Shaded, ShadeMode::Shadows, ShadeMode::Ao] {
+        for (seed, max_level) in [(0, None), (1, None), (2, Some(5))] {
+            let mut view = View::new(seeded_camera(seed), 120, 90, mode);
+            view.max_level = max_level.map(|l| structures[0].1.depth().level(l).unwrap());
+            let frames: Vec<_> = uploads.iter().map(|g| renderer.render(&gpu, g, &view).unwrap().frame).collect();
+            for (k, f) in frames.iter().enumerate().skip(1) {
+                let name = structures[k].0;
+                assert_eq!(f.rgba, frames[0].rgba, "{} seed {seed}: {name} and SVO colours differ", mode.name());
+            }
+            let (_, dag, dag_colours) = &structures[1];
+            let cpu = svdag_core::render_coloured(dag, Some(dag_colours), &view).unwrap();
+            for (i, (g, c)) in frames[1].hits.iter().zip(&cpu.hits).enumerate() {
+                if g != c {
+                    continue; // an adjacent voxel, as the grey parity test allows
+                }
+                compared += 1;
+                let (a, b) = (&frames[1].rgba[4 * i..4 * i + 4], &cpu.rgba[4 * i..4 * i + 4]);
+                let worst = a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+                assert!(worst <= 1, "{} seed {seed} pixel {i}: GPU {a:?} vs CPU {b:?}", mode.name());
+                off_by_one += usize::from(worst == 1);
+            }
+            if mode == ShadeMode::Albedo {
+                let distinct: std::collections::HashSet<&[u8]> = cpu.rgba.chunks(4).collect();
+                assert!(distinct.len() > 20, "seed {seed}: the texture shows ({} colours)", distinct.len());
+            }
+        }
+    }
+    println!("coloured GPU vs CPU: {compared} pixels compared, {off_by_one} off by one step");
+    // Colours off: the grey image of the same structure without colours, on the coloured kernel.
+    let grey = GpuWords::upload(&gpu, &structures[1].1).unwrap();
+    let mut view = View::new(Camera::DEFAULT, 96, 80, ShadeMode::Shaded);
+    view.colours = false;
+    let a = renderer.render(&gpu, &uploads[1], &view).unwrap().frame;
+    let b = renderer.render(&gpu, &grey, &view).unwrap().frame;
+    assert_eq!(a, b, "colours off is the grey image");
+    // A colour buffer made for another structure is refused.
+    let mut svo = GpuWords::upload(&gpu, &structures[0].1).unwrap();
+    let err = svo.attach_colours(&gpu, &structures[1].2).expect_err("another structure's colours");
+    assert!(err.to_string().contains("another structure"), "{err}");
+}

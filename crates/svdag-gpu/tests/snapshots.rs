@@ -84,6 +84,29 @@ fn snapshots_of_every_mode() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// The textured Spot in colour: albedo, shaded, shadows and AO, and a level of detail (nodes show
+/// their first voxel's colour), from the DAG.
+#[test]
+fn coloured_snapshots() {
+    let Some(gpu) = gpu("coloured_snapshots") else { return };
+    let renderer = Renderer::new(&gpu).unwrap();
+    let structures = coloured_spot(7);
+    let (_, dag, colours) = &structures[1];
+    let mut words = GpuWords::upload(&gpu, dag).unwrap();
+    words.attach_colours(&gpu, colours).unwrap();
+    let mut failures = Vec::new();
+    for mode in [ShadeMode::Albedo, ShadeMode::Shaded, ShadeMode::Shadows, ShadeMode::Ao] {
+        let view = View::new(Camera::DEFAULT, 128, 96, mode);
+        let frame = renderer.render(&gpu, &words, &view).unwrap().frame;
+        failures.extend(compare(&format!("spot128-colour-{}", mode.name()), &frame).err());
+    }
+    let mut view = View::new(Camera::DEFAULT, 128, 96, ShadeMode::Albedo);
+    view.max_level = Some(svdag_core::Level::new(5).unwrap());
+    let frame = renderer.render(&gpu, &words, &view).unwrap().frame;
+    failures.extend(compare("spot128-colour-albedo-level5", &frame).err());
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 #[test]
 fn references_are_small() {
     for entry in std::fs::read_dir(dir()).expect("snapshot folder") {

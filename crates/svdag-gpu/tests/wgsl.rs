@@ -25,6 +25,7 @@ fn every_shader_validates() {
     let mut embedded: Vec<String> = SHADERS.iter().map(|(n, _)| n.to_string()).collect();
     embedded.push("blit.wgsl".into());
     embedded.push("words_split.wgsl".into());
+    embedded.push("colours_none.wgsl".into());
     embedded.sort();
     assert_eq!(on_disk, embedded, "every .wgsl file in shaders/ is embedded (kernel or blit)");
     // Files without dependencies validate on their own; all of them together as the kernel.
@@ -35,9 +36,11 @@ fn every_shader_validates() {
     validate("blit.wgsl", svdag_gpu::BLIT_WGSL);
     for split in [false, true] {
         for symmetric in [false, true] {
-            let name = format!("kernel (split {split}, symmetric {symmetric})");
-            let kernel = validate(&name, &svdag_gpu::kernel_wgsl(split, symmetric));
-            assert!(kernel.entry_points.iter().any(|e| e.name == svdag_gpu::ENTRY_POINT));
+            for coloured in [false, true] {
+                let name = format!("kernel (split {split}, symmetric {symmetric}, coloured {coloured})");
+                let kernel = validate(&name, &svdag_gpu::kernel_wgsl(split, symmetric, coloured));
+                assert!(kernel.entry_points.iter().any(|e| e.name == svdag_gpu::ENTRY_POINT));
+            }
         }
     }
 }
@@ -56,7 +59,7 @@ fn constant(module: &naga::Module, name: &str) -> naga::Literal {
 
 #[test]
 fn wgsl_constants_match_rust() {
-    let m = validate("kernel", &svdag_gpu::kernel_wgsl(true, true));
+    let m = validate("kernel", &svdag_gpu::kernel_wgsl(true, true, true));
     use naga::Literal::{F32, U32};
     assert_eq!(constant(&m, "HEADER_MASK_BITS"), U32(svdag_gpu::HEADER_MASK_BITS));
     assert_eq!(constant(&m, "TDAG_DIRECTORY_WORDS"), U32(svdag_core::TDAG_DIRECTORY_WORDS));
@@ -79,6 +82,8 @@ fn wgsl_constants_match_rust() {
     assert_eq!(constant(&m, "MIN_DIR"), F32(kernel::MIN_DIR));
     assert_eq!(constant(&m, "ALBEDO"), F32(kernel::ALBEDO));
     assert_eq!(constant(&m, "SURFACE_OFFSET"), F32(kernel::SURFACE_OFFSET));
+    assert_eq!(constant(&m, "TDAG_COUNT_ENTRY_WORDS"), U32(kernel::TDAG_COUNT_ENTRY_WORDS));
+    assert_eq!(constant(&m, "COLOUR_BLOCK_VOXELS"), U32(kernel::COLOUR_BLOCK_VOXELS));
     for mode in svdag_core::ShadeMode::ALL {
         let name = format!("MODE_{}", mode.name().to_uppercase());
         assert_eq!(constant(&m, &name), U32(mode as u32), "{name}");
@@ -110,7 +115,7 @@ fn params_layout_matches_naga() {
         ("ao_radius", std::mem::offset_of!(Params, ao_radius)),
         ("seed", std::mem::offset_of!(Params, seed)),
         ("symmetric", std::mem::offset_of!(Params, symmetric)),
-        ("pad", std::mem::offset_of!(Params, pad)),
+        ("colours", std::mem::offset_of!(Params, colours)),
     ];
     assert_eq!(members.len(), rust.len());
     for (member, (name, offset)) in members.iter().zip(rust) {

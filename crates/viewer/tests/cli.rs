@@ -308,3 +308,48 @@ fn the_viewer_without_a_display_points_at_render() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("svdag render"), "{err}");
 }
+
+/// `render` of the bundled textured Spot: in colour by default (the GPU and the CPU tracer alike,
+/// every structure the same image), grey with `--colours none`, and the colours survive an
+/// `.svdag` round trip.
+#[test]
+fn render_shows_colours_by_default_and_not_with_colours_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).display().to_string();
+    let pixels = |path: &str| image::open(path).unwrap().to_rgba8().into_raw();
+    // Pixels whose channels differ (grey shading has r = g = b).
+    let tinted = |rgba: &[u8]| rgba.chunks(4).filter(|p| p[0] != p[1] || p[1] != p[2]).count();
+    let background = [26u8, 31, 41]; // BACKGROUND, 0.10 0.12 0.16, as rgba8
+    let mut devices = vec![vec!["--cpu"]];
+    if gpu_allowed("render_shows_colours_by_default (GPU part)") {
+        devices.push(vec![]);
+    }
+    for extra in &devices {
+        let mut images = Vec::new();
+        for structure in ["dag", "svo", "tdag"] {
+            let png = d(&format!("colour-{structure}-{}.png", extra.len()));
+            let mut args = vec!["render", "-d", "7", "--size", "96", "--structure", structure, "-o", &png];
+            args.extend(extra.iter().copied());
+            let err = String::from_utf8_lossy(&svdag(&args).stderr).into_owned();
+            assert!(err.contains("in colour"), "{err}");
+            images.push(pixels(&png));
+        }
+        let tinted_pixels = tinted(&images[0]);
+        assert!(tinted_pixels > 500, "{extra:?}: {tinted_pixels} coloured pixels");
+        assert!(images.iter().all(|i| *i == images[0]), "{extra:?}: every structure gives the same colours");
+        let grey = d("grey.png");
+        let mut args = vec!["render", "-d", "7", "--size", "96", "--colours", "none", "-o", &grey];
+        args.extend(extra.iter().copied());
+        ok(&svdag(&args));
+        let grey = pixels(&grey);
+        let off_background = grey.chunks(4).filter(|p| p[..3] != background).filter(|p| p[0] != p[1] || p[1] != p[2]);
+        assert_eq!(off_background.count(), 0, "{extra:?}: --colours none is grey");
+    }
+    // Through an .svdag file: the colours come back.
+    let file = d("spot.svdag");
+    ok(&svdag(&["build", "-d", "7", "-o", &file]));
+    let (a, b) = (d("from-file.png"), d("from-mesh.png"));
+    ok(&svdag(&["render", &file, "--size", "96", "--cpu", "-o", &a]));
+    ok(&svdag(&["render", "-d", "7", "--size", "96", "--cpu", "-o", &b]));
+    assert_eq!(pixels(&a), pixels(&b), "an .svdag file renders in its colours");
+}

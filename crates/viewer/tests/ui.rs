@@ -91,7 +91,22 @@ fn counters_equal_core_statistics_in_both_states() {
     }
     assert_level_rows(&harness, &s);
     harness.get_by_label("Showing: DAG");
+    // The textured Spot opens in colour; its colours are counted apart from the geometry.
+    let c = s.colours.as_ref().expect("the default model has colours");
+    harness.get_by_label(&format!(
+        "Colours: {} bytes ({}, {:.2} bits/voxel), apart from the geometry",
+        c.bytes, c.codec, c.bits_per_voxel
+    ));
+    assert!(harness.state().has_colours() && harness.state().colours_on());
     harness.snapshot("viewer-dag");
+    // The colour/grey toggle (key C): the same model, grey, and back.
+    harness.key_press(egui::Key::C);
+    harness.run();
+    assert!(!harness.state().colours_on());
+    harness.snapshot("viewer-dag-grey");
+    harness.key_press(egui::Key::C);
+    harness.run();
+    assert!(harness.state().colours_on());
     // Switch with the key: no rebuild, the counters stay, the label follows.
     harness.key_press(egui::Key::Tab);
     harness.run();

@@ -3,6 +3,7 @@
 //!
 //! | Rust (this folder) | WGSL (`shaders/`) |
 //! |---|---|
+//! | `colours.rs` | `colours.wgsl` |
 //! | `encoding.rs` | `encoding.wgsl` |
 //! | `params.rs` | `params.wgsl` |
 //! | `words.rs` | `words.wgsl` / `words_split.wgsl` |
@@ -28,6 +29,7 @@
 // The files mirror shaders/ one for one, so `trace/trace.rs` is the twin of `trace.wgsl`.
 #![allow(clippy::module_inception)]
 
+mod colours;
 mod encoding;
 mod params;
 mod render;
@@ -38,7 +40,7 @@ mod trace;
 mod words;
 
 pub use params::Params;
-pub use render::{Frame, ortho_projection, render};
+pub use render::{Frame, ortho_projection, render, render_coloured};
 
 use crate::{Depth, Level, ParseError, morton};
 
@@ -69,12 +71,21 @@ pub enum ShadeMode {
     Shadows = 4,
     /// Ambient occlusion from `ao_samples` hemisphere rays.
     Ao = 5,
+    /// The surface's colour, unlit (grey without colours).
+    Albedo = 6,
 }
 
 impl ShadeMode {
     /// Every mode, in order.
-    pub const ALL: [ShadeMode; 6] =
-        [ShadeMode::Shaded, ShadeMode::Normals, ShadeMode::Depth, ShadeMode::Steps, ShadeMode::Shadows, ShadeMode::Ao];
+    pub const ALL: [ShadeMode; 7] = [
+        ShadeMode::Shaded,
+        ShadeMode::Normals,
+        ShadeMode::Depth,
+        ShadeMode::Steps,
+        ShadeMode::Shadows,
+        ShadeMode::Ao,
+        ShadeMode::Albedo,
+    ];
 
     /// The lower-case name used on the command line.
     pub fn name(self) -> &'static str {
@@ -85,6 +96,7 @@ impl ShadeMode {
             ShadeMode::Steps => "steps",
             ShadeMode::Shadows => "shadows",
             ShadeMode::Ao => "ao",
+            ShadeMode::Albedo => "albedo",
         }
     }
 
@@ -105,7 +117,7 @@ impl std::str::FromStr for ShadeMode {
         ShadeMode::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| ParseError::UnknownName {
             what: "mode",
             found: s.into(),
-            expected: "shaded, normals, depth, steps, shadows or ao",
+            expected: "shaded, normals, depth, steps, shadows, ao or albedo",
         })
     }
 }
@@ -223,6 +235,8 @@ pub struct View {
     pub ao_radius: f32,
     /// Seed of the ambient-occlusion sample pattern.
     pub seed: u32,
+    /// Whether hits show their voxels' colours when the structure has them (grey otherwise).
+    pub colours: bool,
 }
 
 impl View {
@@ -239,6 +253,7 @@ impl View {
             ao_samples: 8,
             ao_radius: 0.04,
             seed: 1,
+            colours: true,
         }
     }
 }
@@ -317,6 +332,7 @@ pub(crate) fn xyz(v: [f32; 4]) -> [f32; 3] {
 /// API).
 #[doc(hidden)]
 pub mod kernel {
+    pub use super::colours::*;
     pub use super::encoding::*;
     pub use super::render::to_rgba8;
     pub use super::shade::*;

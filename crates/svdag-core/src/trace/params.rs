@@ -53,7 +53,7 @@ impl View {
             ao_radius: self.ao_radius * grid,
             seed: self.seed,
             symmetric: 0,
-            pad: 0,
+            colours: 0,
         }
     }
 }
@@ -94,8 +94,10 @@ pub struct Params {
     /// 1 when the word buffer is a TDAG (its compact layout, references carrying symmetries; set by
     /// the caller that knows the buffer, as [`render`](crate::render) and the GPU uploader do).
     pub symmetric: u32,
-    /// Padding to a 16-byte multiple.
-    pub pad: u32,
+    /// 1 when hits are shaded with their voxels' colours (a colour buffer is bound and the view
+    /// asks for them: set by the caller that knows the buffer, as
+    /// [`render_coloured`](crate::render_coloured) and the GPU renderer do).
+    pub colours: u32,
 }
 
 impl Params {
@@ -112,7 +114,7 @@ impl Params {
         b.extend_from_slice(&self.ao_radius.to_le_bytes());
         b.extend_from_slice(&self.seed.to_le_bytes());
         b.extend_from_slice(&self.symmetric.to_le_bytes());
-        b.extend_from_slice(&[0u8; 4]);
+        b.extend_from_slice(&self.colours.to_le_bytes());
         b
     }
 }

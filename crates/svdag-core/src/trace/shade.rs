@@ -1,5 +1,6 @@
 //! Twin of `shaders/shade.wgsl`: ray generation and the shading modes (secondary rays included).
 
+use super::colours::surface_albedo;
 use super::params::Params;
 use super::trace::trace;
 use super::{Hit, INSIDE, ShadeMode, add, dot, normalize, scale, xyz};
@@ -81,8 +82,10 @@ pub const ALBEDO: f32 = 0.85;
 /// How far secondary rays start off the surface, in voxels.
 pub const SURFACE_OFFSET: f32 = 0.05;
 
-/// The colour of pixel `(x, y)` given its primary ray and hit (secondary rays traced here).
-pub fn shade(words: &[u32], p: &Params, x: u32, y: u32, ray: &PrimaryRay, hit: &Hit) -> [f32; 3] {
+/// The colour of pixel `(x, y)` given its primary ray and hit (secondary rays traced here); the
+/// shaded modes multiply the light by the hit's albedo ([`surface_albedo`]).
+#[allow(clippy::too_many_arguments)] // the WGSL function's parameters and the two buffers
+pub fn shade(words: &[u32], colours: &[u32], p: &Params, x: u32, y: u32, ray: &PrimaryRay, hit: &Hit) -> [f32; 3] {
     let mode = p.mode;
     if !hit.is_hit() {
         if mode == ShadeMode::Steps as u32 {
@@ -104,6 +107,10 @@ pub fn shade(words: &[u32], p: &Params, x: u32, y: u32, ray: &PrimaryRay, hit: &
     if mode == ShadeMode::Steps as u32 {
         return heat(hit.steps as f32 / 128.0);
     }
+    let albedo = surface_albedo(words, colours, p, hit);
+    if mode == ShadeMode::Albedo as u32 {
+        return albedo;
+    }
     let surface = add(add(ray.o, scale(ray.d, hit.t)), scale(n, SURFACE_OFFSET));
     let mut diffuse = dot(n, light).max(0.0);
     if mode == ShadeMode::Shadows as u32 {
@@ -121,9 +128,7 @@ pub fn shade(words: &[u32], p: &Params, x: u32, y: u32, ray: &PrimaryRay, hit: &
                 open += 1;
             }
         }
-        let g = ALBEDO * (open as f32 / p.ao_samples.max(1) as f32);
-        return [g, g, g];
+        return scale(albedo, open as f32 / p.ao_samples.max(1) as f32);
     }
-    let g = ALBEDO * (ambient + (1.0 - ambient) * diffuse);
-    [g, g, g]
+    scale(albedo, ambient + (1.0 - ambient) * diffuse)
 }

@@ -201,7 +201,8 @@ pub struct RenderArgs {
     /// Orthographic camera along an axis (±x, ±y, ±z); with --size 2^D one pixel per voxel column.
     #[arg(long, allow_hyphen_values = true, value_parser = parse_axis)]
     pub ortho_axis: Option<AxisDir>,
-    /// What the pixels show: shaded, normals, depth, steps, shadows or ao.
+    /// What the pixels show: shaded, normals, depth, steps, shadows, ao or albedo (shaded, shadows,
+    /// ao and albedo show the voxels' colours when the build has them).
     #[arg(long, default_value = "shaded", value_parser = parse_mode)]
     pub mode: ShadeMode,
     /// Deepest level traversed (level of detail), 1..=D.

@@ -6,7 +6,8 @@ use crate::progress::Bars;
 use anyhow::{Context, Result, bail, ensure};
 use std::path::{Path, PathBuf};
 use svdag_core::{
-    Camera, Depth, InputKind, Limit, MemoryBudget, Model, OctreePaths, Progress as _, Stage, Stats, StructureKind, View,
+    Camera, ColourBuffer, Depth, InputKind, Limit, MemoryBudget, Model, OctreePaths, Progress as _, Stage, Stats,
+    StructureKind, View,
 };
 
 /// Prints a line on stdout, returning the error (a closed pipe, say) instead of panicking.
@@ -156,7 +157,11 @@ fn print_table(s: &Stats) -> std::io::Result<()> {
     )?;
     if let Some(c) = &s.colours {
         let quality = c.psnr_db.map_or_else(|| "lossless".to_string(), |p| format!("lossy, PSNR {p:.1} dB"));
-        out!("colours: {} {} bytes ({:.2} bit/voxel, {quality})", c.codec, c.bytes, c.bits_per_voxel)?;
+        let counts = c.dag_count_bytes.map_or_else(
+            || "too many for the tracer".to_string(),
+            |b| format!("+ {b} bytes of DAG voxel counts for the tracer"),
+        );
+        out!("colours: {} {} bytes ({:.2} bit/voxel, {quality}) {counts}", c.codec, c.bytes, c.bits_per_voxel)?;
     }
     let t = &s.timings_ms;
     out!(
@@ -236,6 +241,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
         (None, Some(axis)) => Camera::Ortho(axis),
         (None, None) => Camera::DEFAULT,
     };
+    let colours = model.colour_buffer(&buffer)?;
     let budget = MemoryBudget::from_environment();
     Limit::ImagePixels.check(u64::from(args.size.0) * u64::from(args.size.1), &budget)?;
     let mut view = View::new(camera, args.size.0, args.size.1, args.mode);
@@ -246,7 +252,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
         let mut frame = None;
         for _ in 0..if args.timings { args.frames.max(1) } else { 1 } {
             let t = std::time::Instant::now();
-            frame = Some(svdag_core::render(&buffer, &view));
+            frame = Some(svdag_core::render_coloured(&buffer, colours.as_ref(), &view)?);
             times.push(t.elapsed().as_secs_f64() * 1e3);
         }
         times.sort_by(f64::total_cmp);
@@ -254,7 +260,10 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
         (frame, format!("CPU reference tracer ({} threads)", rayon_threads()), times[times.len() / 2], "wall time")
     } else {
         let gpu = svdag_gpu::Gpu::new()?;
-        let words = svdag_gpu::GpuWords::upload(&gpu, &buffer)?;
+        let mut words = svdag_gpu::GpuWords::upload(&gpu, &buffer)?;
+        if let Some(c) = &colours {
+            words.attach_colours(&gpu, c)?;
+        }
         let renderer = svdag_gpu::Renderer::new(&gpu)?;
         let frame = renderer.render(&gpu, &words, &view)?.frame;
         let (ms, kind) = if args.timings {
@@ -270,8 +279,12 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
         frame.save_hits(path, depth).context("writing the hits file")?;
     }
     let hits = frame.hits.iter().filter(|h| h.is_hit()).count();
+    let coloured = match &colours {
+        Some(c) => format!(" in colour ({} bytes of colours and voxel counts)", c.bytes()),
+        None => String::new(),
+    };
     eprintln!(
-        "{}: {} {}×{} {} at {}³ on {device}: {hits} of {} pixels hit; wrote {}",
+        "{}: {} {}×{} {}{coloured} at {}³ on {device}: {hits} of {} pixels hit; wrote {}",
         model.name(),
         buffer.kind().to_string().to_uppercase(),
         view.width,
@@ -284,8 +297,9 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
     if args.timings {
         let rays = frame.ray_count(args.mode, view.ao_samples);
         out!(
-            "{} {} {}x{} {}: {:.3} ms/frame ({timing_kind}, median of {}), {} rays/frame, {:.2} MRays/s, {} bytes on {}",
+            "{}{} {} {}x{} {}: {:.3} ms/frame ({timing_kind}, median of {}), {} rays/frame, {:.2} MRays/s, {} bytes on {}",
             buffer.kind(),
+            if colours.is_some() { " coloured" } else { "" },
             args.mode.name(),
             view.width,
             view.height,
@@ -294,7 +308,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
             args.frames,
             rays,
             rays as f64 / (ms_per_frame * 1e3),
-            buffer.bytes(),
+            buffer.bytes() + colours.as_ref().map_or(0, ColourBuffer::bytes),
             if args.cpu { "the heap" } else { "the GPU" }
         )?;
     }

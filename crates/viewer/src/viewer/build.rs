@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::{Arc, Mutex};
-use svdag_core::{BuildOptions, ColourMode, Depth, InputKind, MemoryBudget, Progress, Stage, Stats, WordBuffer};
+use svdag_core::{BuildOptions, ColourBuffer, Depth, InputKind, MemoryBudget, Progress, Stage, Stats, WordBuffer};
 
 /// Why a build produced nothing to show.
 #[derive(Debug, thiserror::Error)]
@@ -13,6 +13,9 @@ pub enum BuildError {
     /// The core refused or failed (`svdag_core::Error::Cancelled` when cancelled).
     #[error(transparent)]
     Core(#[from] svdag_core::Error),
+    /// The model's colours cannot be given to the tracer.
+    #[error("{0}")]
+    Colours(String),
     /// The build thread ended without an answer.
     #[error("the build thread stopped unexpectedly")]
     Lost,
@@ -52,18 +55,29 @@ impl Source {
     }
 }
 
-/// A finished build: its statistics and the three encodings.
+/// A finished build: its statistics and the three encodings, each with its colour buffer when
+/// the model has colours.
 pub struct Built {
     /// Where it came from.
     pub source: Source,
     /// Per-level figures and timings.
     pub stats: Stats,
     /// The SVO's words, or why there are none.
-    pub svo: Result<WordBuffer, String>,
+    pub svo: Result<Coloured, String>,
     /// The TDAG's words, or why there are none.
-    pub tdag: Result<WordBuffer, String>,
+    pub tdag: Result<Coloured, String>,
     /// The DAG's words.
-    pub dag: WordBuffer,
+    pub dag: Coloured,
+    /// Why the model's colours were left out, when they were.
+    pub colour_note: Option<String>,
+}
+
+/// A structure's words and, when the model has colours, the colour buffer that goes with them.
+pub struct Coloured {
+    /// The words.
+    pub words: WordBuffer,
+    /// The colour buffer (`None`: no colours).
+    pub colours: Option<ColourBuffer>,
 }
 
 /// Progress shared between the build thread and the window.
@@ -112,8 +126,8 @@ impl BuildJob {
         let (tx, rx) = std::sync::mpsc::channel();
         let progress = Arc::clone(&shared);
         std::thread::spawn(move || {
-            let result = build(&source, depth, &*progress);
-            let _ = tx.send(result.map(|(stats, svo, tdag, dag)| Built { source, stats, svo, tdag, dag }));
+            let result = build(source, depth, &*progress);
+            let _ = tx.send(result);
             progress.ctx.request_repaint();
         });
         BuildJob { shared, rx, started: std::time::Instant::now() }
@@ -142,16 +156,14 @@ impl BuildJob {
     }
 }
 
-type Structures = (Stats, Result<WordBuffer, String>, Result<WordBuffer, String>, WordBuffer);
-
-fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> Result<Structures, BuildError> {
+fn build(source: Source, depth: Depth, progress: &dyn Progress) -> Result<Built, BuildError> {
     let budget = MemoryBudget::from_environment();
-    // The viewer does not show colours yet (issue 11), so it does not spend time making them.
-    let options = BuildOptions { depth: Some(depth), budget, colours: ColourMode::None, ..Default::default() };
-    let model = match source {
+    // Colours when the input has them and the build is in memory (`ColourMode::Auto`).
+    let options = BuildOptions { depth: Some(depth), budget, ..Default::default() };
+    let model = match &source {
         Source::Default => {
             let start = std::time::Instant::now();
-            let mesh = crate::default_model::geometry()?;
+            let mesh = crate::default_model::mesh()?;
             let load_ms = start.elapsed().as_secs_f64() * 1e3;
             let mut model = svdag_core::build_mesh(crate::default_model::NAME, mesh, &options, progress)?;
             model.set_load_time(load_ms);
@@ -167,8 +179,14 @@ fn build(source: &Source, depth: Depth, progress: &dyn Progress) -> Result<Struc
     }
     let mut stats = model.stats().clone();
     stats.input = source.name();
+    let coloured = |words: WordBuffer| -> Result<Coloured, String> {
+        let colours = model.colour_buffer(&words).map_err(|e| format!("colours: {e}"))?;
+        Ok(Coloured { words, colours })
+    };
     // A streamed build kept no SVO: rebuild it only when the budget allows.
-    let svo = model.svo_buffer(&budget).map_err(|e| e.to_string());
-    let tdag = model.tdag_buffer().cloned().map_err(|e| e.to_string());
-    Ok((stats, svo, tdag, model.into_dag()))
+    let svo = model.svo_buffer(&budget).map_err(|e| e.to_string()).and_then(coloured);
+    let tdag = model.tdag_buffer().cloned().map_err(|e| e.to_string()).and_then(coloured);
+    let dag = coloured(model.dag().clone()).map_err(BuildError::Colours)?;
+    let colour_note = model.colour_note().map(str::to_owned);
+    Ok(Built { source, stats, svo, tdag, dag, colour_note })
 }

@@ -53,6 +53,8 @@ struct Resident {
     /// The TDAG, or why it is not resident.
     tdag: Result<Arc<GpuWords>, String>,
     generation: u64,
+    /// Why colours are missing or not shown, when they are.
+    colour_notes: Vec<String>,
 }
 
 /// The viewer's state.
@@ -150,6 +152,31 @@ impl ViewerApp {
         self.resident.as_ref().map(|r| &r.stats)
     }
 
+    /// Whether the model shown has colours on the GPU (for the structure shown).
+    pub fn has_colours(&self) -> bool {
+        self.shown_words().is_some_and(|w| w.has_colours())
+    }
+
+    /// Whether hits show their colours (the colour/grey toggle, key C).
+    pub fn colours_on(&self) -> bool {
+        self.settings.colours
+    }
+
+    /// Turns colours on or off, as the toggle does.
+    pub fn set_colours(&mut self, on: bool) {
+        self.settings.colours = on;
+    }
+
+    /// The resident words of the structure shown (the DAG when the one chosen is not resident).
+    fn shown_words(&self) -> Option<&Arc<GpuWords>> {
+        let r = self.resident.as_ref()?;
+        Some(match (&self.settings.structure, &r.svo, &r.tdag) {
+            (StructureKind::Svo, Ok(svo), _) => svo,
+            (StructureKind::Tdag, _, Ok(tdag)) => tdag,
+            _ => &r.dag,
+        })
+    }
+
     /// The error shown in the window, if any.
     pub fn error(&self) -> Option<&str> {
         self.error.as_deref()
@@ -160,19 +187,30 @@ impl ViewerApp {
             self.error = Some("no GPU: the viewer needs a wgpu device".into());
             return;
         };
-        let dag = match GpuWords::upload(gpu, &built.dag) {
-            Ok(w) => Arc::new(w),
+        let mut colour_notes: Vec<String> = built.colour_note.iter().cloned().collect();
+        // A structure goes up with its colours; colours that do not fit leave it grey, with a note.
+        let mut upload = |c: &build::Coloured, name: &str| -> Result<Arc<GpuWords>, svdag_gpu::GpuError> {
+            let mut words = GpuWords::upload(gpu, &c.words)?;
+            if let Some(colours) = &c.colours
+                && let Err(e) = words.attach_colours(gpu, colours)
+            {
+                colour_notes.push(format!("{name} shown grey: {e}"));
+            }
+            Ok(Arc::new(words))
+        };
+        let dag = match upload(&built.dag, "DAG") {
+            Ok(w) => w,
             Err(e) => {
                 self.error = Some(format!("{e:#}"));
                 return;
             }
         };
         let svo = match &built.svo {
-            Ok(words) => GpuWords::upload(gpu, words).map(Arc::new).map_err(|e| format!("SVO not resident: {e}")),
+            Ok(c) => upload(c, "SVO").map_err(|e| format!("SVO not resident: {e}")),
             Err(why) => Err(format!("SVO not resident: {why}")),
         };
         let tdag = match &built.tdag {
-            Ok(words) => GpuWords::upload(gpu, words).map(Arc::new).map_err(|e| format!("TDAG not resident: {e}")),
+            Ok(c) => upload(c, "TDAG").map_err(|e| format!("TDAG not resident: {e}")),
             Err(why) => Err(format!("TDAG not resident: {why}")),
         };
         if (self.settings.structure == StructureKind::Svo && svo.is_err())
@@ -186,7 +224,8 @@ impl ViewerApp {
             self.settings.lod = 0;
         }
         self.depth = built.stats.depth;
-        self.resident = Some(Resident { stats: built.stats, dag, svo, tdag, generation: self.generation });
+        self.resident =
+            Some(Resident { stats: built.stats, dag, svo, tdag, generation: self.generation, colour_notes });
     }
 
     /// Switches DAG → SVO → TDAG → DAG (no rebuild: all are resident), skipping a structure that
@@ -258,8 +297,18 @@ impl ViewerApp {
             if i.consume_key(egui::Modifiers::NONE, egui::Key::R) {
                 self.settings.camera = OrbitCamera::default();
             }
-            let digits =
-                [egui::Key::Num1, egui::Key::Num2, egui::Key::Num3, egui::Key::Num4, egui::Key::Num5, egui::Key::Num6];
+            if i.consume_key(egui::Modifiers::NONE, egui::Key::C) {
+                self.settings.colours = !self.settings.colours;
+            }
+            let digits = [
+                egui::Key::Num1,
+                egui::Key::Num2,
+                egui::Key::Num3,
+                egui::Key::Num4,
+                egui::Key::Num5,
+                egui::Key::Num6,
+                egui::Key::Num7,
+            ];
             for (key, mode) in digits.into_iter().zip(ShadeMode::ALL) {
                 if i.consume_key(egui::Modifiers::NONE, key) {
                     self.settings.mode = mode;

@@ -81,7 +81,15 @@ impl ViewerApp {
             ui.small(why.clone());
         }
         ui.separator();
-        egui::ComboBox::from_label("mode (1–6)").selected_text(self.settings.mode.name()).show_ui(ui, |ui| {
+        let has_colours = self.has_colours();
+        ui.add_enabled(has_colours, egui::Checkbox::new(&mut self.settings.colours, "Colours (C)"))
+            .on_disabled_hover_text("this model has no colours");
+        if let Some(r) = &self.resident {
+            for note in &r.colour_notes {
+                ui.small(note.clone());
+            }
+        }
+        egui::ComboBox::from_label("mode (1–7)").selected_text(self.settings.mode.name()).show_ui(ui, |ui| {
             for m in ShadeMode::ALL {
                 ui.selectable_value(&mut self.settings.mode, m, m.name());
             }
@@ -107,7 +115,7 @@ impl ViewerApp {
             }
         });
         ui.separator();
-        ui.small("Mouse: left drag orbits, right/middle drag pans, wheel zooms.\nKeys: WASD fly, Q/E down/up, Tab or Space switch DAG/SVO/TDAG, 1–6 modes, R reset.");
+        ui.small("Mouse: left drag orbits, right/middle drag pans, wheel zooms.\nKeys: WASD fly, Q/E down/up, Tab or Space switch DAG/SVO/TDAG, 1–7 modes, C colours, R reset.");
     }
 
     pub(super) fn counters(&mut self, ui: &mut egui::Ui) {
@@ -134,6 +142,16 @@ impl ViewerApp {
             bpv(s.dag.bytes),
             bpv(s.tdag.bytes)
         ));
+        match &s.colours {
+            Some(c) => ui.label(format!(
+                "Colours: {} bytes ({}, {:.2} bits/voxel{}), apart from the geometry",
+                c.bytes,
+                c.codec,
+                c.bits_per_voxel,
+                c.psnr_db.map_or_else(String::new, |p| format!(", PSNR {p:.1} dB"))
+            )),
+            None => ui.label("Colours: none"),
+        };
         ui.separator();
         egui::Grid::new("levels").striped(true).num_columns(5).show(ui, |ui| {
             ui.strong("level");
@@ -210,13 +228,16 @@ impl ViewerApp {
         };
         let svo_bytes = r.svo.as_ref().map(|w| w.bytes()).unwrap_or(0);
         let tdag_bytes = r.tdag.as_ref().map(|w| w.bytes()).unwrap_or(0);
+        let colour_bytes =
+            [Ok(&r.dag), r.svo.as_ref(), r.tdag.as_ref()].into_iter().flatten().map(|w| w.colour_bytes()).sum::<u64>();
         let target = pixels as u64 * (4 + 32);
         ui.label(format!(
-            "GPU memory: {} (DAG {} + SVO {} + TDAG {} + images {})",
-            human_bytes(r.dag.bytes() + svo_bytes + tdag_bytes + target),
+            "GPU memory: {} (geometry: DAG {} + SVO {} + TDAG {}; colours and voxel counts {}; images {})",
+            human_bytes(r.dag.bytes() + svo_bytes + tdag_bytes + colour_bytes + target),
             human_bytes(r.dag.bytes()),
             human_bytes(svo_bytes),
             human_bytes(tdag_bytes),
+            human_bytes(colour_bytes),
             human_bytes(target)
         ));
         ui.label(format!("Showing: {}", self.settings.structure.to_string().to_uppercase()));

@@ -1,5 +1,5 @@
 //! What the viewport shows, apart from the model: the structure, the shading mode, the level of
-//! detail, the light and the camera; [`RenderSettings::view`] turns them into the kernel's
+//! detail, the light, the camera and the colour toggle; [`RenderSettings::view`] turns them into the kernel's
 //! [`View`].
 
 use super::camera::OrbitCamera;
@@ -22,6 +22,8 @@ pub struct RenderSettings {
     pub ao_samples: u32,
     /// The camera.
     pub camera: OrbitCamera,
+    /// Whether hits show their voxels' colours when the model has them.
+    pub colours: bool,
 }
 
 impl Default for RenderSettings {
@@ -34,6 +36,7 @@ impl Default for RenderSettings {
             light_elevation: 55.0,
             ao_samples: 8,
             camera: OrbitCamera::default(),
+            colours: true,
         }
     }
 }
@@ -51,6 +54,7 @@ impl RenderSettings {
         view.max_level = Depth::new(depth).ok().and_then(|d| d.level(self.lod).ok()).filter(|_| self.lod > 0);
         view.light = self.light();
         view.ao_samples = self.ao_samples;
+        view.colours = self.colours;
         view
     }
 }

@@ -1,0 +1,390 @@
+//! The colour buffer (issue 11): what the tracer reads to colour a hit, one `u32` word buffer
+//! beside a structure's word buffer. The structure stays as it is; this buffer holds its **voxel
+//! counts**, with which a hit finds its voxel's **rank** (its index in ascending Morton order, the
+//! order the colours are stored in), and the encoded colours themselves.
+//!
+//! A voxel's rank is the number of voxels before it in Morton order: walking from the root to the
+//! voxel, the voxels of every child passed over on the way (a child in a lower slot, in the real
+//! grid), plus, in the brick, the set bits below the voxel's. A node of a level of detail is
+//! coloured by its first voxel.
+//!
+//! Layout (`docs/formats.md`):
+//! - words 0–7, the header: the colour codec's id, the voxel count, the start of the counts
+//!   ([`COLOUR_HEADER_WORDS`]), the start of the colours, the codec's three region starts relative
+//!   to the colours (`Palette`: the indices; `BlockPalette`: block records, block colours,
+//!   indices; see [`EncodedColours`]), a reserved zero;
+//! - the counts are bit fields of one width a level (the fewest bits that hold the level's
+//!   largest count: a level near the bricks counts few voxels), found through a table at their
+//!   start; bit positions are relative to the counts' first word;
+//! - SVO and DAG counts: per interior level `l < B` two table words, the bit position of the
+//!   level's fields less the level's first word times the width (wrapping, so that word `i`'s
+//!   field is at `table + i × width`) and the width; then per word of the level a field: at a
+//!   pointer word the voxels of the node's children in lower slots than that child's (one field a
+//!   level finds the rank), at a header word zero;
+//! - TDAG counts: per interior level 23 table words, the level's width and the bit position of
+//!   each class's fields; then, class by class and node by node, each stored child reference's
+//!   voxels, in stored slot order. A child's voxel count does not change under a symmetry, but
+//!   which children come before a slot does: the walk maps each real slot below the voxel's to
+//!   its stored slot and adds that child's count (at most seven fields a level), and in the brick
+//!   counts the real octants and voxels below the voxel's through the same map;
+//! - the colours' words ([`EncodedColours::words`]).
+
+use crate::encode::WordBuffer;
+use crate::trace::kernel::{
+    DESC_CLASSES, TDAG_CLASS_WORDS, TDAG_COUNT_ENTRY_WORDS, tdag_brick, tdag_child, tdag_level, tdag_node, tdag_root,
+};
+use crate::{EncodedColours, Error, Result, StructureKind, TDAG_CLASS_BITS, TDAG_CLASSES, TDAG_SYMMETRY_BITS};
+
+/// Words of the colour buffer's header.
+pub const COLOUR_HEADER_WORDS: u32 = 8;
+
+/// The most words a colour buffer may have: its bit positions stay below `2^32`, as the kernel
+/// computes them in `u32`.
+pub const COLOUR_BUFFER_MAX_WORDS: u64 = 1 << 27;
+
+/// A structure's colours as the tracer reads them (layout in the module docs above):
+/// [`render_coloured`](crate::render_coloured) on the CPU, the GPU kernel through `svdag-gpu`.
+///
+/// ```
+/// use svdag_core::{ColourBuffer, Depth, Reducer, Svo, VoxelSet, WordBuffer, encode_colours};
+/// let voxels = VoxelSet::from_unsorted(Depth::new(4)?, vec![3, 70, 4000])?;
+/// let dag = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash))?;
+/// let colours = encode_colours(&[[255, 0, 0], [0, 255, 0], [0, 0, 255]]);
+/// let buffer = ColourBuffer::new(&dag, &colours)?;
+/// // Voxel 70 (Morton code) is the second voxel: rank 1.
+/// let [x, y, z] = svdag_core::morton_decode(70);
+/// assert_eq!(buffer.rank(&dag, [x, y, z]), Some(1));
+/// assert_eq!(buffer.rank(&dag, [15, 15, 15]), None);
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ColourBuffer {
+    words: Vec<u32>,
+    kind: StructureKind,
+    depth: crate::Depth,
+    structure_words: u64,
+    counts_words: u64,
+}
+
+impl ColourBuffer {
+    /// The colour buffer of `structure`'s voxels coloured by `colours` (one colour a voxel, in
+    /// voxel order). [`Error::ColourCount`] when the counts differ,
+    /// [`Error::TooLargeForColours`] past `2^32 − 1` voxels or [`COLOUR_BUFFER_MAX_WORDS`] words.
+    pub fn new(structure: &WordBuffer, colours: &EncodedColours) -> Result<ColourBuffer> {
+        let voxels = structure.voxel_count();
+        if voxels != colours.voxels {
+            return Err(Error::ColourCount { colours: colours.voxels, voxels });
+        }
+        let too_large = |words: u64| Error::TooLargeForColours { voxels, words, limit: COLOUR_BUFFER_MAX_WORDS };
+        if voxels > u64::from(u32::MAX) {
+            return Err(too_large(0));
+        }
+        let counts = match structure.kind() {
+            StructureKind::Tdag => tdag_counts(structure),
+            _ => pointer_counts(structure),
+        };
+        let total = u64::from(COLOUR_HEADER_WORDS) + counts.len() as u64 + colours.words.len() as u64;
+        if total > COLOUR_BUFFER_MAX_WORDS {
+            return Err(too_large(total));
+        }
+        let colours_at = COLOUR_HEADER_WORDS + counts.len() as u32;
+        let regions = colours.region_starts().map(|r| r as u32);
+        let mut words = Vec::with_capacity(total as usize);
+        words.extend([colours.codec.id(), voxels as u32, COLOUR_HEADER_WORDS, colours_at]);
+        words.extend(regions);
+        words.push(0);
+        words.extend_from_slice(&counts);
+        words.extend_from_slice(&colours.words);
+        Ok(ColourBuffer {
+            words,
+            kind: structure.kind(),
+            depth: structure.depth(),
+            structure_words: structure.words().len() as u64,
+            counts_words: counts.len() as u64,
+        })
+    }
+
+    /// The words, as the kernel binds them.
+    pub fn words(&self) -> &[u32] {
+        &self.words
+    }
+
+    /// Bytes of the whole buffer.
+    pub fn bytes(&self) -> u64 {
+        4 * self.words.len() as u64
+    }
+
+    /// Bytes of the voxel counts (what finding a hit's rank costs on top of the colours).
+    pub fn count_bytes(&self) -> u64 {
+        4 * self.counts_words
+    }
+
+    /// The structure the counts are for.
+    pub fn kind(&self) -> StructureKind {
+        self.kind
+    }
+
+    /// The rank of voxel `voxel` (grid coordinates) of `structure` as the tracer finds it, `None`
+    /// when it is not one of its voxels or the buffer was made for another structure.
+    pub fn rank(&self, structure: &WordBuffer, voxel: [u32; 3]) -> Option<u32> {
+        if !self.is_for(structure) || !structure.contains(voxel) {
+            return None;
+        }
+        let depth = self.depth.get();
+        Some(crate::trace::kernel::voxel_rank(structure.words(), &self.words, voxel, depth, depth, self.symmetric()))
+    }
+
+    /// 1 for a TDAG's counts, as the kernel's `SYMMETRIC`.
+    pub(crate) fn symmetric(&self) -> u32 {
+        u32::from(self.kind == StructureKind::Tdag)
+    }
+
+    /// Whether the buffer was made for a structure of `structure`'s kind, depth and size (a cheap
+    /// guard against pairing it with another one, which would colour hits wrongly).
+    pub fn is_for(&self, structure: &WordBuffer) -> bool {
+        self.kind == structure.kind() && self.is_for_words(structure.depth(), structure.words().len() as u64)
+    }
+
+    /// [`is_for`](Self::is_for) given a structure's depth and word count (its kind checked
+    /// apart), for a structure that is no longer at hand, as on a GPU.
+    pub fn is_for_words(&self, depth: crate::Depth, words: u64) -> bool {
+        self.depth == depth && self.structure_words == words
+    }
+}
+
+/// Appends `w`-bit fields (`w <= 32`) to words, least significant bit first.
+struct BitPacker {
+    words: Vec<u32>,
+    len: u64,
+}
+
+impl BitPacker {
+    fn push(&mut self, v: u32, w: u32) {
+        if w == 0 {
+            return;
+        }
+        let (i, s) = ((self.len / 32) as usize, (self.len % 32) as u32);
+        if s == 0 {
+            self.words.push(0);
+        }
+        self.words[i] |= v << s;
+        if s + w > 32 {
+            self.words.push(v >> (32 - s));
+        }
+        self.len += u64::from(w);
+    }
+}
+
+/// Bits that hold every value up to `max`.
+fn width_for(max: u32) -> u32 {
+    32 - max.leading_zeros()
+}
+
+/// An SVO's or a DAG's counts: per interior level a table entry (the bit position of the level's
+/// fields less its first word times the width, wrapping, and the width), then per word of the
+/// level a field: at a pointer the voxels of the node's children before it, at a header zero.
+/// Levels are laid out root first and pointers lead forward, so one backward pass over the
+/// nodes counts every node after its children.
+fn pointer_counts(structure: &WordBuffer) -> Vec<u32> {
+    let layout = structure.layout();
+    let words = structure.words();
+    let bl = structure.depth().brick_level() as usize;
+    let level_end =
+        |l: usize| layout.node_starts.get(l + 1).and_then(|b| b.first()).map_or(words.len(), |&b| b as usize);
+    let interior_words = if bl == 0 { 0 } else { level_end(bl - 1) };
+    let mut before = vec![0u32; interior_words];
+    // Voxels of every node by its word, bricks included.
+    let mut voxels = vec![0u32; words.len()];
+    for &b in layout.node_starts.get(bl).into_iter().flatten() {
+        voxels[b as usize] = words[b as usize].count_ones() + words[b as usize + 1].count_ones();
+    }
+    for level in layout.node_starts[..bl].iter().rev() {
+        for &n in level.iter().rev() {
+            let n = n as usize;
+            let mut sum = 0u32;
+            for k in 0..(words[n] & crate::HEADER_MASK_BITS).count_ones() as usize {
+                before[n + 1 + k] = sum;
+                sum += voxels[words[n + 1 + k] as usize];
+            }
+            voxels[n] = sum;
+        }
+    }
+    let mut table = Vec::with_capacity(2 * bl);
+    let mut fields = BitPacker { words: Vec::new(), len: 0 };
+    let table_bits = 64 * bl as u64;
+    for l in 0..bl {
+        let (first, end) = (layout.node_starts[l][0] as usize, level_end(l));
+        let w = width_for(before[first..end].iter().copied().max().unwrap_or(0));
+        let base = (table_bits + fields.len) as u32;
+        table.push(base.wrapping_sub((first as u32).wrapping_mul(w)));
+        table.push(w);
+        for &c in &before[first..end] {
+            fields.push(c, w);
+        }
+    }
+    table.extend(fields.words);
+    table
+}
+
+/// A TDAG's counts: per interior level a table entry (the level's field width, then the bit
+/// position of each class's fields), then, class by class, node by node, each stored child
+/// reference's voxels, counted bottom-up from the bricks.
+fn tdag_counts(structure: &WordBuffer) -> Vec<u32> {
+    let words = structure.words();
+    let bl = structure.depth().brick_level();
+    if bl == 0 {
+        return Vec::new(); // the root is the brick: no reference to count
+    }
+    let classes = TDAG_CLASSES as usize;
+    let brick_voxels = |i: u32| {
+        let b = tdag_brick(bl, i) as usize;
+        words[b].count_ones() + words[b + 1].count_ones()
+    };
+    // Per level, per class: each reference's voxels.
+    let mut below: Vec<Vec<u32>> = Vec::new(); // the node voxels of level l + 1, per class
+    let mut per_level: Vec<Vec<Vec<u32>>> = vec![Vec::new(); bl as usize];
+    for l in (0..bl).rev() {
+        let d = tdag_level(l);
+        let mut node_voxels = vec![Vec::new(); classes];
+        let mut refs = vec![Vec::new(); classes];
+        for c in 0..classes as u32 {
+            let n = words[(d + DESC_CLASSES + TDAG_CLASS_WORDS * c + 1) as usize];
+            for local in 0..n {
+                let [pos, mask, w] =
+                    if l == 0 { tdag_root(words) } else { tdag_node(words, l, local << TDAG_CLASS_BITS | c) };
+                let mut total = 0u32;
+                for rank in 0..mask.count_ones() {
+                    let child = tdag_child(words, w, pos, rank);
+                    let v = if l + 1 == bl {
+                        brick_voxels(child)
+                    } else {
+                        let code = child >> TDAG_SYMMETRY_BITS;
+                        below[(code & ((1 << TDAG_CLASS_BITS) - 1)) as usize][(code >> TDAG_CLASS_BITS) as usize]
+                    };
+                    refs[c as usize].push(v);
+                    total += v;
+                }
+                node_voxels[c as usize].push(total);
+            }
+        }
+        below = node_voxels;
+        per_level[l as usize] = refs;
+    }
+    let entry = TDAG_COUNT_ENTRY_WORDS as usize;
+    let mut table = vec![0u32; bl as usize * entry];
+    let mut fields = BitPacker { words: Vec::new(), len: 0 };
+    let table_bits = 32 * table.len() as u64;
+    for (l, refs) in per_level.iter().enumerate() {
+        let w = width_for(refs.iter().flatten().copied().max().unwrap_or(0));
+        table[l * entry] = w;
+        for (c, r) in refs.iter().enumerate() {
+            table[l * entry + 1 + c] = (table_bits + fields.len) as u32;
+            for &v in r {
+                fields.push(v, w);
+            }
+        }
+    }
+    table.extend(fields.words);
+    table
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ColourCodec, Depth, Reducer, Svo, Tdag, VoxelSet, encode_colours, encode_colours_with, morton};
+
+    fn random_voxels(depth: u32, n: usize, seed: u64) -> VoxelSet {
+        let mut x = seed;
+        let grid = 1u64 << (3 * depth);
+        let codes = (0..n)
+            .map(|_| {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                // Clustered, so that the DAG and the TDAG share subtrees.
+                ((x >> 20) % grid) & !0b100_100
+            })
+            .collect();
+        VoxelSet::from_unsorted(Depth::new(depth).unwrap(), codes).unwrap()
+    }
+
+    fn colours_for(n: usize) -> EncodedColours {
+        encode_colours(&(0..n).map(|i| [i as u8, (i >> 8) as u8, 7]).collect::<Vec<_>>())
+    }
+
+    /// Every voxel's rank, as each structure's counts find it, is its index in Morton order.
+    #[test]
+    fn ranks_are_morton_order_in_every_structure() {
+        for (depth, n, seed) in [(2, 20, 1), (3, 60, 2), (5, 900, 3), (6, 3000, 4), (7, 5000, 5)] {
+            let voxels = random_voxels(depth, n, seed);
+            let svo = Svo::build(&voxels);
+            let dag = svo.reduce(Reducer::Hash);
+            let structures = [
+                WordBuffer::from_svo(&svo).unwrap(),
+                WordBuffer::from_dag(&dag).unwrap(),
+                WordBuffer::from_tdag(&Tdag::from_dag(&dag)).unwrap(),
+            ];
+            let colours = colours_for(voxels.len());
+            for s in &structures {
+                let buffer = ColourBuffer::new(s, &colours).unwrap();
+                for (i, &code) in voxels.codes().iter().enumerate() {
+                    assert_eq!(buffer.rank(s, morton::decode(code)), Some(i as u32), "{:?} depth {depth}", s.kind());
+                }
+            }
+        }
+    }
+
+    /// A shape and its mirror image and rotation side by side: the TDAG stores one and reaches the
+    /// others through symmetries, which reorder slots; ranks still follow the real Morton order.
+    #[test]
+    fn ranks_are_right_through_symmetries() {
+        let depth = 6;
+        let half = 1u32 << (depth - 1);
+        let base = random_voxels(depth - 1, 400, 11);
+        let mut codes = Vec::new();
+        for &c in base.codes() {
+            let [x, y, z] = morton::decode(c);
+            codes.push(morton::encode(x, y, z));
+            codes.push(morton::encode(2 * half - 1 - x, y, z)); // mirrored along x
+            codes.push(morton::encode(y, x, z + half)); // x and y swapped
+        }
+        let voxels = VoxelSet::from_unsorted(Depth::new(depth).unwrap(), codes).unwrap();
+        let dag = Svo::build(&voxels).reduce(Reducer::Hash);
+        let tdag = Tdag::from_dag(&dag);
+        assert!(tdag.level_counts()[1] < dag.levels().level_len(1) as u64, "the halves merge");
+        let words = WordBuffer::from_tdag(&tdag).unwrap();
+        let buffer = ColourBuffer::new(&words, &colours_for(voxels.len())).unwrap();
+        for (i, &code) in voxels.codes().iter().enumerate() {
+            assert_eq!(buffer.rank(&words, morton::decode(code)), Some(i as u32));
+        }
+    }
+
+    /// The kernel's decoder reads every codec's colours as the codec's own reader does.
+    #[test]
+    fn the_kernel_decodes_every_codec() {
+        let voxels = random_voxels(6, 2000, 21);
+        let dag = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash)).unwrap();
+        let mut x = 5u32;
+        let colours: Vec<[u8; 3]> = (0..voxels.len())
+            .map(|i| {
+                x = x.wrapping_mul(1103515245).wrapping_add(12345);
+                // Runs of a few colours, as a texture gives.
+                if i % 7 < 4 { [(x >> 24) as u8, (x >> 16) as u8, (x >> 8) as u8] } else { [10, 20, 30] }
+            })
+            .collect();
+        for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
+            let encoded = encode_colours_with(&colours, codec);
+            let buffer = ColourBuffer::new(&dag, &encoded).unwrap();
+            for (i, c) in colours.iter().enumerate() {
+                let got = crate::trace::kernel::voxel_colour(buffer.words(), i as u32);
+                assert_eq!(got, c.map(|v| v as f32 * (1.0 / 255.0)), "{codec:?} voxel {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_colour_count_that_differs_is_refused() {
+        let voxels = random_voxels(4, 50, 9);
+        let dag = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash)).unwrap();
+        let err = ColourBuffer::new(&dag, &colours_for(voxels.len() + 1)).unwrap_err();
+        assert!(matches!(err, Error::ColourCount { .. }), "{err}");
+    }
+}
