@@ -28,6 +28,8 @@ for d in 3 5; do
   $svdag build "$tetra" -d $d -q --structure svo -o $c/svdag_file/tetra$d-svo.svdag
   $svdag build "$tetra" -d $d -q --structure tdag -o $c/svdag_file/tetra$d-tdag.svdag
   $svdag build assets/models/spot.obj -d $d -q -o $c/svdag_file/spot$d-colours.svdag
+  $svdag build assets/models/spot.obj -d $d -q --normals -o $c/svdag_file/spot$d-normals.svdag
+  $svdag build "$tetra" -d $d -q --normals --structure tdag -o $c/svdag_file/tetra$d-normals-tdag.svdag
   $svdag export "$tetra" -d $d -q -o "fuzz/logs/tetra$d"
   python3 - "fuzz/logs/tetra$d" "$c/octree/tetra$d.bin" <<'PY'
 import struct, sys

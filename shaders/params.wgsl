@@ -24,9 +24,9 @@ struct Params {
     // 1 when the word buffer is a TDAG (the CPU twin reads it; the kernel has its variant's
     // constant SYMMETRIC instead).
     symmetric: u32,
-    // 1 when hits are shaded with their voxels' colours (the coloured variant's colour buffer is
-    // bound and the view asks for them).
-    colours: u32,
+    // What hits are shaded with from the attribute buffer (the coloured variant's): bit 0 their
+    // voxels' colours, bit 1 their smooth normals.
+    attributes: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;

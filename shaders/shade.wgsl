@@ -13,6 +13,12 @@ const ALBEDO: f32 = 0.85;
 const SURFACE_OFFSET: f32 = 0.05;
 const F32_MAX: f32 = 3.40282347e38;
 
+// What a hit is shaded with (attributes.wgsl or attributes_none.wgsl): albedo and unit normal.
+struct Surface {
+    albedo: vec3<f32>,
+    normal: vec3<f32>,
+}
+
 struct PrimaryRay {
     o: vec3<f32>,
     d: vec3<f32>,
@@ -86,29 +92,30 @@ fn shade(x: u32, y: u32, ray: PrimaryRay, hit: Hit) -> vec3<f32> {
     let n = face_normal(hit.axis, ray.d);
     let light = params.light.xyz;
     let ambient = params.light.w;
-    if (mode == MODE_NORMALS) { return n * 0.5 + vec3<f32>(0.5); }
     if (mode == MODE_DEPTH) {
         let dist = hit.t * sqrt(dot(ray.d, ray.d)) / f32(1u << params.depth);
         let g = 1.0 - clamp(dist / 2.5, 0.0, 1.0);
         return vec3<f32>(g);
     }
     if (mode == MODE_STEPS) { return heat(f32(hit.steps) / 128.0); }
-    let albedo = surface_albedo(hit);
-    if (mode == MODE_ALBEDO) { return albedo; }
-    let surface = ray.o + ray.d * hit.t + n * SURFACE_OFFSET;
-    var diffuse = max(dot(n, light), 0.0);
+    let look = surface(hit, n);
+    if (mode == MODE_NORMALS) { return look.normal * 0.5 + vec3<f32>(0.5); }
+    if (mode == MODE_ALBEDO) { return look.albedo; }
+    // Secondary rays leave from the entered face (the smooth normal may point into the voxel).
+    let origin = ray.o + ray.d * hit.t + n * SURFACE_OFFSET;
+    var diffuse = max(dot(look.normal, light), 0.0);
     if (mode == MODE_SHADOWS) {
-        let s = trace(surface, light, F32_MAX, params.depth, params.max_level, SYMMETRIC);
+        let s = trace(origin, light, F32_MAX, params.depth, params.max_level, SYMMETRIC);
         if (s.level != MISS) { diffuse = 0.0; }
     }
     if (mode == MODE_AO) {
         var open = 0u;
         for (var i = 0u; i < params.ao_samples; i = i + 1u) {
             let dir = ao_direction(n, x, y, i, params.seed);
-            let s = trace(surface, dir, params.ao_radius, params.depth, params.max_level, SYMMETRIC);
+            let s = trace(origin, dir, params.ao_radius, params.depth, params.max_level, SYMMETRIC);
             if (s.level == MISS) { open = open + 1u; }
         }
-        return albedo * (f32(open) / f32(max(params.ao_samples, 1u)));
+        return look.albedo * (f32(open) / f32(max(params.ao_samples, 1u)));
     }
-    return albedo * (ambient + (1.0 - ambient) * diffuse);
+    return look.albedo * (ambient + (1.0 - ambient) * diffuse);
 }

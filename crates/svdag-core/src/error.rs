@@ -67,9 +67,9 @@ pub enum Error {
         /// The depth asked for.
         depth: u32,
     },
-    /// Colours were asked for on a build that takes the streaming path, which does not build
-    /// them yet (issue 11).
-    #[error("{}: colours are built on the in-memory path only, so far: add --in-memory (if it fits), or --colours none", path.display())]
+    /// Colours or normals were asked for on a build that takes the streaming path, which does
+    /// not build them yet (issue 11).
+    #[error("{}: colours and normals are built on the in-memory path only, so far: add --in-memory (if it fits), or leave them out (--colours none, no --normals)", path.display())]
     ColoursNeedInMemory {
         /// The mesh.
         path: PathBuf,
@@ -87,17 +87,17 @@ pub enum Error {
     #[error(
         "{voxels} coloured voxels need a colour buffer of {words} words, past the tracer's limits (fewer than 2^32 voxels, at most {limit} words)"
     )]
-    TooLargeForColours {
+    TooLargeForAttributes {
         /// Voxels.
         voxels: u64,
         /// Words the buffer would take (0 when the voxels alone are too many).
         words: u64,
-        /// [`COLOUR_BUFFER_MAX_WORDS`](crate::COLOUR_BUFFER_MAX_WORDS).
+        /// [`ATTRIBUTE_BUFFER_MAX_WORDS`](crate::ATTRIBUTE_BUFFER_MAX_WORDS).
         limit: u64,
     },
     /// A colour buffer given with another structure than the one it was made for.
     #[error("the colour buffer was made for another structure than this {structure}")]
-    ColourBufferMismatch {
+    AttributeBufferMismatch {
         /// The structure it was given with.
         structure: crate::StructureKind,
     },
@@ -641,6 +641,9 @@ pub enum SvdagFileProblem {
     /// The colour section is malformed (what is wrong).
     #[error("bad colour section: {0}")]
     BadColours(&'static str),
+    /// The normal section is malformed (what is wrong).
+    #[error("bad normal section: {0}")]
+    BadNormals(&'static str),
     /// A TDAG of an older layout, no longer read: version 1 (word pointers carrying symmetries)
     /// or version 2 (per-level class numbers, two-word class records).
     #[error("a version-{version} TDAG (an older layout, no longer read): rebuild it from its source with this version")]

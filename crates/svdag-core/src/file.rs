@@ -23,7 +23,7 @@ use crate::encode::WordBuffer;
 use crate::error::SvdagFileProblem;
 use crate::fsutil::write_atomically;
 use crate::voxelize::GridFrame;
-use crate::{ColourCodec, Depth, EncodedColours, Error, Result, StructureKind};
+use crate::{ColourCodec, Depth, EncodedColours, EncodedNormals, Error, Result, StructureKind};
 use std::io::Read;
 use std::path::Path;
 
@@ -63,14 +63,54 @@ pub struct SvdagFile {
     buffer: WordBuffer,
     /// The voxel colours, in voxel order (the optional colour section).
     colours: Option<EncodedColours>,
+    /// The voxel normals, in voxel order (the optional normal section).
+    normals: Option<EncodedNormals>,
 }
 
 /// Bit of the header's flags word (bytes 20–23): a colour section follows the body.
 const FLAG_COLOURS: u32 = 1;
-/// The colour section's first word, `COLR` in ASCII.
-const COLOUR_MAGIC: u32 = u32::from_le_bytes(*b"COLR");
-/// Words of the colour section before its colours: magic, codec, voxels (2), words (2).
-const COLOUR_HEADER_WORDS: usize = 6;
+/// Bit of the flags: a normal section follows (after the colour section, when both are there).
+const FLAG_NORMALS: u32 = 2;
+/// Words of an attribute section before its data: magic, codec, voxels (2), words (2).
+const SECTION_HEAD_WORDS: usize = 6;
+
+/// What tells one attribute section from another: its magic and how its problems read.
+struct SectionKind {
+    /// The first word (`COLR` or `NRML` in ASCII).
+    magic: u32,
+    cut_short: &'static str,
+    bad_magic: &'static str,
+    known_codec: fn(u32) -> bool,
+    unknown_codec: &'static str,
+    voxel_count: &'static str,
+    length: &'static str,
+    checksum: &'static str,
+    problem: fn(&'static str) -> SvdagFileProblem,
+}
+
+const COLOUR_SECTION: SectionKind = SectionKind {
+    magic: u32::from_le_bytes(*b"COLR"),
+    cut_short: "the colour section is cut short",
+    bad_magic: "the colour section does not start with COLR",
+    known_codec: |id| ColourCodec::from_id(id).is_some(),
+    unknown_codec: "an unknown colour codec",
+    voxel_count: "the colour section's voxel count is not the header's",
+    length: "the colour section's length is not the one it announces",
+    checksum: "the colour section's checksum does not match",
+    problem: SvdagFileProblem::BadColours,
+};
+
+const NORMAL_SECTION: SectionKind = SectionKind {
+    magic: u32::from_le_bytes(*b"NRML"),
+    cut_short: "the normal section is cut short",
+    bad_magic: "the normal section does not start with NRML",
+    known_codec: EncodedNormals::is_codec,
+    unknown_codec: "an unknown normal codec",
+    voxel_count: "the normal section's voxel count is not the header's",
+    length: "the normal section's length is not the one it announces",
+    checksum: "the normal section's checksum does not match",
+    problem: SvdagFileProblem::BadNormals,
+};
 
 fn header_bytes(file: &SvdagFile) -> [u8; HEADER_BYTES] {
     let mut h = [0u8; HEADER_BYTES];
@@ -87,9 +127,8 @@ fn header_bytes(file: &SvdagFile) -> [u8; HEADER_BYTES] {
         h[24 + 8 * k..32 + 8 * k].copy_from_slice(&file.frame.origin[k].to_le_bytes());
     }
     h[48..56].copy_from_slice(&file.frame.side.to_le_bytes());
-    if file.colours.is_some() {
-        h[20..24].copy_from_slice(&FLAG_COLOURS.to_le_bytes());
-    }
+    let flags = (u32::from(file.colours.is_some()) * FLAG_COLOURS) | (u32::from(file.normals.is_some()) * FLAG_NORMALS);
+    h[20..24].copy_from_slice(&flags.to_le_bytes());
     h[56..64].copy_from_slice(&file.voxels.to_le_bytes());
     h[64..72].copy_from_slice(&(file.buffer.words().len() as u64).to_le_bytes());
     h
@@ -102,7 +141,7 @@ impl SvdagFile {
     /// A file of `buffer` placed in `frame`; its voxel count is counted from the buffer.
     pub fn new(frame: GridFrame, buffer: WordBuffer) -> SvdagFile {
         let voxels = buffer.voxel_count();
-        SvdagFile { frame, voxels, buffer, colours: None }
+        SvdagFile { frame, voxels, buffer, colours: None, normals: None }
     }
 
     /// The file with voxel colours (in voxel order), which must be one a voxel.
@@ -121,6 +160,24 @@ impl SvdagFile {
     /// The voxel colours, taken out of the file (which then has none).
     pub fn take_colours(&mut self) -> Option<EncodedColours> {
         self.colours.take()
+    }
+
+    /// The file with voxel normals (in voxel order), which must be one a voxel.
+    pub fn with_normals(self, normals: EncodedNormals) -> Result<SvdagFile> {
+        if normals.voxels() != self.voxels {
+            return Err(Error::ColourCount { colours: normals.voxels(), voxels: self.voxels });
+        }
+        Ok(SvdagFile { normals: Some(normals), ..self })
+    }
+
+    /// The voxel normals, when the file has them.
+    pub fn normals(&self) -> Option<&EncodedNormals> {
+        self.normals.as_ref()
+    }
+
+    /// The voxel normals, taken out of the file (which then has none).
+    pub fn take_normals(&mut self) -> Option<EncodedNormals> {
+        self.normals.take()
     }
 
     /// The world cube the grid spans.
@@ -154,18 +211,22 @@ impl SvdagFile {
             crc.update(&bytes);
         }
         header[72..76].copy_from_slice(&crc.finalize().to_le_bytes());
-        let section = self.colours.as_ref().map(colour_section);
+        let sections: Vec<Vec<u32>> = [
+            self.colours.as_ref().map(|c| section(&COLOUR_SECTION, c.codec.id(), c.voxels, &c.words)),
+            self.normals.as_ref().map(|n| section(&NORMAL_SECTION, n.codec_id(), n.voxels(), n.words())),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
         write_atomically(path, |w| {
             w.write_all(&header)?;
             for chunk in self.buffer.words().chunks(CHUNK_WORDS) {
                 le_bytes(chunk, &mut bytes);
                 w.write_all(&bytes)?;
             }
-            if let Some(section) = &section {
-                for chunk in section.chunks(CHUNK_WORDS) {
-                    le_bytes(chunk, &mut bytes);
-                    w.write_all(&bytes)?;
-                }
+            for chunk in sections.iter().flat_map(|s| s.chunks(CHUNK_WORDS)) {
+                le_bytes(chunk, &mut bytes);
+                w.write_all(&bytes)?;
             }
             Ok(())
         })
@@ -214,7 +275,7 @@ impl SvdagFile {
         }
         let flags = u32_at(20);
         // Flags came with version 3; before, the word was reserved.
-        if (flags & !FLAG_COLOURS != 0 || (flags != 0 && u32_at(8) < 3)) || h[76..80] != [0; 4] {
+        if (flags & !(FLAG_COLOURS | FLAG_NORMALS) != 0 || (flags != 0 && u32_at(8) < 3)) || h[76..80] != [0; 4] {
             return Err(problem(SvdagFileProblem::ReservedNotZero));
         }
         let voxels = u64_at(56);
@@ -247,25 +308,47 @@ impl SvdagFile {
         if body_voxels != voxels {
             return Err(problem(SvdagFileProblem::VoxelCountMismatch { header: voxels, body: body_voxels }));
         }
-        let colours = if flags & FLAG_COLOURS != 0 {
-            Some(read_colour_section(&mut f, len - expected, voxels, budget).map_err(|e| match e {
-                SectionError::Io(e) => Error::io(path, e),
-                SectionError::Limit(e) => e,
-                SectionError::Bad(p) => problem(p),
-            })?)
-        } else {
-            None
+        let section_error = |e| match e {
+            SectionError::Io(e) => Error::io(path, e),
+            SectionError::Limit(e) => e,
+            SectionError::Bad(p) => problem(p),
         };
-        Ok(SvdagFile { frame: GridFrame { origin, side }, voxels, buffer, colours })
+        let mut left = len - expected;
+        let mut last = None;
+        let mut colours = None;
+        if flags & FLAG_COLOURS != 0 {
+            let (codec, words) =
+                read_section(&mut f, &mut left, voxels, budget, &COLOUR_SECTION).map_err(section_error)?;
+            let codec = ColourCodec::from_id(codec).expect("checked by read_section");
+            colours = Some(
+                EncodedColours::from_words(codec, voxels, words)
+                    .map_err(|e| problem(SvdagFileProblem::BadColours(e)))?,
+            );
+            last = Some(&COLOUR_SECTION);
+        }
+        let mut normals = None;
+        if flags & FLAG_NORMALS != 0 {
+            let (codec, words) =
+                read_section(&mut f, &mut left, voxels, budget, &NORMAL_SECTION).map_err(section_error)?;
+            normals = Some(
+                EncodedNormals::from_words(codec, voxels, words)
+                    .map_err(|e| problem(SvdagFileProblem::BadNormals(e)))?,
+            );
+            last = Some(&NORMAL_SECTION);
+        }
+        if let (Some(kind), true) = (last, left != 0) {
+            return Err(problem((kind.problem)(kind.length)));
+        }
+        Ok(SvdagFile { frame: GridFrame { origin, side }, voxels, buffer, colours, normals })
     }
 }
 
-/// The colour section's words: magic, codec, voxels, word count, the colours, and the CRC-32 of
+/// An attribute section's words: magic, codec, voxels, word count, the data, and the CRC-32 of
 /// the section's bytes before it.
-fn colour_section(c: &EncodedColours) -> Vec<u32> {
-    let (v, w) = (c.voxels, c.words.len() as u64);
-    let mut out = vec![COLOUR_MAGIC, c.codec.id(), v as u32, (v >> 32) as u32, w as u32, (w >> 32) as u32];
-    out.extend_from_slice(&c.words);
+fn section(kind: &SectionKind, codec: u32, voxels: u64, words: &[u32]) -> Vec<u32> {
+    let (v, w) = (voxels, words.len() as u64);
+    let mut out = vec![kind.magic, codec, v as u32, (v >> 32) as u32, w as u32, (w >> 32) as u32];
+    out.extend_from_slice(words);
     let mut crc = crc32fast::Hasher::new();
     let mut bytes = Vec::new();
     le_bytes(&out, &mut bytes);
@@ -274,56 +357,64 @@ fn colour_section(c: &EncodedColours) -> Vec<u32> {
     out
 }
 
-/// Why a colour section cannot be read.
+/// Why an attribute section cannot be read.
 enum SectionError {
     Io(std::io::Error),
     Limit(Error),
     Bad(SvdagFileProblem),
 }
 
-/// Reads the colour section, the `left` bytes after the body, for `voxels` voxels.
-fn read_colour_section(
+/// Reads an attribute section of `kind` from the `left` bytes after what came before (less what
+/// it takes, on return) for `voxels` voxels: its codec and data words, their checksum checked.
+/// The words' own rules are the caller's to check.
+fn read_section(
     f: &mut impl Read,
-    left: u64,
+    left: &mut u64,
     voxels: u64,
     budget: &MemoryBudget,
-) -> std::result::Result<EncodedColours, SectionError> {
-    let bad = |what| SectionError::Bad(SvdagFileProblem::BadColours(what));
-    let mut head = [0u8; 4 * COLOUR_HEADER_WORDS];
-    if left < head.len() as u64 + 4 {
-        return Err(bad("the colour section is cut short"));
+    kind: &SectionKind,
+) -> std::result::Result<(u32, Vec<u32>), SectionError> {
+    let bad = |what| SectionError::Bad((kind.problem)(what));
+    let mut head = [0u8; 4 * SECTION_HEAD_WORDS];
+    if *left < head.len() as u64 + 4 {
+        return Err(bad(kind.cut_short));
     }
     f.read_exact(&mut head).map_err(SectionError::Io)?;
     let word = |i: usize| u32::from_le_bytes(head[4 * i..4 * i + 4].try_into().expect("4 bytes"));
-    if word(0) != COLOUR_MAGIC {
-        return Err(bad("the colour section does not start with COLR"));
+    if word(0) != kind.magic {
+        return Err(bad(kind.bad_magic));
     }
-    let codec = ColourCodec::from_id(word(1)).ok_or(bad("an unknown colour codec"))?;
+    let codec = word(1);
+    if !(kind.known_codec)(codec) {
+        return Err(bad(kind.unknown_codec));
+    }
     let section_voxels = u64::from(word(2)) | u64::from(word(3)) << 32;
     let words = u64::from(word(4)) | u64::from(word(5)) << 32;
     if section_voxels != voxels {
-        return Err(bad("the colour section's voxel count is not the header's"));
+        return Err(bad(kind.voxel_count));
     }
     Limit::HeaderWords.check(words, budget).map_err(SectionError::Limit)?;
-    if left != head.len() as u64 + 4 * words + 4 {
-        return Err(bad("the colour section's length is not the one it announces"));
+    let needed = (head.len() as u64 + 4).saturating_add(words.saturating_mul(4));
+    if *left < needed {
+        return Err(bad(kind.length));
     }
+    *left -= needed;
     let mut crc = crc32fast::Hasher::new();
     crc.update(&head);
-    let mut colours = Vec::with_capacity(words as usize);
+    let mut data = Vec::with_capacity(words as usize);
     let mut bytes = vec![0u8; 4 * CHUNK_WORDS];
-    while (colours.len() as u64) < words {
-        let n = (words as usize - colours.len()).min(CHUNK_WORDS);
+    while (data.len() as u64) < words {
+        let n = (words as usize - data.len()).min(CHUNK_WORDS);
         f.read_exact(&mut bytes[..4 * n]).map_err(SectionError::Io)?;
         crc.update(&bytes[..4 * n]);
-        colours.extend(bytes[..4 * n].chunks_exact(4).map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes"))));
+        data.extend(bytes[..4 * n].chunks_exact(4).map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes"))));
     }
     let mut stored = [0u8; 4];
     f.read_exact(&mut stored).map_err(SectionError::Io)?;
     if crc.finalize() != u32::from_le_bytes(stored) {
-        return Err(bad("the colour section's checksum does not match"));
+        return Err(bad(kind.checksum));
     }
-    EncodedColours::from_words(codec, voxels, colours).map_err(bad)
+    Ok((codec, data))
 }
 
 fn le_bytes(words: &[u32], out: &mut Vec<u8>) {

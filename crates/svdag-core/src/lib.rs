@@ -50,8 +50,8 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod attribute_buffer;
 mod budget;
-mod colour_buffer;
 mod colours;
 mod encode;
 mod error;
@@ -59,6 +59,7 @@ mod file;
 mod fsutil;
 mod mesh;
 mod morton;
+mod normals;
 mod ooc;
 mod pipeline;
 mod progress;
@@ -74,10 +75,10 @@ mod verify;
 mod voxelize;
 mod voxels;
 
+pub use attribute_buffer::{ATTRIBUTE_BUFFER_MAX_WORDS, ATTRIBUTE_HEADER_WORDS, AttributeBuffer};
 pub use budget::{
     BUDGET_ENV, BuildPlan, Estimate, HEADROOM, Limit, MemoryBudget, STREAMING_DEPTH, estimate, plan_build,
 };
-pub use colour_buffer::{COLOUR_BUFFER_MAX_WORDS, COLOUR_HEADER_WORDS, ColourBuffer};
 pub use colours::{
     BLOCK_VOXELS, ColourCodec, EncodedColours, colour_psnr, encode_colours, encode_colours_with, quantize_colours,
 };
@@ -90,14 +91,15 @@ pub use file::SvdagFile;
 pub use fsutil::{remove_pending_outputs, write_atomically};
 pub use mesh::{Appearance, Bounds, Material, Mesh, Texture, Wrap, decode_srgb, encode_srgb};
 pub use morton::{decode as morton_decode, encode as morton_encode};
+pub use normals::{EncodedNormals, NORMALS_RAW16, decode_normal, encode_normal, vertex_normals};
 pub use ooc::{
     DATA_RECORD_BYTES, NODE_RECORD_BYTES, OctreeHeader, OctreeImport, OctreePaths, VoxelPayload,
     export as export_octree, import as import_octree, import_within as import_octree_within,
     read_header as read_octree_header,
 };
-pub use pipeline::{BuildOptions, BuildPath, ColourMode, InputKind, Model, build, build_mesh};
+pub use pipeline::{BuildOptions, BuildPath, ColourMode, InputKind, Model, NormalMode, build, build_mesh};
 pub use progress::{NoProgress, Progress, Stage};
-pub use stats::{ColourStats, LevelStats, Stats, StructureStats, Timings};
+pub use stats::{ColourStats, LevelStats, NormalStats, Stats, StructureStats, Timings};
 pub use stream::{StreamOptions, StreamedDag, build_dag_streaming};
 pub use tdag::Tdag;
 pub use tdag_layout::{
@@ -108,7 +110,7 @@ pub use trace::{AxisDir, Camera, Frame, Hit, Params, ShadeMode, View, ortho_proj
 pub use tree::{Dag, InteriorLevel, NodeLevels, Reducer, Svo};
 pub use types::{Brick, ChildMask, Depth, Level, NodeId, Octant, StructureKind};
 pub use verify::{Check, CheckKind, VerifyReport, verify};
-pub use voxelize::{GridFrame, voxelize, voxelize_coloured};
+pub use voxelize::{GridFrame, voxelize, voxelize_coloured, voxelize_normals, voxelize_with_normals};
 pub use voxels::VoxelSet;
 
 /// The kernel twins and constants of the CPU tracer, for tests that diff them with the WGSL.

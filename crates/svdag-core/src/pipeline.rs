@@ -12,8 +12,8 @@ use crate::progress::{Progress, Stage};
 use crate::stats::{Stats, Timings};
 use crate::voxelize::GridFrame;
 use crate::{
-    ColourBuffer, Dag, Depth, EncodedColours, Error, Reducer, Result, StructureKind, Svo, Tdag, VoxelSet, WordBuffer,
-    ooc,
+    AttributeBuffer, Dag, Depth, EncodedColours, EncodedNormals, Error, Reducer, Result, StructureKind, Svo, Tdag,
+    VoxelSet, WordBuffer, ooc,
 };
 use std::borrow::Cow;
 use std::path::Path;
@@ -120,6 +120,22 @@ pub struct BuildOptions {
     pub budget: MemoryBudget,
     /// Whether mesh builds make voxel colours.
     pub colours: ColourMode,
+    /// Whether mesh builds make voxel normals (the mesh's smooth normals, 16 bits a voxel), which
+    /// the tracer lights instead of the voxels' faces.
+    pub normals: NormalMode,
+}
+
+/// Whether a mesh build makes voxel normals (issue 11); in-memory builds only, so far.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NormalMode {
+    /// No normals.
+    #[default]
+    None,
+    /// Normals when the build is in memory; a streaming build gets none, with a note
+    /// ([`Model::colour_note`]).
+    Auto,
+    /// Normals, required: a streaming build is an error.
+    Required,
 }
 
 /// An input built into its minimal DAG, with what the build kept on the way.
@@ -139,6 +155,8 @@ pub struct Model {
     stats: Stats,
     /// The voxel colours, in voxel order, losslessly encoded.
     colours: Option<EncodedColours>,
+    /// The voxel normals, in voxel order.
+    normals: Option<EncodedNormals>,
     /// Why a mesh with colours was built without them ([`ColourMode::Auto`]).
     colour_note: Option<String>,
 }
@@ -167,7 +185,18 @@ impl Model {
         timings.tdag = start.elapsed().as_secs_f64() * 1e3;
         let tdag_bytes = tdag.as_ref().map_or_else(|&words| 4 * words, WordBuffer::bytes);
         let stats = Stats::of_dag_and_tdag(name, &dag, &tdag_levels, tdag_bytes, timings);
-        Ok(Model { kind, frame, voxels, svo, dag: buffer, tdag, stats, colours: None, colour_note: None })
+        Ok(Model {
+            kind,
+            frame,
+            voxels,
+            svo,
+            dag: buffer,
+            tdag,
+            stats,
+            colours: None,
+            normals: None,
+            colour_note: None,
+        })
     }
 
     /// The input's name, as given (the path, or the name a mesh was built under).
@@ -207,10 +236,19 @@ impl Model {
         self.colours.as_ref()
     }
 
-    /// The colour buffer that lets the tracer colour `structure`'s hits (one of this model's
-    /// structures: its DAG, SVO or TDAG buffer); `None` for a build without colours.
-    pub fn colour_buffer(&self, structure: &WordBuffer) -> Result<Option<ColourBuffer>> {
-        self.colours.as_ref().map(|c| ColourBuffer::new(structure, c)).transpose()
+    /// The voxel normals in voxel order; `None` for a build without them.
+    pub fn normals(&self) -> Option<&EncodedNormals> {
+        self.normals.as_ref()
+    }
+
+    /// The attribute buffer that lets the tracer colour and light `structure`'s hits (one of this
+    /// model's structures: its DAG, SVO or TDAG buffer); `None` for a build with neither colours
+    /// nor normals.
+    pub fn attribute_buffer(&self, structure: &WordBuffer) -> Result<Option<AttributeBuffer>> {
+        if self.colours.is_none() && self.normals.is_none() {
+            return Ok(None);
+        }
+        AttributeBuffer::new(structure, self.colours.as_ref(), self.normals.as_ref()).map(Some)
     }
 
     /// Why the input's colours were left out under [`ColourMode::Auto`] (a colour file that
@@ -287,11 +325,20 @@ impl Model {
             StructureKind::Svo => self.svo_buffer(budget)?,
             StructureKind::Tdag => self.tdag_buffer()?.clone(),
         };
-        let file = SvdagFile::new(self.frame, buffer);
-        match &self.colours {
-            Some(c) => file.with_colours(c.clone()),
-            None => Ok(file),
+        let mut file = SvdagFile::new(self.frame, buffer);
+        if let Some(c) = &self.colours {
+            file = file.with_colours(c.clone())?;
         }
+        if let Some(n) = &self.normals {
+            file = file.with_normals(n.clone())?;
+        }
+        Ok(file)
+    }
+
+    /// Gives the model its normals and their figures.
+    fn set_normals(&mut self, normals: Option<EncodedNormals>) {
+        self.stats.normals = normals.as_ref().map(crate::stats::NormalStats::of);
+        self.normals = normals;
     }
 
     /// Gives the model its colours and their figures (`psnr_db`: of lossy colours just made).
@@ -378,6 +425,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             check_depth(file.buffer().depth())?;
             let frame = file.frame();
             let colours = file.take_colours().filter(|_| options.colours != ColourMode::None);
+            let normals = file.take_normals();
             let mut model = match file.buffer().kind() {
                 StructureKind::Dag => {
                     let dag = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_dag()?))?;
@@ -410,6 +458,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
                 }
             };
             model.set_colours(colours, None);
+            model.set_normals(normals);
             Ok(model)
         }
     }
@@ -441,7 +490,7 @@ pub fn build_mesh(
     let plan = budget::plan_build(&name, estimate, depth, options.path, &options.budget, options.force)?;
     let coloured = mesh.appearance.is_some() && options.colours != ColourMode::None;
     if plan.streaming {
-        if coloured && options.colours.required() {
+        if (coloured && options.colours.required()) || options.normals == NormalMode::Required {
             return Err(Error::ColoursNeedInMemory { path: name.into() });
         }
         let s = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
@@ -450,20 +499,28 @@ pub fn build_mesh(
         drop(mesh);
         t.reduce = s.reduce_seconds * 1e3;
         let mut model = Model::new(name, InputKind::Mesh, frame, (None, None), s.dag, t, progress)?;
-        if coloured {
+        let left_out = match (coloured, options.normals == NormalMode::Auto) {
+            (true, true) => "colours and normals",
+            (true, false) => "colours",
+            (false, true) => "normals",
+            (false, false) => "",
+        };
+        if !left_out.is_empty() {
             model.colour_note =
-                Some("colours left out: they are built on the in-memory path only, so far (--in-memory)".into());
+                Some(format!("{left_out} left out: they are built on the in-memory path only, so far (--in-memory)"));
         }
         return Ok(model);
     }
-    // With colours, the voxelization gives each voxel's colour too (its time includes them).
-    let (voxels, colours) = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
-        if coloured {
-            crate::voxelize_coloured(&mesh, &frame, depth, progress).map(|(v, c)| (v, Some(c)))
-        } else {
-            crate::voxelize(&mesh, &frame, depth, progress).map(|v| (v, None))
-        }
-    })?;
+    // With colours or normals, the voxelization gives each voxel's too (its time includes them).
+    let (voxels, colours, normals) =
+        timed(progress, Stage::Voxelize, &mut t.voxelize, || match (coloured, options.normals != NormalMode::None) {
+            (true, true) => {
+                crate::voxelize_with_normals(&mesh, &frame, depth, progress).map(|(v, c, n)| (v, Some(c), Some(n)))
+            }
+            (false, true) => crate::voxelize_normals(&mesh, &frame, depth, progress).map(|(v, n)| (v, None, Some(n))),
+            (true, false) => crate::voxelize_coloured(&mesh, &frame, depth, progress).map(|(v, c)| (v, Some(c), None)),
+            (false, false) => crate::voxelize(&mesh, &frame, depth, progress).map(|v| (v, None, None)),
+        })?;
     drop(mesh);
     let mut psnr = None;
     let colours = colours.map(|c| {
@@ -483,5 +540,6 @@ pub fn build_mesh(
     let dag = timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
     let mut model = Model::new(name, InputKind::Mesh, frame, (Some(voxels), Some(svo)), dag, t, progress)?;
     model.set_colours(colours, psnr);
+    model.set_normals(normals.map(|n| EncodedNormals::new(&n)));
     Ok(model)
 }

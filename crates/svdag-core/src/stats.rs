@@ -65,7 +65,7 @@ pub struct ColourStats {
     /// lossless ones (and for lossy ones equal to them, whose PSNR is infinite).
     pub psnr_db: Option<f64>,
     /// Bytes of the DAG's voxel counts, with which the tracer finds a hit's colour
-    /// ([`ColourBuffer::count_bytes`](crate::ColourBuffer::count_bytes)); `None` (JSON `null`)
+    /// ([`AttributeBuffer::count_bytes`](crate::AttributeBuffer::count_bytes)); `None` (JSON `null`)
     /// when the tracer cannot address the colours.
     pub dag_count_bytes: Option<u64>,
 }
@@ -78,8 +78,27 @@ impl ColourStats {
             bytes: colours.bytes(),
             bits_per_voxel: colours.bits_per_voxel(),
             psnr_db: None,
-            dag_count_bytes: crate::ColourBuffer::new(dag, colours).ok().map(|b| b.count_bytes()),
+            dag_count_bytes: crate::AttributeBuffer::new(dag, Some(colours), None).ok().map(|b| b.count_bytes()),
         }
+    }
+}
+
+/// What a build's voxel normals take (issue 11).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NormalStats {
+    /// The codec that stores the 16-bit octahedral codes: `raw16`, `rgb8`, `palette` or
+    /// `block_palette`.
+    pub codec: &'static str,
+    /// Bytes of the encoded normals.
+    pub bytes: u64,
+    /// Bits a voxel.
+    pub bits_per_voxel: f64,
+}
+
+impl NormalStats {
+    /// The figures of encoded normals.
+    pub fn of(normals: &crate::EncodedNormals) -> NormalStats {
+        NormalStats { codec: normals.codec_name(), bytes: normals.bytes(), bits_per_voxel: normals.bits_per_voxel() }
     }
 }
 
@@ -108,6 +127,8 @@ pub struct Stats {
     pub dag_bits_per_voxel: f64,
     /// The voxel colours, when the build made them; JSON `null` otherwise.
     pub colours: Option<ColourStats>,
+    /// The voxel normals, when the build made them; JSON `null` otherwise.
+    pub normals: Option<NormalStats>,
     /// Step timings.
     pub timings_ms: Timings,
 }
@@ -195,6 +216,7 @@ impl Stats {
             dag_to_svo_bytes: if svo.bytes > 0 { dag_s.bytes as f64 / svo.bytes as f64 } else { 0.0 },
             dag_bits_per_voxel: if voxels > 0 { 8.0 * dag_s.bytes as f64 / voxels as f64 } else { 0.0 },
             colours: None,
+            normals: None,
             timings_ms: timings,
         }
     }

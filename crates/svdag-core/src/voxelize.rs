@@ -139,23 +139,78 @@ pub fn voxelize_coloured(
     depth: Depth,
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<[u8; 3]>)> {
-    let white;
-    let appearance = match &mesh.appearance {
-        Some(a) => a,
-        None => {
-            white = Appearance {
-                materials: vec![crate::mesh::Material::default()],
-                triangle_materials: vec![0; mesh.triangles.len()],
-                ..Default::default()
-            };
-            &white
-        }
-    };
+    let appearance = appearance_or_white(mesh);
     let binned = Binned::new(mesh, frame, depth);
     progress.begin(Stage::Voxelize, binned.cell_count() as u64);
-    let (codes, colours) = binned.rasterize_coloured(0..binned.cell_count(), appearance, progress)?;
+    let (codes, colours) = binned.rasterize_coloured(0..binned.cell_count(), &appearance, progress)?;
     progress.finish(Stage::Voxelize);
     Ok((VoxelSet::from_sorted(depth, codes)?, colours))
+}
+
+/// [`voxelize_coloured`] with each voxel's normal too: the mesh's smooth normal at the same
+/// surface point (the barycentric blend of its triangle's [vertex normals](crate::vertex_normals);
+/// the face normal where they cancel), as a 16-bit octahedral code
+/// ([`encode_normal`](crate::encode_normal)). One pass: the closest point is found once for both.
+pub fn voxelize_with_normals(
+    mesh: &Mesh,
+    frame: &GridFrame,
+    depth: Depth,
+    progress: &dyn Progress,
+) -> Result<(VoxelSet, Vec<[u8; 3]>, Vec<u16>)> {
+    let appearance = appearance_or_white(mesh);
+    let smooth = smooth_normals(mesh);
+    let binned = Binned::new(mesh, frame, depth);
+    progress.begin(Stage::Voxelize, binned.cell_count() as u64);
+    let (codes, both) = binned.rasterize_attributed(0..binned.cell_count(), progress, |t, bary| {
+        (appearance.colour(t, bary), smooth(t, bary))
+    })?;
+    progress.finish(Stage::Voxelize);
+    let (colours, normals) = both.into_iter().unzip();
+    Ok((VoxelSet::from_sorted(depth, codes)?, colours, normals))
+}
+
+/// [`voxelize_with_normals`] without the colours: each voxel's smooth normal as a 16-bit
+/// octahedral code, in the voxel set's order.
+pub fn voxelize_normals(
+    mesh: &Mesh,
+    frame: &GridFrame,
+    depth: Depth,
+    progress: &dyn Progress,
+) -> Result<(VoxelSet, Vec<u16>)> {
+    let smooth = smooth_normals(mesh);
+    let binned = Binned::new(mesh, frame, depth);
+    progress.begin(Stage::Voxelize, binned.cell_count() as u64);
+    let (codes, normals) = binned.rasterize_attributed(0..binned.cell_count(), progress, smooth)?;
+    progress.finish(Stage::Voxelize);
+    Ok((VoxelSet::from_sorted(depth, codes)?, normals))
+}
+
+/// The octahedral code of the mesh's smooth normal at a point of a triangle (its barycentric
+/// coordinates): the blend of the triangle's vertex normals, or its face normal where they cancel.
+fn smooth_normals(mesh: &Mesh) -> impl Fn(usize, [f64; 3]) -> u16 + Sync + '_ {
+    let vertex = crate::normals::vertex_normals(mesh);
+    move |t, bary| {
+        let tri = mesh.triangles[t];
+        let n = [0, 1, 2].map(|k| (0..3).map(|c| bary[c] * vertex[tri[c] as usize][k]).sum::<f64>());
+        if n.iter().any(|&x| x != 0.0) {
+            return crate::normals::encode_normal(n);
+        }
+        let p = tri.map(|i| mesh.positions[i as usize].map(f64::from));
+        let (a, b) = ([0, 1, 2].map(|k| p[1][k] - p[0][k]), [0, 1, 2].map(|k| p[2][k] - p[0][k]));
+        crate::normals::encode_normal([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    }
+}
+
+/// The mesh's appearance, or plain white for a mesh without one.
+fn appearance_or_white(mesh: &Mesh) -> std::borrow::Cow<'_, Appearance> {
+    match &mesh.appearance {
+        Some(a) => std::borrow::Cow::Borrowed(a),
+        None => std::borrow::Cow::Owned(Appearance {
+            materials: vec![crate::mesh::Material::default()],
+            triangle_materials: vec![0; mesh.triangles.len()],
+            ..Default::default()
+        }),
+    }
 }
 
 /// A mesh's triangles in grid units, binned into the Morton-ordered sub-cubes ("cells" of
@@ -296,16 +351,28 @@ impl Binned {
         appearance: &Appearance,
         progress: &dyn Progress,
     ) -> Result<(Vec<u64>, Vec<[u8; 3]>)> {
+        self.rasterize_attributed(cells, progress, |t, bary| appearance.colour(t, bary))
+    }
+
+    /// [`Binned::rasterize`] with an attribute of each voxel: `attribute(triangle, barycentric
+    /// coordinates)` of the surface point closest to the voxel's centre (the rule of
+    /// [`voxelize_coloured`]), in the codes' order.
+    pub(crate) fn rasterize_attributed<T: Copy + Send>(
+        &self,
+        cells: std::ops::Range<usize>,
+        progress: &dyn Progress,
+        attribute: impl Fn(usize, [f64; 3]) -> T + Sync,
+    ) -> Result<(Vec<u64>, Vec<T>)> {
         let s = self.cell_bits;
         let words = 1usize << (3 * s - 6);
         let local_bits = 3 * s;
-        type Part = (Vec<u64>, Vec<[u8; 3]>);
+        type Part<T> = (Vec<u64>, Vec<T>);
         thread_local! {
             // Per cell of a sub-cube, the best (squared distance as f32 bits, triangle) so far:
             // 16 MiB at 128³, allocated once a thread and left all-ones after each sub-cube.
             static BEST: std::cell::RefCell<Vec<u64>> = const { std::cell::RefCell::new(Vec::new()) };
         }
-        let parts: Vec<Result<Part>> = self.groups[cells]
+        let parts: Vec<Result<Part<T>>> = self.groups[cells]
             .par_iter()
             .map_init(
                 || vec![0u64; words],
@@ -341,7 +408,7 @@ impl Binned {
                                 let c = morton::decode(base | local);
                                 let (_, bary) = closest_point(&self.tris[t], c.map(|x| f64::from(x) + 0.5));
                                 codes.push(base | local);
-                                colours.push(appearance.colour(t, bary));
+                                colours.push(attribute(t, bary));
                             }
                             *word = 0;
                         }

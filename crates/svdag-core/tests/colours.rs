@@ -440,8 +440,68 @@ mod files {
             edit(&|b| b.truncate(section + 10)),
             SvdagFileProblem::BadColours("the colour section is cut short")
         );
-        assert_eq!(edit(&|b| b[20] = 2), SvdagFileProblem::ReservedNotZero);
+        assert_eq!(edit(&|b| b[20] = 4), SvdagFileProblem::ReservedNotZero);
+        // The flags are under the header's checksum: announcing normals breaks it.
+        assert!(matches!(edit(&|b| b[20] = 3), SvdagFileProblem::ChecksumMismatch { .. }));
         // No flag but a section: the size says so.
         assert!(matches!(edit(&|b| b[20] = 0), SvdagFileProblem::SizeMismatch { .. }));
+    }
+
+    #[test]
+    fn svdag_files_carry_normals_after_the_colours_and_refuse_broken_ones() {
+        let options = BuildOptions {
+            depth: Some(Depth::new(6).unwrap()),
+            normals: svdag_core::NormalMode::Required,
+            ..Default::default()
+        };
+        let model = build(spot(), &options, &NoProgress).unwrap();
+        let normals = model.normals().expect("normals asked for").clone();
+        assert_eq!(model.stats().normals.as_ref().unwrap().bytes, normals.bytes());
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("spot.svdag");
+        for kind in [StructureKind::Dag, StructureKind::Svo, StructureKind::Tdag] {
+            let file = model.to_file(kind, &MemoryBudget::UNLIMITED).unwrap();
+            file.save(&path).unwrap();
+            let back = SvdagFile::load(&path).unwrap();
+            assert_eq!(back.normals(), Some(&normals), "{kind:?}");
+            assert_eq!(back.colours(), model.colours(), "{kind:?}");
+            assert_eq!(back, file);
+        }
+        let again = build(&path, &BuildOptions::default(), &NoProgress).unwrap();
+        assert_eq!(again.normals(), Some(&normals));
+        // Normals alone.
+        let plain = build(spot(), &BuildOptions { colours: ColourMode::None, ..options }, &NoProgress).unwrap();
+        assert!(plain.colours().is_none() && plain.normals() == Some(&normals));
+        plain.to_file(StructureKind::Dag, &MemoryBudget::UNLIMITED).unwrap().save(&path).unwrap();
+        assert_eq!(SvdagFile::load(&path).unwrap().normals(), Some(&normals));
+        let good = std::fs::read(&path).unwrap();
+        assert_eq!(&good[20..24], &[2, 0, 0, 0], "the normals' flag alone");
+        let section = good.len() - 4 * (6 + normals.words().len() + 1);
+        let edit = |f: &dyn Fn(&mut Vec<u8>)| {
+            let mut b = good.clone();
+            f(&mut b);
+            std::fs::write(&path, &b).unwrap();
+            problem(SvdagFile::load(&path))
+        };
+        assert_eq!(
+            edit(&|b| b[section] = b'X'),
+            SvdagFileProblem::BadNormals("the normal section does not start with NRML")
+        );
+        assert_eq!(edit(&|b| b[section + 4] = 7), SvdagFileProblem::BadNormals("an unknown normal codec"));
+        assert_eq!(
+            edit(&|b| b.extend_from_slice(&[0; 4])),
+            SvdagFileProblem::BadNormals("the normal section's length is not the one it announces")
+        );
+        let last_word = good.len() - 8;
+        assert_eq!(
+            edit(&|b| b[last_word] ^= 0x10),
+            SvdagFileProblem::BadNormals("the normal section's checksum does not match")
+        );
+        // The streaming path has no normals: asked for, an error; in the viewer's Auto, a note.
+        let streaming = BuildOptions { path: svdag_core::BuildPath::Streaming, ..options };
+        assert!(matches!(build(spot(), &streaming, &NoProgress), Err(Error::ColoursNeedInMemory { .. })));
+        let auto = BuildOptions { normals: svdag_core::NormalMode::Auto, colours: ColourMode::None, ..streaming };
+        let m = build(spot(), &auto, &NoProgress).unwrap();
+        assert!(m.normals().is_none() && m.colour_note().is_some_and(|n| n.contains("normals left out")));
     }
 }

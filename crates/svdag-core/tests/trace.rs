@@ -78,17 +78,18 @@ fn tdag_images_equal_dag_images_in_every_mode() {
     }
 }
 
-/// Colours on the CPU tracer against the voxels themselves: in the albedo mode every pixel that
-/// hits a voxel shows exactly that voxel's colour (its index among the sorted voxels, read from
-/// the lossless colours), for every structure and from every side; with colours off the image is
-/// the grey one.
+/// Colours and normals on the CPU tracer against the voxels themselves: in the albedo mode every
+/// pixel that hits a voxel shows exactly that voxel's colour (its index among the sorted voxels,
+/// read from the lossless colours), in the normals mode its normal, for every structure and from
+/// every side; with colours and normals off the image is the grey, face-lit one.
 #[test]
 fn albedo_pixels_are_the_hit_voxels_colours() {
     let mesh = Mesh::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/models/spot.obj")).unwrap();
     let depth = Depth::new(6).unwrap();
-    let (voxels, colours) =
-        svdag_core::voxelize_coloured(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).unwrap();
+    let (voxels, colours, normals) =
+        svdag_core::voxelize_with_normals(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).unwrap();
     let encoded = svdag_core::encode_colours(&colours);
+    let encoded_normals = svdag_core::EncodedNormals::new(&normals);
     let svo = Svo::build(&voxels);
     let dag = svo.reduce(Reducer::Hash);
     let g = depth.grid() as u32;
@@ -97,10 +98,11 @@ fn albedo_pixels_are_the_hit_voxels_colours() {
         WordBuffer::from_dag(&dag).unwrap(),
         WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(&dag)).unwrap(),
     ] {
-        let colour_buffer = svdag_core::ColourBuffer::new(&buffer, &encoded).unwrap();
+        let attribute_buffer =
+            svdag_core::AttributeBuffer::new(&buffer, Some(&encoded), Some(&encoded_normals)).unwrap();
         for axis in ["+z", "-z", "+x", "-x", "+y", "-y"] {
             let view = View::new(Camera::Ortho(axis.parse().unwrap()), g, g, ShadeMode::Albedo);
-            let frame = svdag_core::render_coloured(&buffer, Some(&colour_buffer), &view).unwrap();
+            let frame = svdag_core::render_coloured(&buffer, Some(&attribute_buffer), &view).unwrap();
             let mut hits = 0;
             for (i, h) in frame.hits.iter().enumerate() {
                 if !h.is_hit() {
@@ -112,14 +114,26 @@ fn albedo_pixels_are_the_hit_voxels_colours() {
                 assert_eq!(&frame.rgba[4 * i..4 * i + 4], &[r, gr, b, 255], "{} {axis} pixel {i}", buffer.kind());
             }
             assert!(hits > 100, "the model is in view");
+            let view = View::new(Camera::Ortho(axis.parse().unwrap()), g, g, ShadeMode::Normals);
+            let frame = svdag_core::render_coloured(&buffer, Some(&attribute_buffer), &view).unwrap();
+            for (i, h) in frame.hits.iter().enumerate().filter(|(_, h)| h.is_hit()) {
+                let rank = voxels.codes().binary_search(&h.morton(depth)).expect("a voxel");
+                let n = svdag_core::decode_normal(normals[rank]);
+                let want = svdag_core::kernel::to_rgba8(n.map(|x| x * 0.5 + 0.5));
+                assert_eq!(&frame.rgba[4 * i..4 * i + 4], &want, "{} {axis} pixel {i}", buffer.kind());
+            }
         }
         let mut view = View::new(Camera::DEFAULT, 64, 48, ShadeMode::Shaded);
         view.colours = false;
-        assert_eq!(svdag_core::render_coloured(&buffer, Some(&colour_buffer), &view).unwrap(), render(&buffer, &view));
+        view.normals = false;
+        assert_eq!(
+            svdag_core::render_coloured(&buffer, Some(&attribute_buffer), &view).unwrap(),
+            render(&buffer, &view)
+        );
         // Another structure's colour buffer is refused.
         let other = WordBuffer::from_svo(&Svo::build(&voxels)).unwrap();
         if buffer.kind() != other.kind() {
-            assert!(svdag_core::render_coloured(&other, Some(&colour_buffer), &view).is_err());
+            assert!(svdag_core::render_coloured(&other, Some(&attribute_buffer), &view).is_err());
         }
     }
 }

@@ -8,7 +8,7 @@
 #![allow(missing_docs)]
 
 use std::path::PathBuf;
-use svdag_core::{Camera, ColourBuffer, ShadeMode, View};
+use svdag_core::{AttributeBuffer, Camera, ShadeMode, View};
 use svdag_core::{GridFrame, Mesh, NoProgress, Reducer, Svo, WordBuffer, encode_colours, voxelize_coloured};
 use svdag_gpu::{Gpu, GpuWords, Renderer};
 
@@ -47,10 +47,10 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|");
     for (name, words) in &structures {
-        let buffer = ColourBuffer::new(words, &colours).expect("colour buffer");
+        let buffer = AttributeBuffer::new(words, Some(&colours), None).expect("attribute buffer");
         let grey = GpuWords::upload(&gpu, words).expect("upload");
         let mut coloured = GpuWords::upload(&gpu, words).expect("upload");
-        coloured.attach_colours(&gpu, &buffer).expect("colours");
+        coloured.attach_attributes(&gpu, &buffer).expect("colours");
         for mode in [ShadeMode::Shaded, ShadeMode::Shadows, ShadeMode::Ao] {
             let view = View::new(Camera::DEFAULT, size, size, mode);
             let (mut g, mut c, mut ratios) = (Vec::new(), Vec::new(), Vec::new());

@@ -13,7 +13,7 @@ const HITS_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 1;
 /// Binding of the output image.
 const IMAGE_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 2;
 /// Binding of the colour buffer (the coloured variants).
-const COLOURS_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 3;
+const ATTRIBUTES_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 3;
 
 /// The compute pipelines of the traversal kernel: one binding or split, plain (SVO, DAG) or
 /// symmetric (TDAG), grey or coloured; the plain single-binding grey one compiled at once, the
@@ -23,12 +23,13 @@ pub struct Renderer {
 }
 
 /// Which kernel a word buffer needs: bound `split` over several ranges, `symmetric` (a TDAG),
-/// `coloured` (a colour buffer attached).
+/// `coloured` (an attribute buffer attached, holding `attribute_kinds`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Variant {
     split: bool,
     symmetric: bool,
     coloured: bool,
+    attribute_kinds: u32,
 }
 
 impl Variant {
@@ -36,7 +37,8 @@ impl Variant {
         Variant {
             split: words.ranges.len() > 1,
             symmetric: words.kind == StructureKind::Tdag,
-            coloured: words.colours.is_some(),
+            coloured: words.attributes.is_some(),
+            attribute_kinds: words.attribute_kinds,
         }
     }
 
@@ -109,7 +111,7 @@ impl Renderer {
                 ),
             });
         }
-        let grey = Variant { split: false, symmetric: false, coloured: false };
+        let grey = Variant { split: false, symmetric: false, coloured: false, attribute_kinds: 0 };
         let plain = scoped(gpu, || Kernel::new(&gpu.device, grey))?;
         let kernels: [std::sync::OnceLock<Kernel>; 8] = Default::default();
         let _ = kernels[grey.index()].set(plain);
@@ -207,8 +209,8 @@ impl Renderer {
             binding: IMAGE_BINDING,
             resource: wgpu::BindingResource::TextureView(&texture_view),
         });
-        if let Some(colours) = &words.colours {
-            entries.push(wgpu::BindGroupEntry { binding: COLOURS_BINDING, resource: colours.as_entire_binding() });
+        if let Some(colours) = &words.attributes {
+            entries.push(wgpu::BindGroupEntry { binding: ATTRIBUTES_BINDING, resource: colours.as_entire_binding() });
         }
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("svdag traversal"),
@@ -364,14 +366,14 @@ impl Variant {
         let mut params = view.params(depth);
         params.chunk_shift = chunk_shift;
         params.symmetric = u32::from(self.symmetric);
-        params.colours = u32::from(self.coloured && view.colours);
+        params.attributes = self.attribute_kinds & (u32::from(view.colours) | u32::from(view.normals) << 1);
         params
     }
 }
 
 impl Kernel {
     fn new(device: &wgpu::Device, variant: Variant) -> Kernel {
-        let Variant { split, symmetric, coloured } = variant;
+        let Variant { split, symmetric, coloured, .. } = variant;
         let word_bindings = if split { MAX_WORD_BINDINGS as u32 } else { 1 };
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("svdag traversal"),
@@ -410,7 +412,7 @@ impl Kernel {
             count: None,
         });
         if coloured {
-            entries.push(storage(COLOURS_BINDING, true));
+            entries.push(storage(ATTRIBUTES_BINDING, true));
         }
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("svdag traversal"),

@@ -41,10 +41,10 @@ pub const SYMMETRY_WGSL: &str = include_str!("../../../shaders/symmetry.wgsl");
 pub const TDAG_WGSL: &str = include_str!("../../../shaders/tdag.wgsl");
 /// `shaders/trace.wgsl`: the traversal.
 pub const TRACE_WGSL: &str = include_str!("../../../shaders/trace.wgsl");
-/// `shaders/colours.wgsl`: a hit's colour from the colour buffer (the coloured variant).
-pub const COLOURS_WGSL: &str = include_str!("../../../shaders/colours.wgsl");
-/// `shaders/colours_none.wgsl`: grey hits (the variant without a colour buffer).
-pub const COLOURS_NONE_WGSL: &str = include_str!("../../../shaders/colours_none.wgsl");
+/// `shaders/attributes.wgsl`: a hit's colour and normal from the attribute buffer (the attributed variant).
+pub const ATTRIBUTES_WGSL: &str = include_str!("../../../shaders/attributes.wgsl");
+/// `shaders/attributes_none.wgsl`: grey, face-lit hits (the variant without an attribute buffer).
+pub const ATTRIBUTES_NONE_WGSL: &str = include_str!("../../../shaders/attributes_none.wgsl");
 /// `shaders/shade.wgsl`: ray generation and shading modes.
 pub const SHADE_WGSL: &str = include_str!("../../../shaders/shade.wgsl");
 /// `shaders/render.wgsl`: the compute entry point.
@@ -54,8 +54,8 @@ pub const RENDER_WGSL: &str = include_str!("../../../shaders/render.wgsl");
 pub const BLIT_WGSL: &str = include_str!("../../../shaders/blit.wgsl");
 
 /// Every WGSL file of the traversal kernel, by name, in the order it concatenates them; `words`
-/// stands for `words.wgsl` or `words_split.wgsl`, `colours` for `colours.wgsl` or
-/// `colours_none.wgsl`, whichever variant is built.
+/// stands for `words.wgsl` or `words_split.wgsl`, `attributes` for `attributes.wgsl` or
+/// `attributes_none.wgsl`, whichever variant is built.
 pub const SHADERS: &[(&str, &str)] = &[
     ("encoding.wgsl", ENCODING_WGSL),
     ("params.wgsl", PARAMS_WGSL),
@@ -63,7 +63,7 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("symmetry.wgsl", SYMMETRY_WGSL),
     ("tdag.wgsl", TDAG_WGSL),
     ("trace.wgsl", TRACE_WGSL),
-    ("colours.wgsl", COLOURS_WGSL),
+    ("attributes.wgsl", ATTRIBUTES_WGSL),
     ("shade.wgsl", SHADE_WGSL),
     ("render.wgsl", RENDER_WGSL),
 ];
@@ -81,7 +81,7 @@ pub fn kernel_wgsl(split: bool, symmetric: bool, coloured: bool) -> String {
         .iter()
         .map(|&(name, src)| match (name, split, coloured) {
             ("words.wgsl", true, _) => ("words_split.wgsl", WORDS_SPLIT_WGSL),
-            ("colours.wgsl", _, false) => ("colours_none.wgsl", COLOURS_NONE_WGSL),
+            ("attributes.wgsl", _, false) => ("attributes_none.wgsl", ATTRIBUTES_NONE_WGSL),
             _ => (name, src),
         })
         .map(|(name, src)| format!("// ---- {name} ----\n{src}\n"))

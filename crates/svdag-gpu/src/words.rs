@@ -3,7 +3,7 @@
 //! the colour buffer that goes with a structure that has colours, one binding.
 
 use crate::context::{Gpu, GpuError, scoped};
-use svdag_core::{ColourBuffer, Depth, StructureKind, WordBuffer};
+use svdag_core::{AttributeBuffer, Depth, StructureKind, WordBuffer};
 use wgpu::util::DeviceExt;
 
 /// Storage bindings the kernel reads the word buffer through (`words0..words11`).
@@ -14,10 +14,12 @@ pub const MAX_WORD_BINDINGS: u64 = 12;
 pub const STORAGE_BUFFERS_NEEDED: u32 = MAX_WORD_BINDINGS as u32 + 2;
 
 /// A word buffer on the GPU, bound as up to [`MAX_WORD_BINDINGS`] ranges of `2^chunk_shift`
-/// words each, and the colour buffer of its voxels when it has one ([`GpuWords::attach_colours`]).
+/// words each, and the colour buffer of its voxels when it has one ([`GpuWords::attach_attributes`]).
 pub struct GpuWords {
     pub(crate) buffer: wgpu::Buffer,
-    pub(crate) colours: Option<wgpu::Buffer>,
+    pub(crate) attributes: Option<wgpu::Buffer>,
+    /// What the attached buffer holds: colours (bit 0), normals (bit 1), as `Params::attributes`.
+    pub(crate) attribute_kinds: u32,
     pub(crate) ranges: Vec<(u64, u64)>,
     pub(crate) chunk_shift: u32,
     pub(crate) depth: Depth,
@@ -88,7 +90,8 @@ impl GpuWords {
             .collect();
         Ok(GpuWords {
             buffer,
-            colours: None,
+            attributes: None,
+            attribute_kinds: 0,
             ranges,
             chunk_shift: chunk_words.trailing_zeros(),
             depth: words.depth(),
@@ -100,7 +103,7 @@ impl GpuWords {
     /// Uploads `colours`, the colour buffer of this structure's voxels, so that frames show them
     /// (where the view asks for colours). [`GpuError::ColoursNotForStructure`] when it was made
     /// for another structure; [`GpuError::TooLarge`] past one storage binding.
-    pub fn attach_colours(&mut self, gpu: &Gpu, colours: &ColourBuffer) -> Result<(), GpuError> {
+    pub fn attach_attributes(&mut self, gpu: &Gpu, colours: &AttributeBuffer) -> Result<(), GpuError> {
         if colours.kind() != self.kind || !colours.is_for_words(self.depth, self.words) {
             return Err(GpuError::ColoursNotForStructure { kind: self.kind });
         }
@@ -127,23 +130,35 @@ impl GpuWords {
                 usage: wgpu::BufferUsages::STORAGE,
             })
         })?;
-        self.colours = Some(buffer);
+        self.attributes = Some(buffer);
+        self.attribute_kinds = colours.flags(true, true);
         Ok(())
     }
 
     /// Drops the colour buffer: frames are grey again and the memory is freed.
-    pub fn detach_colours(&mut self) {
-        self.colours = None;
+    pub fn detach_attributes(&mut self) {
+        self.attributes = None;
+        self.attribute_kinds = 0;
     }
 
     /// Whether a colour buffer is attached.
+    pub fn has_attributes(&self) -> bool {
+        self.attributes.is_some()
+    }
+
+    /// Whether the attached buffer holds colours.
     pub fn has_colours(&self) -> bool {
-        self.colours.is_some()
+        self.attribute_kinds & 1 != 0
+    }
+
+    /// Whether the attached buffer holds normals.
+    pub fn has_normals(&self) -> bool {
+        self.attribute_kinds & 2 != 0
     }
 
     /// Bytes of the attached colour buffer on the GPU (0 without one).
-    pub fn colour_bytes(&self) -> u64 {
-        self.colours.as_ref().map_or(0, wgpu::Buffer::size)
+    pub fn attribute_bytes(&self) -> u64 {
+        self.attributes.as_ref().map_or(0, wgpu::Buffer::size)
     }
 
     /// The number of storage ranges used.
@@ -151,7 +166,7 @@ impl GpuWords {
         self.ranges.len()
     }
 
-    /// Bytes of the structure on the GPU (the colours apart: [`GpuWords::colour_bytes`]).
+    /// Bytes of the structure on the GPU (the colours apart: [`GpuWords::attribute_bytes`]).
     pub fn bytes(&self) -> u64 {
         self.words * 4
     }

@@ -190,9 +190,9 @@ fn a_single_voxel_is_found_from_every_side() {
     }
 }
 
-/// Coloured frames: the same on the GPU as on the CPU twin wherever a pixel hits the same voxel,
-/// the same for SVO, DAG and TDAG (the TDAG's counts follow the real voxel order through its
-/// symmetries), grey again when the view turns colours off.
+/// Coloured frames (colours and smooth normals): the same on the GPU as on the CPU twin wherever
+/// a pixel hits the same voxel, the same for SVO, DAG and TDAG (the TDAG's counts follow the real
+/// voxel order through its symmetries), grey and face-lit again when the view turns both off.
 #[test]
 fn coloured_frames_match_the_cpu_tracer_in_every_structure() {
     let Some(gpu) = gpu("coloured_frames_match_the_cpu_tracer_in_every_structure") else { return };
@@ -202,15 +202,16 @@ fn coloured_frames_match_the_cpu_tracer_in_every_structure() {
         .iter()
         .map(|(_, words, colours)| {
             let mut g = GpuWords::upload(&gpu, words).unwrap();
-            g.attach_colours(&gpu, colours).unwrap();
-            assert!(g.colour_bytes() >= colours.bytes());
+            g.attach_attributes(&gpu, colours).unwrap();
+            assert!(g.attribute_bytes() >= colours.bytes());
             g
         })
         .collect();
     let (mut compared, mut off_by_one) = (0usize, 0usize);
-    for mode in [ShadeMode::Albedo, ShadeMode::Shaded, ShadeMode::Shadows, ShadeMode::Ao] {
+    for mode in [ShadeMode::Albedo, ShadeMode::Shaded, ShadeMode::Shadows, ShadeMode::Ao, ShadeMode::Normals] {
         for (seed, max_level) in [(0, None), (1, None), (2, Some(5))] {
             let mut view = View::new(seeded_camera(seed), 120, 90, mode);
+            view.normals = seed != 1; // smooth normals, and the faces for one view
             view.max_level = max_level.map(|l| structures[0].1.depth().level(l).unwrap());
             let frames: Vec<_> = uploads.iter().map(|g| renderer.render(&gpu, g, &view).unwrap().frame).collect();
             for (k, f) in frames.iter().enumerate().skip(1) {
@@ -240,11 +241,12 @@ fn coloured_frames_match_the_cpu_tracer_in_every_structure() {
     let grey = GpuWords::upload(&gpu, &structures[1].1).unwrap();
     let mut view = View::new(Camera::DEFAULT, 96, 80, ShadeMode::Shaded);
     view.colours = false;
+    view.normals = false;
     let a = renderer.render(&gpu, &uploads[1], &view).unwrap().frame;
     let b = renderer.render(&gpu, &grey, &view).unwrap().frame;
     assert_eq!(a, b, "colours off is the grey image");
     // A colour buffer made for another structure is refused.
     let mut svo = GpuWords::upload(&gpu, &structures[0].1).unwrap();
-    let err = svo.attach_colours(&gpu, &structures[1].2).expect_err("another structure's colours");
+    let err = svo.attach_attributes(&gpu, &structures[1].2).expect_err("another structure's colours");
     assert!(err.to_string().contains("another structure"), "{err}");
 }

@@ -84,8 +84,9 @@ fn snapshots_of_every_mode() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// The textured Spot in colour: albedo, shaded, shadows and AO, and a level of detail (nodes show
-/// their first voxel's colour), from the DAG.
+/// The textured Spot in colour: albedo, shaded, shadows and AO lit along the faces, shaded and
+/// the normals mode along the smooth normals, and a level of detail (nodes show their first
+/// voxel's colour), from the DAG.
 #[test]
 fn coloured_snapshots() {
     let Some(gpu) = gpu("coloured_snapshots") else { return };
@@ -93,12 +94,19 @@ fn coloured_snapshots() {
     let structures = coloured_spot(7);
     let (_, dag, colours) = &structures[1];
     let mut words = GpuWords::upload(&gpu, dag).unwrap();
-    words.attach_colours(&gpu, colours).unwrap();
+    words.attach_attributes(&gpu, colours).unwrap();
     let mut failures = Vec::new();
     for mode in [ShadeMode::Albedo, ShadeMode::Shaded, ShadeMode::Shadows, ShadeMode::Ao] {
-        let view = View::new(Camera::DEFAULT, 128, 96, mode);
+        let mut view = View::new(Camera::DEFAULT, 128, 96, mode);
+        view.normals = false; // lit along the faces
         let frame = renderer.render(&gpu, &words, &view).unwrap().frame;
         failures.extend(compare(&format!("spot128-colour-{}", mode.name()), &frame).err());
+    }
+    // Lit along the smooth normals, and the normals themselves.
+    for mode in [ShadeMode::Shaded, ShadeMode::Normals] {
+        let view = View::new(Camera::DEFAULT, 128, 96, mode);
+        let frame = renderer.render(&gpu, &words, &view).unwrap().frame;
+        failures.extend(compare(&format!("spot128-smooth-{}", mode.name()), &frame).err());
     }
     let mut view = View::new(Camera::DEFAULT, 128, 96, ShadeMode::Albedo);
     view.max_level = Some(svdag_core::Level::new(5).unwrap());

@@ -25,7 +25,7 @@ fn every_shader_validates() {
     let mut embedded: Vec<String> = SHADERS.iter().map(|(n, _)| n.to_string()).collect();
     embedded.push("blit.wgsl".into());
     embedded.push("words_split.wgsl".into());
-    embedded.push("colours_none.wgsl".into());
+    embedded.push("attributes_none.wgsl".into());
     embedded.sort();
     assert_eq!(on_disk, embedded, "every .wgsl file in shaders/ is embedded (kernel or blit)");
     // Files without dependencies validate on their own; all of them together as the kernel.
@@ -83,6 +83,10 @@ fn wgsl_constants_match_rust() {
     assert_eq!(constant(&m, "ALBEDO"), F32(kernel::ALBEDO));
     assert_eq!(constant(&m, "SURFACE_OFFSET"), F32(kernel::SURFACE_OFFSET));
     assert_eq!(constant(&m, "TDAG_COUNT_ENTRY_WORDS"), U32(kernel::TDAG_COUNT_ENTRY_WORDS));
+    assert_eq!(constant(&m, "ATTRIBUTE_COLOURS"), U32(kernel::ATTRIBUTE_COLOURS));
+    assert_eq!(constant(&m, "COLOUR_DESCRIPTOR"), U32(kernel::COLOUR_DESCRIPTOR));
+    assert_eq!(constant(&m, "NORMAL_DESCRIPTOR"), U32(kernel::NORMAL_DESCRIPTOR));
+    assert_eq!(constant(&m, "ATTRIBUTE_NORMALS"), U32(kernel::ATTRIBUTE_NORMALS));
     assert_eq!(constant(&m, "COLOUR_BLOCK_VOXELS"), U32(kernel::COLOUR_BLOCK_VOXELS));
     for mode in svdag_core::ShadeMode::ALL {
         let name = format!("MODE_{}", mode.name().to_uppercase());
@@ -115,7 +119,7 @@ fn params_layout_matches_naga() {
         ("ao_radius", std::mem::offset_of!(Params, ao_radius)),
         ("seed", std::mem::offset_of!(Params, seed)),
         ("symmetric", std::mem::offset_of!(Params, symmetric)),
-        ("colours", std::mem::offset_of!(Params, colours)),
+        ("attributes", std::mem::offset_of!(Params, attributes)),
     ];
     assert_eq!(members.len(), rust.len());
     for (member, (name, offset)) in members.iter().zip(rust) {

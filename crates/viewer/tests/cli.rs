@@ -345,6 +345,24 @@ fn render_shows_colours_by_default_and_not_with_colours_none() {
         let off_background = grey.chunks(4).filter(|p| p[..3] != background).filter(|p| p[0] != p[1] || p[1] != p[2]);
         assert_eq!(off_background.count(), 0, "{extra:?}: --colours none is grey");
     }
+    // Smooth normals, asked for: in the JSON, in the image (lit differently), through a file.
+    let stats = json(&svdag(&["stats", "-d", "7", "--normals", "--json"]));
+    assert!(stats["normals"]["bytes"].as_u64().unwrap() > 0, "{stats}");
+    assert!(json(&svdag(&["stats", "-d", "7", "--json"]))["normals"].is_null());
+    let smooth = d("smooth.png");
+    let err = String::from_utf8_lossy(
+        &svdag(&["render", "-d", "7", "--size", "96", "--cpu", "--normals", "-o", &smooth]).stderr,
+    )
+    .into_owned();
+    assert!(err.contains("with smooth normals"), "{err}");
+    let faces = d("faces.png");
+    ok(&svdag(&["render", "-d", "7", "--size", "96", "--cpu", "-o", &faces]));
+    assert_ne!(pixels(&smooth), pixels(&faces), "smooth normals change the shading");
+    let file = d("smooth.svdag");
+    ok(&svdag(&["build", "-d", "7", "--normals", "-o", &file]));
+    let from_file = d("smooth-from-file.png");
+    ok(&svdag(&["render", &file, "--size", "96", "--cpu", "-o", &from_file]));
+    assert_eq!(pixels(&from_file), pixels(&smooth), "an .svdag file keeps its normals");
     // Through an .svdag file: the colours come back.
     let file = d("spot.svdag");
     ok(&svdag(&["build", "-d", "7", "-o", &file]));

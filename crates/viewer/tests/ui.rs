@@ -74,7 +74,11 @@ fn counters_equal_core_statistics_in_both_states() {
     harness.run();
     // What the core says about the same model at the same depth.
     let mesh = svdag_viewer::default_model::mesh().unwrap();
-    let options = BuildOptions { depth: Some(Depth::new(depth).unwrap()), ..Default::default() };
+    let options = BuildOptions {
+        depth: Some(Depth::new(depth).unwrap()),
+        normals: svdag_core::NormalMode::Auto,
+        ..Default::default()
+    };
     let model = build_mesh("spot", mesh, &options, &NoProgress).unwrap();
     let s = model.stats().clone();
     for label in [
@@ -98,7 +102,19 @@ fn counters_equal_core_statistics_in_both_states() {
         c.bytes, c.codec, c.bits_per_voxel
     ));
     assert!(harness.state().has_colours() && harness.state().colours_on());
+    // And its smooth normals, lit by default.
+    let n = s.normals.as_ref().expect("the viewer builds normals");
+    harness.get_by_label(&format!("Normals: {} bytes ({}, {:.2} bits/voxel)", n.bytes, n.codec, n.bits_per_voxel));
+    assert!(harness.state().has_normals() && harness.state().normals_on());
     harness.snapshot("viewer-dag");
+    // The normal toggle (key N): lit along the faces, and back.
+    harness.key_press(egui::Key::N);
+    harness.run();
+    assert!(!harness.state().normals_on());
+    harness.snapshot("viewer-dag-faces");
+    harness.key_press(egui::Key::N);
+    harness.run();
+    assert!(harness.state().normals_on());
     // The colour/grey toggle (key C): the same model, grey, and back.
     harness.key_press(egui::Key::C);
     harness.run();

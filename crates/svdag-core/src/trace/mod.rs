@@ -3,7 +3,7 @@
 //!
 //! | Rust (this folder) | WGSL (`shaders/`) |
 //! |---|---|
-//! | `colours.rs` | `colours.wgsl` |
+//! | `attributes.rs` | `attributes.wgsl` |
 //! | `encoding.rs` | `encoding.wgsl` |
 //! | `params.rs` | `params.wgsl` |
 //! | `words.rs` | `words.wgsl` / `words_split.wgsl` |
@@ -29,7 +29,7 @@
 // The files mirror shaders/ one for one, so `trace/trace.rs` is the twin of `trace.wgsl`.
 #![allow(clippy::module_inception)]
 
-mod colours;
+mod attributes;
 mod encoding;
 mod params;
 mod render;
@@ -58,10 +58,12 @@ pub const STACK_DEPTH: usize = 22;
 /// What a pixel shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum ShadeMode {
-    /// Lambert shading of the face normals under a directional light.
+    /// Lambert shading under a directional light (of the voxels' smooth normals where the
+    /// structure has them, else of the entered faces').
     #[default]
     Shaded = 0,
-    /// Face normals as colours.
+    /// Normals as colours (the voxels' smooth normals where the structure has them, else the
+    /// entered faces').
     Normals = 1,
     /// Distance from the camera, grey.
     Depth = 2,
@@ -237,6 +239,9 @@ pub struct View {
     pub seed: u32,
     /// Whether hits show their voxels' colours when the structure has them (grey otherwise).
     pub colours: bool,
+    /// Whether hits are lit along their voxels' smooth normals when the structure has them (the
+    /// entered face's normal otherwise).
+    pub normals: bool,
 }
 
 impl View {
@@ -254,6 +259,7 @@ impl View {
             ao_radius: 0.04,
             seed: 1,
             colours: true,
+            normals: true,
         }
     }
 }
@@ -332,7 +338,7 @@ pub(crate) fn xyz(v: [f32; 4]) -> [f32; 3] {
 /// API).
 #[doc(hidden)]
 pub mod kernel {
-    pub use super::colours::*;
+    pub use super::attributes::*;
     pub use super::encoding::*;
     pub use super::render::to_rgba8;
     pub use super::shade::*;

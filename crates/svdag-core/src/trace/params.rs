@@ -53,7 +53,7 @@ impl View {
             ao_radius: self.ao_radius * grid,
             seed: self.seed,
             symmetric: 0,
-            colours: 0,
+            attributes: 0,
         }
     }
 }
@@ -94,10 +94,11 @@ pub struct Params {
     /// 1 when the word buffer is a TDAG (its compact layout, references carrying symmetries; set by
     /// the caller that knows the buffer, as [`render`](crate::render) and the GPU uploader do).
     pub symmetric: u32,
-    /// 1 when hits are shaded with their voxels' colours (a colour buffer is bound and the view
-    /// asks for them: set by the caller that knows the buffer, as
-    /// [`render_coloured`](crate::render_coloured) and the GPU renderer do).
-    pub colours: u32,
+    /// What hits are shaded with from the attribute buffer: bit 0 their voxels' colours, bit 1
+    /// their smooth normals (where the buffer has them and the view asks for them: set by the
+    /// caller that knows the buffer, as [`render_coloured`](crate::render_coloured) and the GPU
+    /// renderer do, through [`AttributeBuffer::flags`](crate::AttributeBuffer::flags)).
+    pub attributes: u32,
 }
 
 impl Params {
@@ -114,7 +115,7 @@ impl Params {
         b.extend_from_slice(&self.ao_radius.to_le_bytes());
         b.extend_from_slice(&self.seed.to_le_bytes());
         b.extend_from_slice(&self.symmetric.to_le_bytes());
-        b.extend_from_slice(&self.colours.to_le_bytes());
+        b.extend_from_slice(&self.attributes.to_le_bytes());
         b
     }
 }

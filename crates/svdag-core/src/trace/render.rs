@@ -5,7 +5,7 @@ use super::params::Params;
 use super::shade::{primary_ray, shade};
 use super::trace::trace;
 use super::{AxisDir, Hit, ShadeMode, View};
-use crate::{ColourBuffer, Depth, StructureKind, VoxelSet, WordBuffer, morton};
+use crate::{AttributeBuffer, Depth, StructureKind, VoxelSet, WordBuffer, morton};
 use rayon::prelude::*;
 
 /// An image and the hit of every pixel.
@@ -69,12 +69,12 @@ pub fn to_rgba8(c: [f32; 3]) -> [u8; 4] {
 }
 
 /// The kernel's entry point for one pixel: its primary ray, the hit, and the colour as the
-/// `rgba8unorm` store writes it (`colours` is the colour buffer's words, read only when
-/// `params.colours` is set).
-pub fn render_pixel(words: &[u32], colours: &[u32], params: &Params, x: u32, y: u32) -> (Hit, [u8; 4]) {
+/// `rgba8unorm` store writes it (`attributes` is the attribute buffer's words, read only when
+/// `params.attributes` is set).
+pub fn render_pixel(words: &[u32], attributes: &[u32], params: &Params, x: u32, y: u32) -> (Hit, [u8; 4]) {
     let ray = primary_ray(params, x, y);
     let hit = trace(words, ray.o, ray.d, f32::MAX, params.depth, params.max_level, params.symmetric);
-    (hit, to_rgba8(shade(words, colours, params, x, y, &ray, &hit)))
+    (hit, to_rgba8(shade(words, attributes, params, x, y, &ray, &hit)))
 }
 
 /// Renders a frame of the word buffer on the CPU (all cores), exactly as the kernel does.
@@ -92,26 +92,27 @@ pub fn render(buffer: &WordBuffer, view: &View) -> Frame {
     render_pixels(buffer, &[], 0, view)
 }
 
-/// [`render`] with the structure's colours: the shaded, shadow, ambient-occlusion and albedo
-/// modes show each hit voxel's colour when `view.colours` is set (grey otherwise, and without a
-/// colour buffer). [`Error::ColourBufferMismatch`](crate::Error::ColourBufferMismatch) when
-/// `colours` was made for another structure.
-pub fn render_coloured(buffer: &WordBuffer, colours: Option<&ColourBuffer>, view: &View) -> crate::Result<Frame> {
-    match colours {
-        Some(c) if !c.is_for(buffer) => Err(crate::Error::ColourBufferMismatch { structure: buffer.kind() }),
-        Some(c) => Ok(render_pixels(buffer, c.words(), u32::from(view.colours), view)),
+/// [`render`] with the structure's voxel attributes: the shaded, shadow, ambient-occlusion and
+/// albedo modes show each hit voxel's colour when `view.colours` is set (grey otherwise, and
+/// without colours), and the shaded modes light its smooth normal when `view.normals` is set and
+/// the buffer has normals. [`Error::AttributeBufferMismatch`](crate::Error::AttributeBufferMismatch) when
+/// `attributes` was made for another structure.
+pub fn render_coloured(buffer: &WordBuffer, attributes: Option<&AttributeBuffer>, view: &View) -> crate::Result<Frame> {
+    match attributes {
+        Some(c) if !c.is_for(buffer) => Err(crate::Error::AttributeBufferMismatch { structure: buffer.kind() }),
+        Some(c) => Ok(render_pixels(buffer, c.words(), c.flags(view.colours, view.normals), view)),
         None => Ok(render(buffer, view)),
     }
 }
 
-fn render_pixels(buffer: &WordBuffer, colours: &[u32], use_colours: u32, view: &View) -> Frame {
+fn render_pixels(buffer: &WordBuffer, attributes: &[u32], flags: u32, view: &View) -> Frame {
     let words = buffer.words();
     let mut params = view.params(buffer.depth());
     params.symmetric = u32::from(buffer.kind() == StructureKind::Tdag);
-    params.colours = use_colours;
+    params.attributes = flags;
     let pixels: Vec<(Hit, [u8; 4])> = (0..view.width * view.height)
         .into_par_iter()
-        .map(|i| render_pixel(words, colours, &params, i % view.width, i / view.width))
+        .map(|i| render_pixel(words, attributes, &params, i % view.width, i / view.width))
         .collect();
     Frame {
         width: view.width,

@@ -1,6 +1,6 @@
 //! Twin of `shaders/shade.wgsl`: ray generation and the shading modes (secondary rays included).
 
-use super::colours::surface_albedo;
+use super::attributes::surface;
 use super::params::Params;
 use super::trace::trace;
 use super::{Hit, INSIDE, ShadeMode, add, dot, normalize, scale, xyz};
@@ -83,9 +83,10 @@ pub const ALBEDO: f32 = 0.85;
 pub const SURFACE_OFFSET: f32 = 0.05;
 
 /// The colour of pixel `(x, y)` given its primary ray and hit (secondary rays traced here); the
-/// shaded modes multiply the light by the hit's albedo ([`surface_albedo`]).
+/// shaded modes multiply the light by the hit's albedo and light it along its normal
+/// ([`surface`]: the voxel's colour and smooth normal where the attribute buffer has them).
 #[allow(clippy::too_many_arguments)] // the WGSL function's parameters and the two buffers
-pub fn shade(words: &[u32], colours: &[u32], p: &Params, x: u32, y: u32, ray: &PrimaryRay, hit: &Hit) -> [f32; 3] {
+pub fn shade(words: &[u32], attributes: &[u32], p: &Params, x: u32, y: u32, ray: &PrimaryRay, hit: &Hit) -> [f32; 3] {
     let mode = p.mode;
     if !hit.is_hit() {
         if mode == ShadeMode::Steps as u32 {
@@ -96,9 +97,6 @@ pub fn shade(words: &[u32], colours: &[u32], p: &Params, x: u32, y: u32, ray: &P
     let n = face_normal(hit.axis, ray.d);
     let light = xyz(p.light);
     let ambient = p.light[3];
-    if mode == ShadeMode::Normals as u32 {
-        return add(scale(n, 0.5), [0.5; 3]);
-    }
     if mode == ShadeMode::Depth as u32 {
         let dist = hit.t * dot(ray.d, ray.d).sqrt() / (1u32 << p.depth) as f32;
         let g = 1.0 - (dist / 2.5).clamp(0.0, 1.0);
@@ -107,14 +105,18 @@ pub fn shade(words: &[u32], colours: &[u32], p: &Params, x: u32, y: u32, ray: &P
     if mode == ShadeMode::Steps as u32 {
         return heat(hit.steps as f32 / 128.0);
     }
-    let albedo = surface_albedo(words, colours, p, hit);
-    if mode == ShadeMode::Albedo as u32 {
-        return albedo;
+    let look = surface(words, attributes, p, hit, n);
+    if mode == ShadeMode::Normals as u32 {
+        return add(scale(look.normal, 0.5), [0.5; 3]);
     }
-    let surface = add(add(ray.o, scale(ray.d, hit.t)), scale(n, SURFACE_OFFSET));
-    let mut diffuse = dot(n, light).max(0.0);
+    if mode == ShadeMode::Albedo as u32 {
+        return look.albedo;
+    }
+    // Secondary rays leave from the entered face (the smooth normal may point into the voxel).
+    let origin = add(add(ray.o, scale(ray.d, hit.t)), scale(n, SURFACE_OFFSET));
+    let mut diffuse = dot(look.normal, light).max(0.0);
     if mode == ShadeMode::Shadows as u32 {
-        let s = trace(words, surface, light, f32::MAX, p.depth, p.max_level, p.symmetric);
+        let s = trace(words, origin, light, f32::MAX, p.depth, p.max_level, p.symmetric);
         if s.is_hit() {
             diffuse = 0.0;
         }
@@ -123,12 +125,12 @@ pub fn shade(words: &[u32], colours: &[u32], p: &Params, x: u32, y: u32, ray: &P
         let mut open = 0u32;
         for i in 0..p.ao_samples {
             let dir = ao_direction(n, x, y, i, p.seed);
-            let s = trace(words, surface, dir, p.ao_radius, p.depth, p.max_level, p.symmetric);
+            let s = trace(words, origin, dir, p.ao_radius, p.depth, p.max_level, p.symmetric);
             if !s.is_hit() {
                 open += 1;
             }
         }
-        return scale(albedo, open as f32 / p.ao_samples.max(1) as f32);
+        return scale(look.albedo, open as f32 / p.ao_samples.max(1) as f32);
     }
-    scale(albedo, ambient + (1.0 - ambient) * diffuse)
+    scale(look.albedo, ambient + (1.0 - ambient) * diffuse)
 }

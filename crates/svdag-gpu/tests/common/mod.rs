@@ -55,21 +55,22 @@ pub fn tdag_of(dag: &WordBuffer) -> WordBuffer {
     WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(&dag.decode_dag().unwrap())).unwrap()
 }
 
-/// The bundled Spot at `depth` with its texture's colours: its SVO, DAG and TDAG word buffers and
-/// the colour buffer of each (lossless colours).
-pub fn coloured_spot(depth: u32) -> Vec<(&'static str, WordBuffer, svdag_core::ColourBuffer)> {
+/// The bundled Spot at `depth` with its texture's colours and its smooth normals: its SVO, DAG and
+/// TDAG word buffers and the attribute buffer of each (lossless colours).
+pub fn coloured_spot(depth: u32) -> Vec<(&'static str, WordBuffer, svdag_core::AttributeBuffer)> {
     let mesh = Mesh::load(fixtures().join("../../assets/models/spot.obj")).expect("spot");
     assert!(mesh.appearance.is_some(), "the bundled Spot has its texture");
     let frame = GridFrame::enclosing(&mesh.bounds());
-    let (voxels, colours) =
-        svdag_core::voxelize_coloured(&mesh, &frame, Depth::new(depth).unwrap(), &NoProgress).expect("voxelize");
+    let (voxels, colours, normals) =
+        svdag_core::voxelize_with_normals(&mesh, &frame, Depth::new(depth).unwrap(), &NoProgress).expect("voxelize");
     let colours = svdag_core::encode_colours(&colours);
+    let normals = svdag_core::EncodedNormals::new(&normals);
     let (svo, dag) = buffers(&voxels);
     let tdag = tdag_of(&dag);
     [("svo", svo), ("dag", dag), ("tdag", tdag)]
         .into_iter()
         .map(|(name, words)| {
-            let c = svdag_core::ColourBuffer::new(&words, &colours).expect("colour buffer");
+            let c = svdag_core::AttributeBuffer::new(&words, Some(&colours), Some(&normals)).expect("attribute buffer");
             (name, words, c)
         })
         .collect()

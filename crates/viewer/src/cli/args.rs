@@ -65,6 +65,10 @@ pub struct InputArgs {
     /// With --colours lossy: the largest change of a colour channel of any voxel (0–64) [default: 4].
     #[arg(long, value_name = "E", value_parser = clap::value_parser!(u8).range(0..=64))]
     pub colour_error: Option<u8>,
+    /// Voxel normals too (the mesh's smooth normals, 16 bits a voxel), which `render` lights
+    /// instead of the voxels' faces; in-memory builds only.
+    #[arg(long)]
+    pub normals: bool,
 }
 
 impl InputArgs {
@@ -86,6 +90,7 @@ impl InputArgs {
                 (ColourMode::Lossy { .. }, Some(max_error)) => ColourMode::Lossy { max_error },
                 (mode, _) => mode,
             },
+            normals: if self.normals { svdag_core::NormalMode::Required } else { svdag_core::NormalMode::None },
             ..Default::default()
         }
     }

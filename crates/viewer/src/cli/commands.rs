@@ -6,7 +6,7 @@ use crate::progress::Bars;
 use anyhow::{Context, Result, bail, ensure};
 use std::path::{Path, PathBuf};
 use svdag_core::{
-    Camera, ColourBuffer, Depth, InputKind, Limit, MemoryBudget, Model, OctreePaths, Progress as _, Stage, Stats,
+    AttributeBuffer, Camera, Depth, InputKind, Limit, MemoryBudget, Model, OctreePaths, Progress as _, Stage, Stats,
     StructureKind, View,
 };
 
@@ -163,6 +163,9 @@ fn print_table(s: &Stats) -> std::io::Result<()> {
         );
         out!("colours: {} {} bytes ({:.2} bit/voxel, {quality}) {counts}", c.codec, c.bytes, c.bits_per_voxel)?;
     }
+    if let Some(n) = &s.normals {
+        out!("normals: 16-bit octahedral codes, {} {} bytes ({:.2} bit/voxel)", n.codec, n.bytes, n.bits_per_voxel)?;
+    }
     let t = &s.timings_ms;
     out!(
         "time (ms): load {:.1}, voxelize {:.1}, build_svo {:.1}, reduce {:.1}, encode {:.1}{}",
@@ -241,7 +244,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
         (None, Some(axis)) => Camera::Ortho(axis),
         (None, None) => Camera::DEFAULT,
     };
-    let colours = model.colour_buffer(&buffer)?;
+    let colours = model.attribute_buffer(&buffer)?;
     let budget = MemoryBudget::from_environment();
     Limit::ImagePixels.check(u64::from(args.size.0) * u64::from(args.size.1), &budget)?;
     let mut view = View::new(camera, args.size.0, args.size.1, args.mode);
@@ -262,7 +265,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
         let gpu = svdag_gpu::Gpu::new()?;
         let mut words = svdag_gpu::GpuWords::upload(&gpu, &buffer)?;
         if let Some(c) = &colours {
-            words.attach_colours(&gpu, c)?;
+            words.attach_attributes(&gpu, c)?;
         }
         let renderer = svdag_gpu::Renderer::new(&gpu)?;
         let frame = renderer.render(&gpu, &words, &view)?.frame;
@@ -280,7 +283,15 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
     }
     let hits = frame.hits.iter().filter(|h| h.is_hit()).count();
     let coloured = match &colours {
-        Some(c) => format!(" in colour ({} bytes of colours and voxel counts)", c.bytes()),
+        Some(c) => format!(
+            " {} ({} bytes of attributes and voxel counts)",
+            match (c.has_colours(), c.has_normals()) {
+                (true, true) => "in colour, with smooth normals",
+                (true, false) => "in colour",
+                _ => "with smooth normals",
+            },
+            c.bytes()
+        ),
         None => String::new(),
     };
     eprintln!(
@@ -308,7 +319,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
             args.frames,
             rays,
             rays as f64 / (ms_per_frame * 1e3),
-            buffer.bytes() + colours.as_ref().map_or(0, ColourBuffer::bytes),
+            buffer.bytes() + colours.as_ref().map_or(0, AttributeBuffer::bytes),
             if args.cpu { "the heap" } else { "the GPU" }
         )?;
     }

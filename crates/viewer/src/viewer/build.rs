@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::{Arc, Mutex};
-use svdag_core::{BuildOptions, ColourBuffer, Depth, InputKind, MemoryBudget, Progress, Stage, Stats, WordBuffer};
+use svdag_core::{AttributeBuffer, BuildOptions, Depth, InputKind, MemoryBudget, Progress, Stage, Stats, WordBuffer};
 
 /// Why a build produced nothing to show.
 #[derive(Debug, thiserror::Error)]
@@ -77,7 +77,7 @@ pub struct Coloured {
     /// The words.
     pub words: WordBuffer,
     /// The colour buffer (`None`: no colours).
-    pub colours: Option<ColourBuffer>,
+    pub colours: Option<AttributeBuffer>,
 }
 
 /// Progress shared between the build thread and the window.
@@ -158,8 +158,9 @@ impl BuildJob {
 
 fn build(source: Source, depth: Depth, progress: &dyn Progress) -> Result<Built, BuildError> {
     let budget = MemoryBudget::from_environment();
-    // Colours when the input has them and the build is in memory (`ColourMode::Auto`).
-    let options = BuildOptions { depth: Some(depth), budget, ..Default::default() };
+    // Colours when the input has them, and smooth normals, when the build is in memory.
+    let options =
+        BuildOptions { depth: Some(depth), budget, normals: svdag_core::NormalMode::Auto, ..Default::default() };
     let model = match &source {
         Source::Default => {
             let start = std::time::Instant::now();
@@ -180,7 +181,7 @@ fn build(source: Source, depth: Depth, progress: &dyn Progress) -> Result<Built,
     let mut stats = model.stats().clone();
     stats.input = source.name();
     let coloured = |words: WordBuffer| -> Result<Coloured, String> {
-        let colours = model.colour_buffer(&words).map_err(|e| format!("colours: {e}"))?;
+        let colours = model.attribute_buffer(&words).map_err(|e| format!("colours: {e}"))?;
         Ok(Coloured { words, colours })
     };
     // A streamed build kept no SVO: rebuild it only when the budget allows.

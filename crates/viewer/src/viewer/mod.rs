@@ -157,6 +157,16 @@ impl ViewerApp {
         self.shown_words().is_some_and(|w| w.has_colours())
     }
 
+    /// Whether the model shown has smooth normals on the GPU (for the structure shown).
+    pub fn has_normals(&self) -> bool {
+        self.shown_words().is_some_and(|w| w.has_normals())
+    }
+
+    /// Whether hits are lit along their smooth normals (the toggle, key N).
+    pub fn normals_on(&self) -> bool {
+        self.settings.normals
+    }
+
     /// Whether hits show their colours (the colour/grey toggle, key C).
     pub fn colours_on(&self) -> bool {
         self.settings.colours
@@ -192,7 +202,7 @@ impl ViewerApp {
         let mut upload = |c: &build::Coloured, name: &str| -> Result<Arc<GpuWords>, svdag_gpu::GpuError> {
             let mut words = GpuWords::upload(gpu, &c.words)?;
             if let Some(colours) = &c.colours
-                && let Err(e) = words.attach_colours(gpu, colours)
+                && let Err(e) = words.attach_attributes(gpu, colours)
             {
                 colour_notes.push(format!("{name} shown grey: {e}"));
             }
@@ -299,6 +309,9 @@ impl ViewerApp {
             }
             if i.consume_key(egui::Modifiers::NONE, egui::Key::C) {
                 self.settings.colours = !self.settings.colours;
+            }
+            if i.consume_key(egui::Modifiers::NONE, egui::Key::N) {
+                self.settings.normals = !self.settings.normals;
             }
             let digits = [
                 egui::Key::Num1,

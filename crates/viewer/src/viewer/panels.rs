@@ -82,8 +82,13 @@ impl ViewerApp {
         }
         ui.separator();
         let has_colours = self.has_colours();
-        ui.add_enabled(has_colours, egui::Checkbox::new(&mut self.settings.colours, "Colours (C)"))
-            .on_disabled_hover_text("this model has no colours");
+        ui.horizontal(|ui| {
+            ui.add_enabled(has_colours, egui::Checkbox::new(&mut self.settings.colours, "Colours (C)"))
+                .on_disabled_hover_text("this model has no colours");
+            let has_normals = self.has_normals();
+            ui.add_enabled(has_normals, egui::Checkbox::new(&mut self.settings.normals, "Smooth normals (N)"))
+                .on_disabled_hover_text("this model has no normals (meshes built in memory have)");
+        });
         if let Some(r) = &self.resident {
             for note in &r.colour_notes {
                 ui.small(note.clone());
@@ -115,7 +120,7 @@ impl ViewerApp {
             }
         });
         ui.separator();
-        ui.small("Mouse: left drag orbits, right/middle drag pans, wheel zooms.\nKeys: WASD fly, Q/E down/up, Tab or Space switch DAG/SVO/TDAG, 1–7 modes, C colours, R reset.");
+        ui.small("Mouse: left drag orbits, right/middle drag pans, wheel zooms.\nKeys: WASD fly, Q/E down/up, Tab or Space switch DAG/SVO/TDAG, 1–7 modes, C colours, N normals, R reset.");
     }
 
     pub(super) fn counters(&mut self, ui: &mut egui::Ui) {
@@ -152,6 +157,9 @@ impl ViewerApp {
             )),
             None => ui.label("Colours: none"),
         };
+        if let Some(n) = &s.normals {
+            ui.label(format!("Normals: {} bytes ({}, {:.2} bits/voxel)", n.bytes, n.codec, n.bits_per_voxel));
+        }
         ui.separator();
         egui::Grid::new("levels").striped(true).num_columns(5).show(ui, |ui| {
             ui.strong("level");
@@ -228,16 +236,19 @@ impl ViewerApp {
         };
         let svo_bytes = r.svo.as_ref().map(|w| w.bytes()).unwrap_or(0);
         let tdag_bytes = r.tdag.as_ref().map(|w| w.bytes()).unwrap_or(0);
-        let colour_bytes =
-            [Ok(&r.dag), r.svo.as_ref(), r.tdag.as_ref()].into_iter().flatten().map(|w| w.colour_bytes()).sum::<u64>();
+        let attribute_bytes = [Ok(&r.dag), r.svo.as_ref(), r.tdag.as_ref()]
+            .into_iter()
+            .flatten()
+            .map(|w| w.attribute_bytes())
+            .sum::<u64>();
         let target = pixels as u64 * (4 + 32);
         ui.label(format!(
-            "GPU memory: {} (geometry: DAG {} + SVO {} + TDAG {}; colours and voxel counts {}; images {})",
-            human_bytes(r.dag.bytes() + svo_bytes + tdag_bytes + colour_bytes + target),
+            "GPU memory: {} (geometry: DAG {} + SVO {} + TDAG {}; colours, normals and voxel counts {}; images {})",
+            human_bytes(r.dag.bytes() + svo_bytes + tdag_bytes + attribute_bytes + target),
             human_bytes(r.dag.bytes()),
             human_bytes(svo_bytes),
             human_bytes(tdag_bytes),
-            human_bytes(colour_bytes),
+            human_bytes(attribute_bytes),
             human_bytes(target)
         ));
         ui.label(format!("Showing: {}", self.settings.structure.to_string().to_uppercase()));

@@ -1,5 +1,5 @@
 //! What the viewport shows, apart from the model: the structure, the shading mode, the level of
-//! detail, the light, the camera and the colour toggle; [`RenderSettings::view`] turns them into the kernel's
+//! detail, the light, the camera and the colour and normal toggles; [`RenderSettings::view`] turns them into the kernel's
 //! [`View`].
 
 use super::camera::OrbitCamera;
@@ -24,6 +24,8 @@ pub struct RenderSettings {
     pub camera: OrbitCamera,
     /// Whether hits show their voxels' colours when the model has them.
     pub colours: bool,
+    /// Whether hits are lit along their voxels' smooth normals when the model has them.
+    pub normals: bool,
 }
 
 impl Default for RenderSettings {
@@ -37,6 +39,7 @@ impl Default for RenderSettings {
             ao_samples: 8,
             camera: OrbitCamera::default(),
             colours: true,
+            normals: true,
         }
     }
 }
@@ -55,6 +58,7 @@ impl RenderSettings {
         view.light = self.light();
         view.ao_samples = self.ao_samples;
         view.colours = self.colours;
+        view.normals = self.normals;
         view
     }
 }

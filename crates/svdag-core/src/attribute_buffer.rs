@@ -1,7 +1,7 @@
-//! The colour buffer (issue 11): what the tracer reads to colour a hit, one `u32` word buffer
-//! beside a structure's word buffer. The structure stays as it is; this buffer holds its **voxel
-//! counts**, with which a hit finds its voxel's **rank** (its index in ascending Morton order, the
-//! order the colours are stored in), and the encoded colours themselves.
+//! The attribute buffer (issue 11): what the tracer reads to colour and shade a hit, one `u32`
+//! word buffer beside a structure's word buffer. The structure stays as it is; this buffer holds
+//! its **voxel counts**, with which a hit finds its voxel's **rank** (its index in ascending
+//! Morton order, the order the attributes are stored in), and the encoded colours and normals.
 //!
 //! A voxel's rank is the number of voxels before it in Morton order: walking from the root to the
 //! voxel, the voxels of every child passed over on the way (a child in a lower slot, in the real
@@ -9,10 +9,13 @@
 //! coloured by its first voxel.
 //!
 //! Layout (`docs/formats.md`):
-//! - words 0–7, the header: the colour codec's id, the voxel count, the start of the counts
-//!   ([`COLOUR_HEADER_WORDS`]), the start of the colours, the codec's three region starts relative
-//!   to the colours (`Palette`: the indices; `BlockPalette`: block records, block colours,
-//!   indices; see [`EncodedColours`]), a reserved zero;
+//! - words 0–11, the header: the voxel count, the start of the counts
+//!   ([`ATTRIBUTE_HEADER_WORDS`]), then two five-word descriptors, the colours' (words 2–6) and the
+//!   normals' (words 7–11): the codec's id ([`NO_ATTRIBUTE`] for none), the start of its words,
+//!   and the codec's three region starts relative to them (`Palette`: the indices;
+//!   `BlockPalette`: block records, block colours, indices; see [`EncodedColours`]; the normals'
+//!   16-bit octahedral codes are stored by the same codecs or as they are, codec
+//!   [`NORMALS_RAW16`](crate::NORMALS_RAW16), [`EncodedNormals`]);
 //! - the counts are bit fields of one width a level (the fewest bits that hold the level's
 //!   largest count: a level near the bricks counts few voxels), found through a table at their
 //!   start; bit positions are relative to the counts' first word;
@@ -27,30 +30,39 @@
 //!   which children come before a slot does: the walk maps each real slot below the voxel's to
 //!   its stored slot and adds that child's count (at most seven fields a level), and in the brick
 //!   counts the real octants and voxels below the voxel's through the same map;
-//! - the colours' words ([`EncodedColours::words`]).
+//! - the colours' words ([`EncodedColours::words`]), then the normals'.
 
 use crate::encode::WordBuffer;
 use crate::trace::kernel::{
     DESC_CLASSES, TDAG_CLASS_WORDS, TDAG_COUNT_ENTRY_WORDS, tdag_brick, tdag_child, tdag_level, tdag_node, tdag_root,
 };
-use crate::{EncodedColours, Error, Result, StructureKind, TDAG_CLASS_BITS, TDAG_CLASSES, TDAG_SYMMETRY_BITS};
+use crate::{
+    EncodedColours, EncodedNormals, Error, Result, StructureKind, TDAG_CLASS_BITS, TDAG_CLASSES, TDAG_SYMMETRY_BITS,
+};
 
-/// Words of the colour buffer's header.
-pub const COLOUR_HEADER_WORDS: u32 = 8;
+/// Words of the attribute buffer's header.
+pub const ATTRIBUTE_HEADER_WORDS: u32 = 12;
 
-/// The most words a colour buffer may have: its bit positions stay below `2^32`, as the kernel
-/// computes them in `u32`.
-pub const COLOUR_BUFFER_MAX_WORDS: u64 = 1 << 27;
+/// An attribute's codec id, region starts and words, as the buffer lays them out.
+type Part<'a> = (u32, [usize; 3], &'a [u32]);
 
-/// A structure's colours as the tracer reads them (layout in the module docs above):
-/// [`render_coloured`](crate::render_coloured) on the CPU, the GPU kernel through `svdag-gpu`.
+/// The most words an attribute buffer may have: its bit positions stay below `2^32`, as the
+/// kernel computes them in `u32`.
+pub const ATTRIBUTE_BUFFER_MAX_WORDS: u64 = 1 << 27;
+
+/// The codec id of a descriptor with nothing behind it (a buffer without colours or normals).
+pub const NO_ATTRIBUTE: u32 = 0xffff_ffff;
+
+/// A structure's voxel attributes — colours, normals or both — as the tracer reads them (layout
+/// in the module docs above): [`render_coloured`](crate::render_coloured) on the CPU, the GPU
+/// kernel through `svdag-gpu`.
 ///
 /// ```
-/// use svdag_core::{ColourBuffer, Depth, Reducer, Svo, VoxelSet, WordBuffer, encode_colours};
+/// use svdag_core::{AttributeBuffer, Depth, Reducer, Svo, VoxelSet, WordBuffer, encode_colours};
 /// let voxels = VoxelSet::from_unsorted(Depth::new(4)?, vec![3, 70, 4000])?;
 /// let dag = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash))?;
 /// let colours = encode_colours(&[[255, 0, 0], [0, 255, 0], [0, 0, 255]]);
-/// let buffer = ColourBuffer::new(&dag, &colours)?;
+/// let buffer = AttributeBuffer::new(&dag, Some(&colours), None)?;
 /// // Voxel 70 (Morton code) is the second voxel: rank 1.
 /// let [x, y, z] = svdag_core::morton_decode(70);
 /// assert_eq!(buffer.rank(&dag, [x, y, z]), Some(1));
@@ -58,24 +70,33 @@ pub const COLOUR_BUFFER_MAX_WORDS: u64 = 1 << 27;
 /// # Ok::<(), svdag_core::Error>(())
 /// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ColourBuffer {
+pub struct AttributeBuffer {
     words: Vec<u32>,
     kind: StructureKind,
     depth: crate::Depth,
     structure_words: u64,
     counts_words: u64,
+    has_colours: bool,
+    has_normals: bool,
 }
 
-impl ColourBuffer {
-    /// The colour buffer of `structure`'s voxels coloured by `colours` (one colour a voxel, in
-    /// voxel order). [`Error::ColourCount`] when the counts differ,
-    /// [`Error::TooLargeForColours`] past `2^32 − 1` voxels or [`COLOUR_BUFFER_MAX_WORDS`] words.
-    pub fn new(structure: &WordBuffer, colours: &EncodedColours) -> Result<ColourBuffer> {
+impl AttributeBuffer {
+    /// The attribute buffer of `structure`'s voxels with `colours` and/or `normals` (one a voxel
+    /// each, in voxel order). [`Error::ColourCount`] when a count differs from the structure's,
+    /// [`Error::TooLargeForAttributes`] past `2^32 − 1` voxels or
+    /// [`ATTRIBUTE_BUFFER_MAX_WORDS`] words.
+    pub fn new(
+        structure: &WordBuffer,
+        colours: Option<&EncodedColours>,
+        normals: Option<&EncodedNormals>,
+    ) -> Result<AttributeBuffer> {
         let voxels = structure.voxel_count();
-        if voxels != colours.voxels {
-            return Err(Error::ColourCount { colours: colours.voxels, voxels });
+        for given in [colours.map(|c| c.voxels), normals.map(|n| n.voxels())].into_iter().flatten() {
+            if given != voxels {
+                return Err(Error::ColourCount { colours: given, voxels });
+            }
         }
-        let too_large = |words: u64| Error::TooLargeForColours { voxels, words, limit: COLOUR_BUFFER_MAX_WORDS };
+        let too_large = |words: u64| Error::TooLargeForAttributes { voxels, words, limit: ATTRIBUTE_BUFFER_MAX_WORDS };
         if voxels > u64::from(u32::MAX) {
             return Err(too_large(0));
         }
@@ -83,25 +104,59 @@ impl ColourBuffer {
             StructureKind::Tdag => tdag_counts(structure),
             _ => pointer_counts(structure),
         };
-        let total = u64::from(COLOUR_HEADER_WORDS) + counts.len() as u64 + colours.words.len() as u64;
-        if total > COLOUR_BUFFER_MAX_WORDS {
+        // Each attribute: its codec, regions and words.
+        let parts: [Option<Part<'_>>; 2] = [
+            colours.map(|c| (c.codec.id(), c.region_starts(), &c.words[..])),
+            normals.map(|n| (n.codec_id(), n.region_starts(), n.words())),
+        ];
+        let total = u64::from(ATTRIBUTE_HEADER_WORDS)
+            + counts.len() as u64
+            + parts.iter().flatten().map(|p| p.2.len() as u64).sum::<u64>();
+        if total > ATTRIBUTE_BUFFER_MAX_WORDS {
             return Err(too_large(total));
         }
-        let colours_at = COLOUR_HEADER_WORDS + counts.len() as u32;
-        let regions = colours.region_starts().map(|r| r as u32);
         let mut words = Vec::with_capacity(total as usize);
-        words.extend([colours.codec.id(), voxels as u32, COLOUR_HEADER_WORDS, colours_at]);
-        words.extend(regions);
-        words.push(0);
+        words.extend([voxels as u32, ATTRIBUTE_HEADER_WORDS]);
+        let mut at = ATTRIBUTE_HEADER_WORDS + counts.len() as u32;
+        for part in &parts {
+            match part {
+                Some((codec, regions, data)) => {
+                    words.extend([*codec, at]);
+                    words.extend(regions.map(|r| r as u32));
+                    at += data.len() as u32;
+                }
+                None => words.extend([NO_ATTRIBUTE, 0, 0, 0, 0]),
+            }
+        }
         words.extend_from_slice(&counts);
-        words.extend_from_slice(&colours.words);
-        Ok(ColourBuffer {
+        for (_, _, data) in parts.iter().flatten() {
+            words.extend_from_slice(data);
+        }
+        Ok(AttributeBuffer {
             words,
             kind: structure.kind(),
             depth: structure.depth(),
             structure_words: structure.words().len() as u64,
             counts_words: counts.len() as u64,
+            has_colours: colours.is_some(),
+            has_normals: normals.is_some(),
         })
+    }
+
+    /// Whether it holds colours.
+    pub fn has_colours(&self) -> bool {
+        self.has_colours
+    }
+
+    /// Whether it holds normals.
+    pub fn has_normals(&self) -> bool {
+        self.has_normals
+    }
+
+    /// The kernel's `attributes` parameter for a view that asks for `colours` and `normals`:
+    /// bit 0 shades with the colours, bit 1 with the normals, each only where the buffer has them.
+    pub fn flags(&self, colours: bool, normals: bool) -> u32 {
+        u32::from(colours && self.has_colours) | u32::from(normals && self.has_normals) << 1
     }
 
     /// The words, as the kernel binds them.
@@ -324,7 +379,7 @@ mod tests {
             ];
             let colours = colours_for(voxels.len());
             for s in &structures {
-                let buffer = ColourBuffer::new(s, &colours).unwrap();
+                let buffer = AttributeBuffer::new(s, Some(&colours), None).unwrap();
                 for (i, &code) in voxels.codes().iter().enumerate() {
                     assert_eq!(buffer.rank(s, morton::decode(code)), Some(i as u32), "{:?} depth {depth}", s.kind());
                 }
@@ -351,7 +406,7 @@ mod tests {
         let tdag = Tdag::from_dag(&dag);
         assert!(tdag.level_counts()[1] < dag.levels().level_len(1) as u64, "the halves merge");
         let words = WordBuffer::from_tdag(&tdag).unwrap();
-        let buffer = ColourBuffer::new(&words, &colours_for(voxels.len())).unwrap();
+        let buffer = AttributeBuffer::new(&words, Some(&colours_for(voxels.len())), None).unwrap();
         for (i, &code) in voxels.codes().iter().enumerate() {
             assert_eq!(buffer.rank(&words, morton::decode(code)), Some(i as u32));
         }
@@ -372,7 +427,7 @@ mod tests {
             .collect();
         for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
             let encoded = encode_colours_with(&colours, codec);
-            let buffer = ColourBuffer::new(&dag, &encoded).unwrap();
+            let buffer = AttributeBuffer::new(&dag, Some(&encoded), None).unwrap();
             for (i, c) in colours.iter().enumerate() {
                 let got = crate::trace::kernel::voxel_colour(buffer.words(), i as u32);
                 assert_eq!(got, c.map(|v| v as f32 * (1.0 / 255.0)), "{codec:?} voxel {i}");
@@ -384,7 +439,7 @@ mod tests {
     fn a_colour_count_that_differs_is_refused() {
         let voxels = random_voxels(4, 50, 9);
         let dag = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash)).unwrap();
-        let err = ColourBuffer::new(&dag, &colours_for(voxels.len() + 1)).unwrap_err();
+        let err = AttributeBuffer::new(&dag, Some(&colours_for(voxels.len() + 1)), None).unwrap_err();
         assert!(matches!(err, Error::ColourCount { .. }), "{err}");
     }
 }

@@ -1,8 +1,8 @@
-// A hit's colour from the colour buffer (defined in Rust in svdag-core's `colour_buffer` module,
+// A hit's colour from the colour buffer (defined in Rust in svdag-core's `attribute_buffer` module,
 // layout in docs/formats.md; mirrored by svdag_core::trace::colours function by function): the
 // hit voxel's rank (its index in Morton order) found from the structure's voxel counts, then the
 // colour at that rank decoded from the codec's words. Only the coloured variant of the kernel
-// has this file and its binding; the others have colours_none.wgsl.
+// has this file and its binding; the others have attributes_none.wgsl.
 // - words 0..7: codec (0 rgb8, 1 palette, 2 block palette), voxel count, start of the counts,
 //   start of the colours, the codec's three region starts (relative to the colours), zero;
 // - counts: bit fields of one width a level, through a table at their start (bit positions
@@ -14,14 +14,16 @@
 //   stored child reference its voxels; the walk adds those of the real slots below the voxel's
 //   through the slot map.
 
-@group(0) @binding(15) var<storage, read> colour_words: array<u32>;
+@group(0) @binding(15) var<storage, read> attribute_words: array<u32>;
 
 const TDAG_COUNT_ENTRY_WORDS: u32 = 23u;
+const ATTRIBUTE_COLOURS: u32 = 1u;
+const ATTRIBUTE_NORMALS: u32 = 2u;
 const COLOUR_BLOCK_VOXELS: u32 = 64u;
 
-// Word `i` of the colour buffer.
-fn colour_word(i: u32) -> u32 {
-    return colour_words[i];
+// Word `i` of the attribute buffer.
+fn attribute_word(i: u32) -> u32 {
+    return attribute_words[i];
 }
 
 // Bits that tell `n` values apart (0 for one value).
@@ -31,13 +33,13 @@ fn bits_for(n: u32) -> u32 {
 }
 
 // The `w`-bit field (w <= 32) at bit `pos` of the region starting at word `base`.
-fn colour_bits(base: u32, pos: u32, w: u32) -> u32 {
+fn attribute_bits(base: u32, pos: u32, w: u32) -> u32 {
     if (w == 0u) { return 0u; }
     let i = base + (pos >> 5u);
     let s = pos & 31u;
-    var v = colour_word(i) >> s;
+    var v = attribute_word(i) >> s;
     if (s + w > 32u) {
-        v = v | (colour_word(i + 1u) << (32u - s));
+        v = v | (attribute_word(i + 1u) << (32u - s));
     }
     return v & (0xffffffffu >> (32u - w));
 }
@@ -62,7 +64,7 @@ fn ones_below(lo: u32, hi: u32, b: u32) -> u32 {
 // child counts, added over the real slots below the voxel's through the slot map.
 fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
     let brick_level = depth - 2u;
-    let counts = colour_word(2u);
+    let counts = attribute_word(1u);
     var rank = 0u;
     var node = 0u;
     var imap = IDENTITY_MAP;
@@ -75,12 +77,12 @@ fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
             for (var l = 0u; l < top; l = l + 1u) {
                 let s = slot_at(cell, depth, l);
                 let entry = counts + l * TDAG_COUNT_ENTRY_WORDS;
-                let cw = colour_word(entry);
-                let first = colour_word(entry + 1u + node_class) + in_class * countOneBits(n.y) * cw;
+                let cw = attribute_word(entry);
+                let first = attribute_word(entry + 1u + node_class) + in_class * countOneBits(n.y) * cw;
                 for (var r = 0u; r < s; r = r + 1u) {
                     let stored = map_slot(imap, r);
                     if (has_child(n.y, stored)) {
-                        rank = rank + colour_bits(counts, first + child_rank(n.y, stored) * cw, cw);
+                        rank = rank + attribute_bits(counts, first + child_rank(n.y, stored) * cw, cw);
                     }
                 }
                 let child = tdag_child(n.z, n.x, child_rank(n.y, map_slot(imap, s)));
@@ -117,8 +119,8 @@ fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
     }
     for (var l = 0u; l < top; l = l + 1u) {
         let i = node + 1u + child_rank(child_mask(word(node)), slot_at(cell, depth, l));
-        let cw = colour_word(counts + 2u * l + 1u);
-        rank = rank + colour_bits(counts, colour_word(counts + 2u * l) + i * cw, cw);
+        let cw = attribute_word(counts + 2u * l + 1u);
+        rank = rank + attribute_bits(counts, attribute_word(counts + 2u * l) + i * cw, cw);
         node = word(i);
     }
     if (level > brick_level) {
@@ -131,34 +133,78 @@ fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
     return rank;
 }
 
-// The colour at rank `rank`, decoded by the buffer's codec, as [0, 1] sRGB values.
-fn voxel_colour(rank: u32) -> vec3<f32> {
-    let codec = colour_word(0u);
-    let at = colour_word(3u);
-    var c = 0u;
+const COLOUR_DESCRIPTOR: u32 = 2u;
+const NORMAL_DESCRIPTOR: u32 = 7u;
+
+// The 24-bit value at rank `rank` of the values described at header word `desc` (codec 0 rgb8,
+// 1 palette, 2 block palette, 3 raw 16-bit normal codes; the start of the words; the three
+// region starts).
+fn attribute_value(desc: u32, rank: u32) -> u32 {
+    let codec = attribute_word(desc);
+    let at = attribute_word(desc + 1u);
     if (codec == 0u) {
-        c = colour_bits(at, rank * 24u, 24u);
-    } else {
-        let pbits = bits_for(colour_word(at));
-        var p = 0u;
-        if (codec == 1u) {
-            p = colour_bits(at + colour_word(4u), rank * pbits, pbits);
-        } else {
-            let record = at + colour_word(4u) + 3u * (rank / COLOUR_BLOCK_VOXELS);
-            let kbits = bits_for(colour_word(record + 2u));
-            let j = colour_bits(at + colour_word(6u), colour_word(record + 1u) + (rank % COLOUR_BLOCK_VOXELS) * kbits, kbits);
-            p = colour_bits(at + colour_word(5u), colour_word(record) + j * pbits, pbits);
-        }
-        c = colour_word(at + 1u + p);
+        return attribute_bits(at, rank * 24u, 24u);
     }
+    if (codec == 3u) {
+        return attribute_bits(at, rank * 16u, 16u);
+    }
+    let pbits = bits_for(attribute_word(at));
+    var p = 0u;
+    if (codec == 1u) {
+        p = attribute_bits(at + attribute_word(desc + 2u), rank * pbits, pbits);
+    } else {
+        let record = at + attribute_word(desc + 2u) + 3u * (rank / COLOUR_BLOCK_VOXELS);
+        let kbits = bits_for(attribute_word(record + 2u));
+        let j = attribute_bits(at + attribute_word(desc + 4u), attribute_word(record + 1u) + (rank % COLOUR_BLOCK_VOXELS) * kbits, kbits);
+        p = attribute_bits(at + attribute_word(desc + 3u), attribute_word(record) + j * pbits, pbits);
+    }
+    return attribute_word(at + 1u + p);
+}
+
+// The colour at rank `rank`, as [0, 1] sRGB values.
+fn voxel_colour(rank: u32) -> vec3<f32> {
+    let c = attribute_value(COLOUR_DESCRIPTOR, rank);
     return vec3<f32>(f32((c >> 16u) & 255u), f32((c >> 8u) & 255u), f32(c & 255u)) * (1.0 / 255.0);
 }
 
-// The albedo a hit is shaded with: its voxel's colour when the parameters ask for colours, the
-// grey ALBEDO otherwise.
-fn surface_albedo(hit: Hit) -> vec3<f32> {
-    if (params.colours == 0u || hit.level == MISS) {
-        return vec3<f32>(ALBEDO);
+// 1 for x >= 0, else -1.
+fn sign_not_zero(x: f32) -> f32 {
+    return select(-1.0, 1.0, x >= 0.0);
+}
+
+// The unit vector of a 16-bit octahedral code: the square [-1, 1]^2 back onto the octahedron,
+// its outer triangles unfolded to the lower half, normalised.
+fn decode_octahedral(code: u32) -> vec3<f32> {
+    let u = f32(code & 255u) * (2.0 / 255.0) - 1.0;
+    let v = f32((code >> 8u) & 255u) * (2.0 / 255.0) - 1.0;
+    var n = vec3<f32>(u, v, 1.0 - abs(u) - abs(v));
+    if (n.z < 0.0) {
+        let x = n.x;
+        n.x = (1.0 - abs(n.y)) * sign_not_zero(x);
+        n.y = (1.0 - abs(x)) * sign_not_zero(n.y);
     }
-    return voxel_colour(voxel_rank(hit.cell, hit.level, params.depth, SYMMETRIC));
+    return n * (1.0 / sqrt(dot(n, n)));
+}
+
+// The normal of the voxel of rank `rank`.
+fn voxel_normal(rank: u32) -> vec3<f32> {
+    return decode_octahedral(attribute_value(NORMAL_DESCRIPTOR, rank) & 0xffffu);
+}
+
+// What a hit is shaded with: its albedo (the voxel's colour when the parameters ask for colours,
+// the grey ALBEDO otherwise) and its normal (the voxel's smooth normal when they ask for
+// normals, the entered face's `face` otherwise).
+fn surface(hit: Hit, face: vec3<f32>) -> Surface {
+    var s = Surface(vec3<f32>(ALBEDO), face);
+    if (params.attributes == 0u || hit.level == MISS) {
+        return s;
+    }
+    let rank = voxel_rank(hit.cell, hit.level, params.depth, SYMMETRIC);
+    if ((params.attributes & ATTRIBUTE_COLOURS) != 0u) {
+        s.albedo = voxel_colour(rank);
+    }
+    if ((params.attributes & ATTRIBUTE_NORMALS) != 0u) {
+        s.normal = voxel_normal(rank);
+    }
+    return s;
 }

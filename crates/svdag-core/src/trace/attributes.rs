@@ -1,0 +1,237 @@
+//! Twin of `shaders/attributes.wgsl`: a hit's colour and normal, from the attribute buffer
+//! (layout in the crate's `attribute_buffer` module and `docs/formats.md`) — the hit voxel's rank
+//! found by the structure's voxel counts, then the colour and the normal at that rank decoded
+//! from their words.
+
+use super::encoding::{brick_octant_mask, child_mask, child_rank, has_child};
+use super::params::Params;
+use super::shade::ALBEDO;
+use super::symmetry::{IDENTITY_MAP, child_map, map_slot};
+use super::tdag::{TDAG_CLASS_BITS, TDAG_SYMMETRY_BITS, tdag_brick, tdag_child, tdag_node, tdag_root};
+use super::words::word;
+use super::{Hit, MISS, dot, scale};
+
+/// Words of a TDAG level's entry in the counts table: its field width, then each of the 22
+/// classes' first bit.
+pub const TDAG_COUNT_ENTRY_WORDS: u32 = 1 + crate::TDAG_CLASSES;
+/// Voxels of a block of the block-palette codec.
+pub const COLOUR_BLOCK_VOXELS: u32 = crate::BLOCK_VOXELS as u32;
+
+/// `Params::attributes` bit: shade with the colours.
+pub const ATTRIBUTE_COLOURS: u32 = 1;
+/// `Params::attributes` bit: shade with the normals.
+pub const ATTRIBUTE_NORMALS: u32 = 2;
+
+/// Word `i` of the attribute buffer.
+#[inline]
+pub fn attribute_word(attributes: &[u32], i: u32) -> u32 {
+    attributes[i as usize]
+}
+
+/// Bits that tell `n` values apart (0 for one value).
+pub fn bits_for(n: u32) -> u32 {
+    if n <= 1 { 0 } else { 32 - (n - 1).leading_zeros() }
+}
+
+/// The `w`-bit field (`w <= 32`) at bit `pos` of the region starting at word `base`.
+pub fn attribute_bits(attributes: &[u32], base: u32, pos: u32, w: u32) -> u32 {
+    if w == 0 {
+        return 0;
+    }
+    let i = base + (pos >> 5);
+    let s = pos & 31;
+    let mut v = attribute_word(attributes, i) >> s;
+    if s + w > 32 {
+        v |= attribute_word(attributes, i + 1) << (32 - s);
+    }
+    v & (0xffff_ffff >> (32 - w))
+}
+
+/// The child slot of voxel (or node corner) `cell` at level `l` (the slot taken from level `l`
+/// to `l + 1`).
+pub fn slot_at(cell: [u32; 3], depth: u32, l: u32) -> u32 {
+    let b = depth - 1 - l;
+    (cell[0] >> b & 1) | (cell[1] >> b & 1) << 1 | (cell[2] >> b & 1) << 2
+}
+
+/// Set bits of the 64-bit mask `lo | hi << 32` below bit `b`.
+pub fn ones_below(lo: u32, hi: u32, b: u32) -> u32 {
+    if b < 32 {
+        return (lo & ((1 << b) - 1)).count_ones();
+    }
+    lo.count_ones() + (hi & ((1 << (b - 32)) - 1)).count_ones()
+}
+
+/// The rank of the first voxel of the node at `level` whose corner is `cell` (the voxel itself
+/// at `level == depth`): an SVO's or DAG's pointer counts, one field a level; a TDAG's (with
+/// `symmetric`) child counts, added over the real slots below the voxel's through the slot map.
+pub fn voxel_rank(words: &[u32], attributes: &[u32], cell: [u32; 3], level: u32, depth: u32, symmetric: u32) -> u32 {
+    let brick_level = depth - 2;
+    let counts = attribute_word(attributes, 1);
+    let mut rank = 0u32;
+    let mut node = 0u32;
+    let mut imap = IDENTITY_MAP;
+    let top = level.min(brick_level);
+    if symmetric != 0 {
+        if brick_level > 0 {
+            let [mut pos, mut mask, mut w] = tdag_root(words);
+            let mut class = 0u32;
+            let mut local = 0u32;
+            for l in 0..top {
+                let s = slot_at(cell, depth, l);
+                let entry = counts + l * TDAG_COUNT_ENTRY_WORDS;
+                let cw = attribute_word(attributes, entry);
+                let first = attribute_word(attributes, entry + 1 + class) + local * mask.count_ones() * cw;
+                for r in 0..s {
+                    let stored = map_slot(imap, r);
+                    if has_child(mask, stored) {
+                        rank += attribute_bits(attributes, counts, first + child_rank(mask, stored) * cw, cw);
+                    }
+                }
+                let child = tdag_child(words, w, pos, child_rank(mask, map_slot(imap, s)));
+                if l + 1 < brick_level {
+                    imap = child_map(imap, child & 63);
+                    let code = child >> TDAG_SYMMETRY_BITS;
+                    class = code & ((1 << TDAG_CLASS_BITS) - 1);
+                    local = code >> TDAG_CLASS_BITS;
+                    [pos, mask, w] = tdag_node(words, l + 1, code);
+                } else {
+                    // An oriented brick: stored as its parent sees it.
+                    node = tdag_brick(brick_level, child);
+                }
+            }
+        } else {
+            node = tdag_brick(0, 0);
+        }
+        if level > brick_level {
+            let (lo, hi) = (word(words, node), word(words, node + 1));
+            let upper = slot_at(cell, depth, brick_level);
+            for r in 0..upper {
+                rank += brick_octant_mask(lo, hi, map_slot(imap, r)).count_ones();
+            }
+            if level == depth {
+                let m = brick_octant_mask(lo, hi, map_slot(imap, upper));
+                for v in 0..slot_at(cell, depth, brick_level + 1) {
+                    rank += u32::from(has_child(m, map_slot(imap, v)));
+                }
+            }
+        }
+        return rank;
+    }
+    for l in 0..top {
+        let i = node + 1 + child_rank(child_mask(word(words, node)), slot_at(cell, depth, l));
+        let cw = attribute_word(attributes, counts + 2 * l + 1);
+        rank += attribute_bits(
+            attributes,
+            counts,
+            attribute_word(attributes, counts + 2 * l).wrapping_add(i.wrapping_mul(cw)),
+            cw,
+        );
+        node = word(words, i);
+    }
+    if level > brick_level {
+        let mut b = slot_at(cell, depth, brick_level) * 8;
+        if level == depth {
+            b += slot_at(cell, depth, brick_level + 1);
+        }
+        rank += ones_below(word(words, node), word(words, node + 1), b);
+    }
+    rank
+}
+
+/// Header word of the colours' descriptor.
+pub const COLOUR_DESCRIPTOR: u32 = 2;
+/// Header word of the normals' descriptor.
+pub const NORMAL_DESCRIPTOR: u32 = 7;
+
+/// The 24-bit value at rank `rank` of the values described at header word `desc` (codec 0
+/// `Rgb8`, 1 `Palette`, 2 `BlockPalette`, 3 raw 16-bit normal codes; the start of the words; the
+/// three region starts).
+pub fn attribute_value(attributes: &[u32], desc: u32, rank: u32) -> u32 {
+    let codec = attribute_word(attributes, desc);
+    let at = attribute_word(attributes, desc + 1);
+    if codec == 0 {
+        return attribute_bits(attributes, at, rank * 24, 24);
+    }
+    if codec == 3 {
+        return attribute_bits(attributes, at, rank * 16, 16);
+    }
+    let pbits = bits_for(attribute_word(attributes, at));
+    let p = if codec == 1 {
+        attribute_bits(attributes, at + attribute_word(attributes, desc + 2), rank * pbits, pbits)
+    } else {
+        let record = at + attribute_word(attributes, desc + 2) + 3 * (rank / COLOUR_BLOCK_VOXELS);
+        let kbits = bits_for(attribute_word(attributes, record + 2));
+        let j = attribute_bits(
+            attributes,
+            at + attribute_word(attributes, desc + 4),
+            attribute_word(attributes, record + 1) + (rank % COLOUR_BLOCK_VOXELS) * kbits,
+            kbits,
+        );
+        attribute_bits(
+            attributes,
+            at + attribute_word(attributes, desc + 3),
+            attribute_word(attributes, record) + j * pbits,
+            pbits,
+        )
+    };
+    attribute_word(attributes, at + 1 + p)
+}
+
+/// The colour at rank `rank`, as `[0, 1]` sRGB values.
+pub fn voxel_colour(attributes: &[u32], rank: u32) -> [f32; 3] {
+    let c = attribute_value(attributes, COLOUR_DESCRIPTOR, rank);
+    [(c >> 16) & 255, (c >> 8) & 255, c & 255].map(|x| x as f32 * (1.0 / 255.0))
+}
+
+/// The unit vector of a 16-bit octahedral code (the inverse of
+/// [`encode_normal`](crate::encode_normal)): the square `[−1, 1]²` back onto the octahedron, its
+/// outer triangles unfolded to the lower half, normalised.
+pub fn decode_octahedral(code: u32) -> [f32; 3] {
+    let u = (code & 255) as f32 * (2.0 / 255.0) - 1.0;
+    let v = ((code >> 8) & 255) as f32 * (2.0 / 255.0) - 1.0;
+    let mut n = [u, v, 1.0 - u.abs() - v.abs()];
+    if n[2] < 0.0 {
+        let x = n[0];
+        n[0] = (1.0 - n[1].abs()) * sign_not_zero(x);
+        n[1] = (1.0 - x.abs()) * sign_not_zero(n[1]);
+    }
+    scale(n, 1.0 / dot(n, n).sqrt())
+}
+
+/// 1 for `x >= 0`, else −1.
+pub fn sign_not_zero(x: f32) -> f32 {
+    if x >= 0.0 { 1.0 } else { -1.0 }
+}
+
+/// The normal of the voxel of rank `rank`.
+pub fn voxel_normal(attributes: &[u32], rank: u32) -> [f32; 3] {
+    decode_octahedral(attribute_value(attributes, NORMAL_DESCRIPTOR, rank) & 0xffff)
+}
+
+/// What a hit is shaded with: its albedo (the voxel's colour when the parameters ask for
+/// colours, the grey [`ALBEDO`] otherwise) and its normal (the voxel's smooth normal when they ask
+/// for normals, the entered face's `face` otherwise).
+pub fn surface(words: &[u32], attributes: &[u32], p: &Params, hit: &Hit, face: [f32; 3]) -> Surface {
+    let mut s = Surface { albedo: [ALBEDO; 3], normal: face };
+    if p.attributes == 0 || hit.level == MISS {
+        return s;
+    }
+    let rank = voxel_rank(words, attributes, hit.cell, hit.level, p.depth, p.symmetric);
+    if p.attributes & ATTRIBUTE_COLOURS != 0 {
+        s.albedo = voxel_colour(attributes, rank);
+    }
+    if p.attributes & ATTRIBUTE_NORMALS != 0 {
+        s.normal = voxel_normal(attributes, rank);
+    }
+    s
+}
+
+/// A hit's albedo and shading normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surface {
+    /// `[0, 1]` sRGB values.
+    pub albedo: [f32; 3],
+    /// A unit vector.
+    pub normal: [f32; 3],
+}
