@@ -194,16 +194,20 @@ fn voxel_normal(rank: u32) -> vec3<f32> {
 // What a hit is shaded with: its albedo (the voxel's colour when the parameters ask for colours,
 // the grey ALBEDO otherwise) and its normal (the voxel's smooth normal when they ask for
 // normals, the entered face's `face` otherwise).
+// The variant's constant ATTRIBUTE_KINDS (what the buffer holds) masks the parameter, so that a
+// variant carries no code for an attribute its buffer lacks (the host never sets those bits; the
+// mask lets the compiler drop the branch).
 fn surface(hit: Hit, face: vec3<f32>) -> Surface {
     var s = Surface(vec3<f32>(ALBEDO), face);
-    if (params.attributes == 0u || hit.level == MISS) {
+    let wanted = params.attributes & ATTRIBUTE_KINDS;
+    if (wanted == 0u || hit.level == MISS) {
         return s;
     }
     let rank = voxel_rank(hit.cell, hit.level, params.depth, SYMMETRIC);
-    if ((params.attributes & ATTRIBUTE_COLOURS) != 0u) {
+    if ((wanted & ATTRIBUTE_COLOURS) != 0u) {
         s.albedo = voxel_colour(rank);
     }
-    if ((params.attributes & ATTRIBUTE_NORMALS) != 0u) {
+    if ((wanted & ATTRIBUTE_NORMALS) != 0u) {
         s.normal = voxel_normal(rank);
     }
     return s;

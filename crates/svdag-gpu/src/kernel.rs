@@ -12,23 +12,22 @@ use wgpu::util::DeviceExt;
 const HITS_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 1;
 /// Binding of the output image.
 const IMAGE_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 2;
-/// Binding of the colour buffer (the coloured variants).
+/// Binding of the attribute buffer (the attributed variants).
 const ATTRIBUTES_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 3;
 
 /// The compute pipelines of the traversal kernel: one binding or split, plain (SVO, DAG) or
-/// symmetric (TDAG), grey or coloured; the plain single-binding grey one compiled at once, the
-/// others the first time a structure needs them.
+/// symmetric (TDAG), without attributes or with colours, normals or both; the plain
+/// single-binding one compiled at once, the others the first time a structure needs them.
 pub struct Renderer {
-    kernels: [std::sync::OnceLock<Kernel>; 8],
+    kernels: [std::sync::OnceLock<Kernel>; 16],
 }
 
 /// Which kernel a word buffer needs: bound `split` over several ranges, `symmetric` (a TDAG),
-/// `coloured` (an attribute buffer attached, holding `attribute_kinds`).
+/// with an attribute buffer holding `attribute_kinds` (bit 0 colours, bit 1 normals; 0 = none).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Variant {
     split: bool,
     symmetric: bool,
-    coloured: bool,
     attribute_kinds: u32,
 }
 
@@ -37,13 +36,12 @@ impl Variant {
         Variant {
             split: words.ranges.len() > 1,
             symmetric: words.kind == StructureKind::Tdag,
-            coloured: words.attributes.is_some(),
             attribute_kinds: words.attribute_kinds,
         }
     }
 
     fn index(self) -> usize {
-        usize::from(self.split) * 4 + usize::from(self.symmetric) * 2 + usize::from(self.coloured)
+        usize::from(self.split) * 8 + usize::from(self.symmetric) * 4 + self.attribute_kinds as usize
     }
 }
 
@@ -111,9 +109,9 @@ impl Renderer {
                 ),
             });
         }
-        let grey = Variant { split: false, symmetric: false, coloured: false, attribute_kinds: 0 };
+        let grey = Variant { split: false, symmetric: false, attribute_kinds: 0 };
         let plain = scoped(gpu, || Kernel::new(&gpu.device, grey))?;
-        let kernels: [std::sync::OnceLock<Kernel>; 8] = Default::default();
+        let kernels: [std::sync::OnceLock<Kernel>; 16] = Default::default();
         let _ = kernels[grey.index()].set(plain);
         Ok(Renderer { kernels })
     }
@@ -373,11 +371,11 @@ impl Variant {
 
 impl Kernel {
     fn new(device: &wgpu::Device, variant: Variant) -> Kernel {
-        let Variant { split, symmetric, coloured, .. } = variant;
+        let Variant { split, symmetric, attribute_kinds } = variant;
         let word_bindings = if split { MAX_WORD_BINDINGS as u32 } else { 1 };
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("svdag traversal"),
-            source: wgpu::ShaderSource::Wgsl(crate::kernel_wgsl(split, symmetric, coloured).into()),
+            source: wgpu::ShaderSource::Wgsl(crate::kernel_wgsl(split, symmetric, attribute_kinds).into()),
         });
         let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
             binding,
@@ -411,7 +409,7 @@ impl Kernel {
             },
             count: None,
         });
-        if coloured {
+        if attribute_kinds != 0 {
             entries.push(storage(ATTRIBUTES_BINDING, true));
         }
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

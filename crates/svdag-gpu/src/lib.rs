@@ -70,16 +70,22 @@ pub const SHADERS: &[(&str, &str)] = &[
 
 /// The traversal kernel: every WGSL module concatenated (WGSL has no imports), reading the word
 /// buffer through one binding, or through up to [`MAX_WORD_BINDINGS`] when `split`; `symmetric`
-/// builds the variant for TDAGs (their compact layout, references carrying symmetries), `coloured`
-/// the one that binds a colour buffer and shades hits with their voxels' colours. The symmetric
-/// variant is the constant `SYMMETRIC` that the traversal's callers pass, so that the SVO and DAG
-/// variants carry none of the symmetry code (on lavapipe it made every frame 70 % slower when it
-/// was only a uniform); a structure without colours runs a kernel without the colour code.
-pub fn kernel_wgsl(split: bool, symmetric: bool, coloured: bool) -> String {
-    let variant = format!("// ---- variant ----\nconst SYMMETRIC: u32 = {}u;\n\n", u32::from(symmetric));
+/// builds the variant for TDAGs (their compact layout, references carrying symmetries);
+/// `attributes` (bit 0 colours, bit 1 normals; 0 for none) the one that binds an attribute buffer
+/// holding those and shades hits with them. The variant is the constants `SYMMETRIC` and
+/// `ATTRIBUTE_KINDS`, so that each variant carries only the code it runs: on lavapipe the
+/// symmetry code made every frame 70 % slower when it was only a uniform, and the normals' code,
+/// compiled but not taken, made coloured frames 7 % slower. A structure without attributes runs a
+/// kernel without the attribute code or binding.
+pub fn kernel_wgsl(split: bool, symmetric: bool, attributes: u32) -> String {
+    let variant = format!(
+        "// ---- variant ----\nconst SYMMETRIC: u32 = {}u;\nconst ATTRIBUTE_KINDS: u32 = {}u;\n\n",
+        u32::from(symmetric),
+        attributes & 3
+    );
     let modules: String = SHADERS
         .iter()
-        .map(|&(name, src)| match (name, split, coloured) {
+        .map(|&(name, src)| match (name, split, attributes != 0) {
             ("words.wgsl", true, _) => ("words_split.wgsl", WORDS_SPLIT_WGSL),
             ("attributes.wgsl", _, false) => ("attributes_none.wgsl", ATTRIBUTES_NONE_WGSL),
             _ => (name, src),

@@ -245,6 +245,30 @@ fn coloured_frames_match_the_cpu_tracer_in_every_structure() {
     let a = renderer.render(&gpu, &uploads[1], &view).unwrap().frame;
     let b = renderer.render(&gpu, &grey, &view).unwrap().frame;
     assert_eq!(a, b, "colours off is the grey image");
+    // The colours-only and normals-only variants draw what the full one draws with the other off.
+    let (_, dag, _) = &structures[1];
+    let full = &uploads[1];
+    let empty = svdag_core::AttributeBuffer::new(dag, None, None).unwrap();
+    assert!(!empty.has_colours() && !empty.has_normals());
+    let spot = svdag_core::Mesh::load(fixtures().join("../../assets/models/spot.obj")).unwrap();
+    let (_, c, n) = svdag_core::voxelize_with_normals(
+        &spot,
+        &svdag_core::GridFrame::enclosing(&spot.bounds()),
+        dag.depth(),
+        &svdag_core::NoProgress,
+    )
+    .unwrap();
+    let (c, n) = (svdag_core::encode_colours(&c), svdag_core::EncodedNormals::new(&n));
+    for (colours, normals) in [(true, false), (false, true)] {
+        let buffer = svdag_core::AttributeBuffer::new(dag, colours.then_some(&c), normals.then_some(&n)).unwrap();
+        let mut one = GpuWords::upload(&gpu, dag).unwrap();
+        one.attach_attributes(&gpu, &buffer).unwrap();
+        let mut view = View::new(Camera::DEFAULT, 96, 80, ShadeMode::Shaded);
+        (view.colours, view.normals) = (colours, normals);
+        let a = renderer.render(&gpu, &one, &view).unwrap().frame;
+        let b = renderer.render(&gpu, full, &view).unwrap().frame;
+        assert_eq!(a, b, "colours {colours}, normals {normals}: the single-attribute variant differs");
+    }
     // A colour buffer made for another structure is refused.
     let mut svo = GpuWords::upload(&gpu, &structures[0].1).unwrap();
     let err = svo.attach_attributes(&gpu, &structures[1].2).expect_err("another structure's colours");

@@ -36,9 +36,9 @@ fn every_shader_validates() {
     validate("blit.wgsl", svdag_gpu::BLIT_WGSL);
     for split in [false, true] {
         for symmetric in [false, true] {
-            for coloured in [false, true] {
-                let name = format!("kernel (split {split}, symmetric {symmetric}, coloured {coloured})");
-                let kernel = validate(&name, &svdag_gpu::kernel_wgsl(split, symmetric, coloured));
+            for attributes in 0..4 {
+                let name = format!("kernel (split {split}, symmetric {symmetric}, attributes {attributes})");
+                let kernel = validate(&name, &svdag_gpu::kernel_wgsl(split, symmetric, attributes));
                 assert!(kernel.entry_points.iter().any(|e| e.name == svdag_gpu::ENTRY_POINT));
             }
         }
@@ -59,7 +59,7 @@ fn constant(module: &naga::Module, name: &str) -> naga::Literal {
 
 #[test]
 fn wgsl_constants_match_rust() {
-    let m = validate("kernel", &svdag_gpu::kernel_wgsl(true, true, true));
+    let m = validate("kernel", &svdag_gpu::kernel_wgsl(true, true, 3));
     use naga::Literal::{F32, U32};
     assert_eq!(constant(&m, "HEADER_MASK_BITS"), U32(svdag_gpu::HEADER_MASK_BITS));
     assert_eq!(constant(&m, "TDAG_DIRECTORY_WORDS"), U32(svdag_core::TDAG_DIRECTORY_WORDS));

@@ -212,16 +212,20 @@ pub fn voxel_normal(attributes: &[u32], rank: u32) -> [f32; 3] {
 /// What a hit is shaded with: its albedo (the voxel's colour when the parameters ask for
 /// colours, the grey [`ALBEDO`] otherwise) and its normal (the voxel's smooth normal when they ask
 /// for normals, the entered face's `face` otherwise).
+/// (The kernel masks `p.attributes` by its variant's constant `ATTRIBUTE_KINDS`, what its buffer
+/// holds, which the host's [`AttributeBuffer::flags`](crate::AttributeBuffer::flags) never
+/// exceed: the same bits.)
 pub fn surface(words: &[u32], attributes: &[u32], p: &Params, hit: &Hit, face: [f32; 3]) -> Surface {
     let mut s = Surface { albedo: [ALBEDO; 3], normal: face };
-    if p.attributes == 0 || hit.level == MISS {
+    let wanted = p.attributes;
+    if wanted == 0 || hit.level == MISS {
         return s;
     }
     let rank = voxel_rank(words, attributes, hit.cell, hit.level, p.depth, p.symmetric);
-    if p.attributes & ATTRIBUTE_COLOURS != 0 {
+    if wanted & ATTRIBUTE_COLOURS != 0 {
         s.albedo = voxel_colour(attributes, rank);
     }
-    if p.attributes & ATTRIBUTE_NORMALS != 0 {
+    if wanted & ATTRIBUTE_NORMALS != 0 {
         s.normal = voxel_normal(attributes, rank);
     }
     s
