@@ -74,6 +74,15 @@ pub enum Error {
         /// The mesh.
         path: PathBuf,
     },
+    /// Colours or normals were required of an input that does not store them (an `.octree`
+    /// triple without a payload, an `.svdag` file without the section).
+    #[error("{}: the input has no {missing} (required by --colours lossless|lossy or --normals)", path.display())]
+    NoAttributes {
+        /// The input.
+        path: PathBuf,
+        /// What is missing: `colours`, `normals` or `colours or normals`.
+        missing: &'static str,
+    },
     /// Colours given for another number of voxels than the structure has.
     #[error("{colours} colours for {voxels} voxels")]
     ColourCount {

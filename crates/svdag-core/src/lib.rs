@@ -94,8 +94,8 @@ pub use morton::{decode as morton_decode, encode as morton_encode};
 pub use normals::{EncodedNormals, NORMALS_RAW16, decode_normal, encode_normal, vertex_normals};
 pub use ooc::{
     DATA_RECORD_BYTES, NODE_RECORD_BYTES, OctreeHeader, OctreeImport, OctreePaths, VoxelPayload,
-    export as export_octree, import as import_octree, import_within as import_octree_within,
-    read_header as read_octree_header,
+    export as export_octree, export_with_payload as export_octree_with_payload, import as import_octree,
+    import_within as import_octree_within, read_header as read_octree_header,
 };
 pub use pipeline::{BuildOptions, BuildPath, ColourMode, InputKind, Model, NormalMode, build, build_mesh};
 pub use progress::{NoProgress, Progress, Stage};

@@ -226,6 +226,25 @@ mod tests {
         assert_eq!(decode_normal(encode_normal([0.0, 0.0, 0.0])), decode_normal(encode_normal([0.0, 0.0, 1.0])));
     }
 
+    /// Decoding then encoding gives almost every code back (so normals survive an `.octree`
+    /// payload, which stores the decoded vectors); the few that change lie on the fold of the
+    /// lower half, where neighbouring codes decode to nearly the same direction, and stay within
+    /// the code's precision.
+    #[test]
+    fn codes_survive_a_decode_and_an_encode() {
+        let mut changed = 0;
+        for code in 0..=u16::MAX {
+            let again = encode_normal(decode_normal(code).map(f64::from));
+            if again != code {
+                changed += 1;
+                let a = angle_deg(decode_normal(code).map(f64::from), decode_normal(again));
+                assert!(a < 1.2, "code {code:#06x} → {again:#06x}: {a:.3}°");
+            }
+        }
+        assert!(changed <= 1024, "{changed} of 65 536 codes change");
+        println!("{changed} of 65 536 codes change");
+    }
+
     #[test]
     fn codes_round_trip_through_every_codec_and_are_checked() {
         // Runs of a code (a palette pays) and all-distinct codes (raw codes do).

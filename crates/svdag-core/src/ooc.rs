@@ -68,9 +68,9 @@ pub struct OctreeHeader {
 /// Per-voxel payload of a payload file.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VoxelPayload {
-    /// Colour.
+    /// Colour, each channel in `[0, 1]` (svdag reads and writes the 8-bit sRGB values over 255).
     pub colour: [f32; 3],
-    /// Normal.
+    /// Normal (the zero vector where the writer had none).
     pub normal: [f32; 3],
 }
 
@@ -339,7 +339,7 @@ pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Oc
         }));
     }
     drop(nodes);
-    let payload = if header.n_data > 2 { Some(read_payload(&paths, &header, &codes, &data_ix)?) } else { None };
+    let payload = if header.n_data > 2 { Some(read_payload(&paths, &header, &codes, &data_ix, budget)?) } else { None };
     let voxels = VoxelSet::from_sorted(depth, codes)?;
     Ok(OctreeImport { header, voxels, payload })
 }
@@ -349,8 +349,9 @@ fn read_payload(
     header: &OctreeHeader,
     codes: &[u64],
     data_ix: &[u64],
+    budget: &MemoryBudget,
 ) -> Result<Vec<VoxelPayload>> {
-    let bytes = crate::fsutil::read_input(&paths.data, &MemoryBudget::UNLIMITED)?;
+    let bytes = crate::fsutil::read_input(&paths.data, budget)?;
     check_len(&paths.data, bytes.len() as u64, header.n_data, DATA_RECORD_BYTES)?;
     let f = |b: &[u8], i: usize| f32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes"));
     let mut out = Vec::with_capacity(codes.len());
@@ -370,7 +371,8 @@ fn read_payload(
 
 /// Writes a geometry-only triple of the voxel set: leaves first, then each level up, the root last;
 /// every node's children consecutive in slot order. Each file is written atomically, and all three
-/// appear together or not at all. Returns the header written.
+/// appear together or not at all. Returns the header written. [`export_with_payload`] writes a
+/// payload file.
 ///
 /// ```
 /// use svdag_core::{Depth, VoxelSet, export_octree, import_octree};
@@ -382,7 +384,25 @@ fn read_payload(
 /// # Ok::<(), svdag_core::Error>(())
 /// ```
 pub fn export(voxels: &VoxelSet, base: impl AsRef<Path>) -> Result<OctreeHeader> {
-    let paths = OctreePaths::new(base.as_ref());
+    write_triple(voxels, None, base.as_ref())
+}
+
+/// [`export`] with a payload: one data record a voxel (its Morton code, colour and normal, in the
+/// order of `voxels`), as ooc_svo_builder writes with a colour mode. `payload` must hold one
+/// record a voxel ([`Error::ColourCount`] otherwise).
+pub fn export_with_payload(
+    voxels: &VoxelSet,
+    payload: &[VoxelPayload],
+    base: impl AsRef<Path>,
+) -> Result<OctreeHeader> {
+    if payload.len() != voxels.len() {
+        return Err(Error::ColourCount { colours: payload.len() as u64, voxels: voxels.len() as u64 });
+    }
+    write_triple(voxels, Some(payload), base.as_ref())
+}
+
+fn write_triple(voxels: &VoxelSet, payload: Option<&[VoxelPayload]>, base: &Path) -> Result<OctreeHeader> {
+    let paths = OctreePaths::new(base);
     let depth = voxels.depth();
     if voxels.is_empty() {
         return Err(Error::EmptyVoxelSet { format: "an .octree triple" });
@@ -398,14 +418,18 @@ pub fn export(voxels: &VoxelSet, base: impl AsRef<Path>) -> Result<OctreeHeader>
         below = parents;
     }
     let n_nodes = leaves + levels.iter().map(|l| l.1.len() as u64).sum::<u64>();
-    let header = OctreeHeader { gridlength: depth.grid(), n_nodes, n_data: 2 };
+    let n_data = payload.map_or(2, |p| p.len() as u64 + 1);
+    let header = OctreeHeader { gridlength: depth.grid(), n_nodes, n_data };
     let mut files = AtomicFiles::new();
     files.write(&paths.nodes, |w| {
-        // Leaves: data record 1, no children.
+        // Leaves: data record 1 (geometry only) or their own record, no children.
         let mut leaf = [0u8; 24];
         leaf[0] = 1;
         leaf[16..24].fill(0xff);
-        for _ in 0..leaves {
+        for i in 0..leaves {
+            if payload.is_some() {
+                leaf[0..8].copy_from_slice(&(i + 1).to_le_bytes());
+            }
             w.write_all(&leaf)?;
         }
         // Each level's children are the records of the level written just before it.
@@ -433,11 +457,19 @@ pub fn export(voxels: &VoxelSet, base: impl AsRef<Path>) -> Result<OctreeHeader>
     })?;
     files.write(&paths.data, |w| {
         w.write_all(&[0u8; 32])?;
-        let mut one = [0u8; 32];
-        for k in 0..3 {
-            one[8 + 4 * k..12 + 4 * k].copy_from_slice(&1f32.to_le_bytes());
+        let record = |code: u64, p: &VoxelPayload| {
+            let mut r = [0u8; 32];
+            r[0..8].copy_from_slice(&code.to_le_bytes());
+            for k in 0..3 {
+                r[8 + 4 * k..12 + 4 * k].copy_from_slice(&p.colour[k].to_le_bytes());
+                r[20 + 4 * k..24 + 4 * k].copy_from_slice(&p.normal[k].to_le_bytes());
+            }
+            r
+        };
+        match payload {
+            None => w.write_all(&record(0, &VoxelPayload { colour: [1.0; 3], normal: [0.0; 3] })),
+            Some(p) => voxels.codes().iter().zip(p).try_for_each(|(&code, v)| w.write_all(&record(code, v))),
         }
-        w.write_all(&one)
     })?;
     files.write(&paths.header, |w| {
         write!(

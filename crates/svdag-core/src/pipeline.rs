@@ -125,10 +125,12 @@ pub struct BuildOptions {
     pub normals: NormalMode,
 }
 
-/// Whether a mesh build makes voxel normals (issue 11); in-memory builds only, so far.
+/// Whether a mesh build makes voxel normals (issue 11); in-memory builds only, so far. Files
+/// keep the normals they store (an `.svdag` normal section, an `.octree` payload's non-zero
+/// normals) whatever the mode; [`NormalMode::Required`] makes their absence an error.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum NormalMode {
-    /// No normals.
+    /// No normals made from meshes.
     #[default]
     None,
     /// Normals when the build is in memory; a streaming build gets none, with a note
@@ -315,7 +317,22 @@ impl Model {
     /// `.octreedata` (see [`export_octree`](crate::export_octree)), within `budget`.
     pub fn export_octree(&self, base: impl AsRef<Path>, budget: &MemoryBudget) -> Result<ooc::OctreeHeader> {
         budget.check(BudgetedWork::OctreeExport, self.name(), budget::octree_export_bytes(self.stats.voxels))?;
-        ooc::export(&*self.voxel_set(&MemoryBudget::UNLIMITED)?, base)
+        let voxels = self.voxel_set(&MemoryBudget::UNLIMITED)?;
+        if self.colours.is_none() && self.normals.is_none() {
+            return ooc::export(&voxels, base);
+        }
+        // A payload file: each voxel's colour (white without colours) and normal (zero without).
+        let payload: Vec<ooc::VoxelPayload> = (0..voxels.len() as u64)
+            .map(|i| ooc::VoxelPayload {
+                colour: self
+                    .colours
+                    .as_ref()
+                    .and_then(|c| c.get(i))
+                    .map_or([1.0; 3], |c| c.map(|x| f32::from(x) / 255.0)),
+                normal: self.normals.as_ref().and_then(|n| n.get(i)).map_or([0.0; 3], crate::decode_normal),
+            })
+            .collect();
+        ooc::export_with_payload(&voxels, &payload, base)
     }
 
     /// The structure of `kind` as an `.svdag` file in the model's frame.
@@ -348,6 +365,39 @@ impl Model {
             .map(|c| crate::stats::ColourStats { psnr_db, ..crate::stats::ColourStats::of(c, &self.dag) });
         self.colours = colours;
     }
+}
+
+/// Encodes voxel colours as `mode` asks (lossy: quantised first), timing it into `t.colours`;
+/// the PSNR of lossy colours against the exact ones (`None` when lossless or unchanged).
+fn encode_attribute_colours(
+    colours: Option<Vec<[u8; 3]>>,
+    mode: ColourMode,
+    t: &mut Timings,
+) -> (Option<EncodedColours>, Option<f64>) {
+    let Some(c) = colours else { return (None, None) };
+    let start = Instant::now();
+    let (encoded, psnr) = match mode {
+        ColourMode::Lossy { max_error } => {
+            let q = crate::quantize_colours(&c, max_error);
+            let psnr = Some(crate::colour_psnr(&c, &q)).filter(|p| p.is_finite());
+            (crate::encode_colours(&q), psnr)
+        }
+        _ => (crate::encode_colours(&c), None),
+    };
+    t.colours = start.elapsed().as_secs_f64() * 1e3;
+    (Some(encoded), psnr)
+}
+
+/// [`Error::NoAttributes`] when `options` require colours or normals that the input (a file
+/// that stores them, or not) does not have.
+fn require_attributes(path: &Path, options: &BuildOptions, colours: bool, normals: bool) -> Result<()> {
+    let missing = match (options.colours.required() && !colours, options.normals == NormalMode::Required && !normals) {
+        (true, true) => "colours or normals",
+        (true, false) => "colours",
+        (false, true) => "normals",
+        (false, false) => return Ok(()),
+    };
+    Err(Error::NoAttributes { path: path.to_owned(), missing })
 }
 
 fn timed<T>(progress: &dyn Progress, stage: Stage, slot: &mut f64, f: impl FnOnce() -> Result<T>) -> Result<T> {
@@ -415,10 +465,23 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             let import = timed(progress, Stage::Load, &mut t.load, || ooc::import_within(path, &options.budget))?;
             check_depth(import.voxels.depth())?;
             let voxels = import.voxels;
+            // A payload file's colours and normals, as the options ask for them.
+            let payload = import.payload.unwrap_or_default();
+            let colours = (!payload.is_empty() && options.colours != ColourMode::None)
+                .then(|| payload.iter().map(|p| p.colour.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8)).collect());
+            let has_normals = payload.iter().any(|p| p.normal != [0.0; 3]);
+            let normals: Option<Vec<u16>> =
+                has_normals.then(|| payload.iter().map(|p| crate::encode_normal(p.normal.map(f64::from))).collect());
+            drop(payload);
+            require_attributes(path, options, colours.is_some(), normals.is_some())?;
             let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
             let dag =
                 timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
-            Model::new(name, kind, GridFrame::UNIT, (Some(voxels), Some(svo)), dag, t, progress)
+            let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut t);
+            let mut model = Model::new(name, kind, GridFrame::UNIT, (Some(voxels), Some(svo)), dag, t, progress)?;
+            model.set_colours(colours, psnr);
+            model.set_normals(normals.map(|n| EncodedNormals::new(&n)));
+            Ok(model)
         }
         InputKind::Svdag => {
             let mut file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::load_within(path, &options.budget))?;
@@ -426,6 +489,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             let frame = file.frame();
             let colours = file.take_colours().filter(|_| options.colours != ColourMode::None);
             let normals = file.take_normals();
+            require_attributes(path, options, colours.is_some(), normals.is_some())?;
             let mut model = match file.buffer().kind() {
                 StructureKind::Dag => {
                     let dag = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_dag()?))?;
@@ -522,20 +586,7 @@ pub fn build_mesh(
             (false, false) => crate::voxelize(&mesh, &frame, depth, progress).map(|v| (v, None, None)),
         })?;
     drop(mesh);
-    let mut psnr = None;
-    let colours = colours.map(|c| {
-        let start = Instant::now();
-        let encoded = match options.colours {
-            ColourMode::Lossy { max_error } => {
-                let q = crate::quantize_colours(&c, max_error);
-                psnr = Some(crate::colour_psnr(&c, &q)).filter(|p| p.is_finite());
-                crate::encode_colours(&q)
-            }
-            _ => crate::encode_colours(&c),
-        };
-        t.colours = start.elapsed().as_secs_f64() * 1e3;
-        encoded
-    });
+    let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut t);
     let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
     let dag = timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
     let mut model = Model::new(name, InputKind::Mesh, frame, (Some(voxels), Some(svo)), dag, t, progress)?;

@@ -505,3 +505,78 @@ mod files {
         assert!(m.normals().is_none() && m.colour_note().is_some_and(|n| n.contains("normals left out")));
     }
 }
+
+/// ooc_svo_builder payloads: colours and normals come in from a payload file and go out with
+/// `export`, and come back.
+mod octree_payloads {
+    use super::*;
+    use svdag_core::{BuildOptions, ColourMode, Depth, Error, NoProgress, NormalMode, build, import_octree};
+
+    fn fixtures() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/octree")
+    }
+
+    #[test]
+    fn a_payload_file_gives_its_colours_and_normals() {
+        let path = fixtures().join("payload/bunny64_1.octree");
+        let import = import_octree(&path).unwrap();
+        let payload = import.payload.expect("a payload file");
+        let options = BuildOptions { normals: NormalMode::Auto, ..Default::default() };
+        let model = build(&path, &options, &NoProgress).unwrap();
+        let colours = model.colours().expect("the payload's colours");
+        let normals = model.normals().expect("the payload's normals");
+        assert_eq!(colours.voxels, import.voxels.len() as u64);
+        for (i, p) in payload.iter().enumerate() {
+            let want = p.colour.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+            assert_eq!(colours.get(i as u64), Some(want), "voxel {i}");
+            let n = svdag_core::decode_normal(normals.get(i as u64).unwrap());
+            let len = p.normal.iter().map(|x| x * x).sum::<f32>().sqrt();
+            let cos = (0..3).map(|k| n[k] * p.normal[k] / len).sum::<f32>();
+            assert!(cos > 0.9997, "voxel {i}: normal {n:?} vs {:?}", p.normal);
+        }
+        // Without asking: the same (a file keeps what it stores); --colours none: no colours.
+        let plain = build(&path, &BuildOptions::default(), &NoProgress).unwrap();
+        assert!(plain.colours().is_some() && plain.normals() == Some(normals));
+        let none =
+            build(&path, &BuildOptions { colours: ColourMode::None, ..Default::default() }, &NoProgress).unwrap();
+        assert!(none.colours().is_none() && none.stats().colours.is_none());
+        assert_eq!(none.stats().dag, plain.stats().dag, "the geometry is the same");
+        // Required of a geometry-only file: a typed error.
+        let geometry = fixtures().join("bunny64_1.octree");
+        let required = BuildOptions { colours: ColourMode::Lossless, ..Default::default() };
+        let err = build(&geometry, &required, &NoProgress).unwrap_err();
+        assert!(matches!(err, Error::NoAttributes { missing: "colours", .. }), "{err}");
+        let err = build(&geometry, &BuildOptions { normals: NormalMode::Required, ..Default::default() }, &NoProgress)
+            .unwrap_err();
+        assert!(matches!(err, Error::NoAttributes { missing: "normals", .. }), "{err}");
+    }
+
+    #[test]
+    fn export_writes_a_payload_that_comes_back() {
+        let options =
+            BuildOptions { depth: Some(Depth::new(6).unwrap()), normals: NormalMode::Required, ..Default::default() };
+        let model = build(spot(), &options, &NoProgress).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let base = dir.path().join("spot");
+        let header = model.export_octree(&base, &MemoryBudget::UNLIMITED).unwrap();
+        assert_eq!(header.n_data, model.stats().voxels + 1, "one record a voxel");
+        let back = build(
+            base.with_extension("octree"),
+            &BuildOptions { normals: NormalMode::Auto, ..Default::default() },
+            &NoProgress,
+        )
+        .unwrap();
+        assert_eq!(back.stats().dag, model.stats().dag);
+        assert_eq!(back.colours().unwrap().decode(), model.colours().unwrap().decode(), "colours exactly");
+        let (a, b) = (model.normals().unwrap(), back.normals().unwrap());
+        for i in 0..a.voxels() {
+            let (x, y) = (svdag_core::decode_normal(a.get(i).unwrap()), svdag_core::decode_normal(b.get(i).unwrap()));
+            let cos: f32 = (0..3).map(|k| x[k] * y[k]).sum();
+            assert!(cos > 0.9997, "voxel {i}");
+        }
+        // A geometry-only model writes a geometry-only triple, as before.
+        let geometry = BuildOptions { colours: ColourMode::None, normals: NormalMode::None, ..options };
+        let plain = build(spot(), &geometry, &NoProgress).unwrap();
+        assert_eq!(plain.export_octree(&base, &MemoryBudget::UNLIMITED).unwrap().n_data, 2);
+    }
+}

@@ -184,7 +184,7 @@ fn svdag_headers_that_announce_huge_bodies_are_refused_before_allocating() {
     let r = SvdagFile::load_within(&path, &MemoryBudget::bytes(1 << 30));
     assert!(matches!(r, Err(Error::LimitExceeded { .. })), "{:?}", r.err());
     // Reserved bytes and unknown flags must be zero (they are not under the checksum's
-    // protection alone); the colour flag without a colour section is a short section.
+    // protection alone); the colour or normal flag without its section is a short section.
     let mut bad = good.clone();
     bad[20] = 1;
     let crc = crc32fast::hash(&[&bad[..72], &bad[80..]].concat());
@@ -194,7 +194,17 @@ fn svdag_headers_that_announce_huge_bodies_are_refused_before_allocating() {
         SvdagFile::load(&path),
         Err(Error::SvdagFile { problem: SvdagFileProblem::BadColours("the colour section is cut short"), .. })
     ));
-    for (at, value) in [(20, 2), (23, 0x80), (77, 1)] {
+    // The normal flag likewise.
+    let mut bad = good.clone();
+    bad[20] = 2;
+    let crc = crc32fast::hash(&[&bad[..72], &bad[80..]].concat());
+    bad[72..76].copy_from_slice(&crc.to_le_bytes());
+    std::fs::write(&path, &bad).unwrap();
+    assert!(matches!(
+        SvdagFile::load(&path),
+        Err(Error::SvdagFile { problem: SvdagFileProblem::BadNormals("the normal section is cut short"), .. })
+    ));
+    for (at, value) in [(20, 4), (23, 0x80), (77, 1)] {
         let mut bad = good.clone();
         bad[at] = value;
         std::fs::write(&path, &bad).unwrap();

@@ -212,8 +212,14 @@ fn export(input: &InputArgs, output: &Path, bars: &Bars) -> Result<()> {
     bars.begin(Stage::Write, 0);
     let header = model.export_octree(output, &MemoryBudget::from_environment())?;
     bars.finish(Stage::Write);
+    let payload = match (model.colours().is_some(), model.normals().is_some()) {
+        (false, false) => "",
+        (true, false) => ", with a colour payload",
+        (false, true) => ", with a normal payload",
+        (true, true) => ", with a colour and normal payload",
+    };
     eprintln!(
-        "{}: wrote {} ({} nodes, {} voxels, gridlength {})",
+        "{}: wrote {} ({} nodes, {} voxels, gridlength {}{payload})",
         model.name(),
         OctreePaths::new(output).header.display(),
         header.n_nodes,
