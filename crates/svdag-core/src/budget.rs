@@ -184,6 +184,28 @@ pub struct Estimate {
     pub streaming_bytes: u64,
 }
 
+/// Bytes a voxel's colour takes while a build makes it: the raw colour (3), its encoded form (up
+/// to 3), and the codec's working set (the palette, each block's colours) on top.
+pub const COLOUR_BYTES_PER_VOXEL: u64 = 8;
+
+/// Bytes a voxel's normal takes while a build makes it: the raw 16-bit code (2), its encoded form
+/// (up to 2), and the codec's working set.
+pub const NORMAL_BYTES_PER_VOXEL: u64 = 6;
+
+impl Estimate {
+    /// The estimate of a build that also makes colours and/or normals: both paths hold them for
+    /// every voxel until they are encoded.
+    pub fn with_attributes(self, colours: bool, normals: bool) -> Estimate {
+        let per_voxel = u64::from(colours) * COLOUR_BYTES_PER_VOXEL + u64::from(normals) * NORMAL_BYTES_PER_VOXEL;
+        let extra = self.voxels.saturating_mul(per_voxel);
+        Estimate {
+            in_memory_bytes: self.in_memory_bytes.saturating_add(extra),
+            streaming_bytes: self.streaming_bytes.saturating_add(extra),
+            ..self
+        }
+    }
+}
+
 /// Voxels per unit of surface area (voxel units) that conservative voxelization sets: measured
 /// 1.42–1.45 on the bundled meshes (bunny, spot) at 256³–1024³; a margin above that is used.
 const VOXELS_PER_AREA: f64 = 1.6;

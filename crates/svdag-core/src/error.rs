@@ -67,13 +67,6 @@ pub enum Error {
         /// The depth asked for.
         depth: u32,
     },
-    /// Colours or normals were asked for on a build that takes the streaming path, which does
-    /// not build them yet (issue 11).
-    #[error("{}: colours and normals are built on the in-memory path only, so far: add --in-memory (if it fits), or leave them out (--colours none, no --normals)", path.display())]
-    ColoursNeedInMemory {
-        /// The mesh.
-        path: PathBuf,
-    },
     /// Colours or normals were required of an input that does not store them (an `.octree`
     /// triple without a payload, an `.svdag` file without the section).
     #[error("{}: the input has no {missing} (required by --colours lossless|lossy or --normals)", path.display())]

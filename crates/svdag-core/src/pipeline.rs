@@ -59,15 +59,13 @@ pub enum BuildPath {
 /// Whether a mesh build makes voxel colours (issue 11).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ColourMode {
-    /// Lossless colours when the mesh has any and the build is in memory; a mesh whose material
-    /// libraries or textures cannot be loaded, or a streaming build, gets none, with a note
-    /// ([`Model::colour_note`]).
+    /// Lossless colours when the mesh has any; a mesh whose material libraries or textures cannot
+    /// be loaded gets none, with a note ([`Model::colour_note`]).
     #[default]
     Auto,
     /// No colours: material libraries and textures are not read.
     None,
-    /// Lossless colours, required: a colour file that cannot be loaded, or a streaming build, is
-    /// an error.
+    /// Lossless colours, required: a colour file that cannot be loaded is an error.
     Lossless,
     /// Lossy colours, required like [`ColourMode::Lossless`]: every voxel's colour moves by at
     /// most `max_error` a channel ([`quantize_colours`](crate::quantize_colours)), then the
@@ -125,18 +123,17 @@ pub struct BuildOptions {
     pub normals: NormalMode,
 }
 
-/// Whether a mesh build makes voxel normals (issue 11); in-memory builds only, so far. Files
-/// keep the normals they store (an `.svdag` normal section, an `.octree` payload's non-zero
+/// Whether a mesh build makes voxel normals (issue 11), in memory or streaming. Files keep the
+/// normals they store (an `.svdag` normal section, an `.octree` payload's non-zero
 /// normals) whatever the mode; [`NormalMode::Required`] makes their absence an error.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum NormalMode {
     /// No normals made from meshes.
     #[default]
     None,
-    /// Normals when the build is in memory; a streaming build gets none, with a note
-    /// ([`Model::colour_note`]).
+    /// Normals for meshes; files keep theirs.
     Auto,
-    /// Normals, required: a streaming build is an error.
+    /// Normals, required: an input file without them is an error ([`Error::NoAttributes`]).
     Required,
 }
 
@@ -254,7 +251,7 @@ impl Model {
     }
 
     /// Why the input's colours were left out under [`ColourMode::Auto`] (a colour file that
-    /// cannot be loaded, a streaming build), for the user to read.
+    /// cannot be loaded), for the user to read.
     pub fn colour_note(&self) -> Option<&str> {
         self.colour_note.as_deref()
     }
@@ -549,42 +546,59 @@ pub fn build_mesh(
     let depth = options.depth.ok_or_else(|| Error::DepthRequired { path: name.clone().into() })?;
     let mut t = Timings::default();
     let frame = GridFrame::enclosing(&mesh.bounds());
-    let stream_options = crate::stream::StreamOptions::default();
-    let estimate = budget::estimate(&mesh, &frame, depth, stream_options.region_bits);
-    let plan = budget::plan_build(&name, estimate, depth, options.path, &options.budget, options.force)?;
-    let coloured = mesh.appearance.is_some() && options.colours != ColourMode::None;
-    if plan.streaming {
-        if (coloured && options.colours.required()) || options.normals == NormalMode::Required {
-            return Err(Error::ColoursNeedInMemory { path: name.into() });
+    let mut coloured = mesh.appearance.is_some() && options.colours != ColourMode::None;
+    let mut normals = options.normals != NormalMode::None;
+    let region_bits = crate::stream::StreamOptions::default().region_bits;
+    let geometry = budget::estimate(&mesh, &frame, depth, region_bits);
+    let plan = |c, n| {
+        budget::plan_build(&name, geometry.with_attributes(c, n), depth, options.path, &options.budget, options.force)
+    };
+    let mut note = None;
+    let plan = match plan(coloured, normals) {
+        // Attributes asked for by `Auto` are left out, with a note, when only they do not fit.
+        Err(e @ Error::OverBudget { .. }) => {
+            let keep_colours = coloured && options.colours.required();
+            let keep_normals = normals && options.normals == NormalMode::Required;
+            let dropped = (coloured && !keep_colours, normals && !keep_normals);
+            match plan(keep_colours, keep_normals) {
+                Ok(p) if dropped.0 || dropped.1 => {
+                    let what = match dropped {
+                        (true, true) => "colours and normals",
+                        (true, false) => "colours",
+                        _ => "normals",
+                    };
+                    note = Some(format!("{what} left out: the build fits the memory budget only without them ({e})"));
+                    (coloured, normals) = (keep_colours, keep_normals);
+                    p
+                }
+                _ => return Err(e),
+            }
         }
+        other => other?,
+    };
+    let stream_options = crate::stream::StreamOptions { region_bits, colours: coloured, normals };
+    if plan.streaming {
         let s = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
             crate::stream::build_dag_streaming(&mesh, &frame, depth, &stream_options, progress)
         })?;
         drop(mesh);
         t.reduce = s.reduce_seconds * 1e3;
+        let (colours, psnr) = encode_attribute_colours(s.colours, options.colours, &mut t);
         let mut model = Model::new(name, InputKind::Mesh, frame, (None, None), s.dag, t, progress)?;
-        let left_out = match (coloured, options.normals == NormalMode::Auto) {
-            (true, true) => "colours and normals",
-            (true, false) => "colours",
-            (false, true) => "normals",
-            (false, false) => "",
-        };
-        if !left_out.is_empty() {
-            model.colour_note =
-                Some(format!("{left_out} left out: they are built on the in-memory path only, so far (--in-memory)"));
-        }
+        model.set_colours(colours, psnr);
+        model.set_normals(s.normals.map(|n| EncodedNormals::new(&n)));
+        model.colour_note = note;
         return Ok(model);
     }
     // With colours or normals, the voxelization gives each voxel's too (its time includes them).
-    let (voxels, colours, normals) =
-        timed(progress, Stage::Voxelize, &mut t.voxelize, || match (coloured, options.normals != NormalMode::None) {
-            (true, true) => {
-                crate::voxelize_with_normals(&mesh, &frame, depth, progress).map(|(v, c, n)| (v, Some(c), Some(n)))
-            }
-            (false, true) => crate::voxelize_normals(&mesh, &frame, depth, progress).map(|(v, n)| (v, None, Some(n))),
-            (true, false) => crate::voxelize_coloured(&mesh, &frame, depth, progress).map(|(v, c)| (v, Some(c), None)),
-            (false, false) => crate::voxelize(&mesh, &frame, depth, progress).map(|v| (v, None, None)),
-        })?;
+    let (voxels, colours, normals) = timed(progress, Stage::Voxelize, &mut t.voxelize, || match (coloured, normals) {
+        (true, true) => {
+            crate::voxelize_with_normals(&mesh, &frame, depth, progress).map(|(v, c, n)| (v, Some(c), Some(n)))
+        }
+        (false, true) => crate::voxelize_normals(&mesh, &frame, depth, progress).map(|(v, n)| (v, None, Some(n))),
+        (true, false) => crate::voxelize_coloured(&mesh, &frame, depth, progress).map(|(v, c)| (v, Some(c), None)),
+        (false, false) => crate::voxelize(&mesh, &frame, depth, progress).map(|v| (v, None, None)),
+    })?;
     drop(mesh);
     let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut t);
     let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
@@ -592,5 +606,6 @@ pub fn build_mesh(
     let mut model = Model::new(name, InputKind::Mesh, frame, (Some(voxels), Some(svo)), dag, t, progress)?;
     model.set_colours(colours, psnr);
     model.set_normals(normals.map(|n| EncodedNormals::new(&n)));
+    model.colour_note = note;
     Ok(model)
 }

@@ -23,12 +23,16 @@ use rustc_hash::FxHashMap;
 pub struct StreamOptions {
     /// Region side as a power of two of voxels (at least 7; clamped to the depth).
     pub region_bits: u32,
+    /// Also make each voxel's colour ([`voxelize_coloured`](crate::voxelize_coloured)'s rule).
+    pub colours: bool,
+    /// Also make each voxel's normal ([`voxelize_normals`](crate::voxelize_normals)'s rule).
+    pub normals: bool,
 }
 
 impl Default for StreamOptions {
-    /// Regions of 2048³ voxels.
+    /// Regions of 2048³ voxels, no attributes.
     fn default() -> Self {
-        StreamOptions { region_bits: 11 }
+        StreamOptions { region_bits: 11, colours: false, normals: false }
     }
 }
 
@@ -46,7 +50,16 @@ pub struct StreamedDag {
     /// Seconds spent reducing (table look-ups), overlapped with the rasterisation of the next
     /// region on the other cores.
     pub reduce_seconds: f64,
+    /// Each voxel's colour in voxel order, when asked for: the regions come in Morton order and
+    /// each region's voxels in order, so their colours concatenate into the global order, the
+    /// same as the in-memory path's.
+    pub colours: Option<Vec<[u8; 3]>>,
+    /// Each voxel's normal code in voxel order, when asked for.
+    pub normals: Option<Vec<u16>>,
 }
+
+/// A region's voxels and, when asked for, their attributes (colour, normal code).
+type RegionVoxels = (Vec<u64>, Vec<([u8; 3], u16)>);
 
 /// The global per-level tables: each distinct node once, with its id.
 struct Tables {
@@ -139,7 +152,7 @@ impl Tables {
 /// use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, StreamOptions, Svo, build_dag_streaming, voxelize};
 /// let mesh = Mesh::from_parts("triangle", vec![[0.0, 0.0, 0.0], [1.0, 0.2, 0.0], [0.3, 1.0, 0.7]], vec![[0, 1, 2]])?;
 /// let (frame, depth) = (GridFrame::enclosing(&mesh.bounds()), Depth::new(8)?);
-/// let streamed = build_dag_streaming(&mesh, &frame, depth, &StreamOptions { region_bits: 7 }, &NoProgress)?;
+/// let streamed = build_dag_streaming(&mesh, &frame, depth, &StreamOptions { region_bits: 7, ..Default::default() }, &NoProgress)?;
 /// let in_memory = Svo::build(&voxelize(&mesh, &frame, depth, &NoProgress)?).reduce(Reducer::Hash);
 /// assert_eq!(streamed.dag, in_memory);
 /// # Ok::<(), svdag_core::Error>(())
@@ -169,28 +182,49 @@ pub fn build_dag_streaming(
     let mut tables = Tables::new(depth);
     let mut roots: Vec<(u64, u32)> = Vec::new();
     let (mut voxels, mut largest) = (0u64, 0usize);
-    let mut pending: Option<Vec<u64>> = None;
+    let mut pending: Option<RegionVoxels> = None;
     let mut reduce_seconds = 0.0;
+    let attributed = options.colours || options.normals;
+    let appearance = options.colours.then(|| crate::voxelize::appearance_or_white(mesh));
+    let smooth = options.normals.then(|| crate::voxelize::smooth_normals(mesh));
+    let attribute = |t: usize, bary: [f64; 3]| {
+        (appearance.as_ref().map_or([0; 3], |a| a.colour(t, bary)), smooth.as_ref().map_or(0, |n| n(t, bary)))
+    };
+    let (mut colours, mut normals) = (Vec::new(), Vec::new());
     for k in 0..=regions.len() {
         if progress.cancelled() {
             return Err(Error::Cancelled);
         }
         let current = pending.take();
         let (next, done) = rayon::join(
-            || regions.get(k).map(|r| binned.rasterize(r.clone(), progress)),
             || {
-                current.map(|codes| {
+                regions.get(k).map(|r| {
+                    if attributed {
+                        binned.rasterize_attributed(r.clone(), progress, attribute)
+                    } else {
+                        binned.rasterize(r.clone(), progress).map(|codes| (codes, Vec::new()))
+                    }
+                })
+            },
+            || {
+                current.map(|(codes, attributes)| {
                     let t = std::time::Instant::now();
                     let roots = tables.region(&codes, top);
-                    (codes.len(), roots, t.elapsed().as_secs_f64())
+                    (codes.len(), roots, attributes, t.elapsed().as_secs_f64())
                 })
             },
         );
-        if let Some((n, r, secs)) = done {
+        if let Some((n, r, attributes, secs)) = done {
             reduce_seconds += secs;
             voxels += n as u64;
             largest = largest.max(n);
             roots.extend(r);
+            if options.colours {
+                colours.extend(attributes.iter().map(|a| a.0));
+            }
+            if options.normals {
+                normals.extend(attributes.iter().map(|a| a.1));
+            }
         }
         pending = next.transpose()?;
     }
@@ -218,5 +252,7 @@ pub fn build_dag_streaming(
         regions: regions.len(),
         largest_region_voxels: largest,
         reduce_seconds,
+        colours: options.colours.then_some(colours),
+        normals: options.normals.then_some(normals),
     })
 }

@@ -116,7 +116,7 @@ pub fn voxelize(mesh: &Mesh, frame: &GridFrame, depth: Depth, progress: &dyn Pro
 /// the point **closest to the voxel's centre** over the triangles that overlap the voxel (ties in
 /// distance, rounded to `f32`, go to the lower triangle index), the surface colour being
 /// [`Appearance::colour`] there. Every voxel's colour depends only on the mesh, so it is the same
-/// for any thread count (and will be on the streaming path, which does not build colours yet).
+/// for any thread count and on the streaming path.
 /// A mesh without an
 /// [`Appearance`] gives white voxels.
 ///
@@ -187,7 +187,7 @@ pub fn voxelize_normals(
 
 /// The octahedral code of the mesh's smooth normal at a point of a triangle (its barycentric
 /// coordinates): the blend of the triangle's vertex normals, or its face normal where they cancel.
-fn smooth_normals(mesh: &Mesh) -> impl Fn(usize, [f64; 3]) -> u16 + Sync + '_ {
+pub(crate) fn smooth_normals(mesh: &Mesh) -> impl Fn(usize, [f64; 3]) -> u16 + Sync + '_ {
     let vertex = crate::normals::vertex_normals(mesh);
     move |t, bary| {
         let tri = mesh.triangles[t];
@@ -202,7 +202,7 @@ fn smooth_normals(mesh: &Mesh) -> impl Fn(usize, [f64; 3]) -> u16 + Sync + '_ {
 }
 
 /// The mesh's appearance, or plain white for a mesh without one.
-fn appearance_or_white(mesh: &Mesh) -> std::borrow::Cow<'_, Appearance> {
+pub(crate) fn appearance_or_white(mesh: &Mesh) -> std::borrow::Cow<'_, Appearance> {
     match &mesh.appearance {
         Some(a) => std::borrow::Cow::Borrowed(a),
         None => std::borrow::Cow::Owned(Appearance {

@@ -331,13 +331,80 @@ mod pipeline {
         assert_eq!(lossy.dag().words(), lossless.dag().words(), "colours never change the geometry");
     }
 
+    /// The streaming path makes the same colours and normals as the in-memory one, voxel for
+    /// voxel, whatever the region size (regions come in Morton order, their voxels in order).
     #[test]
-    fn streaming_and_unloadable_colours_are_notes_under_auto_and_errors_when_required() {
+    fn streaming_colours_and_normals_equal_the_in_memory_ones() {
+        let mesh = svdag_core::Mesh::load(spot()).unwrap();
+        let frame = svdag_core::GridFrame::enclosing(&mesh.bounds());
+        let depth = svdag_core::Depth::new(9).unwrap();
+        let (voxels, colours, normals) = svdag_core::voxelize_with_normals(&mesh, &frame, depth, &NoProgress).unwrap();
+        for region_bits in [7, 8, 9] {
+            let o = svdag_core::StreamOptions { region_bits, colours: true, normals: true };
+            let s = svdag_core::build_dag_streaming(&mesh, &frame, depth, &o, &NoProgress).unwrap();
+            assert!(region_bits == 9 || s.regions > 1, "several regions");
+            assert_eq!(s.voxels, voxels.len() as u64);
+            assert_eq!(s.colours.as_deref(), Some(&colours[..]), "colours, regions of 2^{region_bits}");
+            assert_eq!(s.normals.as_deref(), Some(&normals[..]), "normals, regions of 2^{region_bits}");
+        }
+        let o = svdag_core::StreamOptions { region_bits: 7, colours: false, normals: false };
+        let s = svdag_core::build_dag_streaming(&mesh, &frame, depth, &o, &NoProgress).unwrap();
+        assert!(s.colours.is_none() && s.normals.is_none());
+        // Through the pipeline: the same model either way.
         let streamed = build(spot(), &options(ColourMode::Auto, BuildPath::Streaming), &NoProgress).unwrap();
-        assert!(streamed.colours().is_none());
-        assert!(streamed.colour_note().is_some_and(|n| n.contains("in-memory")));
-        let required = build(spot(), &options(ColourMode::Lossless, BuildPath::Streaming), &NoProgress);
-        assert!(matches!(required, Err(Error::ColoursNeedInMemory { .. })), "{required:?}");
+        let in_memory = build(spot(), &options(ColourMode::Auto, BuildPath::InMemory), &NoProgress).unwrap();
+        assert_eq!(streamed.colours(), in_memory.colours());
+        assert!(streamed.colours().is_some() && streamed.colour_note().is_none());
+        assert_eq!(streamed.dag().words(), in_memory.dag().words());
+    }
+
+    /// A build that fits the budget only without its colours leaves out the ones `Auto` asked
+    /// for, with a note; required ones stop it.
+    #[test]
+    fn attributes_that_do_not_fit_are_left_out_under_auto() {
+        let mesh = svdag_core::Mesh::load(spot()).unwrap();
+        let frame = svdag_core::GridFrame::enclosing(&mesh.bounds());
+        let depth = Depth::new(9).unwrap();
+        let geometry = svdag_core::estimate(&mesh, &frame, depth, 11);
+        let with = geometry.with_attributes(true, true);
+        assert!(with.in_memory_bytes > geometry.in_memory_bytes);
+        // Room for the geometry, not for the attributes (the budget keeps a headroom share).
+        let budget = svdag_core::MemoryBudget::bytes((geometry.in_memory_bytes + with.in_memory_bytes) / 2 * 100 / 90);
+        let o = BuildOptions {
+            depth: Some(depth),
+            path: BuildPath::InMemory,
+            budget,
+            normals: svdag_core::NormalMode::Auto,
+            ..Default::default()
+        };
+        let model = build_mesh_from(&o);
+        match model {
+            Ok(m) => {
+                assert!(m.colours().is_none() && m.normals().is_none());
+                assert!(
+                    m.colour_note().is_some_and(|n| n.contains("colours and normals left out")),
+                    "{:?}",
+                    m.colour_note()
+                );
+            }
+            Err(e) => panic!("the geometry fits: {e}"),
+        }
+        // Colours required: they stay, the normals go (the two did not fit, the colours do).
+        let required = BuildOptions { colours: ColourMode::Lossless, ..o };
+        let m = build_mesh_from(&required).unwrap();
+        assert!(m.colours().is_some() && m.normals().is_none());
+        assert!(m.colour_note().is_some_and(|n| n.starts_with("normals left out")), "{:?}", m.colour_note());
+        // Both required: the build stops.
+        let both = BuildOptions { normals: svdag_core::NormalMode::Required, ..required };
+        assert!(matches!(build_mesh_from(&both), Err(Error::OverBudget { .. })));
+    }
+
+    fn build_mesh_from(o: &BuildOptions) -> svdag_core::Result<svdag_core::Model> {
+        svdag_core::build_mesh("spot", svdag_core::Mesh::load(spot()).unwrap(), o, &NoProgress)
+    }
+
+    #[test]
+    fn unloadable_colours_are_notes_under_auto_and_errors_when_required() {
         let hostile =
             Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/hostile/obj-texture-not-png.obj");
         let auto = build(&hostile, &options(ColourMode::Auto, BuildPath::Auto), &NoProgress).unwrap();
@@ -497,12 +564,9 @@ mod files {
             edit(&|b| b[last_word] ^= 0x10),
             SvdagFileProblem::BadNormals("the normal section's checksum does not match")
         );
-        // The streaming path has no normals: asked for, an error; in the viewer's Auto, a note.
+        // The streaming path makes the same normals.
         let streaming = BuildOptions { path: svdag_core::BuildPath::Streaming, ..options };
-        assert!(matches!(build(spot(), &streaming, &NoProgress), Err(Error::ColoursNeedInMemory { .. })));
-        let auto = BuildOptions { normals: svdag_core::NormalMode::Auto, colours: ColourMode::None, ..streaming };
-        let m = build(spot(), &auto, &NoProgress).unwrap();
-        assert!(m.normals().is_none() && m.colour_note().is_some_and(|n| n.contains("normals left out")));
+        assert_eq!(build(spot(), &streaming, &NoProgress).unwrap().normals(), Some(&normals));
     }
 }
 

@@ -9,7 +9,14 @@ fn check(mesh: &Mesh, name: &str, depth: u32, region_bits: &[u32]) {
     let voxels = voxelize(mesh, &frame, depth, &NoProgress).unwrap();
     let in_memory = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash)).unwrap();
     for &bits in region_bits {
-        let s = build_dag_streaming(mesh, &frame, depth, &StreamOptions { region_bits: bits }, &NoProgress).unwrap();
+        let s = build_dag_streaming(
+            mesh,
+            &frame,
+            depth,
+            &StreamOptions { region_bits: bits, ..Default::default() },
+            &NoProgress,
+        )
+        .unwrap();
         assert_eq!(s.voxels, voxels.len() as u64, "{name} {}³ regions 2^{bits}: voxel count", depth.grid());
         let streamed = WordBuffer::from_dag(&s.dag).unwrap();
         assert!(streamed == in_memory, "{name} {}³ regions 2^{bits}: streamed DAG differs", depth.grid());

@@ -66,7 +66,7 @@ pub struct InputArgs {
     #[arg(long, value_name = "E", value_parser = clap::value_parser!(u8).range(0..=64))]
     pub colour_error: Option<u8>,
     /// Voxel normals too (the mesh's smooth normals, 16 bits a voxel), which `render` lights
-    /// instead of the voxels' faces; in-memory builds only.
+    /// instead of the voxels' faces.
     #[arg(long)]
     pub normals: bool,
 }
