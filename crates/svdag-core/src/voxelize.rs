@@ -213,6 +213,10 @@ pub(crate) fn appearance_or_white(mesh: &Mesh) -> std::borrow::Cow<'_, Appearanc
     }
 }
 
+/// The best-triangle key of a voxel met by one triangle so far, its distance not measured (above
+/// every measured key, whose high half is a finite `f32`'s bits, below the empty `u64::MAX`).
+const UNMEASURED: u64 = 0xffff_fffe << 32;
+
 /// A mesh's triangles in grid units, binned into the Morton-ordered sub-cubes ("cells" of
 /// `2^cell_bits` voxels a side) that their candidate cells overlap. Cells can then be rasterised
 /// in any contiguous run — all of them, or those of one aligned region for streaming builds.
@@ -389,11 +393,20 @@ impl Binned {
                             let v = &self.tris[t as usize];
                             rasterize(v, self.grid_max, origin, last, |code, c| {
                                 bitmap[(code >> 6) as usize] |= 1 << (code & 63);
-                                let centre = c.map(|x| f64::from(x) + 0.5);
-                                let (d2, _) = closest_point(v, centre);
-                                let key = u64::from((d2 as f32).to_bits()) << 32 | u64::from(t);
                                 let slot = &mut best[code as usize];
-                                *slot = (*slot).min(key);
+                                // Most voxels meet one triangle: its distance is only measured
+                                // once a second one comes (the winner is the same).
+                                if *slot == u64::MAX {
+                                    *slot = UNMEASURED | u64::from(t);
+                                    return;
+                                }
+                                let centre = c.map(|x| f64::from(x) + 0.5);
+                                let key = |tri: u32| {
+                                    let (d2, _) = closest_point(&self.tris[tri as usize], centre);
+                                    u64::from((d2 as f32).to_bits()) << 32 | u64::from(tri)
+                                };
+                                let held = if *slot >> 32 == UNMEASURED >> 32 { key(*slot as u32) } else { *slot };
+                                *slot = held.min(key(t));
                             });
                         }
                         let base = sub << local_bits;

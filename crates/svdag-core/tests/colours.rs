@@ -29,6 +29,27 @@ fn srgb_round_trips_every_byte() {
     assert_eq!((encode_srgb(-1.0), encode_srgb(2.0), encode_srgb(f32::NAN)), (0, 255, 0));
 }
 
+/// The encoder equals its definition (the count of the sRGB midpoints' linear values at or below
+/// the input) on a dense sweep of `[0, 1]` and at every threshold and its neighbours.
+#[test]
+fn srgb_encoding_equals_its_definition() {
+    let thresholds: Vec<f32> = (0..255)
+        .map(|k| {
+            let v = (k as f64 + 0.5) / 255.0;
+            (if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }) as f32
+        })
+        .collect();
+    let reference = |c: f32| thresholds.partition_point(|&x| x <= c) as u8;
+    let mut inputs: Vec<f32> = (0..=1_000_000).map(|i| i as f32 / 1_000_000.0).collect();
+    for &t in &thresholds {
+        inputs.extend([f32::from_bits(t.to_bits() - 1), t, f32::from_bits(t.to_bits() + 1)]);
+    }
+    inputs.extend((0..=4096).map(|b| b as f32 / 4096.0));
+    for c in inputs {
+        assert_eq!(encode_srgb(c), reference(c), "{c:e}");
+    }
+}
+
 #[test]
 fn sampling_hits_texel_centres_and_wraps() {
     let texels = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]];

@@ -198,10 +198,12 @@ impl Texture {
         let (x0, y0) = (x.floor(), y.floor());
         let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
         let (x0, y0) = (clamp_i64(x0), clamp_i64(y0));
+        let linear = srgb_table();
         let at = |xi: i64, yi: i64| {
             let (xi, yi) = (wrapped(self.wrap[0], xi, w), wrapped(self.wrap[1], yi, h));
             let t = self.texels[(yi * w + xi) as usize];
-            [decode_srgb(t[0]), decode_srgb(t[1]), decode_srgb(t[2]), f32::from(t[3]) / 255.0]
+            let l = |v: u8| linear[usize::from(v)];
+            [l(t[0]), l(t[1]), l(t[2]), f32::from(t[3]) / 255.0]
         };
         let (a, b, c, d) = (at(x0, y0), at(x0 + 1, y0), at(x0, y0 + 1), at(x0 + 1, y0 + 1));
         let mut out = [0f32; 4];
@@ -221,6 +223,9 @@ fn clamp_i64(v: f64) -> i64 {
 
 /// Texel index `i` brought into `0..n` by `mode`.
 fn wrapped(mode: Wrap, i: i64, n: i64) -> i64 {
+    if (0..n).contains(&i) {
+        return i; // inside: every mode leaves it (and no division is needed)
+    }
     match mode {
         Wrap::Repeat => i.rem_euclid(n),
         Wrap::ClampToEdge => i.clamp(0, n - 1),
@@ -233,13 +238,18 @@ fn wrapped(mode: Wrap, i: i64, n: i64) -> i64 {
 
 /// An 8-bit sRGB value as linear light (the sRGB transfer function; a table of the 256 values).
 pub fn decode_srgb(v: u8) -> f32 {
+    srgb_table()[usize::from(v)]
+}
+
+/// The linear light of every 8-bit sRGB value, made once.
+fn srgb_table() -> &'static [f32; 256] {
     static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
     TABLE.get_or_init(|| {
         std::array::from_fn(|i| {
             let c = i as f32 / 255.0;
             if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
         })
-    })[usize::from(v)]
+    })
 }
 
 /// Linear light (clamped to `0..=1`; NaN as 0) as the nearest 8-bit sRGB value: the count of the
