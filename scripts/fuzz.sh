@@ -31,12 +31,15 @@ for d in 3 5; do
   $svdag build assets/models/spot.obj -d $d -q --normals -o $c/svdag_file/spot$d-normals.svdag
   $svdag build "$tetra" -d $d -q --normals --structure tdag -o $c/svdag_file/tetra$d-normals-tdag.svdag
   $svdag export "$tetra" -d $d -q -o "fuzz/logs/tetra$d"
-  python3 - "fuzz/logs/tetra$d" "$c/octree/tetra$d.bin" <<'PY'
+  $svdag export assets/models/spot.obj -d $d -q --normals -o "fuzz/logs/spot$d-payload"
+  for base in tetra$d spot$d-payload; do
+    python3 - "fuzz/logs/$base" "$c/octree/$base.bin" <<'PY'
 import struct, sys
 base, out = sys.argv[1], sys.argv[2]
 h, n, d = (open(base + ext, "rb").read() for ext in (".octree", ".octreenodes", ".octreedata"))
 open(out, "wb").write(struct.pack("<HI", len(h), len(n)) + h + n + d)
 PY
+  done
 done
 cp tests/fixtures/gltf/tetra.gltf tests/fixtures/gltf/tetra.glb $c/gltf/
 # Materials: an MTL library (first byte even) and small PNGs of several colour types (odd).

@@ -23,5 +23,15 @@ fuzz_target!(|data: &[u8]| {
         let svo = svdag_core::Svo::build(&import.voxels);
         let dag = svdag_core::WordBuffer::from_dag(&svo.reduce(svdag_core::Reducer::Hash)).expect("encodes");
         assert_eq!(dag.voxel_count(), import.voxels.len() as u64);
+        // A payload file through the pipeline: its colours and normals, one a voxel.
+        if import.payload.is_some() && import.voxels.len() <= 100_000 {
+            let options = svdag_core::BuildOptions { budget: common::budget(), ..Default::default() };
+            let model = svdag_core::build(base.with_extension("octree"), &options, &svdag_core::NoProgress)
+                .expect("an imported triple builds");
+            if let Some(c) = model.colours() {
+                assert_eq!(c.voxels, import.voxels.len() as u64);
+            }
+            let _ = model.attribute_buffer(model.dag()).expect("its attributes fit the tracer");
+        }
     }
 });

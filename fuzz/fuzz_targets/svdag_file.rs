@@ -8,18 +8,27 @@ use libfuzzer_sys::fuzz_target;
 fuzz_target!(|data: &[u8]| {
     let path = common::scratch().join("in.svdag");
     std::fs::write(&path, data).expect("scratch write");
-    // Half of the inputs get valid checksums (the header's over header and body, a colour
-    // section's over the section), so that the structural checks behind them are reached.
+    // Half of the inputs get valid checksums (the header's over header and body, each attribute
+    // section's over the section: the colours', then the normals'), so that the structural checks
+    // behind them are reached.
     if data.len() >= 80 && data[0] & 1 == 1 {
         let mut fixed = data.to_vec();
         let words = u64::from_le_bytes(fixed[64..72].try_into().expect("8 bytes"));
         let end = usize::try_from(words).ok().and_then(|w| w.checked_mul(4)).and_then(|n| n.checked_add(80)).map_or(fixed.len(), |e| e.min(fixed.len()));
         let crc = crc32(&fixed[..72], &fixed[80..end]);
         fixed[72..76].copy_from_slice(&crc.to_le_bytes());
-        if fixed.len() >= end + 8 {
-            let last = fixed.len() - 4;
-            let crc = crc32(&fixed[end..last], &[]);
-            fixed[last..].copy_from_slice(&crc.to_le_bytes());
+        let mut at = end;
+        for _ in 0..2 {
+            // A section: 24 bytes of head (its word count at bytes 16–23), the words, the CRC.
+            let Some(head) = fixed.get(at..at + 24) else { break };
+            let words = u64::from_le_bytes(head[16..24].try_into().expect("8 bytes"));
+            let len = usize::try_from(words).ok().and_then(|w| w.checked_mul(4)).and_then(|n| n.checked_add(28));
+            let Some(last) = len.and_then(|l| at.checked_add(l)).filter(|&e| e <= fixed.len()).map(|e| e - 4) else {
+                break;
+            };
+            let crc = crc32(&fixed[at..last], &[]);
+            fixed[last..last + 4].copy_from_slice(&crc.to_le_bytes());
+            at = last + 4;
         }
         std::fs::write(&path, &fixed).expect("scratch write");
     }
@@ -28,6 +37,17 @@ fuzz_target!(|data: &[u8]| {
         let _ = file.buffer().decode();
         if let Some(c) = file.colours() {
             assert_eq!(c.decode().len() as u64, file.voxels(), "a colour a voxel");
+        }
+        if let Some(n) = file.normals() {
+            assert!((0..file.voxels()).all(|i| n.get(i).is_some()), "a normal a voxel");
+        }
+        // What the tracer is given: the attribute buffer, and the rank of a few voxels.
+        if (file.colours().is_some() || file.normals().is_some()) && file.voxels() <= 100_000 {
+            let buffer = svdag_core::AttributeBuffer::new(file.buffer(), file.colours(), file.normals())
+                .expect("a loaded file's attributes fit the tracer");
+            for (i, v) in file.buffer().voxels().take(64).enumerate() {
+                assert_eq!(buffer.rank(file.buffer(), svdag_core::morton_decode(v)), Some(i as u32), "ranks follow voxel order");
+            }
         }
     }
 });
