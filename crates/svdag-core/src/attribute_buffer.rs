@@ -32,6 +32,7 @@
 //!   counts the real octants and voxels below the voxel's through the same map;
 //! - the colours' words ([`EncodedColours::words`]), then the normals'.
 
+use crate::colours::Bits;
 use crate::encode::WordBuffer;
 use crate::trace::kernel::{
     DESC_CLASSES, TDAG_CLASS_WORDS, TDAG_COUNT_ENTRY_WORDS, tdag_brick, tdag_child, tdag_level, tdag_node, tdag_root,
@@ -207,29 +208,6 @@ impl AttributeBuffer {
     }
 }
 
-/// Appends `w`-bit fields (`w <= 32`) to words, least significant bit first.
-struct BitPacker {
-    words: Vec<u32>,
-    len: u64,
-}
-
-impl BitPacker {
-    fn push(&mut self, v: u32, w: u32) {
-        if w == 0 {
-            return;
-        }
-        let (i, s) = ((self.len / 32) as usize, (self.len % 32) as u32);
-        if s == 0 {
-            self.words.push(0);
-        }
-        self.words[i] |= v << s;
-        if s + w > 32 {
-            self.words.push(v >> (32 - s));
-        }
-        self.len += u64::from(w);
-    }
-}
-
 /// Bits that hold every value up to `max`.
 fn width_for(max: u32) -> u32 {
     32 - max.leading_zeros()
@@ -265,7 +243,7 @@ fn pointer_counts(structure: &WordBuffer) -> Vec<u32> {
         }
     }
     let mut table = Vec::with_capacity(2 * bl);
-    let mut fields = BitPacker { words: Vec::new(), len: 0 };
+    let mut fields = Bits::new();
     let table_bits = 64 * bl as u64;
     for l in 0..bl {
         let (first, end) = (layout.node_starts[l][0] as usize, level_end(l));
@@ -327,7 +305,7 @@ fn tdag_counts(structure: &WordBuffer) -> Vec<u32> {
     }
     let entry = TDAG_COUNT_ENTRY_WORDS as usize;
     let mut table = vec![0u32; bl as usize * entry];
-    let mut fields = BitPacker { words: Vec::new(), len: 0 };
+    let mut fields = Bits::new();
     let table_bits = 32 * table.len() as u64;
     for (l, refs) in per_level.iter().enumerate() {
         let w = width_for(refs.iter().flatten().copied().max().unwrap_or(0));

@@ -93,18 +93,21 @@ fn unpack(w: u32) -> [u8; 3] {
     [(w >> 16) as u8, (w >> 8) as u8, w as u8]
 }
 
-/// Appends `w`-bit fields (`w <= 32`) to words.
-struct Bits {
-    words: Vec<u32>,
-    len: u64,
+/// Appends `w`-bit fields (`w <= 32`) to words, least significant bit first (also the attribute
+/// buffer's voxel counts).
+pub(crate) struct Bits {
+    /// The words so far.
+    pub(crate) words: Vec<u32>,
+    /// Bits so far.
+    pub(crate) len: u64,
 }
 
 impl Bits {
-    fn new() -> Bits {
+    pub(crate) fn new() -> Bits {
         Bits { words: Vec::new(), len: 0 }
     }
 
-    fn push(&mut self, v: u32, w: u32) {
+    pub(crate) fn push(&mut self, v: u32, w: u32) {
         if w == 0 {
             return;
         }

@@ -460,6 +460,16 @@ mod files {
         BuildOptions, ColourMode, Depth, Error, NoProgress, StructureKind, SvdagFile, SvdagFileProblem, build,
     };
 
+    /// Saves the model's every structure as `path` and loads it back: the same file, attribute
+    /// sections included (the last one saved, the TDAG, stays there).
+    fn round_trip_every_structure(model: &svdag_core::Model, path: &Path) {
+        for kind in [StructureKind::Dag, StructureKind::Svo, StructureKind::Tdag] {
+            let file = model.to_file(kind, &MemoryBudget::UNLIMITED).unwrap();
+            file.save(path).unwrap();
+            assert_eq!(SvdagFile::load(path).unwrap(), file, "{kind:?}");
+        }
+    }
+
     fn problem(r: svdag_core::Result<SvdagFile>) -> SvdagFileProblem {
         match r {
             Err(Error::SvdagFile { problem, .. }) => problem,
@@ -474,13 +484,8 @@ mod files {
         let colours = model.colours().unwrap().clone();
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("spot.svdag");
-        for kind in [StructureKind::Dag, StructureKind::Svo, StructureKind::Tdag] {
-            let file = model.to_file(kind, &MemoryBudget::UNLIMITED).unwrap();
-            file.save(&path).unwrap();
-            let back = SvdagFile::load(&path).unwrap();
-            assert_eq!(back.colours(), Some(&colours), "{kind:?}");
-            assert_eq!(back, file);
-        }
+        round_trip_every_structure(&model, &path);
+        assert_eq!(SvdagFile::load(&path).unwrap().colours(), Some(&colours));
         // Built again from the file, the model keeps them (unless colours are off).
         let again = build(&path, &BuildOptions::default(), &NoProgress).unwrap();
         assert_eq!(again.colours(), Some(&colours));
@@ -547,14 +552,8 @@ mod files {
         assert_eq!(model.stats().normals.as_ref().unwrap().bytes, normals.bytes());
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("spot.svdag");
-        for kind in [StructureKind::Dag, StructureKind::Svo, StructureKind::Tdag] {
-            let file = model.to_file(kind, &MemoryBudget::UNLIMITED).unwrap();
-            file.save(&path).unwrap();
-            let back = SvdagFile::load(&path).unwrap();
-            assert_eq!(back.normals(), Some(&normals), "{kind:?}");
-            assert_eq!(back.colours(), model.colours(), "{kind:?}");
-            assert_eq!(back, file);
-        }
+        round_trip_every_structure(&model, &path);
+        assert_eq!(SvdagFile::load(&path).unwrap().normals(), Some(&normals));
         let again = build(&path, &BuildOptions::default(), &NoProgress).unwrap();
         assert_eq!(again.normals(), Some(&normals));
         // Normals alone.
