@@ -19,7 +19,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// The file's extension names no format this crate reads.
-    #[error("{}: unsupported input (expected .obj, .gltf, .glb, .octree or .svdag)", path.display())]
+    #[error("{}: unsupported input (expected .obj, .gltf, .glb, .ply, .octree or .svdag)", path.display())]
     UnsupportedFormat {
         /// The file.
         path: PathBuf,
@@ -274,6 +274,24 @@ pub enum MeshProblem {
     ObjLine {
         /// The line, from 1.
         line: usize,
+        /// What is wrong.
+        what: &'static str,
+    },
+    /// A PLY header line that does not parse.
+    #[error("PLY header line {line}: {what}")]
+    PlyHeader {
+        /// The line, from 1.
+        line: usize,
+        /// What is wrong.
+        what: &'static str,
+    },
+    /// A PLY record that cannot be read.
+    #[error("PLY element {element:?}, record {index}: {what}")]
+    PlyData {
+        /// The element's name.
+        element: String,
+        /// The record, from 0.
+        index: u64,
         /// What is wrong.
         what: &'static str,
     },

@@ -196,7 +196,7 @@ fn bad_inputs_fail_cleanly() {
     std::fs::write(p("lost.gltf"), r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":8,"uri":"gone.bin"}]}"#)
         .unwrap();
     fails(&svdag(&["build", &s("lost.gltf"), "-o", &out]), dir.path(), "gone.bin");
-    fails(&svdag(&["stats", &s("model.ply")]), dir.path(), "unsupported");
+    fails(&svdag(&["stats", &s("model.xyz")]), dir.path(), "unsupported");
     fails(&svdag(&["stats", &s("absent.obj")]), dir.path(), "absent.obj");
     // Depth out of range, and a depth that contradicts the file.
     let o = svdag(&["build", &fixture("models/bunny.obj"), "--depth", "30", "-o", &out]);
@@ -370,4 +370,25 @@ fn render_shows_colours_by_default_and_not_with_colours_none() {
     ok(&svdag(&["render", &file, "--size", "96", "--cpu", "-o", &a]));
     ok(&svdag(&["render", "-d", "7", "--size", "96", "--cpu", "-o", &b]));
     assert_eq!(pixels(&a), pixels(&b), "an .svdag file renders in its colours");
+}
+
+/// A PLY file is a mesh input like the others (issue 12).
+#[test]
+fn stats_reads_a_ply_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let ply = dir.path().join("tetra.PLY");
+    std::fs::write(
+        &ply,
+        "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n\
+         element face 4\nproperty list uchar int vertex_indices\nend_header\n\
+         0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n",
+    )
+    .unwrap();
+    let obj = dir.path().join("tetra.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n").unwrap();
+    let from_ply = json(&svdag(&["stats", ply.to_str().unwrap(), "-d", "6", "--json"]));
+    let from_obj = json(&svdag(&["stats", obj.to_str().unwrap(), "-d", "6", "--json"]));
+    assert_eq!(from_ply["levels"], from_obj["levels"], "the same voxels from either format");
+    std::fs::write(&ply, "ply\nformat ascii 1.0\nelement vertex 99\nend_header\n").unwrap();
+    fails(&svdag(&["stats", ply.to_str().unwrap(), "-d", "6"]), dir.path(), "PLY");
 }

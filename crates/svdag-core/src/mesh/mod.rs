@@ -1,4 +1,5 @@
-//! Triangle meshes: loading Wavefront OBJ (a parser of its own) and glTF 2.0 (JSON through `gltf`).
+//! Triangle meshes: loading Wavefront OBJ and Stanford PLY (parsers of their own) and glTF 2.0
+//! (JSON through `gltf`).
 //!
 //! A [`Mesh`] is a position array and a triangle index array, in file units (glTF: world space,
 //! the default scene's node transforms applied). Loading checks what the voxelizer relies on:
@@ -33,7 +34,7 @@ pub struct Bounds {
 }
 
 impl Mesh {
-    /// Loads a mesh, choosing the format by extension: `.obj`, `.gltf` or `.glb`, within the
+    /// Loads a mesh, choosing the format by extension: `.obj`, `.gltf`, `.glb` or `.ply`, within the
     /// budget of the environment ([`MemoryBudget::from_environment`]).
     pub fn load(path: impl AsRef<Path>) -> Result<Mesh> {
         Self::load_within(path, &MemoryBudget::from_environment())
@@ -46,8 +47,41 @@ impl Mesh {
         match extension(path).as_deref() {
             Some("obj") => Self::obj_within(path, budget, true),
             Some("gltf" | "glb") => Self::gltf_within(path, budget, true),
+            Some("ply") => Self::ply_within(path, budget, true),
             _ => Err(Error::UnsupportedFormat { path: path.to_owned() }),
         }
+    }
+
+    /// Loads a Stanford PLY file (ASCII, binary little- or big-endian): the `vertex` element's
+    /// `x`, `y`, `z` and, when present, `red`, `green`, `blue` as vertex colours; the `face`
+    /// element's vertex-index lists, polygons fanned into triangles; every other element and
+    /// property ignored.
+    ///
+    /// ```
+    /// let ply = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
+    ///             property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
+    ///             0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    /// let mesh = svdag_core::Mesh::load_ply_from("t.ply", ply, &svdag_core::MemoryBudget::UNLIMITED)?;
+    /// assert_eq!((mesh.positions.len(), mesh.triangles.len()), (3, 1));
+    /// # Ok::<(), svdag_core::Error>(())
+    /// ```
+    pub fn load_ply(path: impl AsRef<Path>) -> Result<Mesh> {
+        Self::ply_within(path.as_ref(), &MemoryBudget::from_environment(), true)
+    }
+
+    fn ply_within(path: &Path, budget: &MemoryBudget, colours: bool) -> Result<Mesh> {
+        let bytes = crate::fsutil::read_input(path, budget)?;
+        let mesh = ply_load::parse(path, &bytes, budget, colours)?;
+        mesh.check(path)?;
+        Ok(mesh)
+    }
+
+    /// PLY bytes (`name` goes into errors) within `budget`, with vertex colours; what
+    /// [`Mesh::load_ply`] does after reading the file (and what the fuzz target feeds).
+    pub fn load_ply_from(name: impl AsRef<Path>, bytes: &[u8], budget: &MemoryBudget) -> Result<Mesh> {
+        let mesh = ply_load::parse(name.as_ref(), bytes, budget, true)?;
+        mesh.check(name.as_ref())?;
+        Ok(mesh)
     }
 
     /// Loads a mesh like [`Mesh::load`], without its colours: no material library or texture is
@@ -63,6 +97,7 @@ impl Mesh {
         let mut mesh = match extension(path).as_deref() {
             Some("obj") => Self::obj_within(path, budget, false)?,
             Some("gltf" | "glb") => Self::gltf_within(path, budget, false)?,
+            Some("ply") => Self::ply_within(path, budget, false)?,
             _ => Self::load_within(path, budget)?,
         };
         mesh.appearance = None;
@@ -366,6 +401,7 @@ mod appearance;
 mod mtl_load;
 #[cfg(feature = "obj")]
 mod obj_load;
+mod ply_load;
 
 #[cfg(feature = "gltf")]
 mod gltf_load;

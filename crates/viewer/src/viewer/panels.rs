@@ -13,8 +13,9 @@ impl ViewerApp {
         ui.label(format!("Model: {}", self.source.name()));
         ui.horizontal(|ui| {
             if ui.button("Open…").clicked() {
-                let picked =
-                    rfd::FileDialog::new().add_filter("models", &["obj", "gltf", "glb", "octree", "svdag"]).pick_file();
+                let picked = rfd::FileDialog::new()
+                    .add_filter("models", &["obj", "gltf", "glb", "ply", "octree", "svdag"])
+                    .pick_file();
                 if let Some(p) = picked {
                     self.start_build(&ctx, Source::Path(p));
                 }
