@@ -10,7 +10,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs=${FUZZ_SECONDS:-600}
-targets=${FUZZ_TARGETS:-"svdag_file octree obj gltf options materials ply"}
+targets=${FUZZ_TARGETS:-"svdag_file octree obj gltf options materials ply stl_off"}
 jobs=${FUZZ_PARALLEL:-2}
 rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
 command -v cargo-fuzz >/dev/null 2>&1 || cargo +nightly install cargo-fuzz --locked
@@ -19,7 +19,7 @@ command -v cargo-fuzz >/dev/null 2>&1 || cargo +nightly install cargo-fuzz --loc
 cargo build -q -p svdag-viewer
 svdag=target/debug/svdag
 c=fuzz/corpus
-mkdir -p $c/svdag_file $c/octree $c/obj $c/gltf $c/options $c/materials $c/ply fuzz/logs
+mkdir -p $c/svdag_file $c/octree $c/obj $c/gltf $c/options $c/materials $c/ply $c/stl_off fuzz/logs
 tetra=$c/obj/tetra.obj
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n' > "$tetra"
 printf 'o a\nv 0 0 0\nv 2 0 0\nv 2 2 0\nv 0 2 0\nf -4 -3 -2 -1\no b\nv 0 0 1\nv 1 1 1\nv 0 1 1\nf 5/1/1 6/1/1 7/1/1\n' > $c/obj/quad.obj
@@ -59,6 +59,19 @@ for fmt, e in [("ascii", None), ("binary_little_endian", "<"), ("binary_big_endi
         body += b"".join(struct.pack(e + "B" + "i" * len(t), len(t), *t) for t in f) + struct.pack(e + "i", 7)
     open(f"{sys.argv[1]}/tetra-{fmt}.ply", "wb").write(head + body)
 PY
+# STL (first byte even) in both encodings and OFF (odd), a tetrahedron and a quad.
+python3 - "$c/stl_off" <<'PY'
+import struct, sys
+v = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)]
+f = [(0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)]
+binary = b"solid".ljust(80, b" ") + struct.pack("<I", len(f))
+binary += b"".join(struct.pack("<12fH", 0, 0, 1, *v[a], *v[b], *v[c], 0) for a, b, c in f)
+ascii = "solid t\n" + "".join("facet normal 0 0 1\nouter loop\n" + "".join(f"vertex {x} {y} {z}\n" for x, y, z in (v[i] for i in t)) + "endloop\nendfacet\n" for t in f) + "endsolid t\n"
+off = "OFF\n# t\n4 5 0\n" + "".join(f"{x} {y} {z}\n" for x, y, z in v) + "".join(f"3 {a} {b} {c}\n" for a, b, c in f) + "4 0 1 2 3 255 0 0\n"
+open(f"{sys.argv[1]}/tetra-binary.stl", "wb").write(b"\0" + binary)
+open(f"{sys.argv[1]}/tetra-ascii.stl", "wb").write(b"\0" + ascii.encode())
+open(f"{sys.argv[1]}/tetra.off", "wb").write(b"\1" + off.encode())
+PY
 # Materials: an MTL library (first byte even) and small PNGs of several colour types (odd).
 { printf '\0'; cat assets/models/spot.mtl; printf 'newmtl b\nKd 0.1 0.2 0.3\nmap_Kd -s 1 1 1 t.png\n'; } > $c/materials/spot.mtl
 python3 - "$c/materials" <<'PY'
@@ -78,7 +91,7 @@ for s in "1.8,1.4,2.0,0.5,0.5,0.5,0,1,0,45" "0,0,-3,0.5,0.5,0.5,0,1,0,90" "+z" "
   printf '%s' "$s" > "$c/options/$(printf '%s' "$s" | md5sum | cut -c1-8)"
 done
 
-dict() { case $1 in obj) echo "-dict=fuzz/dict/obj.dict";; gltf) echo "-dict=fuzz/dict/gltf.dict";; octree) echo "-dict=fuzz/dict/octree.dict";; ply) echo "-dict=fuzz/dict/ply.dict";; esac; }
+dict() { case $1 in obj) echo "-dict=fuzz/dict/obj.dict";; gltf) echo "-dict=fuzz/dict/gltf.dict";; octree) echo "-dict=fuzz/dict/octree.dict";; ply) echo "-dict=fuzz/dict/ply.dict";; stl_off) echo "-dict=fuzz/dict/stl_off.dict";; esac; }
 run() {
   local t=$1
   cargo +nightly fuzz run "$t" --fuzz-dir fuzz "$c/$t" -- -max_total_time="$secs" -rss_limit_mb=2048 -timeout=20 \

@@ -19,7 +19,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// The file's extension names no format this crate reads.
-    #[error("{}: unsupported input (expected .obj, .gltf, .glb, .ply, .octree or .svdag)", path.display())]
+    #[error("{}: unsupported input (expected .obj, .gltf, .glb, .ply, .stl, .off, .octree or .svdag)", path.display())]
     UnsupportedFormat {
         /// The file.
         path: PathBuf,
@@ -292,6 +292,22 @@ pub enum MeshProblem {
         element: String,
         /// The record, from 0.
         index: u64,
+        /// What is wrong.
+        what: &'static str,
+    },
+    /// An STL file that cannot be read.
+    #[error("STL facet {facet}: {what}")]
+    Stl {
+        /// The facet, from 0.
+        facet: usize,
+        /// What is wrong.
+        what: &'static str,
+    },
+    /// A line of an OFF file that does not parse.
+    #[error("OFF line {line}: {what}")]
+    Off {
+        /// The line, from 1.
+        line: usize,
         /// What is wrong.
         what: &'static str,
     },

@@ -1,6 +1,6 @@
 //! The whole pipeline behind one call: any supported input in, its SVO and minimal DAG out.
 //!
-//! Inputs are recognised by extension: a mesh (`.obj`, `.gltf`, `.glb`, `.ply`, voxelized at a depth the
+//! Inputs are recognised by extension: a mesh (`.obj`, `.gltf`, `.glb`, `.ply`, `.stl`, `.off`, voxelized at a depth the
 //! caller gives), an ooc_svo_builder triple (`.octree`) or an `.svdag` file. Each step is timed and
 //! reported to a [`Progress`].
 
@@ -22,7 +22,7 @@ use std::time::Instant;
 /// The kind of an input file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum InputKind {
-    /// A triangle mesh: `.obj`, `.gltf`, `.glb`, `.ply`.
+    /// A triangle mesh: `.obj`, `.gltf`, `.glb`, `.ply`, `.stl`, `.off`.
     Mesh,
     /// An ooc_svo_builder triple: `.octree` (or `.octreenodes` / `.octreedata`).
     Octree,
@@ -34,7 +34,7 @@ impl InputKind {
     /// The kind of `path`, by extension.
     pub fn of(path: &Path) -> Result<InputKind> {
         match extension(path).as_deref() {
-            Some("obj" | "gltf" | "glb" | "ply") => Ok(InputKind::Mesh),
+            Some("obj" | "gltf" | "glb" | "ply" | "stl" | "off") => Ok(InputKind::Mesh),
             Some("octree" | "octreenodes" | "octreedata") => Ok(InputKind::Octree),
             Some("svdag") => Ok(InputKind::Svdag),
             _ => Err(Error::UnsupportedFormat { path: path.to_owned() }),

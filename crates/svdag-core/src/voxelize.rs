@@ -44,9 +44,23 @@ impl GridFrame {
             let min = if len[k] == longest { bounds.min[k] } else { bounds.min[k] - (longest - len[k]) / 2.0 };
             origin[k] = f64::from(min);
         }
+        if !(longest.is_finite() && origin.iter().all(|o| o.is_finite())) {
+            // Extents past f32's range (finite positions near ±3.4e38): the same frame in f64,
+            // which holds them. (Every other mesh keeps the f32 arithmetic its figures were
+            // checked with.)
+            return Self::enclosing_f64(bounds);
+        }
         // A mesh collapsed to a point still gets a grid (every vertex in cell 0).
         let side = if longest > 0.0 { f64::from(longest) } else { 1.0 };
         GridFrame { origin, side }
+    }
+
+    fn enclosing_f64(bounds: &Bounds) -> GridFrame {
+        let (min, max) = (bounds.min.map(f64::from), bounds.max.map(f64::from));
+        let len = [0, 1, 2].map(|k| max[k] - min[k]);
+        let longest = len[0].max(len[1]).max(len[2]);
+        let origin = [0, 1, 2].map(|k| if len[k] == longest { min[k] } else { min[k] - (longest - len[k]) / 2.0 });
+        GridFrame { origin, side: if longest > 0.0 { longest } else { 1.0 } }
     }
 
     /// The world edge length of one cell at `depth`.

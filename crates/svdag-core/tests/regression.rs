@@ -25,7 +25,7 @@ fn load(path: &Path) -> Result<(), String> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
     let budget = budget();
     let r: svdag_core::Result<()> = match ext {
-        "obj" | "gltf" | "glb" | "ply" => Mesh::load_within(path, &budget).map(drop),
+        "obj" | "gltf" | "glb" | "ply" | "stl" | "off" => Mesh::load_within(path, &budget).map(drop),
         "octree" => import_octree_within(path, &budget).map(drop),
         "svdag" => build(path, &BuildOptions { budget, ..Default::default() }, &NoProgress)
             .and_then(|model| model.voxel_set(&budget).map(drop)),

@@ -1,5 +1,5 @@
-//! Triangle meshes: loading Wavefront OBJ and Stanford PLY (parsers of their own) and glTF 2.0
-//! (JSON through `gltf`).
+//! Triangle meshes: loading Wavefront OBJ, Stanford PLY, STL and OFF (parsers of their own) and
+//! glTF 2.0 (JSON through `gltf`).
 //!
 //! A [`Mesh`] is a position array and a triangle index array, in file units (glTF: world space,
 //! the default scene's node transforms applied). Loading checks what the voxelizer relies on:
@@ -34,7 +34,8 @@ pub struct Bounds {
 }
 
 impl Mesh {
-    /// Loads a mesh, choosing the format by extension: `.obj`, `.gltf`, `.glb` or `.ply`, within the
+    /// Loads a mesh, choosing the format by extension: `.obj`, `.gltf`, `.glb`, `.ply`, `.stl` or
+    /// `.off`, within the
     /// budget of the environment ([`MemoryBudget::from_environment`]).
     pub fn load(path: impl AsRef<Path>) -> Result<Mesh> {
         Self::load_within(path, &MemoryBudget::from_environment())
@@ -48,6 +49,10 @@ impl Mesh {
             Some("obj") => Self::obj_within(path, budget, true),
             Some("gltf" | "glb") => Self::gltf_within(path, budget, true),
             Some("ply") => Self::ply_within(path, budget, true),
+            Some(ext @ ("stl" | "off")) => {
+                let bytes = crate::fsutil::read_input(path, budget)?;
+                Self::load_simple_from(ext, path, &bytes, budget)
+            }
             _ => Err(Error::UnsupportedFormat { path: path.to_owned() }),
         }
     }
@@ -73,6 +78,27 @@ impl Mesh {
         let bytes = crate::fsutil::read_input(path, budget)?;
         let mesh = ply_load::parse(path, &bytes, budget, colours)?;
         mesh.check(path)?;
+        Ok(mesh)
+    }
+
+    /// STL (`format` `"stl"`, binary or ASCII) or OFF (`"off"`) bytes (`name` goes into errors)
+    /// within `budget`: what [`Mesh::load`] does with such a file after reading it (and what the
+    /// fuzz target feeds). STL corners that are equal bit for bit become one vertex.
+    ///
+    /// ```
+    /// let off = b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    /// let mesh = svdag_core::Mesh::load_simple_from("off", "t.off", off, &svdag_core::MemoryBudget::UNLIMITED)?;
+    /// assert_eq!(mesh.triangles, vec![[0, 1, 2]]);
+    /// # Ok::<(), svdag_core::Error>(())
+    /// ```
+    pub fn load_simple_from(format: &str, name: impl AsRef<Path>, bytes: &[u8], budget: &MemoryBudget) -> Result<Mesh> {
+        let name = name.as_ref();
+        let mesh = match format {
+            "stl" => stl_load::parse(name, bytes, budget)?,
+            "off" => off_load::parse(name, bytes, budget)?,
+            _ => return Err(Error::UnsupportedFormat { path: name.to_owned() }),
+        };
+        mesh.check(name)?;
         Ok(mesh)
     }
 
@@ -401,7 +427,9 @@ mod appearance;
 mod mtl_load;
 #[cfg(feature = "obj")]
 mod obj_load;
+mod off_load;
 mod ply_load;
+mod stl_load;
 
 #[cfg(feature = "gltf")]
 mod gltf_load;

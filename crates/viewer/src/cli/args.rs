@@ -36,7 +36,7 @@ pub struct ScriptArgs {
 /// Arguments naming an input and how to build it.
 #[derive(clap::Args, Debug, Clone)]
 pub struct InputArgs {
-    /// A mesh (.obj, .gltf, .glb, .ply), an ooc .octree file or an .svdag file; the bundled default
+    /// A mesh (.obj, .gltf, .glb, .ply, .stl, .off), an ooc .octree file or an .svdag file; the bundled default
     /// model when left out.
     pub input: Option<PathBuf>,
     /// Depth D of the voxel grid (2^D a side) for meshes [default: 10]; for other inputs, when

@@ -1,6 +1,6 @@
 //! The command line: `view`, `build`, `stats`, `verify`, `export` and `render`.
 //!
-//! INPUT is a mesh (`.obj`, `.gltf`, `.glb`, `.ply`, voxelized at `--depth`), an ooc_svo_builder
+//! INPUT is a mesh (`.obj`, `.gltf`, `.glb`, `.ply`, `.stl`, `.off`, voxelized at `--depth`), an ooc_svo_builder
 //! `.octree` file or an `.svdag` file; left out, it is the bundled default model. Errors end the
 //! process with a one-line message and a non-zero status, and no output file is left behind:
 //! every file is written to a temporary name and renamed into place only when complete.

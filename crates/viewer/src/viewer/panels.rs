@@ -14,7 +14,7 @@ impl ViewerApp {
         ui.horizontal(|ui| {
             if ui.button("Open…").clicked() {
                 let picked = rfd::FileDialog::new()
-                    .add_filter("models", &["obj", "gltf", "glb", "ply", "octree", "svdag"])
+                    .add_filter("models", &["obj", "gltf", "glb", "ply", "stl", "off", "octree", "svdag"])
                     .pick_file();
                 if let Some(p) = picked {
                     self.start_build(&ctx, Source::Path(p));
