@@ -103,6 +103,13 @@ pub enum Error {
         /// The structure it was given with.
         structure: crate::StructureKind,
     },
+    /// A grid frame that cannot be made (a bad `--bbox` or `--voxel-size`, or both a depth and
+    /// a voxel size).
+    #[error("bad grid frame: {why}")]
+    BadGridFrame {
+        /// What is wrong.
+        why: &'static str,
+    },
     /// A mesh input was given without a voxelization depth.
     #[error("{}: a mesh needs a depth to be voxelized at", path.display())]
     DepthRequired {

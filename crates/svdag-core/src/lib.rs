@@ -97,9 +97,11 @@ pub use ooc::{
     export as export_octree, export_with_payload as export_octree_with_payload, import as import_octree,
     import_within as import_octree_within, read_header as read_octree_header,
 };
-pub use pipeline::{BuildOptions, BuildPath, ColourMode, InputKind, Model, NormalMode, build, build_mesh};
+pub use pipeline::{
+    BuildOptions, BuildPath, ColourMode, FrameOptions, InputKind, Model, NormalMode, build, build_mesh,
+};
 pub use progress::{NoProgress, Progress, Stage};
-pub use stats::{ColourStats, LevelStats, NormalStats, Stats, StructureStats, Timings};
+pub use stats::{ColourStats, FrameStats, LevelStats, NormalStats, Stats, StructureStats, Timings};
 pub use stream::{StreamOptions, StreamedDag, build_dag_streaming};
 pub use tdag::Tdag;
 pub use tdag_layout::{

@@ -121,6 +121,38 @@ pub struct BuildOptions {
     /// Whether mesh builds make voxel normals (the mesh's smooth normals, 16 bits a voxel), which
     /// the tracer lights instead of the voxels' faces.
     pub normals: NormalMode,
+    /// Where a mesh's grid lies: around the mesh's own box by default.
+    pub frame: FrameOptions,
+}
+
+/// Where a mesh's voxel grid lies (issue 12), so that several meshes can share one.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameOptions {
+    /// A world box to place the grid around instead of the mesh's bounds: the same cube rule
+    /// ([`GridFrame::enclosing`]); meshes given the same box get the same grid, and triangles
+    /// outside it set no voxels.
+    pub bbox: Option<crate::Bounds>,
+    /// The voxel edge in world units, instead of a depth ([`GridFrame::with_voxel_size`], around
+    /// `bbox` or the mesh's bounds): meshes given the same size lie on one lattice.
+    pub voxel_size: Option<f64>,
+}
+
+impl FrameOptions {
+    /// The grid and depth for a mesh of `bounds` asked for at `depth`.
+    pub fn resolve(&self, bounds: &crate::Bounds, depth: Option<Depth>) -> Result<(GridFrame, Option<Depth>)> {
+        if let Some(b) = &self.bbox {
+            let finite = b.min.iter().chain(&b.max).all(|c| c.is_finite());
+            if !finite || (0..3).any(|k| b.max[k] < b.min[k]) {
+                return Err(Error::BadGridFrame { why: "the box must be finite, its minimum at or below its maximum" });
+            }
+        }
+        let bounds = self.bbox.as_ref().unwrap_or(bounds);
+        match (self.voxel_size, depth) {
+            (Some(_), Some(_)) => Err(Error::BadGridFrame { why: "give a depth or a voxel size, not both" }),
+            (Some(size), None) => GridFrame::with_voxel_size(bounds, size).map(|(f, d)| (f, Some(d))),
+            (None, depth) => Ok((GridFrame::enclosing(bounds), depth)),
+        }
+    }
 }
 
 /// Whether a mesh build makes voxel normals (issue 11), in memory or streaming. Files keep the
@@ -183,7 +215,8 @@ impl Model {
         };
         timings.tdag = start.elapsed().as_secs_f64() * 1e3;
         let tdag_bytes = tdag.as_ref().map_or_else(|&words| 4 * words, WordBuffer::bytes);
-        let stats = Stats::of_dag_and_tdag(name, &dag, &tdag_levels, tdag_bytes, timings);
+        let mut stats = Stats::of_dag_and_tdag(name, &dag, &tdag_levels, tdag_bytes, timings);
+        stats.frame = crate::stats::FrameStats::of(&frame, dag.depth());
         Ok(Model {
             kind,
             frame,
@@ -439,7 +472,9 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
     };
     match kind {
         InputKind::Mesh => {
-            let depth = options.depth.ok_or_else(|| Error::DepthRequired { path: path.to_owned() })?;
+            if options.depth.is_none() && options.frame.voxel_size.is_none() {
+                return Err(Error::DepthRequired { path: path.to_owned() });
+            }
             let mut note = None;
             let mesh = timed(progress, Stage::Load, &mut t.load, || match options.colours {
                 ColourMode::None => Mesh::load_geometry_within(path, &options.budget),
@@ -452,8 +487,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
                     other => other,
                 },
             })?;
-            let options = BuildOptions { depth: Some(depth), ..*options };
-            let mut model = build_mesh(name, mesh, &options, progress)?;
+            let mut model = build_mesh(name, mesh, options, progress)?;
             model.set_load_time(t.load);
             model.colour_note = model.colour_note.take().or(note);
             Ok(model)
@@ -543,9 +577,9 @@ pub fn build_mesh(
     progress: &dyn Progress,
 ) -> Result<Model> {
     let name = name.into();
-    let depth = options.depth.ok_or_else(|| Error::DepthRequired { path: name.clone().into() })?;
+    let (frame, depth) = options.frame.resolve(&mesh.bounds(), options.depth)?;
+    let depth = depth.ok_or_else(|| Error::DepthRequired { path: name.clone().into() })?;
     let mut t = Timings::default();
-    let frame = GridFrame::enclosing(&mesh.bounds());
     let mut coloured = mesh.appearance.is_some() && options.colours != ColourMode::None;
     let mut normals = options.normals != NormalMode::None;
     let region_bits = crate::stream::StreamOptions::default().region_bits;

@@ -102,6 +102,24 @@ impl NormalStats {
     }
 }
 
+/// Where a build's grid lies in the world (issue 12).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FrameStats {
+    /// World position of the grid's minimum corner.
+    pub origin: [f64; 3],
+    /// World length of the grid cube's side.
+    pub side: f64,
+    /// World edge of one voxel (`side / 2^D`).
+    pub voxel_size: f64,
+}
+
+impl FrameStats {
+    /// The figures of `frame` at `depth`.
+    pub fn of(frame: &crate::GridFrame, depth: crate::Depth) -> FrameStats {
+        FrameStats { origin: frame.origin, side: frame.side, voxel_size: frame.voxel_size(depth) }
+    }
+}
+
 /// Per-level and total figures of a voxel set's SVO and minimal DAG.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Stats {
@@ -129,6 +147,8 @@ pub struct Stats {
     pub colours: Option<ColourStats>,
     /// The voxel normals, when the build made them; JSON `null` otherwise.
     pub normals: Option<NormalStats>,
+    /// Where the grid lies in the world (the unit cube for inputs without a placement).
+    pub frame: FrameStats,
     /// Step timings.
     pub timings_ms: Timings,
 }
@@ -217,6 +237,7 @@ impl Stats {
             dag_bits_per_voxel: if voxels > 0 { 8.0 * dag_s.bytes as f64 / voxels as f64 } else { 0.0 },
             colours: None,
             normals: None,
+            frame: FrameStats::of(&crate::GridFrame::UNIT, depth),
             timings_ms: timings,
         }
     }

@@ -63,6 +63,42 @@ impl GridFrame {
         GridFrame { origin, side: if longest > 0.0 { longest } else { 1.0 } }
     }
 
+    /// The grid around `bounds` whose cells are `voxel_size` wide (issue 12): the origin is the
+    /// box's minimum corner snapped down to a multiple of `voxel_size` on each axis, and the depth
+    /// the smallest (from [`Depth::MIN`]) whose `voxel_size × 2^D` reaches the box's maximum on
+    /// every axis, so that any meshes voxelized with the same voxel size line up voxel for voxel
+    /// (their cells lie on one lattice). [`Error::BadGridFrame`] for a size that is not finite and
+    /// positive or a box that is not finite; [`Error::DepthOutOfRange`] past [`Depth::MAX`].
+    ///
+    /// ```
+    /// use svdag_core::{Bounds, GridFrame};
+    /// let b = Bounds { min: [0.25, -1.0, 0.0], max: [2.0, 0.5, 0.75] };
+    /// let (frame, depth) = GridFrame::with_voxel_size(&b, 0.5)?;
+    /// // 4 cells along x (the longest reach from the snapped origin): a 2^2 grid.
+    /// assert_eq!((frame.origin, frame.side, depth.get()), ([0.0, -1.0, 0.0], 2.0, 2));
+    /// # Ok::<(), svdag_core::Error>(())
+    /// ```
+    pub fn with_voxel_size(bounds: &Bounds, voxel_size: f64) -> Result<(GridFrame, Depth)> {
+        if !(voxel_size.is_finite() && voxel_size > 0.0) {
+            return Err(Error::BadGridFrame { why: "the voxel size must be a finite positive number" });
+        }
+        let (min, max) = (bounds.min.map(f64::from), bounds.max.map(f64::from));
+        if !min.iter().chain(&max).all(|c| c.is_finite()) || (0..3).any(|k| max[k] < min[k]) {
+            return Err(Error::BadGridFrame { why: "the box must be finite, its minimum at or below its maximum" });
+        }
+        let origin = min.map(|m| (m / voxel_size).floor() * voxel_size);
+        let cells = (0..3).map(|k| (max[k] - origin[k]) / voxel_size).fold(1.0f64, f64::max);
+        let mut d = Depth::MIN;
+        while ((1u64 << d) as f64) < cells {
+            d += 1;
+            if d > Depth::MAX {
+                return Err(Error::DepthOutOfRange { depth: cells.log2().ceil().min(f64::from(u32::MAX)) as u32 });
+            }
+        }
+        let depth = Depth::new(d)?;
+        Ok((GridFrame { origin, side: voxel_size * depth.grid() as f64 }, depth))
+    }
+
     /// The world edge length of one cell at `depth`.
     pub fn voxel_size(&self, depth: Depth) -> f64 {
         self.side / depth.grid() as f64

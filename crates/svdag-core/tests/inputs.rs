@@ -59,7 +59,7 @@ fn malformed_gltf_and_unknown_extensions() {
     let dir = tempdir();
     let p = write(dir.path(), "broken.gltf", "{ not json");
     assert!(matches!(Mesh::load(&p), Err(Error::Mesh { problem: MeshProblem::Gltf(_), .. })));
-    let p = write(dir.path(), "model.stl", "solid");
+    let p = write(dir.path(), "model.3mf", "solid");
     assert!(matches!(Mesh::load(&p), Err(Error::UnsupportedFormat { .. })));
     assert!(matches!(Mesh::load(dir.path().join("absent.obj")), Err(Error::Io { .. })));
 }

@@ -392,3 +392,23 @@ fn stats_reads_a_ply_mesh() {
     std::fs::write(&ply, "ply\nformat ascii 1.0\nelement vertex 99\nend_header\n").unwrap();
     fails(&svdag(&["stats", ply.to_str().unwrap(), "-d", "6"]), dir.path(), "PLY");
 }
+
+/// `--bbox` and `--voxel-size` place the grid (issue 12); `stats` shows it.
+#[test]
+fn the_grid_frame_can_be_given() {
+    let bunny = fixture("models/bunny.obj");
+    let s = json(&svdag(&["stats", &bunny, "--voxel-size", "0.004", "--json"]));
+    assert_eq!(s["frame"]["voxel_size"].as_f64(), Some(0.004));
+    assert_eq!(s["depth"].as_u64(), Some(6));
+    let b = json(&svdag(&["stats", &bunny, "-d", "5", "--bbox", "-1,-1,-1,1,1,1", "--json"]));
+    assert_eq!(b["frame"]["origin"], serde_json::json!([-1.0, -1.0, -1.0]));
+    assert_eq!(b["frame"]["side"].as_f64(), Some(2.0));
+    let dir = tempfile::tempdir().unwrap();
+    let both = svdag(&["stats", &bunny, "-d", "5", "--voxel-size", "0.01"]);
+    assert!(!both.status.success() && String::from_utf8_lossy(&both.stderr).contains("cannot be used with"));
+    let inverted = svdag(&["stats", &bunny, "--bbox", "1,1,1,0,0,0", "-d", "5"]);
+    assert!(!inverted.status.success() && String::from_utf8_lossy(&inverted.stderr).contains("minimum at or below"));
+    fails(&svdag(&["stats", &bunny, "--voxel-size", "0"]), dir.path(), "finite positive");
+    let text = ok(&svdag(&["stats", &bunny, "-d", "5"]));
+    assert!(text.contains("grid frame: origin"), "{text}");
+}

@@ -65,6 +65,15 @@ pub struct InputArgs {
     /// With --colours lossy: the largest change of a colour channel of any voxel (0–64) [default: 4].
     #[arg(long, value_name = "E", value_parser = clap::value_parser!(u8).range(0..=64))]
     pub colour_error: Option<u8>,
+    /// Place a mesh's grid around this world box instead of the mesh's own
+    /// (minx,miny,minz,maxx,maxy,maxz; the same cube rule), so that meshes given the same box
+    /// share one grid.
+    #[arg(long, value_name = "BOX", value_parser = parse_bbox, allow_hyphen_values = true)]
+    pub bbox: Option<svdag_core::Bounds>,
+    /// The voxel edge in world units, instead of --depth: the grid's origin snapped to a multiple
+    /// of it, its depth the smallest that covers the box, so meshes given the same size line up.
+    #[arg(long, value_name = "S", conflicts_with = "depth")]
+    pub voxel_size: Option<f64>,
     /// Voxel normals too (the mesh's smooth normals, 16 bits a voxel), which `render` lights
     /// instead of the voxels' faces.
     #[arg(long)]
@@ -91,6 +100,7 @@ impl InputArgs {
                 (mode, _) => mode,
             },
             normals: if self.normals { svdag_core::NormalMode::Required } else { svdag_core::NormalMode::None },
+            frame: svdag_core::FrameOptions { bbox: self.bbox, voxel_size: self.voxel_size },
             ..Default::default()
         }
     }
@@ -245,6 +255,20 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 fn parse_depth(s: &str) -> Result<Depth, String> {
     let d: u32 = s.parse().map_err(|_| format!("{s:?} is not a whole number"))?;
     Depth::new(d).map_err(|e| e.to_string())
+}
+
+fn parse_bbox(s: &str) -> Result<svdag_core::Bounds, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f32>().map_err(|_| format!("{x:?} is not a number")))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [a, b, c, d, e, f] if v.iter().all(|x| x.is_finite()) && a <= d && b <= e && c <= f => {
+            Ok(svdag_core::Bounds { min: [a, b, c], max: [d, e, f] })
+        }
+        [_, _, _, _, _, _] => Err("expected finite numbers, each minimum at or below its maximum".into()),
+        _ => Err(format!("expected minx,miny,minz,maxx,maxy,maxz (6 numbers), got {}", v.len())),
+    }
 }
 
 fn parse_colours(s: &str) -> Result<ColourMode, String> {

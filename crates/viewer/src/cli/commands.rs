@@ -60,7 +60,8 @@ fn load(input: &InputArgs, bars: &Bars) -> Result<Model> {
     let mut options = input.options();
     match &input.input {
         Some(path) => {
-            if options.depth.is_none() && InputKind::of(path)? == InputKind::Mesh {
+            if options.depth.is_none() && options.frame.voxel_size.is_none() && InputKind::of(path)? == InputKind::Mesh
+            {
                 options.depth = Some(Depth::new(super::DEFAULT_MESH_DEPTH)?);
             }
             let model = svdag_core::build(path, &options, bars)?;
@@ -70,7 +71,9 @@ fn load(input: &InputArgs, bars: &Bars) -> Result<Model> {
             Ok(model)
         }
         None => {
-            options.depth = Some(options.depth.unwrap_or(Depth::new(default_model::DEPTH)?));
+            if options.frame.voxel_size.is_none() {
+                options.depth = Some(options.depth.unwrap_or(Depth::new(default_model::DEPTH)?));
+            }
             let t = std::time::Instant::now();
             let mesh = default_model::mesh()?;
             let load_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -163,6 +166,8 @@ fn print_table(s: &Stats) -> std::io::Result<()> {
         );
         out!("colours: {} {} bytes ({:.2} bit/voxel, {quality}) {counts}", c.codec, c.bytes, c.bits_per_voxel)?;
     }
+    let f = &s.frame;
+    out!("grid frame: origin {:?}, side {}, voxel size {}", f.origin, f.side, f.voxel_size)?;
     if let Some(n) = &s.normals {
         out!("normals: 16-bit octahedral codes, {} {} bytes ({:.2} bit/voxel)", n.codec, n.bytes, n.bits_per_voxel)?;
     }
