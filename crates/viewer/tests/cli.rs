@@ -412,3 +412,42 @@ fn the_grid_frame_can_be_given() {
     let text = ok(&svdag(&["stats", &bunny, "-d", "5"]));
     assert!(text.contains("grid frame: origin"), "{text}");
 }
+
+/// Several inputs in one run (issue 12): JSON lines, a folder of outputs, one failure not
+/// stopping the others and the exit status saying so.
+#[test]
+fn batches_of_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let bunny = fixture("models/bunny.obj");
+    let spot = fixture("../../assets/models/spot.obj");
+    let out = svdag(&["stats", &bunny, &spot, "-d", "5", "--json"]);
+    let text = ok(&out);
+    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).expect("a JSON line")).collect();
+    assert_eq!(lines.len(), 2);
+    assert!(
+        lines[0]["input"].as_str().unwrap().ends_with("bunny.obj")
+            && lines[1]["input"].as_str().unwrap().ends_with("spot.obj")
+    );
+    // One missing input: the others still print, the run fails and says how many.
+    let missing = dir.path().join("absent.obj").display().to_string();
+    let out = svdag(&["stats", &bunny, &missing, &spot, "-d", "5", "--json"]);
+    assert!(!out.status.success());
+    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 2, "the two good inputs print");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("absent.obj") && err.contains("1 of 3 inputs failed"), "{err}");
+    // build into a folder: one file a good input.
+    let folder = format!("{}/", dir.path().join("parts").display());
+    std::fs::create_dir(dir.path().join("parts")).unwrap();
+    let out = svdag(&["build", &bunny, &missing, &spot, "-d", "5", "-o", &folder]);
+    assert!(!out.status.success());
+    let mut made: Vec<String> = std::fs::read_dir(dir.path().join("parts"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    made.sort();
+    assert_eq!(made, ["bunny.svdag", "spot.svdag"]);
+    // Several inputs need a folder.
+    let file = dir.path().join("one.svdag").display().to_string();
+    let out = svdag(&["build", &bunny, &spot, "-d", "5", "-o", &file]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("-o DIR/"));
+}

@@ -154,6 +154,10 @@ pub enum Command {
         /// The input.
         #[command(flatten)]
         input: InputArgs,
+        /// More inputs, built one after the other into the folder `-o DIR/` (one failure does
+        /// not stop the others; the exit status says whether any failed).
+        #[arg(value_name = "MORE")]
+        more: Vec<PathBuf>,
         /// The .svdag file to write.
         #[arg(long, short)]
         output: PathBuf,
@@ -169,6 +173,10 @@ pub enum Command {
         /// The input.
         #[command(flatten)]
         input: InputArgs,
+        /// More inputs, one after the other (with --json, one JSON object a line); one failure
+        /// does not stop the others, the exit status says whether any failed.
+        #[arg(value_name = "MORE")]
+        more: Vec<PathBuf>,
         /// Print only the JSON object on stdout.
         #[arg(long)]
         json: bool,

@@ -35,8 +35,15 @@ pub(super) fn run(cli: Cli) -> Result<()> {
     };
     match command {
         Command::View { path, depth, script } => view(path, depth, script),
-        Command::Build { input, output, structure, json } => build(&input, &output, structure, json, &bars),
-        Command::Stats { input, json, voxels } => stats(&input, json, voxels.as_deref(), &bars),
+        Command::Build { input, more, output, structure, json } => {
+            batch(&input, &more, |i, path| build(i, path, &output, structure, json, more.is_empty(), &bars))
+        }
+        Command::Stats { input, more, json, voxels } => {
+            if !more.is_empty() && voxels.is_some() {
+                bail!("--voxels writes one file: give one input");
+            }
+            batch(&input, &more, |i, path| stats(i, path, json, more.is_empty(), voxels.as_deref(), &bars))
+        }
         Command::Verify { input } => verify(&input, &bars),
         Command::Render(args) => render(&args, &bars),
         Command::Export { input, format: ExportFormat::Octree, output } => export(&input, &output, &bars),
@@ -54,11 +61,16 @@ fn ensure_extension(path: &Path, ext: &str, what: &str) -> Result<()> {
 }
 
 fn load(input: &InputArgs, bars: &Bars) -> Result<Model> {
+    load_path(input, input.input.as_deref(), bars)
+}
+
+/// [`load`] of `path` (the bundled model for `None`) with the options of `input`.
+fn load_path(input: &InputArgs, path: Option<&Path>, bars: &Bars) -> Result<Model> {
     if input.colour_error.is_some() && !matches!(input.colours, svdag_core::ColourMode::Lossy { .. }) {
         anyhow::bail!("--colour-error needs --colours lossy");
     }
     let mut options = input.options();
-    match &input.input {
+    match path {
         Some(path) => {
             if options.depth.is_none() && options.frame.voxel_size.is_none() && InputKind::of(path)? == InputKind::Mesh
             {
@@ -84,9 +96,54 @@ fn load(input: &InputArgs, bars: &Bars) -> Result<Model> {
     }
 }
 
-fn build(input: &InputArgs, output: &Path, structure: StructureArg, json: bool, bars: &Bars) -> Result<()> {
+/// Runs `one` on the input of `input` and on each of `more` (issue 12's batches): one failure
+/// does not stop the others (each prints its error), and the run fails if any did.
+fn batch(input: &InputArgs, more: &[PathBuf], one: impl Fn(&InputArgs, Option<&Path>) -> Result<()>) -> Result<()> {
+    if more.is_empty() {
+        return one(input, input.input.as_deref());
+    }
+    let paths: Vec<&Path> = input.input.iter().map(PathBuf::as_path).chain(more.iter().map(PathBuf::as_path)).collect();
+    let failed = paths
+        .iter()
+        .filter(|p| match one(input, Some(p)) {
+            Ok(()) => false,
+            Err(e) => {
+                eprintln!("svdag: error: {e:#}");
+                true
+            }
+        })
+        .count();
+    if failed > 0 {
+        bail!("{failed} of {} inputs failed", paths.len());
+    }
+    Ok(())
+}
+
+/// Where `build` writes `path`'s structure: `output` itself, or inside it when it is a folder
+/// (it exists as one, or ends in `/`) as `STEM.svdag`; several inputs need a folder.
+fn build_output(output: &Path, path: Option<&Path>, single: bool) -> Result<PathBuf> {
+    let is_dir = output.is_dir() || output.as_os_str().to_string_lossy().ends_with('/');
+    if !is_dir {
+        ensure!(single, "{}: several inputs are built into a folder: give -o DIR/", output.display());
+        return Ok(output.to_owned());
+    }
+    ensure!(output.is_dir(), "{}: the output folder does not exist", output.display());
+    let stem = path.and_then(Path::file_stem).map_or_else(|| "spot".into(), |s| s.to_string_lossy().into_owned());
+    Ok(output.join(format!("{stem}.svdag")))
+}
+
+fn build(
+    input: &InputArgs,
+    path: Option<&Path>,
+    output: &Path,
+    structure: StructureArg,
+    json: bool,
+    single: bool,
+    bars: &Bars,
+) -> Result<()> {
+    let output = &build_output(output, path, single)?;
     ensure_extension(output, "svdag", "structures")?;
-    let model = load(input, bars)?;
+    let model = load_path(input, path, bars)?;
     let budget = MemoryBudget::from_environment();
     let kind = structure.kind();
     let file = model.to_file(kind, &budget)?;
@@ -95,7 +152,7 @@ fn build(input: &InputArgs, output: &Path, structure: StructureArg, json: bool, 
     bars.finish(Stage::Write);
     let s = model.stats();
     if json {
-        out!("{}", s.to_json())?;
+        print_json(s, single)?;
     }
     eprintln!(
         "{}: {} voxels at {}³ → {}{} ({} nodes, {} bytes) written to {}",
@@ -115,14 +172,26 @@ fn build(input: &InputArgs, output: &Path, structure: StructureArg, json: bool, 
     Ok(())
 }
 
-fn stats(input: &InputArgs, json: bool, voxels_out: Option<&Path>, bars: &Bars) -> Result<()> {
-    let model = load(input, bars)?;
+/// The statistics as JSON: one object (`single`), or one object a line (a batch's JSON lines).
+fn print_json(s: &Stats, single: bool) -> std::io::Result<()> {
+    if single { out!("{}", s.to_json()) } else { out!("{}", serde_json::to_string(s).expect("stats serialise")) }
+}
+
+fn stats(
+    input: &InputArgs,
+    path: Option<&Path>,
+    json: bool,
+    single: bool,
+    voxels_out: Option<&Path>,
+    bars: &Bars,
+) -> Result<()> {
+    let model = load_path(input, path, bars)?;
     let s = model.stats();
     if let Some(path) = voxels_out {
         model.voxel_set(&MemoryBudget::from_environment())?.save_codes(path)?;
     }
     if json {
-        out!("{}", s.to_json())?;
+        print_json(s, single)?;
     } else {
         print_table(s)?;
     }
