@@ -110,6 +110,16 @@ pub enum Error {
         /// What is wrong.
         why: &'static str,
     },
+    /// An export whose format cannot hold a grid this deep.
+    #[error("{format} holds grids up to depth {max_depth}; this one has depth {depth}")]
+    TooLargeForExport {
+        /// The format.
+        format: &'static str,
+        /// The grid's depth.
+        depth: u32,
+        /// The deepest the format takes.
+        max_depth: u32,
+    },
     /// A mesh input was given without a voxelization depth.
     #[error("{}: a mesh needs a depth to be voxelized at", path.display())]
     DepthRequired {

@@ -60,6 +60,7 @@ mod fsutil;
 mod mesh;
 mod morton;
 mod normals;
+mod npy;
 mod ooc;
 mod pipeline;
 mod progress;
@@ -92,6 +93,7 @@ pub use fsutil::{remove_pending_outputs, write_atomically};
 pub use mesh::{Appearance, Bounds, Material, Mesh, Texture, Wrap, decode_srgb, encode_srgb};
 pub use morton::{decode as morton_decode, encode as morton_encode};
 pub use normals::{EncodedNormals, NORMALS_RAW16, decode_normal, encode_normal, vertex_normals};
+pub use npy::{NPY_DENSE_MAX_DEPTH, export_npy};
 pub use ooc::{
     DATA_RECORD_BYTES, NODE_RECORD_BYTES, OctreeHeader, OctreeImport, OctreePaths, VoxelPayload,
     export as export_octree, export_with_payload as export_octree_with_payload, import as import_octree,

@@ -365,6 +365,12 @@ impl Model {
         ooc::export_with_payload(&voxels, &payload, base)
     }
 
+    /// Writes the voxels as a NumPy `.npy` file: `(N, 3)` `uint32` coordinates, or with `dense` a
+    /// boolean grid ([`export_npy`](crate::export_npy)), within `budget`.
+    pub fn export_npy(&self, path: impl AsRef<Path>, dense: bool, budget: &MemoryBudget) -> Result<()> {
+        crate::export_npy(&*self.voxel_set(budget)?, path, dense)
+    }
+
     /// The structure of `kind` as an `.svdag` file in the model's frame.
     pub fn to_file(&self, kind: StructureKind, budget: &MemoryBudget) -> Result<SvdagFile> {
         let buffer = match kind {

@@ -451,3 +451,25 @@ fn batches_of_inputs() {
     let out = svdag(&["build", &bunny, &spot, "-d", "5", "-o", &file]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("-o DIR/"));
 }
+
+/// `export --format npy|npy-dense` (issue 12): the preamble and the data's size and contents (the
+/// header's dict is checked by svdag-core's unit test; NumPy itself is not installed here).
+#[test]
+fn export_writes_numpy_arrays() {
+    let dir = tempfile::tempdir().unwrap();
+    let bunny = fixture("models/bunny.obj");
+    let p = dir.path().join("v.npy").display().to_string();
+    ok(&svdag(&["export", &bunny, "-d", "5", "--format", "npy", "-o", &p]));
+    let b = std::fs::read(&p).unwrap();
+    assert!(b.starts_with(b"\x93NUMPY\x01\x00"));
+    let voxels = json(&svdag(&["stats", &bunny, "-d", "5", "--json"]))["voxels"].as_u64().unwrap();
+    let header = 10 + u16::from_le_bytes([b[8], b[9]]) as usize;
+    assert_eq!((b.len() - header) as u64, 12 * voxels, "three u32 a voxel");
+    ok(&svdag(&["export", &bunny, "-d", "5", "--format", "npy-dense", "-o", &p]));
+    let b = std::fs::read(&p).unwrap();
+    let header = 10 + u16::from_le_bytes([b[8], b[9]]) as usize;
+    assert_eq!(b.len() - header, 32 * 32 * 32);
+    assert_eq!(b[header..].iter().filter(|&&x| x == 1).count() as u64, voxels);
+    fails(&svdag(&["export", &bunny, "-d", "11", "--format", "npy-dense", "-o", &p]), dir.path(), "depth 10");
+    fails(&svdag(&["export", &bunny, "-d", "5", "--format", "npy", "-o", &format!("{p}.bin")]), dir.path(), ".npy");
+}

@@ -133,6 +133,10 @@ impl StructureArg {
 pub enum ExportFormat {
     /// ooc_svo_builder's `.octree` + `.octreenodes` + `.octreedata`.
     Octree,
+    /// NumPy `.npy`: an (N, 3) uint32 array of voxel coordinates.
+    Npy,
+    /// NumPy `.npy`: a dense (2^D, 2^D, 2^D) boolean grid indexed [x, y, z] (depth ≤ 10).
+    NpyDense,
 }
 
 /// The subcommands.
@@ -200,7 +204,8 @@ pub enum Command {
         /// Output format.
         #[arg(long, value_enum, default_value = "octree")]
         format: ExportFormat,
-        /// Base name: writes BASE.octree, BASE.octreenodes, BASE.octreedata.
+        /// octree: the base name (writes BASE.octree, BASE.octreenodes, BASE.octreedata); npy and
+        /// npy-dense: the .npy file.
         #[arg(long, short)]
         output: PathBuf,
     },

@@ -47,6 +47,15 @@ pub(super) fn run(cli: Cli) -> Result<()> {
         Command::Verify { input } => verify(&input, &bars),
         Command::Render(args) => render(&args, &bars),
         Command::Export { input, format: ExportFormat::Octree, output } => export(&input, &output, &bars),
+        Command::Export { input, format: format @ (ExportFormat::Npy | ExportFormat::NpyDense), output } => {
+            ensure_extension(&output, "npy", "NumPy arrays")?;
+            let model = load(&input, &bars)?;
+            bars.begin(Stage::Write, 0);
+            model.export_npy(&output, format == ExportFormat::NpyDense, &MemoryBudget::from_environment())?;
+            bars.finish(Stage::Write);
+            eprintln!("{}: wrote {} ({} voxels)", model.name(), output.display(), model.stats().voxels);
+            Ok(())
+        }
     }
 }
 
