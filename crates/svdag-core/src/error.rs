@@ -120,6 +120,23 @@ pub enum Error {
         /// The deepest the format takes.
         max_depth: u32,
     },
+    /// A solid fill of a mesh that is not closed: the grid column `column` (its `x`, `y`) crosses
+    /// the surface an odd number of times.
+    #[error("{}: the mesh is not closed (the grid column x = {}, y = {} crosses its surface an odd number of times), so it has no inside to fill", path.display(), column[0], column[1])]
+    OpenMesh {
+        /// The mesh.
+        path: PathBuf,
+        /// The column's `x` and `y`.
+        column: [u32; 2],
+    },
+    /// A solid fill that cannot be made this way.
+    #[error("{}: {why}", path.display())]
+    SolidFill {
+        /// The mesh.
+        path: PathBuf,
+        /// Why.
+        why: &'static str,
+    },
     /// A mesh input was given without a voxelization depth.
     #[error("{}: a mesh needs a depth to be voxelized at", path.display())]
     DepthRequired {

@@ -64,6 +64,7 @@ mod npy;
 mod ooc;
 mod pipeline;
 mod progress;
+mod solid;
 mod stats;
 mod stream;
 mod symmetry;
@@ -100,9 +101,10 @@ pub use ooc::{
     import_within as import_octree_within, read_header as read_octree_header,
 };
 pub use pipeline::{
-    BuildOptions, BuildPath, ColourMode, FrameOptions, InputKind, Model, NormalMode, build, build_mesh,
+    BuildOptions, BuildPath, ColourMode, Fill, FrameOptions, InputKind, Model, NormalMode, build, build_mesh,
 };
 pub use progress::{NoProgress, Progress, Stage};
+pub use solid::fill_solid;
 pub use stats::{ColourStats, FrameStats, LevelStats, NormalStats, Stats, StructureStats, Timings};
 pub use stream::{StreamOptions, StreamedDag, build_dag_streaming};
 pub use tdag::Tdag;

@@ -123,6 +123,20 @@ pub struct BuildOptions {
     pub normals: NormalMode,
     /// Where a mesh's grid lies: around the mesh's own box by default.
     pub frame: FrameOptions,
+    /// The surface voxels only, or the inside of a closed mesh too.
+    pub fill: Fill,
+}
+
+/// What of a mesh is voxelized (issue 12).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Fill {
+    /// The voxels the surface touches (conservative).
+    #[default]
+    Surface,
+    /// The surface voxels and every voxel whose centre is inside the closed mesh
+    /// ([`fill_solid`](crate::fill_solid)); in-memory builds only, without colours or normals
+    /// (inside voxels have no surface to take them from).
+    Solid,
 }
 
 /// Where a mesh's voxel grid lies (issue 12), so that several meshes can share one.
@@ -586,14 +600,22 @@ pub fn build_mesh(
     let (frame, depth) = options.frame.resolve(&mesh.bounds(), options.depth)?;
     let depth = depth.ok_or_else(|| Error::DepthRequired { path: name.clone().into() })?;
     let mut t = Timings::default();
-    let mut coloured = mesh.appearance.is_some() && options.colours != ColourMode::None;
-    let mut normals = options.normals != NormalMode::None;
+    let solid = options.fill == Fill::Solid;
+    if solid && (options.colours.required() || options.normals == NormalMode::Required) {
+        return Err(Error::SolidFill { path: name.into(), why: "a solid fill has no colours or normals" });
+    }
+    let mut coloured = mesh.appearance.is_some() && options.colours != ColourMode::None && !solid;
+    let mut normals = options.normals != NormalMode::None && !solid;
     let region_bits = crate::stream::StreamOptions::default().region_bits;
     let geometry = budget::estimate(&mesh, &frame, depth, region_bits);
     let plan = |c, n| {
         budget::plan_build(&name, geometry.with_attributes(c, n), depth, options.path, &options.budget, options.force)
     };
-    let mut note = None;
+    let mut note = (solid
+        && (mesh.appearance.is_some() && options.colours != ColourMode::None || options.normals != NormalMode::None))
+        .then(|| {
+            "colours and normals left out: a solid fill's inside voxels have no surface to take them from".to_owned()
+        });
     let plan = match plan(coloured, normals) {
         // Attributes asked for by `Auto` are left out, with a note, when only they do not fit.
         Err(e @ Error::OverBudget { .. }) => {
@@ -617,6 +639,9 @@ pub fn build_mesh(
         other => other?,
     };
     let stream_options = crate::stream::StreamOptions { region_bits, colours: coloured, normals };
+    if plan.streaming && solid {
+        return Err(Error::SolidFill { path: name.into(), why: "solid fills are built in memory only (--in-memory)" });
+    }
     if plan.streaming {
         let s = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
             crate::stream::build_dag_streaming(&mesh, &frame, depth, &stream_options, progress)
@@ -639,6 +664,14 @@ pub fn build_mesh(
         (true, false) => crate::voxelize_coloured(&mesh, &frame, depth, progress).map(|(v, c)| (v, Some(c), None)),
         (false, false) => crate::voxelize(&mesh, &frame, depth, progress).map(|v| (v, None, None)),
     })?;
+    let voxels = if solid {
+        let t0 = Instant::now();
+        let filled = crate::fill_solid(&name, &mesh, &frame, &voxels, &options.budget)?;
+        t.voxelize += t0.elapsed().as_secs_f64() * 1e3;
+        filled
+    } else {
+        voxels
+    };
     drop(mesh);
     let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut t);
     let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;

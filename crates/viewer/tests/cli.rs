@@ -473,3 +473,20 @@ fn export_writes_numpy_arrays() {
     fails(&svdag(&["export", &bunny, "-d", "11", "--format", "npy-dense", "-o", &p]), dir.path(), "depth 10");
     fails(&svdag(&["export", &bunny, "-d", "5", "--format", "npy", "-o", &format!("{p}.bin")]), dir.path(), ".npy");
 }
+
+/// `--fill solid` (issue 12): the bundled Spot is closed and fills; the bunny has holes and is
+/// refused with the column that shows it.
+#[test]
+fn solid_fill() {
+    let solid = json(&svdag(&["stats", "-d", "6", "--fill", "solid", "--json"]));
+    let surface = json(&svdag(&["stats", "-d", "6", "--json"]));
+    assert!(
+        solid["voxels"].as_u64() > surface["voxels"].as_u64().map(|v| 3 * v),
+        "{} vs {}",
+        solid["voxels"],
+        surface["voxels"]
+    );
+    assert!(solid["colours"].is_null());
+    let dir = tempfile::tempdir().unwrap();
+    fails(&svdag(&["stats", &fixture("models/bunny.obj"), "-d", "6", "--fill", "solid"]), dir.path(), "not closed");
+}

@@ -74,6 +74,11 @@ pub struct InputArgs {
     /// of it, its depth the smallest that covers the box, so meshes given the same size line up.
     #[arg(long, value_name = "S", conflicts_with = "depth")]
     pub voxel_size: Option<f64>,
+    /// surface: the voxels the surface touches; solid: those and every voxel whose centre is
+    /// inside the closed mesh (parity along grid columns; an open mesh is an error; in memory,
+    /// without colours or normals).
+    #[arg(long, value_enum, default_value = "surface")]
+    pub fill: FillArg,
     /// Voxel normals too (the mesh's smooth normals, 16 bits a voxel), which `render` lights
     /// instead of the voxels' faces.
     #[arg(long)]
@@ -101,9 +106,22 @@ impl InputArgs {
             },
             normals: if self.normals { svdag_core::NormalMode::Required } else { svdag_core::NormalMode::None },
             frame: svdag_core::FrameOptions { bbox: self.bbox, voxel_size: self.voxel_size },
+            fill: match self.fill {
+                FillArg::Surface => svdag_core::Fill::Surface,
+                FillArg::Solid => svdag_core::Fill::Solid,
+            },
             ..Default::default()
         }
     }
+}
+
+/// What of a mesh is voxelized.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FillArg {
+    /// The surface.
+    Surface,
+    /// The surface and the inside.
+    Solid,
 }
 
 /// A structure to write.
