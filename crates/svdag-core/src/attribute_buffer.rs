@@ -101,10 +101,7 @@ impl AttributeBuffer {
         if voxels > u64::from(u32::MAX) {
             return Err(too_large(0));
         }
-        let counts = match structure.kind() {
-            StructureKind::Tdag => tdag_counts(structure),
-            _ => pointer_counts(structure),
-        };
+        let counts = counts_of(structure);
         // Each attribute: its codec, regions and words.
         let parts: [Option<Part<'_>>; 2] = [
             colours.map(|c| (c.codec.id(), c.region_starts(), &c.words[..])),
@@ -206,6 +203,26 @@ impl AttributeBuffer {
     pub fn is_for_words(&self, depth: crate::Depth, words: u64) -> bool {
         self.depth == depth && self.structure_words == words
     }
+}
+
+/// The voxel counts of `structure` (its kind's layout, in the module docs).
+fn counts_of(structure: &WordBuffer) -> Vec<u32> {
+    match structure.kind() {
+        StructureKind::Tdag => tdag_counts(structure),
+        _ => pointer_counts(structure),
+    }
+}
+
+/// Bytes of `structure`'s voxel counts, as [`AttributeBuffer::count_bytes`] of a buffer with
+/// `colours` would give them, without building the buffer (no copy of the colours); `None` where
+/// [`AttributeBuffer::new`] would refuse it ([`Error::TooLargeForAttributes`]).
+pub(crate) fn count_bytes_of(structure: &WordBuffer, colours: &EncodedColours) -> Option<u64> {
+    if structure.voxel_count() > u64::from(u32::MAX) {
+        return None;
+    }
+    let counts = counts_of(structure).len() as u64;
+    let total = u64::from(ATTRIBUTE_HEADER_WORDS) + counts + colours.words.len() as u64;
+    (total <= ATTRIBUTE_BUFFER_MAX_WORDS).then_some(4 * counts)
 }
 
 /// Bits that hold every value up to `max`.
@@ -410,6 +427,18 @@ mod tests {
                 let got = crate::trace::kernel::voxel_colour(buffer.words(), i as u32);
                 assert_eq!(got, c.map(|v| v as f32 * (1.0 / 255.0)), "{codec:?} voxel {i}");
             }
+        }
+    }
+
+    /// The statistics' count figure, made without a buffer, is the buffer's.
+    #[test]
+    fn count_bytes_without_a_buffer_equal_the_buffers() {
+        let voxels = random_voxels(6, 3000, 4);
+        let dag = Svo::build(&voxels).reduce(Reducer::Hash);
+        let colours = colours_for(voxels.len());
+        for s in [WordBuffer::from_dag(&dag).unwrap(), WordBuffer::from_tdag(&Tdag::from_dag(&dag)).unwrap()] {
+            let buffer = AttributeBuffer::new(&s, Some(&colours), None).unwrap();
+            assert_eq!(count_bytes_of(&s, &colours), Some(buffer.count_bytes()), "{:?}", s.kind());
         }
     }
 

@@ -44,9 +44,7 @@ pub fn decode_normal(code: u16) -> [f32; 3] {
 pub fn vertex_normals(mesh: &Mesh) -> Vec<[f64; 3]> {
     let mut normals = vec![[0.0f64; 3]; mesh.positions.len()];
     for t in &mesh.triangles {
-        let p = t.map(|i| mesh.positions[i as usize].map(f64::from));
-        let (a, b) = ([0, 1, 2].map(|k| p[1][k] - p[0][k]), [0, 1, 2].map(|k| p[2][k] - p[0][k]));
-        let n = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+        let n = face_normal(mesh, *t);
         for &i in t {
             let v = &mut normals[i as usize];
             for k in 0..3 {
@@ -55,6 +53,14 @@ pub fn vertex_normals(mesh: &Mesh) -> Vec<[f64; 3]> {
         }
     }
     normals
+}
+
+/// The face normal of triangle `t` of `mesh`: the cross product of its edges (twice its area
+/// long, zero for a degenerate triangle).
+pub(crate) fn face_normal(mesh: &Mesh, t: [u32; 3]) -> [f64; 3] {
+    let p = t.map(|i| mesh.positions[i as usize].map(f64::from));
+    let (a, b) = ([0, 1, 2].map(|k| p[1][k] - p[0][k]), [0, 1, 2].map(|k| p[2][k] - p[0][k]));
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 /// The codec id of 16-bit normal codes stored as they are ([`EncodedNormals`]); the lossless

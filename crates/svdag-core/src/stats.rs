@@ -78,7 +78,7 @@ impl ColourStats {
             bytes: colours.bytes(),
             bits_per_voxel: colours.bits_per_voxel(),
             psnr_db: None,
-            dag_count_bytes: crate::AttributeBuffer::new(dag, Some(colours), None).ok().map(|b| b.count_bytes()),
+            dag_count_bytes: crate::attribute_buffer::count_bytes_of(dag, colours),
         }
     }
 }

@@ -190,11 +190,7 @@ pub fn voxelize_coloured(
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<[u8; 3]>)> {
     let appearance = appearance_or_white(mesh);
-    let binned = Binned::new(mesh, frame, depth);
-    progress.begin(Stage::Voxelize, binned.cell_count() as u64);
-    let (codes, colours) = binned.rasterize_coloured(0..binned.cell_count(), &appearance, progress)?;
-    progress.finish(Stage::Voxelize);
-    Ok((VoxelSet::from_sorted(depth, codes)?, colours))
+    voxelize_attributed(mesh, frame, depth, progress, |t, bary| appearance.colour(t, bary))
 }
 
 /// [`voxelize_coloured`] with each voxel's normal too: the mesh's smooth normal at the same
@@ -209,14 +205,10 @@ pub fn voxelize_with_normals(
 ) -> Result<(VoxelSet, Vec<[u8; 3]>, Vec<u16>)> {
     let appearance = appearance_or_white(mesh);
     let smooth = smooth_normals(mesh);
-    let binned = Binned::new(mesh, frame, depth);
-    progress.begin(Stage::Voxelize, binned.cell_count() as u64);
-    let (codes, both) = binned.rasterize_attributed(0..binned.cell_count(), progress, |t, bary| {
-        (appearance.colour(t, bary), smooth(t, bary))
-    })?;
-    progress.finish(Stage::Voxelize);
+    let (voxels, both) =
+        voxelize_attributed(mesh, frame, depth, progress, |t, bary| (appearance.colour(t, bary), smooth(t, bary)))?;
     let (colours, normals) = both.into_iter().unzip();
-    Ok((VoxelSet::from_sorted(depth, codes)?, colours, normals))
+    Ok((voxels, colours, normals))
 }
 
 /// [`voxelize_with_normals`] without the colours: each voxel's smooth normal as a 16-bit
@@ -227,12 +219,23 @@ pub fn voxelize_normals(
     depth: Depth,
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<u16>)> {
-    let smooth = smooth_normals(mesh);
+    voxelize_attributed(mesh, frame, depth, progress, smooth_normals(mesh))
+}
+
+/// [`voxelize`] with `attribute(triangle, barycentric coordinates)` of each voxel's closest
+/// surface point, in the voxel set's order: what the coloured and normal voxelizations share.
+fn voxelize_attributed<T: Copy + Send>(
+    mesh: &Mesh,
+    frame: &GridFrame,
+    depth: Depth,
+    progress: &dyn Progress,
+    attribute: impl Fn(usize, [f64; 3]) -> T + Sync,
+) -> Result<(VoxelSet, Vec<T>)> {
     let binned = Binned::new(mesh, frame, depth);
     progress.begin(Stage::Voxelize, binned.cell_count() as u64);
-    let (codes, normals) = binned.rasterize_attributed(0..binned.cell_count(), progress, smooth)?;
+    let (codes, values) = binned.rasterize_attributed(0..binned.cell_count(), progress, attribute)?;
     progress.finish(Stage::Voxelize);
-    Ok((VoxelSet::from_sorted(depth, codes)?, normals))
+    Ok((VoxelSet::from_sorted(depth, codes)?, values))
 }
 
 /// The octahedral code of the mesh's smooth normal at a point of a triangle (its barycentric
@@ -245,9 +248,7 @@ pub(crate) fn smooth_normals(mesh: &Mesh) -> impl Fn(usize, [f64; 3]) -> u16 + S
         if n.iter().any(|&x| x != 0.0) {
             return crate::normals::encode_normal(n);
         }
-        let p = tri.map(|i| mesh.positions[i as usize].map(f64::from));
-        let (a, b) = ([0, 1, 2].map(|k| p[1][k] - p[0][k]), [0, 1, 2].map(|k| p[2][k] - p[0][k]));
-        crate::normals::encode_normal([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+        crate::normals::encode_normal(crate::normals::face_normal(mesh, tri))
     }
 }
 
@@ -397,17 +398,6 @@ fn concat<T: Copy>(parts: Vec<Result<(Vec<u64>, Vec<T>)>>) -> Result<(Vec<u64>, 
 }
 
 impl Binned {
-    /// [`Binned::rasterize`] with each voxel's colour (the rule of [`voxelize_coloured`]): the
-    /// codes and, in the same order, the colours.
-    pub(crate) fn rasterize_coloured(
-        &self,
-        cells: std::ops::Range<usize>,
-        appearance: &Appearance,
-        progress: &dyn Progress,
-    ) -> Result<(Vec<u64>, Vec<[u8; 3]>)> {
-        self.rasterize_attributed(cells, progress, |t, bary| appearance.colour(t, bary))
-    }
-
     /// [`Binned::rasterize`] with an attribute of each voxel: `attribute(triangle, barycentric
     /// coordinates)` of the surface point closest to the voxel's centre (the rule of
     /// [`voxelize_coloured`]), in the codes' order.

@@ -1,13 +1,11 @@
 //! Grid frames chosen by the user (issue 12): `bbox` gives meshes one grid, `voxel_size` one
 //! lattice, so that meshes voxelized apart line up voxel for voxel.
 
-use std::collections::HashSet;
-use std::path::Path;
-use svdag_core::{BuildOptions, Depth, Error, FrameOptions, Mesh, NoProgress, build_mesh, morton_decode};
+mod common;
 
-fn bunny() -> Mesh {
-    Mesh::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/models/bunny.obj")).unwrap()
-}
+use common::bunny_mesh as bunny;
+use std::collections::HashSet;
+use svdag_core::{BuildOptions, Depth, Error, FrameOptions, Mesh, NoProgress, build_mesh, morton_decode};
 
 /// The bunny cut in two meshes by triangle index.
 fn halves(m: &Mesh) -> [Mesh; 2] {

@@ -2,12 +2,10 @@
 //! written from, polygons are fanned, unknown elements and properties are read past, vertex
 //! colours are kept, and every lie a header can tell is a typed error.
 
-use std::path::Path;
-use svdag_core::{Depth, Error, GridFrame, MemoryBudget, Mesh, MeshProblem, NoProgress, voxelize};
+mod common;
 
-fn bunny() -> Mesh {
-    Mesh::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/models/bunny.obj")).unwrap()
-}
+use common::{bunny_mesh as bunny, loads_as};
+use svdag_core::{Depth, Error, GridFrame, MemoryBudget, Mesh, MeshProblem, NoProgress};
 
 /// `mesh` as PLY in `format`, with an extra vertex property, an extra list per face and an
 /// extra element, which a reader must read past.
@@ -63,22 +61,17 @@ fn write_ply(mesh: &Mesh, format: &str) -> Vec<u8> {
 #[test]
 fn every_encoding_reads_the_mesh_it_was_written_from() {
     let mesh = bunny();
-    let frame = GridFrame::enclosing(&mesh.bounds());
-    let depth = Depth::new(7).unwrap();
-    let want = voxelize(&mesh, &frame, depth, &NoProgress).unwrap();
     let dir = tempfile::tempdir().unwrap();
     for format in ["ascii", "binary_little_endian", "binary_big_endian"] {
-        let path = dir.path().join(format!("bunny-{format}.PLY"));
-        std::fs::write(&path, write_ply(&mesh, format)).unwrap();
-        let got = Mesh::load(&path).unwrap();
+        let got = loads_as(&mesh, dir.path(), &format!("bunny-{format}.PLY"), &write_ply(&mesh, format));
         assert_eq!(got.triangles, mesh.triangles, "{format}");
         assert_eq!(got.positions, mesh.positions, "{format}: positions exactly (f32 printed round-trips)");
         assert!(got.appearance.is_none(), "no colours in the file");
-        assert_eq!(voxelize(&got, &frame, depth, &NoProgress).unwrap(), want, "{format}");
     }
     // The pipeline takes it as a mesh.
-    let path = dir.path().join("bunny.ply");
-    std::fs::write(&path, write_ply(&mesh, "binary_little_endian")).unwrap();
+    let path = common::write(dir.path(), "bunny.ply", write_ply(&mesh, "binary_little_endian"));
+    let depth = Depth::new(7).unwrap();
+    let want = svdag_core::voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).unwrap();
     let options = svdag_core::BuildOptions { depth: Some(depth), ..Default::default() };
     let model = svdag_core::build(&path, &options, &NoProgress).unwrap();
     assert_eq!(model.stats().voxels, want.len() as u64);

@@ -2,12 +2,10 @@
 //! same mesh (STL: its corners merged back into shared vertices), and malformed files are typed
 //! errors.
 
-use std::path::Path;
-use svdag_core::{Depth, Error, GridFrame, MemoryBudget, Mesh, MeshProblem, NoProgress, voxelize};
+mod common;
 
-fn bunny() -> Mesh {
-    Mesh::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/models/bunny.obj")).unwrap()
-}
+use common::{bunny_mesh as bunny, loads_as};
+use svdag_core::{Depth, Error, GridFrame, MemoryBudget, Mesh, MeshProblem, NoProgress, voxelize};
 
 fn binary_stl(mesh: &Mesh) -> Vec<u8> {
     let mut out = b"solid but binary: the header may say so".to_vec();
@@ -50,18 +48,13 @@ fn off(mesh: &Mesh) -> String {
 #[test]
 fn every_format_reads_the_bunny_back() {
     let mesh = bunny();
-    let frame = GridFrame::enclosing(&mesh.bounds());
-    let depth = Depth::new(7).unwrap();
-    let want = voxelize(&mesh, &frame, depth, &NoProgress).unwrap();
     let dir = tempfile::tempdir().unwrap();
     for (name, bytes) in [
         ("bunny-binary.stl", binary_stl(&mesh)),
         ("bunny-ascii.STL", ascii_stl(&mesh).into_bytes()),
         ("bunny.off", off(&mesh).into_bytes()),
     ] {
-        let path = dir.path().join(name);
-        std::fs::write(&path, bytes).unwrap();
-        let got = Mesh::load(&path).unwrap();
+        let got = loads_as(&mesh, dir.path(), name, &bytes);
         assert_eq!(got.triangles.len(), mesh.triangles.len(), "{name}");
         let corners = |m: &Mesh| -> Vec<[[f32; 3]; 3]> {
             m.triangles.iter().map(|t| t.map(|i| m.positions[i as usize])).collect()
@@ -72,7 +65,6 @@ fn every_format_reads_the_bunny_back() {
             mesh.triangles.iter().flatten().map(|&i| mesh.positions[i as usize].map(f32::to_bits)).collect();
         let want_vertices = if name.ends_with(".off") { mesh.positions.len() } else { distinct.len() };
         assert_eq!(got.positions.len(), want_vertices, "{name}");
-        assert_eq!(voxelize(&got, &frame, depth, &NoProgress).unwrap(), want, "{name}");
     }
 }
 

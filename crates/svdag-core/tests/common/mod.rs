@@ -94,3 +94,21 @@ pub fn listing(dir: &Path) -> Vec<String> {
     v.sort();
     v
 }
+
+/// The bundled Stanford bunny (`tests/fixtures/models/bunny.obj`).
+pub fn bunny_mesh() -> svdag_core::Mesh {
+    svdag_core::Mesh::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/models/bunny.obj"))
+        .expect("the bundled bunny")
+}
+
+/// Writes `bytes` as `dir/name`, loads it back as a mesh (by its extension) and checks that it
+/// voxelizes, at depth 7 in `mesh`'s grid, exactly as `mesh` does; returns what was loaded.
+pub fn loads_as(mesh: &svdag_core::Mesh, dir: &Path, name: &str, bytes: &[u8]) -> svdag_core::Mesh {
+    use svdag_core::{Depth, GridFrame, NoProgress, voxelize};
+    let path = write(dir, name, bytes);
+    let got = svdag_core::Mesh::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let (frame, depth) = (GridFrame::enclosing(&mesh.bounds()), Depth::new(7).unwrap());
+    let want = voxelize(mesh, &frame, depth, &NoProgress).unwrap();
+    assert_eq!(voxelize(&got, &frame, depth, &NoProgress).unwrap(), want, "{name}: the same voxels");
+    got
+}
