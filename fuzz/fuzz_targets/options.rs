@@ -11,6 +11,9 @@ fuzz_target!(|data: &[u8]| {
     let _ = text.parse::<Reducer>();
     let _ = text.parse::<AxisDir>();
     let _ = text.parse::<ColourMode>();
+    if let Ok(b) = text.parse::<svdag_core::Bounds>() {
+        assert!((0..3).all(|k| b.min[k] <= b.max[k]), "a parsed box is ordered");
+    }
     if let Ok(camera) = Camera::parse_perspective(text) {
         let voxels = VoxelSet::from_unsorted(Depth::new(3).expect("depth"), vec![0, 9, 300, 511]).expect("voxels");
         let dag = WordBuffer::from_dag(&svdag_core::Svo::build(&voxels).reduce(Reducer::Hash)).expect("encodes");

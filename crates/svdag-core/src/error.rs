@@ -543,6 +543,10 @@ pub enum ParseError {
     /// A camera whose eye is its target, or whose up vector is zero or parallel to the view.
     #[error("degenerate camera: the eye must differ from the target and up must not be zero or along the view")]
     CameraDegenerate,
+    /// A box (`--bbox`) that is not `minx,miny,minz,maxx,maxy,maxz`: six finite numbers, each
+    /// minimum at or below its maximum.
+    #[error("a box is minx,miny,minz,maxx,maxy,maxz: {0}")]
+    BadBox(&'static str),
     /// An environment variable that must be a whole number is not one.
     #[error("{name}={found:?} is not a whole number")]
     EnvNumber {

@@ -30,6 +30,7 @@ fn load(path: &Path) -> Result<(), String> {
         "svdag" => build(path, &BuildOptions { budget, ..Default::default() }, &NoProgress)
             .and_then(|model| model.voxel_set(&budget).map(drop)),
         "camera" => Camera::parse_perspective(&std::fs::read_to_string(path).unwrap()).map(drop).map_err(Into::into),
+        "bbox" => std::fs::read_to_string(path).unwrap().parse::<svdag_core::Bounds>().map(drop).map_err(Into::into),
         other => panic!("{}: no loader for .{other}", path.display()),
     };
     r.map_err(|e| format!("{e:?}"))

@@ -33,6 +33,26 @@ pub struct Bounds {
     pub max: [f32; 3],
 }
 
+impl std::str::FromStr for Bounds {
+    type Err = crate::ParseError;
+
+    /// `minx,miny,minz,maxx,maxy,maxz` (what `--bbox` takes): six finite numbers, each minimum at
+    /// or below its maximum.
+    fn from_str(s: &str) -> std::result::Result<Bounds, Self::Err> {
+        let bad = crate::ParseError::BadBox;
+        let v: Vec<f32> = s
+            .split(',')
+            .map(|x| x.trim().parse::<f32>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| bad("a component is not a number"))?;
+        let [a, b, c, d, e, f] = v[..] else { return Err(bad("not six numbers")) };
+        if !v.iter().all(|x| x.is_finite()) || a > d || b > e || c > f {
+            return Err(bad("expected finite numbers, each minimum at or below its maximum"));
+        }
+        Ok(Bounds { min: [a, b, c], max: [d, e, f] })
+    }
+}
+
 impl Mesh {
     /// Loads a mesh, choosing the format by extension: `.obj`, `.gltf`, `.glb`, `.ply`, `.stl` or
     /// `.off`, within the

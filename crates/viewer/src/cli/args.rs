@@ -289,17 +289,7 @@ fn parse_depth(s: &str) -> Result<Depth, String> {
 }
 
 fn parse_bbox(s: &str) -> Result<svdag_core::Bounds, String> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|x| x.trim().parse::<f32>().map_err(|_| format!("{x:?} is not a number")))
-        .collect::<Result<_, _>>()?;
-    match v[..] {
-        [a, b, c, d, e, f] if v.iter().all(|x| x.is_finite()) && a <= d && b <= e && c <= f => {
-            Ok(svdag_core::Bounds { min: [a, b, c], max: [d, e, f] })
-        }
-        [_, _, _, _, _, _] => Err("expected finite numbers, each minimum at or below its maximum".into()),
-        _ => Err(format!("expected minx,miny,minz,maxx,maxy,maxz (6 numbers), got {}", v.len())),
-    }
+    s.parse().map_err(|e: svdag_core::ParseError| e.to_string())
 }
 
 fn parse_colours(s: &str) -> Result<ColourMode, String> {
