@@ -51,6 +51,7 @@
 #![forbid(unsafe_code)]
 
 mod attribute_buffer;
+mod binvox;
 mod budget;
 mod colours;
 mod encode;
@@ -74,10 +75,12 @@ mod trace;
 mod tree;
 mod types;
 mod verify;
+mod vox;
 mod voxelize;
 mod voxels;
 
 pub use attribute_buffer::{ATTRIBUTE_BUFFER_MAX_WORDS, ATTRIBUTE_HEADER_WORDS, AttributeBuffer};
+pub use binvox::{BINVOX_MAX_DEPTH, export_binvox};
 pub use budget::{
     BUDGET_ENV, BuildPlan, Estimate, HEADROOM, Limit, MemoryBudget, STREAMING_DEPTH, estimate, plan_build,
 };
@@ -116,6 +119,7 @@ pub use trace::{AxisDir, Camera, Frame, Hit, Params, ShadeMode, View, ortho_proj
 pub use tree::{Dag, InteriorLevel, NodeLevels, Reducer, Svo};
 pub use types::{Brick, ChildMask, Depth, Level, NodeId, Octant, StructureKind};
 pub use verify::{Check, CheckKind, VerifyReport, verify};
+pub use vox::{VOX_MAX_DEPTH, export_vox};
 pub use voxelize::{GridFrame, voxelize, voxelize_coloured, voxelize_normals, voxelize_with_normals};
 pub use voxels::VoxelSet;
 

@@ -385,6 +385,17 @@ impl Model {
         crate::export_npy(&*self.voxel_set(budget)?, path, dense)
     }
 
+    /// Writes the voxels as `.binvox` ([`export_binvox`](crate::export_binvox)) in the model's frame.
+    pub fn export_binvox(&self, path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<()> {
+        crate::export_binvox(&*self.voxel_set(budget)?, &self.frame, path)
+    }
+
+    /// Writes the voxels, and their colours when the model has them, as a MagicaVoxel `.vox`
+    /// ([`export_vox`](crate::export_vox)).
+    pub fn export_vox(&self, path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<()> {
+        crate::export_vox(&*self.voxel_set(budget)?, self.colours.as_ref(), path)
+    }
+
     /// The structure of `kind` as an `.svdag` file in the model's frame.
     pub fn to_file(&self, kind: StructureKind, budget: &MemoryBudget) -> Result<SvdagFile> {
         let buffer = match kind {

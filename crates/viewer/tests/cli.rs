@@ -474,6 +474,35 @@ fn export_writes_numpy_arrays() {
     fails(&svdag(&["export", &bunny, "-d", "5", "--format", "npy", "-o", &format!("{p}.bin")]), dir.path(), ".npy");
 }
 
+/// `export --format binvox|vox` (issue 12): the files hold the voxels `stats` counts (the
+/// formats' readers are svdag-core's unit tests and the Python tests' trimesh).
+#[test]
+fn export_writes_binvox_and_vox() {
+    let dir = tempfile::tempdir().unwrap();
+    let spot = dir.path().join("v.binvox").display().to_string();
+    ok(&svdag(&["export", "-d", "6", "--format", "binvox", "-o", &spot]));
+    let b = std::fs::read(&spot).unwrap();
+    assert!(b.starts_with(b"#binvox 1\ndim 64 64 64\ntranslate "));
+    let data = b.windows(5).position(|w| w == b"data\n").unwrap() + 5;
+    let (mut cells, mut full) = (0u64, 0u64);
+    for pair in b[data..].chunks_exact(2) {
+        cells += u64::from(pair[1]);
+        full += u64::from(pair[0]) * u64::from(pair[1]);
+    }
+    let voxels = json(&svdag(&["stats", "-d", "6", "--json"]))["voxels"].as_u64().unwrap();
+    assert_eq!((cells, full), (64 * 64 * 64, voxels));
+    fails(&svdag(&["export", "-d", "11", "--format", "binvox", "-o", &spot]), dir.path(), "depth 10");
+
+    let vox = dir.path().join("v.vox").display().to_string();
+    ok(&svdag(&["export", "-d", "6", "--format", "vox", "-o", &vox]));
+    let b = std::fs::read(&vox).unwrap();
+    assert!(b.starts_with(b"VOX \x96\0\0\0MAIN"));
+    let xyzi = b.windows(4).position(|w| w == b"XYZI").unwrap();
+    let count = u32::from_le_bytes(b[xyzi + 12..xyzi + 16].try_into().unwrap());
+    assert_eq!(u64::from(count), voxels, "one model of 64³");
+    fails(&svdag(&["export", "-d", "6", "--format", "vox", "-o", &spot]), dir.path(), ".vox");
+}
+
 /// `--fill solid` (issue 12): the bundled Spot is closed and fills; the bunny has holes and is
 /// refused with the column that shows it.
 #[test]

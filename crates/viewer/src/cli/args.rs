@@ -155,6 +155,10 @@ pub enum ExportFormat {
     Npy,
     /// NumPy `.npy`: a dense (2^D, 2^D, 2^D) boolean grid indexed [x, y, z] (depth ≤ 10).
     NpyDense,
+    /// binvox `.binvox` (run-length encoded; viewvox, trimesh, binvox-rw-py; depth ≤ 10).
+    Binvox,
+    /// MagicaVoxel `.vox`, with the colours as its palette (256³ models; depth ≤ 11).
+    Vox,
 }
 
 /// The subcommands.
@@ -222,8 +226,8 @@ pub enum Command {
         /// Output format.
         #[arg(long, value_enum, default_value = "octree")]
         format: ExportFormat,
-        /// octree: the base name (writes BASE.octree, BASE.octreenodes, BASE.octreedata); npy and
-        /// npy-dense: the .npy file.
+        /// octree: the base name (writes BASE.octree, BASE.octreenodes, BASE.octreedata); the
+        /// others: the file (NAME.npy, NAME.binvox, NAME.vox).
         #[arg(long, short)]
         output: PathBuf,
     },

@@ -47,11 +47,21 @@ pub(super) fn run(cli: Cli) -> Result<()> {
         Command::Verify { input } => verify(&input, &bars),
         Command::Render(args) => render(&args, &bars),
         Command::Export { input, format: ExportFormat::Octree, output } => export(&input, &output, &bars),
-        Command::Export { input, format: format @ (ExportFormat::Npy | ExportFormat::NpyDense), output } => {
-            ensure_extension(&output, "npy", "NumPy arrays")?;
+        Command::Export { input, format, output } => {
+            let (ext, what) = match format {
+                ExportFormat::Npy | ExportFormat::NpyDense => ("npy", "NumPy arrays"),
+                ExportFormat::Binvox => ("binvox", "binvox grids"),
+                _ => ("vox", "MagicaVoxel models"),
+            };
+            ensure_extension(&output, ext, what)?;
             let model = load(&input, &bars)?;
+            let budget = MemoryBudget::from_environment();
             bars.begin(Stage::Write, 0);
-            model.export_npy(&output, format == ExportFormat::NpyDense, &MemoryBudget::from_environment())?;
+            match format {
+                ExportFormat::Binvox => model.export_binvox(&output, &budget)?,
+                ExportFormat::Vox => model.export_vox(&output, &budget)?,
+                _ => model.export_npy(&output, format == ExportFormat::NpyDense, &budget)?,
+            }
             bars.finish(Stage::Write);
             eprintln!("{}: wrote {} ({} voxels)", model.name(), output.display(), model.stats().voxels);
             Ok(())
