@@ -37,7 +37,7 @@ fn push_runs(out: &mut Vec<u8>, value: u8, mut count: u64) {
 /// let voxels = VoxelSet::from_unsorted(Depth::new(2)?, vec![morton_encode(1, 2, 3)])?;
 /// let path = std::env::temp_dir().join(format!("svdag-doc-{}.binvox", std::process::id()));
 /// export_binvox(&voxels, &GridFrame::UNIT, &path)?;
-/// let bytes = std::fs::read(&path)?;
+/// let bytes = std::fs::read(&path).unwrap();
 /// let head = b"#binvox 1\ndim 4 4 4\ntranslate 0 0 0\nscale 1\ndata\n";
 /// assert_eq!(&bytes[..head.len()], head);
 /// // Cell (1, 2, 3) is index 1·16 + 3·4 + 2 = 30: 30 empty cells, one full, 33 empty.

@@ -265,10 +265,12 @@ impl Model {
         py.detach(|| self.model.to_file(kind, &MemoryBudget::from_environment())?.save(&path)).map_err(py_error)
     }
 
-    /// Renders with the CPU reference tracer: RGBA8 rows from the top-left. `camera` is
+    /// Renders: RGBA8 rows from the top-left, and the device that traced them. `camera` is
     /// `None` (the default view), `"ex,ey,ez,tx,ty,tz,ux,uy,uz,fov"` in the unit cube, or an
-    /// axis (`"+x"`, `"-z"`, …) for an orthographic view.
-    #[pyo3(signature = (width, height, camera=None, mode="shaded", structure="dag", colours=true))]
+    /// axis (`"+x"`, `"-z"`, …) for an orthographic view. `device`: `"cpu"` (the reference
+    /// tracer), `"gpu"` (the WGSL kernel on the best adapter there is, an error without one) or
+    /// `"auto"` (the GPU when a real one is present, else the CPU tracer).
+    #[pyo3(signature = (width, height, camera=None, mode="shaded", structure="dag", colours=true, device="auto"))]
     #[allow(clippy::too_many_arguments)] // Python's keyword arguments, one a parameter
     fn render_bytes<'py>(
         &self,
@@ -279,7 +281,8 @@ impl Model {
         mode: &str,
         structure: &str,
         colours: bool,
-    ) -> PyResult<Bound<'py, PyByteArray>> {
+        device: &str,
+    ) -> PyResult<(Bound<'py, PyByteArray>, String)> {
         let bad = |e: svdag_core::ParseError| PyValueError::new_err(e.to_string());
         let camera = match camera {
             None => Camera::DEFAULT,
@@ -291,26 +294,131 @@ impl Model {
             return Err(PyValueError::new_err("the image needs a width and a height"));
         }
         let kind = self::structure(structure)?;
+        let device = match device {
+            "auto" => Device::Auto,
+            "cpu" => Device::Cpu,
+            "gpu" => Device::Gpu,
+            other => {
+                return Err(PyValueError::new_err(format!("device={other:?}: expected \"auto\", \"cpu\" or \"gpu\"")));
+            }
+        };
         let budget = MemoryBudget::from_environment();
         svdag_core::Limit::ImagePixels.check(u64::from(width) * u64::from(height), &budget).map_err(py_error)?;
-        let frame = py
-            .detach(|| {
-                let buffer = match kind {
-                    StructureKind::Dag => self.model.dag().clone(),
-                    StructureKind::Svo => self.model.svo_buffer(&budget)?,
-                    StructureKind::Tdag => self.model.tdag_buffer()?.clone(),
-                };
-                let attributes = self.model.attribute_buffer(&buffer)?;
-                let mut view = View::new(camera, width, height, mode);
-                view.colours = colours;
-                svdag_core::render_coloured(&buffer, attributes.as_ref(), &view)
-            })
-            .map_err(py_error)?;
-        Ok(PyByteArray::new(py, &frame.rgba))
+        let (rgba, traced_on) = py.detach(|| -> PyResult<(Vec<u8>, String)> {
+            let buffer = match kind {
+                StructureKind::Dag => self.model.dag().clone(),
+                StructureKind::Svo => self.model.svo_buffer(&budget).map_err(py_error)?,
+                StructureKind::Tdag => self.model.tdag_buffer().map_err(py_error)?.clone(),
+            };
+            let attributes = self.model.attribute_buffer(&buffer).map_err(py_error)?;
+            let mut view = View::new(camera, width, height, mode);
+            view.colours = colours;
+            #[cfg(feature = "gpu")]
+            if let Some(gpu) = gpu::for_device(device)? {
+                return gpu.render(&buffer, attributes.as_ref(), &view);
+            }
+            #[cfg(not(feature = "gpu"))]
+            if device == Device::Gpu {
+                return Err(SvdagError::new_err("this build of svdag has no GPU support (the `gpu` feature)"));
+            }
+            let frame = svdag_core::render_coloured(&buffer, attributes.as_ref(), &view).map_err(py_error)?;
+            Ok((frame.rgba, "cpu".to_owned()))
+        })?;
+        Ok((PyByteArray::new(py, &rgba), traced_on))
     }
 
     fn __repr__(&self) -> String {
         format!("<svdag.Model {:?}: {} voxels at depth {}>", self.model.name(), self.voxel_count(), self.depth())
+    }
+}
+
+/// Where a render runs.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Device {
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+/// The GPU side of `render`: one device and kernel for the process, opened on first use.
+#[cfg(feature = "gpu")]
+mod gpu {
+    use super::{Device, SvdagError};
+    use pyo3::PyResult;
+    use std::sync::{Mutex, OnceLock};
+    use svdag_core::{AttributeBuffer, View, WordBuffer};
+    use svdag_gpu::{Gpu, GpuWords, Renderer};
+
+    /// The device and its kernels.
+    pub(crate) struct Traced {
+        gpu: Gpu,
+        renderer: Renderer,
+    }
+
+    fn gpu_error(e: svdag_gpu::GpuError) -> pyo3::PyErr {
+        SvdagError::new_err(e.to_string())
+    }
+
+    /// The process's device, opened once: `Err` holds why there is none.
+    fn shared() -> &'static Result<Mutex<Traced>, String> {
+        static SHARED: OnceLock<Result<Mutex<Traced>, String>> = OnceLock::new();
+        SHARED.get_or_init(|| {
+            let gpu = Gpu::new().map_err(|e| e.to_string())?;
+            let renderer = Renderer::new(&gpu).map_err(|e| e.to_string())?;
+            Ok(Mutex::new(Traced { gpu, renderer }))
+        })
+    }
+
+    /// The device `device` asks for: `None` for the CPU tracer (asked for, or `auto` finding no
+    /// GPU but a CPU adapter or none at all).
+    pub(crate) fn for_device(device: Device) -> PyResult<Option<std::sync::MutexGuard<'static, Traced>>> {
+        if device == Device::Cpu {
+            return Ok(None);
+        }
+        match shared() {
+            Ok(t) => {
+                let traced = t.lock().unwrap_or_else(|e| e.into_inner());
+                let cpu_adapter = traced.gpu.adapter.get_info().device_type == svdag_gpu::wgpu::DeviceType::Cpu;
+                Ok((device == Device::Gpu || !cpu_adapter).then_some(traced))
+            }
+            Err(_) if device == Device::Auto => Ok(None),
+            Err(why) => Err(SvdagError::new_err(why.clone())),
+        }
+    }
+
+    /// The name of the adapter `render(device="gpu")` uses, if there is one.
+    pub(crate) fn adapter_name() -> Option<String> {
+        shared().as_ref().ok().map(|t| t.lock().unwrap_or_else(|e| e.into_inner()).gpu.adapter_name())
+    }
+
+    impl Traced {
+        /// The frame of `view` traced by the WGSL kernel, and the adapter's name.
+        pub(crate) fn render(
+            &self,
+            buffer: &WordBuffer,
+            attributes: Option<&AttributeBuffer>,
+            view: &View,
+        ) -> PyResult<(Vec<u8>, String)> {
+            let mut words = GpuWords::upload(&self.gpu, buffer).map_err(gpu_error)?;
+            if let Some(a) = attributes {
+                words.attach_attributes(&self.gpu, a).map_err(gpu_error)?;
+            }
+            let frame = self.renderer.render(&self.gpu, &words, view).map_err(gpu_error)?.frame;
+            Ok((frame.rgba, self.gpu.adapter_name()))
+        }
+    }
+}
+
+/// The name and backend of the GPU adapter that `render(device="gpu")` uses, or `None` when
+/// there is none (or this build has no GPU support).
+#[pyfunction]
+fn gpu_adapter(py: Python<'_>) -> Option<String> {
+    #[cfg(feature = "gpu")]
+    return py.detach(gpu::adapter_name);
+    #[cfg(not(feature = "gpu"))]
+    {
+        let _ = py;
+        None
     }
 }
 
@@ -321,6 +429,7 @@ fn _svdag(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(build_path, m)?)?;
     m.add_function(wrap_pyfunction!(build_arrays, m)?)?;
+    m.add_function(wrap_pyfunction!(gpu_adapter, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

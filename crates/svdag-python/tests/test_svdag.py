@@ -142,6 +142,23 @@ def test_render_modes_and_cameras():
         m.render(camera="1,2,3")
 
 
+def test_gpu_render_matches_the_cpu_tracer():
+    # GPU tests never skip silently: without an adapter this fails, unless SVDAG_SKIP_GPU=1.
+    if os.environ.get("SVDAG_SKIP_GPU"):
+        pytest.skip("SVDAG_SKIP_GPU is set: the GPU render is not tested")
+    adapter = svdag.gpu_adapter()
+    assert adapter, "no GPU adapter: install mesa-vulkan-drivers (lavapipe) or set SVDAG_SKIP_GPU=1"
+    m = svdag.build(BUNNY, depth=7)
+    for mode in ["shaded", "depth", "normals", "albedo"]:
+        gpu = m.render(size=(96, 64), mode=mode, device="gpu").astype(int)
+        cpu = m.render(size=(96, 64), mode=mode, device="cpu").astype(int)
+        # The kernel and its twin hit the same voxels; shading may round differently by a level.
+        close = np.abs(gpu - cpu).max(axis=-1) <= 2
+        assert close.mean() >= 0.99, f"{mode} on {adapter}: {close.mean():.4f} of pixels agree"
+    with pytest.raises(ValueError, match="device"):
+        m.render(device="tpu")
+
+
 def test_errors_are_exceptions_with_the_core_message(tmp_path):
     with pytest.raises(svdag.SvdagError, match="No such file"):
         svdag.build(tmp_path / "missing.obj", depth=5)

@@ -28,7 +28,7 @@ import numpy as np
 from . import _svdag
 from ._svdag import SvdagError
 
-__all__ = ["Model", "SvdagError", "build", "load", "__version__"]
+__all__ = ["Model", "SvdagError", "build", "gpu_adapter", "load", "__version__"]
 __version__: str = _svdag.__version__
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -123,16 +123,21 @@ class Model:
         mode: str = "shaded",
         structure: str = "dag",
         colours: bool = True,
+        device: str = "auto",
     ) -> np.ndarray:
-        """Renders the model with the CPU reference tracer (the twin of the GPU kernel) into an
-        ``(height, width, 4)`` ``uint8`` RGBA array.
+        """Renders the model into an ``(height, width, 4)`` ``uint8`` RGBA array, on the GPU (the
+        WGSL kernel, through wgpu) or with the CPU reference tracer, its twin.
 
         ``camera``: ``None`` for the default view; a dict ``{"eye": ..., "target": ...,
         "up": (0, 1, 0), "fov": 45}`` or the string ``"ex,ey,ez,tx,ty,tz,ux,uy,uz,fov"`` for a
         perspective camera in the unit cube the grid spans; an axis ``"+x"`` … ``"-z"`` for an
         orthographic view (one pixel per voxel column when ``size`` is ``2^D`` square).
         ``mode``: shaded, normals, depth, steps, shadows, ao or albedo. ``size`` is
-        ``(width, height)``."""
+        ``(width, height)``. ``structure``: ``"dag"``, ``"svo"`` or ``"tdag"`` (the same image).
+        ``colours``: show the voxels' colours when the model has them. ``device``: ``"auto"``
+        (a real GPU when there is one, else the CPU tracer), ``"gpu"`` (any adapter, a software
+        one included; :class:`SvdagError` without one) or ``"cpu"``; :func:`gpu_adapter` names the
+        adapter."""
         if isinstance(camera, Mapping):
             eye = camera["eye"]
             target = camera.get("target", (0.5, 0.5, 0.5))
@@ -142,7 +147,7 @@ class Model:
         width, height = (int(s) for s in size)
         if width <= 0 or height <= 0:
             raise ValueError("size must be (width, height), both positive")
-        rgba = self._inner.render_bytes(width, height, camera, mode, structure, colours)
+        rgba, _device = self._inner.render_bytes(width, height, camera, mode, structure, colours, device)
         return np.frombuffer(rgba, dtype=np.uint8).reshape(height, width, 4)
 
 
@@ -185,6 +190,12 @@ def build(
     f = _triples(faces, np.int64, "faces")
     inner = _svdag.build_arrays("mesh", v.tobytes(), f.tobytes(), depth, voxel_size, bbox_, fill)
     return Model(inner)
+
+
+def gpu_adapter() -> Optional[str]:
+    """The GPU adapter ``Model.render(device="gpu")`` runs on (name and backend), or ``None``
+    when there is none."""
+    return _svdag.gpu_adapter()
 
 
 def load(path: PathLike) -> Model:

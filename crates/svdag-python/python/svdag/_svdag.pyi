@@ -31,8 +31,10 @@ class Model:
         mode: str = "shaded",
         structure: str = "dag",
         colours: bool = True,
-    ) -> bytearray: ...
+        device: str = "auto",
+    ) -> Tuple[bytearray, str]: ...
 
+def gpu_adapter() -> Optional[str]: ...
 def build_path(
     path: str,
     depth: Optional[int] = None,
