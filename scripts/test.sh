@@ -6,6 +6,7 @@
 #   bash scripts/test.sh            # everything
 #   SVDAG_SKIP_LINT=1 bash scripts/test.sh   # tests only
 #   SVDAG_SKIP_PYTHON=1 bash scripts/test.sh # without the Python package (venv in target/venv, or $SVDAG_VENV)
+#   SVDAG_SKIP_WEB=1 bash scripts/test.sh    # without the browser test (scripts/web.sh test)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -52,6 +53,9 @@ if [ -z "${SVDAG_SKIP_LINT:-}" ]; then
     echo "test.sh: svdag-core --no-default-features still depends on a mesh loader"; exit 1
   fi
   cargo check -p svdag-core --no-default-features --locked -q
+  # The browser build's code (crates/viewer/src/web.rs and the wasm32 branches) stays lint-clean.
+  rustup target list --installed 2>/dev/null | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
+  cargo clippy -p svdag-viewer --target wasm32-unknown-unknown --locked -q -- -D warnings
 fi
 log=$(mktemp)
 set +e
@@ -80,6 +84,15 @@ if [ -z "${SVDAG_SKIP_PYTHON:-}" ]; then
   [ "$py_status" = 0 ] || status=$py_status
 fi
 # One closing line for the whole suite, summed over every test binary and doctest run.
+if [ -z "${SVDAG_SKIP_WEB:-}" ]; then
+  # The viewer in headless Chromium (WebGPU on SwiftShader) against the native one.
+  set +e
+  bash scripts/web.sh test
+  web_status=$?
+  set -e
+  if [ "$web_status" = 0 ]; then echo "test result: ok. 1 passed; 0 failed; (the browser test)" >> "$log"
+  else echo "test result: FAILED. 0 passed; 1 failed; (the browser test)" >> "$log"; status=$web_status; fi
+fi
 # (pytest's closing line, "N passed, M failed, K skipped in T s", is counted the same way.)
 awk '/^test result:|^[0-9]+ (passed|failed|skipped).* in [0-9.]+s/ { for (i = 1; i <= NF; i++) { if ($(i) ~ /^passed[;,]?$/) p += $(i-1); if ($(i) ~ /^failed[;,]?$/) f += $(i-1); if ($(i) ~ /^(ignored|skipped)[;,]?$/) s += $(i-1) } }
      END { printf "tests: %d passed, %d failed, %d skipped\n", p, f, s }' "$log"

@@ -11,7 +11,9 @@ const MODE_ALBEDO: u32 = 6u;
 const BACKGROUND: vec3<f32> = vec3<f32>(0.10, 0.12, 0.16);
 const ALBEDO: f32 = 0.85;
 const SURFACE_OFFSET: f32 = 0.05;
-const F32_MAX: f32 = 3.40282347e38;
+// The largest f32, written exactly (a decimal literal rounds up past it in some WGSL compilers,
+// which Tint refuses).
+const F32_MAX: f32 = 0x1.fffffep+127f;
 
 // What a hit is shaded with (attributes.wgsl or attributes_none.wgsl): albedo and unit normal.
 struct Surface {

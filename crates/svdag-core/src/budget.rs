@@ -165,6 +165,13 @@ impl Default for MemoryBudget {
 }
 
 /// Memory the operating system says is available, in bytes (`None` when it does not say).
+#[cfg(target_arch = "wasm32")]
+fn available_memory() -> Option<u64> {
+    // A wasm32 page addresses at most 4 GiB, whatever the machine has; builds may plan on half.
+    Some(2 << 30)
+}
+
+#[cfg(not(target_arch = "wasm32"))]
 fn available_memory() -> Option<u64> {
     use sysinfo::{MemoryRefreshKind, RefreshKind, System};
     let kind = RefreshKind::nothing().with_memory(MemoryRefreshKind::nothing().with_ram());

@@ -242,9 +242,19 @@ impl SvdagFile {
     /// no more words than the budget holds (checked before anything is allocated).
     pub fn load_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<SvdagFile> {
         let path = path.as_ref();
-        let problem = |p| Error::SvdagFile { path: path.to_owned(), problem: p };
         let (f, len) = crate::fsutil::open_input(path, budget)?;
-        let mut f = f.take(len);
+        Self::read_from(path, f.take(len), len, budget)
+    }
+
+    /// An `.svdag` file's bytes (`name` goes into errors), checked as [`SvdagFile::load_within`]
+    /// checks a file: for files that come without a path (a browser's file picker).
+    pub fn from_bytes(name: impl AsRef<Path>, bytes: &[u8], budget: &MemoryBudget) -> Result<SvdagFile> {
+        Self::read_from(name.as_ref(), bytes, bytes.len() as u64, budget)
+    }
+
+    /// Reads the `len` bytes of `f` as an `.svdag` file named `path`.
+    fn read_from(path: &Path, mut f: impl Read, len: u64, budget: &MemoryBudget) -> Result<SvdagFile> {
+        let problem = |p| Error::SvdagFile { path: path.to_owned(), problem: p };
         let mut h = [0u8; HEADER_BYTES];
         let got = read_up_to(&mut f, &mut h).map_err(|e| Error::io(path, e))?;
         if got < MAGIC.len() || h[0..8] != MAGIC {

@@ -146,11 +146,16 @@ impl Temp {
                 *self = Temp::Named(name.clone());
                 Ok(name)
             }
-            Temp::Named(p) => Ok(p.clone()),
+            Temp::Named(p) => {
+                // (Named from the start off Linux: the folder and target named it already.)
+                let _ = (dir, target);
+                Ok(p.clone())
+            }
         }
     }
 
     fn discard(self) {
+        #[cfg_attr(not(target_os = "linux"), allow(irrefutable_let_patterns))]
         if let Temp::Named(p) = self {
             let _ = std::fs::remove_file(&p);
             unregister(&p);

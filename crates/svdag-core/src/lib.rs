@@ -104,7 +104,8 @@ pub use ooc::{
     import_within as import_octree_within, read_header as read_octree_header,
 };
 pub use pipeline::{
-    BuildOptions, BuildPath, ColourMode, Fill, FrameOptions, InputKind, Model, NormalMode, build, build_mesh,
+    BuildOptions, BuildPath, ColourMode, Fill, FrameOptions, InputKind, Model, NormalMode, build, build_bytes,
+    build_mesh,
 };
 pub use progress::{NoProgress, Progress, Stage};
 pub use solid::fill_solid;

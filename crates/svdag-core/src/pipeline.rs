@@ -17,7 +17,7 @@ use crate::{
 };
 use std::borrow::Cow;
 use std::path::Path;
-use std::time::Instant;
+use web_time::Instant;
 
 /// The kind of an input file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -546,48 +546,101 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             Ok(model)
         }
         InputKind::Svdag => {
-            let mut file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::load_within(path, &options.budget))?;
-            check_depth(file.buffer().depth())?;
-            let frame = file.frame();
-            let colours = file.take_colours().filter(|_| options.colours != ColourMode::None);
-            let normals = file.take_normals();
-            require_attributes(path, options, colours.is_some(), normals.is_some())?;
-            let mut model = match file.buffer().kind() {
-                StructureKind::Dag => {
-                    let dag = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_dag()?))?;
-                    drop(file);
-                    Model::new(name, kind, frame, (None, None), dag, t, progress)?
-                }
-                StructureKind::Svo => {
-                    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_svo()?))?;
-                    drop(file);
-                    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
-                        svo.reduce_cancellable(options.reducer, progress)
-                    })?;
-                    Model::new(name, kind, frame, (None, Some(svo)), dag, t, progress)?
-                }
-                StructureKind::Tdag => {
-                    // Back to the minimal DAG through the voxels (a TDAG stores fewer, symmetric nodes).
-                    let voxels = file.voxels();
-                    options.budget.check(BudgetedWork::Expansion, &name, budget::expansion_bytes(voxels))?;
-                    // Expansion and SVO in one timed step (two would leave only the second's time).
-                    let (voxels, svo) = timed(progress, Stage::BuildSvo, &mut t.build_svo, || {
-                        let voxels = file.buffer().expand();
-                        let svo = Svo::build_cancellable(&voxels, progress)?;
-                        Ok((voxels, svo))
-                    })?;
-                    drop(file);
-                    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || {
-                        svo.reduce_cancellable(options.reducer, progress)
-                    })?;
-                    Model::new(name, kind, frame, (Some(voxels), Some(svo)), dag, t, progress)?
-                }
-            };
-            model.set_colours(colours, None);
-            model.set_normals(normals);
-            Ok(model)
+            let file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::load_within(path, &options.budget))?;
+            from_svdag_file(name, file, options, t, progress)
         }
     }
+}
+
+/// The model of an `.svdag` file already read (`t` holds its load time).
+fn from_svdag_file(
+    name: String,
+    mut file: SvdagFile,
+    options: &BuildOptions,
+    mut t: Timings,
+    progress: &dyn Progress,
+) -> Result<Model> {
+    let path = Path::new(&name).to_owned();
+    let kind = InputKind::Svdag;
+    match options.depth {
+        Some(d) if d != file.buffer().depth() => {
+            return Err(Error::DepthMismatch { path, requested: d.get(), found: file.buffer().depth().get() });
+        }
+        _ => {}
+    }
+    let frame = file.frame();
+    let colours = file.take_colours().filter(|_| options.colours != ColourMode::None);
+    let normals = file.take_normals();
+    require_attributes(&path, options, colours.is_some(), normals.is_some())?;
+    let mut model = match file.buffer().kind() {
+        StructureKind::Dag => {
+            let dag = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_dag()?))?;
+            drop(file);
+            Model::new(name, kind, frame, (None, None), dag, t, progress)?
+        }
+        StructureKind::Svo => {
+            let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_svo()?))?;
+            drop(file);
+            let dag =
+                timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
+            Model::new(name, kind, frame, (None, Some(svo)), dag, t, progress)?
+        }
+        StructureKind::Tdag => {
+            // Back to the minimal DAG through the voxels (a TDAG stores fewer, symmetric nodes).
+            let voxels = file.voxels();
+            options.budget.check(BudgetedWork::Expansion, &name, budget::expansion_bytes(voxels))?;
+            // Expansion and SVO in one timed step (two would leave only the second's time).
+            let (voxels, svo) = timed(progress, Stage::BuildSvo, &mut t.build_svo, || {
+                let voxels = file.buffer().expand();
+                let svo = Svo::build_cancellable(&voxels, progress)?;
+                Ok((voxels, svo))
+            })?;
+            drop(file);
+            let dag =
+                timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
+            Model::new(name, kind, frame, (Some(voxels), Some(svo)), dag, t, progress)?
+        }
+    };
+    model.set_colours(colours, None);
+    model.set_normals(normals);
+    Ok(model)
+}
+
+/// Builds a file given as bytes, its format told by `name`'s extension (what a browser's file
+/// picker hands over): meshes (`.obj` without its material library, `.ply`, `.stl`, `.off`,
+/// self-contained `.glb` or `.gltf` with embedded buffers) at `options.depth`, and `.svdag`
+/// files. An `.octree` needs its companion files: [`Error::UnsupportedFormat`].
+///
+/// ```
+/// use svdag_core::{BuildOptions, Depth, NoProgress, build_bytes};
+/// let off = b"OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n";
+/// let options = BuildOptions { depth: Some(Depth::new(5)?), ..Default::default() };
+/// let model = build_bytes("tetrahedron.off", off, &options, &NoProgress)?;
+/// assert!(model.dag().contains([0, 0, 0]));
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
+pub fn build_bytes(name: &str, bytes: &[u8], options: &BuildOptions, progress: &dyn Progress) -> Result<Model> {
+    let path = Path::new(name);
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    let mut t = Timings::default();
+    let budget = &options.budget;
+    if InputKind::of(path)? == InputKind::Svdag {
+        let file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::from_bytes(path, bytes, budget))?;
+        return from_svdag_file(name.to_owned(), file, options, t, progress);
+    }
+    if options.depth.is_none() && options.frame.voxel_size.is_none() {
+        return Err(Error::DepthRequired { path: path.to_owned() });
+    }
+    let mesh = timed(progress, Stage::Load, &mut t.load, || match ext.as_str() {
+        "obj" => Mesh::load_obj_from(path, &mut std::io::Cursor::new(bytes)),
+        "ply" => Mesh::load_ply_from(path, bytes, budget),
+        "stl" | "off" => Mesh::load_simple_from(&ext, path, bytes, budget),
+        "glb" | "gltf" => Mesh::load_gltf_from(path, bytes, Path::new(""), budget),
+        _ => Err(Error::UnsupportedFormat { path: path.to_owned() }),
+    })?;
+    let mut model = build_mesh(name, mesh, options, progress)?;
+    model.set_load_time(t.load);
+    Ok(model)
 }
 
 /// Builds a mesh already in memory (`name` labels it) at `options.depth`, choosing the path with

@@ -158,7 +158,7 @@ impl Stats {
     /// and TDAG figures follow from it.
     pub fn of_dag(input: impl Into<String>, dag: &crate::Dag, timings: Timings) -> Stats {
         let mut timings = timings;
-        let start = std::time::Instant::now();
+        let start = web_time::Instant::now();
         let tdag = crate::Tdag::from_dag(dag);
         timings.tdag = start.elapsed().as_secs_f64() * 1e3;
         let bytes = tdag.bytes();

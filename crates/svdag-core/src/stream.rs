@@ -208,7 +208,7 @@ pub fn build_dag_streaming(
             },
             || {
                 current.map(|(codes, attributes)| {
-                    let t = std::time::Instant::now();
+                    let t = web_time::Instant::now();
                     let roots = tables.region(&codes, top);
                     (codes.len(), roots, attributes, t.elapsed().as_secs_f64())
                 })
@@ -230,7 +230,7 @@ pub fn build_dag_streaming(
     }
     progress.finish(Stage::Voxelize);
     progress.begin(Stage::Reduce, 0);
-    let top_start = std::time::Instant::now();
+    let top_start = web_time::Instant::now();
     let levels = if roots.is_empty() {
         crate::Svo::build(&crate::VoxelSet::empty(depth)).reduce(crate::Reducer::Hash).levels().clone()
     } else {

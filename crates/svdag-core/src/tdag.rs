@@ -464,7 +464,7 @@ mod tests {
                 let voxels = voxelize(&mesh, &frame, depth, &NoProgress).unwrap();
                 let dag = Svo::build(&voxels).reduce(Reducer::Hash);
                 for group in [SymmetryGroup::Identity, SymmetryGroup::Mirrors, SymmetryGroup::Full] {
-                    let start = std::time::Instant::now();
+                    let start = web_time::Instant::now();
                     let t = reduce(dag.levels(), group);
                     let merged = start.elapsed().as_secs_f64();
                     let nodes: u64 = t.level_counts().iter().sum();
@@ -478,7 +478,7 @@ mod tests {
                         t.plain_bytes(),
                     );
                     if group == SymmetryGroup::Full {
-                        let start = std::time::Instant::now();
+                        let start = web_time::Instant::now();
                         let words = crate::tdag_layout::write(&t, &plan);
                         let written = start.elapsed().as_secs_f64();
                         println!("  {}; write {written:.3} s ({} words)", plan.describe(), words.len());

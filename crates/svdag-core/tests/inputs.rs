@@ -286,3 +286,41 @@ fn svdag_round_trip_and_corruption() {
         SvdagFileProblem::Encoding(svdag_core::EncodingError::ReservedBits { node: 0, .. })
     ));
 }
+
+/// `build_bytes` (the browser's path: files without a folder) gives the model `build` gives for
+/// the same file, for each format it takes; `.octree` (three files) and unknown names are refused.
+#[test]
+fn build_bytes_matches_build_for_every_format() {
+    use svdag_core::{BuildOptions, ColourMode, StructureKind, build, build_bytes};
+    let dir = tempdir();
+    let options = BuildOptions { depth: Some(Depth::new(6).unwrap()), colours: ColourMode::None, ..Default::default() };
+    let off = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n";
+    let ply = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n\
+               element face 4\nproperty list uchar int vertex_indices\nend_header\n\
+               0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n";
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
+    let mut files: Vec<(&str, Vec<u8>)> = vec![
+        ("t.off", off.into()),
+        ("t.ply", ply.into()),
+        ("t.obj", obj.into()),
+        ("t.glb", tetra_glb()),
+        (
+            "bunny.obj",
+            std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj")).unwrap(),
+        ),
+    ];
+    let saved = build(write(dir.path(), "b.obj", &files[4].1), &options, &NoProgress).unwrap();
+    let svdag_path = dir.path().join("b.svdag");
+    saved.to_file(StructureKind::Tdag, &svdag_core::MemoryBudget::UNLIMITED).unwrap().save(&svdag_path).unwrap();
+    files.push(("b.svdag", std::fs::read(&svdag_path).unwrap()));
+    for (name, bytes) in &files {
+        let from_path = build(write(dir.path(), name, bytes), &options, &NoProgress).unwrap();
+        let from_bytes = build_bytes(name, bytes, &options, &NoProgress).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(from_bytes.dag(), from_path.dag(), "{name}");
+        assert_eq!(from_bytes.stats().levels, from_path.stats().levels, "{name}");
+    }
+    assert!(matches!(build_bytes("x.octree", b"", &options, &NoProgress), Err(Error::UnsupportedFormat { .. })));
+    assert!(build_bytes("x.doc", b"", &options, &NoProgress).is_err());
+    let broken = build_bytes("b.svdag", &files[5].1[..100], &options, &NoProgress);
+    assert!(matches!(broken, Err(Error::SvdagFile { .. })), "{broken:?}");
+}

@@ -181,6 +181,11 @@ pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'sta
 
 /// Runs `f` inside validation and out-of-memory error scopes: what wgpu would report to its
 /// uncaptured-error handler (a panic by default) comes back as a [`GpuError`].
+///
+/// In the browser (`wasm32`) a scope's answer is a promise that cannot be waited for on the
+/// page's one thread: the scopes are popped without waiting, `f`'s result is returned, and an
+/// error that comes back later goes to the browser's console.
+#[cfg(not(target_arch = "wasm32"))]
 pub(crate) fn scoped<T>(gpu: &Gpu, f: impl FnOnce() -> T) -> Result<T, GpuError> {
     let oom = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
     let validation = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -195,5 +200,24 @@ pub(crate) fn scoped<T>(gpu: &Gpu, f: impl FnOnce() -> T) -> Result<T, GpuError>
     if let Some(e) = invalid {
         return Err(GpuError::Validation { adapter: adapter(), message: e.to_string() });
     }
+    Ok(out)
+}
+
+/// Runs `f` inside validation and out-of-memory error scopes (see the native version): in the
+/// browser their answers go to the console when they come.
+#[cfg(target_arch = "wasm32")]
+pub(crate) fn scoped<T>(gpu: &Gpu, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+    let oom = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let validation = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let out = f();
+    let (invalid, out_of_memory) = (validation.pop(), oom.pop());
+    let adapter = gpu.adapter_name();
+    wasm_bindgen_futures::spawn_local(async move {
+        for (what, error) in [("validation", invalid.await), ("out of memory", out_of_memory.await)] {
+            if let Some(e) = error {
+                web_sys::console::error_1(&format!("svdag: wgpu {what} error on {adapter}: {e}").into());
+            }
+        }
+    });
     Ok(out)
 }

@@ -3,7 +3,7 @@
 use crate::context::{Gpu, GpuError, scoped};
 use crate::readback::{map_read, readback, wait};
 use crate::timing::{FrameTiming, GpuTimer, Timestamps};
-use crate::words::{GpuWords, MAX_WORD_BINDINGS, STORAGE_BUFFERS_NEEDED};
+use crate::words::{GpuWords, MAX_WORD_BINDINGS, STORAGE_BUFFERS_NEEDED, STORAGE_BUFFERS_NEEDED_UNSPLIT};
 use std::time::Instant;
 use svdag_core::{Depth, Frame, Hit, StructureKind, View};
 use wgpu::util::DeviceExt;
@@ -98,14 +98,17 @@ impl RenderTarget {
 
 impl Renderer {
     /// Compiles the kernel for `gpu`; fails on adapters with fewer than
-    /// [`STORAGE_BUFFERS_NEEDED`](crate::STORAGE_BUFFERS_NEEDED) storage buffers per shader stage.
+    /// [`STORAGE_BUFFERS_NEEDED_UNSPLIT`](crate::STORAGE_BUFFERS_NEEDED_UNSPLIT) storage buffers
+    /// per shader stage. (Word buffers larger than one binding need
+    /// [`STORAGE_BUFFERS_NEEDED`](crate::STORAGE_BUFFERS_NEEDED); rendering one on an adapter
+    /// with fewer fails then, naming both limits.)
     pub fn new(gpu: &Gpu) -> Result<Renderer, GpuError> {
         let have = gpu.device.limits().max_storage_buffers_per_shader_stage;
-        if have < STORAGE_BUFFERS_NEEDED {
+        if have < STORAGE_BUFFERS_NEEDED_UNSPLIT {
             return Err(GpuError::Unsupported {
                 adapter: gpu.adapter_name(),
                 why: format!(
-                    "the kernel needs {STORAGE_BUFFERS_NEEDED} storage buffers per shader stage, the adapter has {have}"
+                    "the kernel needs {STORAGE_BUFFERS_NEEDED_UNSPLIT} storage buffers per shader stage, the adapter has {have}"
                 ),
             });
         }
@@ -118,6 +121,19 @@ impl Renderer {
 
     fn kernel(&self, gpu: &Gpu, words: &GpuWords) -> Result<&Kernel, GpuError> {
         let variant = Variant::of(words);
+        let have = gpu.device.limits().max_storage_buffers_per_shader_stage;
+        if variant.split && have < STORAGE_BUFFERS_NEEDED {
+            return Err(GpuError::Unsupported {
+                adapter: gpu.adapter_name(),
+                why: format!(
+                    "this structure ({} bytes) is larger than one storage binding ({} bytes), and reading it \
+                     through {MAX_WORD_BINDINGS} bindings needs {STORAGE_BUFFERS_NEEDED} storage buffers per \
+                     shader stage; the adapter has {have}",
+                    words.bytes(),
+                    gpu.device.limits().max_storage_buffer_binding_size
+                ),
+            });
+        }
         let slot = &self.kernels[variant.index()];
         if let Some(k) = slot.get() {
             return Ok(k);

@@ -25,7 +25,7 @@ pub use kernel::{GpuFrame, RenderTarget, Renderer};
 pub use timing::{FrameTiming, GpuTimer, KernelTimes, Timestamps};
 /// The wgpu this crate is built on, so that users name the same types.
 pub use wgpu;
-pub use words::{GpuWords, MAX_WORD_BINDINGS, STORAGE_BUFFERS_NEEDED};
+pub use words::{GpuWords, MAX_WORD_BINDINGS, STORAGE_BUFFERS_NEEDED, STORAGE_BUFFERS_NEEDED_UNSPLIT};
 
 /// `shaders/encoding.wgsl`: decoding of header words, child ranks and bricks.
 pub const ENCODING_WGSL: &str = include_str!("../../../shaders/encoding.wgsl");

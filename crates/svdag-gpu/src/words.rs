@@ -9,9 +9,14 @@ use wgpu::util::DeviceExt;
 /// Storage bindings the kernel reads the word buffer through (`words0..words11`).
 pub const MAX_WORD_BINDINGS: u64 = 12;
 
-/// Storage buffers per shader stage the kernel needs: the word bindings, the hits buffer and the
-/// colour buffer.
+/// Storage buffers per shader stage the kernel needs for a word buffer split over
+/// [`MAX_WORD_BINDINGS`] bindings (one larger than the adapter's binding size): the word
+/// bindings, the hits buffer and the colour buffer.
 pub const STORAGE_BUFFERS_NEEDED: u32 = MAX_WORD_BINDINGS as u32 + 2;
+
+/// Storage buffers per shader stage the kernel needs for a word buffer in one binding: the
+/// words, the hits buffer and the colour buffer (WebGPU guarantees 8).
+pub const STORAGE_BUFFERS_NEEDED_UNSPLIT: u32 = 3;
 
 /// A word buffer on the GPU, bound as up to [`MAX_WORD_BINDINGS`] ranges of `2^chunk_shift`
 /// words each, and the colour buffer of its voxels when it has one ([`GpuWords::attach_attributes`]).

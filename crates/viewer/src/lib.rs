@@ -1,11 +1,17 @@
 //! The `svdag` binary as a library, so that tests can reach it: the command line ([`cli`]), its
 //! progress bars ([`progress`]), PNG output ([`png`]), the egui viewer ([`viewer`]) and the
-//! bundled default model ([`default_model`]).
+//! bundled default model ([`default_model`]). In the browser build (`wasm32`) only the viewer,
+//! the model and the page's side (the `web` module) are compiled.
 
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod png;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod progress;
 pub mod viewer;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
 
 /// The bundled default model: Keenan Crane's "Spot" cow (public domain), embedded in the binary.
 pub mod default_model {
@@ -19,7 +25,16 @@ pub mod default_model {
         ("spot_texture.png", include_bytes!("../../../assets/models/spot_texture.png")),
     ];
     /// The depth it is built at unless told otherwise.
+    #[cfg(not(target_arch = "wasm32"))]
     pub const DEPTH: u32 = crate::cli::DEFAULT_MESH_DEPTH;
+    /// The depth the viewer opens it at: 512³ on the desktop; 256³ in the browser, where the
+    /// build runs on one thread and must take a few seconds at most.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub const VIEWER_DEPTH: u32 = DEPTH - 1;
+    /// The depth the viewer opens it at: 512³ on the desktop; 256³ in the browser, where the
+    /// build runs on one thread and must take a few seconds at most.
+    #[cfg(target_arch = "wasm32")]
+    pub const VIEWER_DEPTH: u32 = 8;
 
     /// The mesh without its colours (what the viewer shows, so far).
     pub fn geometry() -> svdag_core::Result<svdag_core::Mesh> {

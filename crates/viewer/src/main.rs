@@ -1,7 +1,16 @@
 //! The `svdag` command.
 
+#[cfg(not(target_arch = "wasm32"))]
 use std::process::ExitCode;
 
+/// In the browser the page calls this on load (wasm-bindgen's start): it starts the viewer on
+/// the page's canvas.
+#[cfg(target_arch = "wasm32")]
+fn main() {
+    svdag_viewer::web::start();
+}
+
+#[cfg(not(target_arch = "wasm32"))]
 fn main() -> ExitCode {
     // SIGINT / SIGTERM while a file is written: remove the temporary (the target keeps its old
     // content), then exit as an interrupted program does.

@@ -1,8 +1,10 @@
 //! Building a model on a background thread, with progress and cancellation, so the window never
-//! waits for a voxelization.
+//! waits for a voxelization. In the browser (`wasm32`, one thread) the build runs in the frame
+//! after the one that shows it started, and the page waits for it.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+#[cfg(not(target_arch = "wasm32"))]
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::{Arc, Mutex};
 use svdag_core::{AttributeBuffer, BuildOptions, Depth, InputKind, MemoryBudget, Progress, Stage, Stats, WordBuffer};
@@ -16,6 +18,14 @@ pub enum BuildError {
     /// The model's colours cannot be given to the tracer.
     #[error("{0}")]
     Colours(String),
+    /// A dropped file the browser could not read.
+    #[error("{name}: the browser could not read the file: {why}")]
+    Unreadable {
+        /// The file's name.
+        name: String,
+        /// The browser's reason.
+        why: String,
+    },
     /// The build thread ended without an answer.
     #[error("the build thread stopped unexpectedly")]
     Lost,
@@ -35,6 +45,20 @@ pub enum Source {
     Default,
     /// A mesh, `.octree` or `.svdag` file.
     Path(PathBuf),
+    /// A file's bytes and name, as a browser's file picker or a drop hands them over.
+    Bytes {
+        /// The file's name (its extension tells the format).
+        name: String,
+        /// Its contents.
+        bytes: Arc<[u8]>,
+    },
+    /// A dropped file the browser could not read (the build reports it).
+    Unreadable {
+        /// The file's name.
+        name: String,
+        /// Why.
+        why: String,
+    },
 }
 
 impl Source {
@@ -43,6 +67,7 @@ impl Source {
         match self {
             Source::Default => crate::default_model::NAME.to_owned(),
             Source::Path(p) => p.display().to_string(),
+            Source::Bytes { name, .. } | Source::Unreadable { name, .. } => name.clone(),
         }
     }
 
@@ -51,6 +76,9 @@ impl Source {
         match self {
             Source::Default => true,
             Source::Path(p) => InputKind::of(p).map(|k| k == InputKind::Mesh).unwrap_or(true),
+            Source::Bytes { name, .. } | Source::Unreadable { name, .. } => {
+                InputKind::of(std::path::Path::new(name)).map(|k| k == InputKind::Mesh).unwrap_or(true)
+            }
         }
     }
 }
@@ -91,6 +119,9 @@ struct Shared {
 
 impl Progress for Shared {
     fn begin(&self, stage: Stage, total: u64) {
+        // In the browser the page waits for the build: its stages go to the console.
+        #[cfg(target_arch = "wasm32")]
+        web_sys::console::log_1(&format!("svdag: {} ({total} units)", stage.name()).into());
         *self.stage.lock().expect("stage lock") = stage.name();
         self.done.store(0, Ordering::Relaxed);
         self.total.store(total, Ordering::Relaxed);
@@ -105,12 +136,16 @@ impl Progress for Shared {
     }
 }
 
-/// A build running on its own thread.
+/// A build running on its own thread (in the browser: waiting for the next frame).
 pub struct BuildJob {
     shared: Arc<Shared>,
+    #[cfg(not(target_arch = "wasm32"))]
     rx: Receiver<Result<Built, BuildError>>,
+    /// What to build and the frames polled so far; taken when the build runs.
+    #[cfg(target_arch = "wasm32")]
+    pending: Mutex<(Option<(Source, Depth)>, u32)>,
     /// When it started.
-    pub started: std::time::Instant,
+    pub started: web_time::Instant,
 }
 
 impl BuildJob {
@@ -123,23 +158,46 @@ impl BuildJob {
             cancel: AtomicBool::new(false),
             ctx: ctx.clone(),
         });
-        let (tx, rx) = std::sync::mpsc::channel();
-        let progress = Arc::clone(&shared);
-        std::thread::spawn(move || {
-            let result = build(source, depth, &*progress);
-            let _ = tx.send(result);
-            progress.ctx.request_repaint();
-        });
-        BuildJob { shared, rx, started: std::time::Instant::now() }
+        #[cfg(target_arch = "wasm32")]
+        {
+            ctx.request_repaint();
+            BuildJob { shared, pending: Mutex::new((Some((source, depth)), 0)), started: web_time::Instant::now() }
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let (tx, rx) = std::sync::mpsc::channel();
+            let progress = Arc::clone(&shared);
+            std::thread::spawn(move || {
+                let result = build(source, depth, &*progress);
+                let _ = tx.send(result);
+                progress.ctx.request_repaint();
+            });
+            BuildJob { shared, rx, started: web_time::Instant::now() }
+        }
     }
 
     /// The result, once there is one.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn poll(&self) -> Option<Result<Built, BuildError>> {
         match self.rx.try_recv() {
             Ok(r) => Some(r),
             Err(TryRecvError::Empty) => None,
             Err(TryRecvError::Disconnected) => Some(Err(BuildError::Lost)),
         }
+    }
+
+    /// The result: the build runs, and the page waits, on the second poll, so that the frame
+    /// that shows it started (and its progress bar) is drawn first.
+    #[cfg(target_arch = "wasm32")]
+    pub fn poll(&self) -> Option<Result<Built, BuildError>> {
+        let mut pending = self.pending.lock().expect("pending lock");
+        pending.1 += 1;
+        if pending.1 < 2 {
+            self.shared.ctx.request_repaint();
+            return None;
+        }
+        let (source, depth) = pending.0.take()?;
+        Some(build(source, depth, &*self.shared))
     }
 
     /// The current stage and its completed fraction (`None` when unknown).
@@ -163,7 +221,7 @@ fn build(source: Source, depth: Depth, progress: &dyn Progress) -> Result<Built,
         BuildOptions { depth: Some(depth), budget, normals: svdag_core::NormalMode::Auto, ..Default::default() };
     let model = match &source {
         Source::Default => {
-            let start = std::time::Instant::now();
+            let start = web_time::Instant::now();
             let mesh = crate::default_model::mesh()?;
             let load_ms = start.elapsed().as_secs_f64() * 1e3;
             let mut model = svdag_core::build_mesh(crate::default_model::NAME, mesh, &options, progress)?;
@@ -173,6 +231,13 @@ fn build(source: Source, depth: Depth, progress: &dyn Progress) -> Result<Built,
         Source::Path(p) => {
             let depth = source.has_free_depth().then_some(depth);
             svdag_core::build(p, &BuildOptions { depth, ..options }, progress)?
+        }
+        Source::Bytes { name, bytes } => {
+            let depth = source.has_free_depth().then_some(depth);
+            svdag_core::build_bytes(name, bytes, &BuildOptions { depth, ..options }, progress)?
+        }
+        Source::Unreadable { name, why } => {
+            return Err(BuildError::Unreadable { name: name.clone(), why: why.clone() });
         }
     };
     if progress.cancelled() {

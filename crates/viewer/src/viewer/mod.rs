@@ -74,6 +74,8 @@ pub struct ViewerApp {
     /// Set when a scripted screenshot is done (Ok) or failed (Err): the window closes.
     pub exit: ExitSlot,
     last_size: (u32, u32),
+    /// A file the browser's picker read, waiting to be built (the picker answers later).
+    picked: Arc<Mutex<Option<Source>>>,
 }
 
 impl ViewerApp {
@@ -84,7 +86,7 @@ impl ViewerApp {
             Some(p) => Source::Path(p.clone()),
             None => Source::Default,
         };
-        let depth = options.depth.map(|d| d.get()).unwrap_or(crate::default_model::DEPTH - 1);
+        let depth = options.depth.map(|d| d.get()).unwrap_or(crate::default_model::VIEWER_DEPTH);
         let gpu_ms = Arc::new(Mutex::new(KernelTimes::default()));
         let mut error = None;
         let (gpu, adapter) = match render_state.map(|rs| (rs, paint::install(rs, Arc::clone(&gpu_ms)))) {
@@ -113,6 +115,7 @@ impl ViewerApp {
             shots: screenshot::Screenshots::default(),
             exit: Arc::new(Mutex::new(None)),
             last_size: (0, 0),
+            picked: Arc::new(Mutex::new(None)),
         };
         if app.error.is_none() {
             app.start_build(ctx, source);
@@ -274,12 +277,42 @@ impl ViewerApp {
         }
     }
 
+    /// The viewport's size in pixels at the last frame.
+    pub fn viewport_size(&self) -> (u32, u32) {
+        self.last_size
+    }
+
+    /// The generation of the model shown: it changes with every finished build.
+    pub fn generation(&self) -> u64 {
+        self.resident.as_ref().map_or(0, |r| r.generation)
+    }
+
     fn handle_input(&mut self, ctx: &egui::Context) {
-        let dropped: Vec<PathBuf> = ctx.input(|i| {
-            i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).filter(|p| !p.as_os_str().is_empty()).collect()
-        });
-        if let Some(p) = dropped.into_iter().next() {
-            self.start_build(ctx, Source::Path(p));
+        // A dropped file: a path on the desktop; in the browser its bytes, read as the picker's
+        // are (later, into the same slot).
+        let dropped = ctx.input(|i| i.raw.dropped_files.first().cloned());
+        if let Some(file) = dropped {
+            #[cfg(not(target_arch = "wasm32"))]
+            if !file.path().as_os_str().is_empty() {
+                self.start_build(ctx, Source::Path(file.path().to_path_buf()));
+            }
+            #[cfg(target_arch = "wasm32")]
+            {
+                let (slot, ctx) = (Arc::clone(&self.picked), ctx.clone());
+                wasm_bindgen_futures::spawn_local(async move {
+                    let name = file.path().display().to_string();
+                    let source = match file.bytes_async().await {
+                        Ok(bytes) => Source::Bytes { name, bytes: bytes.into() },
+                        Err(e) => Source::Unreadable { name, why: e },
+                    };
+                    *slot.lock().expect("picked lock") = Some(source);
+                    ctx.request_repaint();
+                });
+            }
+        }
+        let picked = self.picked.lock().expect("picked lock").take();
+        if let Some(source) = picked {
+            self.start_build(ctx, source);
         }
         if ctx.egui_wants_keyboard_input() {
             return;
@@ -374,6 +407,7 @@ impl eframe::App for ViewerApp {
 
 /// Opens the viewer window; returns when it closes. Without a display it fails at once with a
 /// message pointing at `svdag render`.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn run(options: ViewerOptions) -> anyhow::Result<()> {
     #[cfg(target_os = "linux")]
     if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {

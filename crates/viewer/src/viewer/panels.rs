@@ -6,19 +6,42 @@ use super::build::Source;
 use super::camera::OrbitCamera;
 use svdag_core::{ShadeMode, StructureKind};
 
+/// The formats the file picker offers.
+const PICKER_FORMATS: [&str; 8] = ["obj", "gltf", "glb", "ply", "stl", "off", "octree", "svdag"];
+
 impl ViewerApp {
+    /// The file picker: the desktop's dialog, which answers at once.
+    #[cfg(not(target_arch = "wasm32"))]
+    fn open_file(&mut self, ctx: &egui::Context) {
+        if let Some(p) = rfd::FileDialog::new().add_filter("models", &PICKER_FORMATS).pick_file() {
+            self.start_build(ctx, Source::Path(p));
+        }
+    }
+
+    /// The file picker: the browser's, which answers later with the file's bytes (built when
+    /// [`ViewerApp::show`] finds them).
+    #[cfg(target_arch = "wasm32")]
+    fn open_file(&mut self, ctx: &egui::Context) {
+        let slot = std::sync::Arc::clone(&self.picked);
+        let ctx = ctx.clone();
+        wasm_bindgen_futures::spawn_local(async move {
+            let formats: Vec<&str> = PICKER_FORMATS.into_iter().filter(|f| *f != "octree").collect();
+            if let Some(file) = rfd::AsyncFileDialog::new().add_filter("models", &formats).pick_file().await {
+                let bytes = file.read().await;
+                *slot.lock().expect("picked lock") =
+                    Some(Source::Bytes { name: file.file_name(), bytes: bytes.into() });
+                ctx.request_repaint();
+            }
+        });
+    }
+
     pub(super) fn controls(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         ui.heading("svdag");
         ui.label(format!("Model: {}", self.source.name()));
         ui.horizontal(|ui| {
             if ui.button("Open…").clicked() {
-                let picked = rfd::FileDialog::new()
-                    .add_filter("models", &["obj", "gltf", "glb", "ply", "stl", "off", "octree", "svdag"])
-                    .pick_file();
-                if let Some(p) = picked {
-                    self.start_build(&ctx, Source::Path(p));
-                }
+                self.open_file(&ctx);
             }
             if ui.button("Default model").clicked() {
                 self.start_build(&ctx, Source::Default);
@@ -112,6 +135,8 @@ impl ViewerApp {
             if ui.button("Reset camera (R)").clicked() {
                 self.settings.camera = OrbitCamera::default();
             }
+            // (The browser has no folder to save into: its page can be screenshotted instead.)
+            #[cfg(not(target_arch = "wasm32"))]
             if ui.button("Screenshot").clicked() {
                 let picked = rfd::FileDialog::new().set_file_name("svdag.png").add_filter("PNG", &["png"]).save_file();
                 if let Some(p) = picked {

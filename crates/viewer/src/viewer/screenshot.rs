@@ -15,7 +15,7 @@ pub(super) struct Screenshots {
     pub(super) manual: Option<PathBuf>,
     inbox: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
     /// When each frame of a scripted run was drawn (for its frame-time report).
-    frame_times: Vec<std::time::Instant>,
+    frame_times: Vec<web_time::Instant>,
 }
 
 impl ViewerApp {
@@ -62,7 +62,13 @@ impl ViewerApp {
                     rgba: image.pixels.iter().flat_map(|c| c.to_array()).collect(),
                     hits: Vec::new(),
                 };
+                #[cfg(not(target_arch = "wasm32"))]
                 let saved = crate::png::save_png(&frame, &path).map(|_| path.clone()).map_err(|e| format!("{e:#}"));
+                #[cfg(target_arch = "wasm32")]
+                let saved: Result<std::path::PathBuf, String> = {
+                    let _ = frame;
+                    Err("the browser has no folder to save a screenshot into".to_owned())
+                };
                 if let Err(e) = &saved {
                     self.error = Some(e.clone());
                 }
@@ -81,7 +87,7 @@ impl ViewerApp {
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             } else if self.resident.is_some() && self.job.is_none() {
                 self.shots.frames_shown += 1;
-                self.shots.frame_times.push(std::time::Instant::now());
+                self.shots.frame_times.push(web_time::Instant::now());
                 if self.shots.frames_shown >= self.options.frames.max(1) {
                     self.shots.requested = true;
                     self.request_screenshot(ctx);

@@ -1,0 +1,258 @@
+"""The browser test of the web viewer (issue 13), run by `scripts/web.sh test`.
+
+Serves the site on 127.0.0.1, drives Debian's headless Chromium (SwiftShader's WebGPU) through
+chromedriver's WebDriver protocol (plain HTTP, no client library), and checks:
+
+1. the page's first frame comes (its title begins with "svdag ready") and how long it took;
+2. the stats it shows (#svdag-stats) equal `svdag stats --json` of the same model and depth;
+3. a structure switch (Space, as on the desktop) shows the SVO: the title says so, and the SVO's
+   image equals the DAG's (the same voxels);
+4. the canvas's viewport equals the native viewer's (`svdag view --screenshot` under Xvfb, same
+   window size) within a stated tolerance: at least 99.5 % of the viewport's pixels within 2
+   levels a channel, and a mean absolute difference under 0.5 (SwiftShader's WebGPU and lavapipe
+   may round floats differently; so far they agree exactly). The viewport is compared, not the
+   panels, whose counters show each machine's timings and adapter.
+
+Exits non-zero on any failure; prints the figures BENCHMARKS.md records.
+"""
+
+import argparse
+import base64
+import io
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.error
+import urllib.request
+
+import numpy as np
+from PIL import Image
+
+WIDTH, HEIGHT = 1280, 800
+DEPTH = 8  # the page's default depth (crates/viewer/src/lib.rs, VIEWER_DEPTH on wasm32)
+# Columns of the window the viewport spans, with a margin: the left panel is 250 points wide and
+# the right one 330 (crates/viewer/src/viewer/mod.rs).
+VIEW_X = (290, WIDTH - 350)
+VIEW_Y = (20, HEIGHT - 20)
+CHROMIUM_FLAGS = [
+    "--headless=new",
+    "--no-sandbox",
+    "--enable-unsafe-webgpu",
+    "--enable-features=Vulkan",
+    "--use-vulkan=swiftshader",
+    "--use-angle=swiftshader",
+    f"--window-size={WIDTH},{HEIGHT}",
+    "--force-device-scale-factor=1",
+    "--hide-scrollbars",
+]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class WebDriver:
+    """The few WebDriver commands the test needs, over HTTP."""
+
+    def __init__(self, port: int):
+        self.base = f"http://127.0.0.1:{port}"
+        caps = {
+            "browserName": "chrome",
+            "goog:chromeOptions": {"binary": "/usr/bin/chromium", "args": CHROMIUM_FLAGS},
+            "goog:loggingPrefs": {"browser": "ALL"},
+            # Navigation returns once the document is parsed; the test waits on the title itself.
+            "pageLoadStrategy": "eager",
+        }
+        self.session = self.call("POST", "/session", {"capabilities": {"alwaysMatch": caps}})["sessionId"]
+
+    def call(self, method: str, path: str, body=None):
+        data = None if body is None else json.dumps(body).encode()
+        req = urllib.request.Request(self.base + path, data=data, method=method, headers={"Content-Type": "application/json"})
+        try:
+            with urllib.request.urlopen(req, timeout=300) as r:
+                return json.loads(r.read())["value"]
+        except urllib.error.HTTPError as e:
+            raise RuntimeError(f"WebDriver {method} {path}: {e.code}: {e.read().decode(errors='replace')[:1500]}") from None
+
+    def s(self, method: str, path: str, body=None):
+        return self.call(method, f"/session/{self.session}{path}", body)
+
+    def script(self, source: str, *args):
+        return self.s("POST", "/execute/sync", {"script": source, "args": list(args)})
+
+    def element(self, css: str) -> str:
+        found = self.s("POST", "/element", {"using": "css selector", "value": css})
+        return next(iter(found.values()))
+
+    def console(self) -> str:
+        """The page's console messages so far (chromedriver's log endpoint)."""
+        try:
+            return "\n".join(e["message"] for e in self.s("POST", "/se/log", {"type": "browser"}))
+        except Exception as e:  # an older chromedriver
+            return f"(no console log: {e})"
+
+    def wait_title(self, prefix: str, timeout: float) -> str:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            title = self.s("GET", "/title")
+            if title.startswith(prefix):
+                return title
+            if title.startswith("svdag: "):
+                status = self.script("return document.getElementById('svdag-status').textContent")
+                raise SystemExit(f"the page gave up: {title}: {status}")
+            time.sleep(0.1)
+        status = self.script("return document.getElementById('svdag-status').textContent")
+        png = base64.b64decode(self.s("GET", "/screenshot"))
+        path = os.path.join(tempfile.gettempdir(), "svdag-web-timeout.png")
+        with open(path, "wb") as f:
+            f.write(png)
+        raise SystemExit(
+            f"no title beginning {prefix!r} within {timeout} s (title {title!r}, status {status!r}; "
+            f"page in {path}); console:\n{self.console()}"
+        )
+
+    def canvas_png(self) -> np.ndarray:
+        png = base64.b64decode(self.s("GET", f"/element/{self.element('#svdag-canvas')}/screenshot"))
+        return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+    def quit(self):
+        try:
+            self.call("DELETE", f"/session/{self.session}")
+        except Exception:
+            pass
+
+
+def comparable(stats: dict) -> dict:
+    """The figures that must agree: everything but timings and the input's label."""
+    return {k: v for k, v in stats.items() if k not in ("timings_ms", "input")}
+
+
+def viewport(image: np.ndarray) -> np.ndarray:
+    return image[VIEW_Y[0] : VIEW_Y[1], VIEW_X[0] : VIEW_X[1]]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--site", required=True)
+    ap.add_argument("--svdag", required=True, help="the native svdag binary")
+    ap.add_argument("--keep", help="a folder to leave the screenshots in")
+    args = ap.parse_args()
+    failures = []
+    out = args.keep or tempfile.mkdtemp(prefix="svdag-web-")
+    os.makedirs(out, exist_ok=True)
+
+    http_port, driver_port = free_port(), free_port()
+    server = subprocess.Popen(
+        [sys.executable, "-m", "http.server", "--bind", "127.0.0.1", "--directory", args.site, str(http_port)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    wd = None
+    try:
+        for _ in range(100):
+            try:
+                urllib.request.urlopen(f"http://127.0.0.1:{driver_port}/status", timeout=1)
+                urllib.request.urlopen(f"http://127.0.0.1:{http_port}/", timeout=1)
+                break
+            except OSError:
+                time.sleep(0.1)
+        wd = WebDriver(driver_port)
+        # The page's viewport (the canvas) as large as the native window: the browser's window is
+        # larger by its own frame.
+        inner = wd.script("return [window.outerWidth - window.innerWidth, window.outerHeight - window.innerHeight]")
+        wd.s("POST", "/window/rect", {"width": WIDTH + inner[0], "height": HEIGHT + inner[1]})
+        start = time.monotonic()
+        wd.s("POST", "/url", {"url": f"http://127.0.0.1:{http_port}/#bench"})
+        title = wd.wait_title("svdag ready", 120)
+        first_frame = time.monotonic() - start
+        adapter = wd.script(
+            "return navigator.gpu.requestAdapter().then(a => a ? (a.info ? a.info.vendor + ' ' + a.info.architecture + ' ' + a.info.description : 'adapter') : 'none')"
+        )
+        print(f"web: first frame after {first_frame:.2f} s ({title}; WebGPU adapter: {adapter})")
+        if title != "svdag ready: dag":
+            failures.append(f"the first structure shown is not the DAG: {title!r}")
+
+        # 2. The stats shown against the CLI's for the bundled model at the page's depth (the
+        # viewer makes normals for in-memory builds: --normals).
+        shown = json.loads(wd.script("return document.getElementById('svdag-stats').textContent"))
+        native = json.loads(
+            subprocess.run([args.svdag, "stats", "-d", str(DEPTH), "--normals", "--json"], check=True, capture_output=True, text=True).stdout
+        )
+        if comparable(shown) != comparable(native):
+            diff = {k: (shown.get(k), native.get(k)) for k in comparable(native) if shown.get(k) != native.get(k)}
+            failures.append(f"the page's stats differ from `svdag stats`: {json.dumps(diff)[:2000]}")
+        else:
+            print(f"web: stats equal the CLI's ({shown['voxels']} voxels, DAG {shown['dag']['bytes']} bytes, SVO {shown['svo']['bytes']})")
+        print(f"web: the page's build took {shown['timings_ms']}")
+
+        time.sleep(0.5)
+        dag_image = wd.canvas_png()
+        Image.fromarray(dag_image.astype(np.uint8)).save(os.path.join(out, "web-dag.png"))
+
+        # 3. Space switches DAG → SVO, as on the desktop.
+        wd.s("POST", f"/element/{wd.element('#svdag-canvas')}/click", {})
+        wd.s("POST", "/actions", {"actions": [{"type": "key", "id": "kb", "actions": [{"type": "keyDown", "value": " "}, {"type": "keyUp", "value": " "}]}]})
+        title = wd.wait_title("svdag ready: svo", 30)
+        time.sleep(0.5)
+        svo_image = wd.canvas_png()
+        Image.fromarray(svo_image.astype(np.uint8)).save(os.path.join(out, "web-svo.png"))
+        same = (np.abs(viewport(svo_image) - viewport(dag_image)).max(axis=-1) <= 1).mean()
+        print(f"web: switched to the SVO ({title}); its viewport equals the DAG's on {100 * same:.2f} % of pixels")
+        if same < 0.999:
+            failures.append(f"the SVO's image differs from the DAG's: {100 * same:.2f} % of pixels equal")
+
+        # Frame time: with `#bench` in its address the page, once ready, traces a frame every
+        # animation frame for a while and writes the median interval between its frames.
+        frame_ms = None
+        for _ in range(300):
+            text = wd.script("const e = document.getElementById('svdag-frame-ms'); return e ? e.textContent : ''")
+            if text:
+                frame_ms = json.loads(text)
+                break
+            time.sleep(0.1)
+        if frame_ms is None:
+            failures.append("the page did not report its frame time (#svdag-frame-ms)")
+        else:
+            print(
+                f"web: frame time {frame_ms['median_ms']:.1f} ms (median of {frame_ms['frames']} frames traced back to back, "
+                f"{frame_ms['width']}x{frame_ms['height']} viewport pixels, SwiftShader)"
+            )
+
+        # 4. The native viewer's window of the same size, under Xvfb on lavapipe.
+        native_png = os.path.join(out, "native.png")
+        subprocess.run(
+            ["xvfb-run", "-a", "-s", f"-screen 0 {WIDTH}x{HEIGHT}x24", args.svdag, "view", "--depth", str(DEPTH), "--screenshot", native_png, "--frames", "10"],
+            check=True,
+            capture_output=True,
+        )
+        native_image = np.asarray(Image.open(native_png).convert("RGB")).astype(int)
+        if native_image.shape != dag_image.shape:
+            failures.append(f"the native window is {native_image.shape}, the page's canvas {dag_image.shape}")
+        else:
+            d = np.abs(viewport(native_image) - viewport(dag_image))
+            close = (d.max(axis=-1) <= 2).mean()
+            mean = d.mean()
+            Image.fromarray((np.minimum(d * 4, 255)).astype(np.uint8)).save(os.path.join(out, "diff.png"))
+            print(f"web: viewport against the native viewer: {100 * close:.2f} % of pixels within 2 levels, mean difference {mean:.3f}")
+            if close < 0.995 or mean >= 0.5:
+                failures.append(f"the page's viewport differs from the native one: {100 * close:.2f} % close, mean {mean:.2f} (images in {out})")
+    finally:
+        if wd:
+            wd.quit()
+        driver.terminate()
+        server.terminate()
+    for f in failures:
+        print(f"web: FAILED: {f}")
+    print(f"web: {'ok' if not failures else 'FAILED'} (screenshots in {out})")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
