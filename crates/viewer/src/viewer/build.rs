@@ -39,7 +39,7 @@ impl BuildError {
 }
 
 /// What to show.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, PartialEq, Eq)]
 pub enum Source {
     /// The bundled default model.
     Default,
@@ -59,6 +59,20 @@ pub enum Source {
         /// Why.
         why: String,
     },
+}
+
+impl std::fmt::Debug for Source {
+    /// The source without a file's bytes (which may be megabytes).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Source::Default => f.write_str("Default"),
+            Source::Path(p) => f.debug_tuple("Path").field(p).finish(),
+            Source::Bytes { name, bytes } => write!(f, "Bytes {{ name: {name:?}, {} bytes }}", bytes.len()),
+            Source::Unreadable { name, why } => {
+                f.debug_struct("Unreadable").field("name", name).field("why", why).finish()
+            }
+        }
+    }
 }
 
 impl Source {
