@@ -64,7 +64,8 @@ web_test() {
   if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
     XDG_RUNTIME_DIR=$(mktemp -d); chmod 700 "$XDG_RUNTIME_DIR"; export XDG_RUNTIME_DIR
   fi
-  "$venv/bin/python" scripts/web_test.py --site "$site" --svdag "$target_dir/debug/svdag" "$@"
+  "$venv/bin/python" scripts/web_test.py --site "$site" --svdag "$target_dir/debug/svdag" \
+    --drop tests/fixtures/models/bunny.obj "$@"
 }
 
 case "${1:-}" in

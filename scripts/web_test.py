@@ -7,7 +7,9 @@ chromedriver's WebDriver protocol (plain HTTP, no client library), and checks:
 2. the stats it shows (#svdag-stats) equal `svdag stats --json` of the same model and depth;
 3. a structure switch (Space, as on the desktop) shows the SVO: the title says so, and the SVO's
    image equals the DAG's (the same voxels);
-4. the canvas's viewport equals the native viewer's (`svdag view --screenshot` under Xvfb, same
+4. a file dropped on the canvas (the bundled bunny, as a synthetic drop of a `File` built from its
+   bytes) is built in the page: the stats shown become `svdag stats bunny.obj -d 8 --normals --json`;
+5. the canvas's viewport equals the native viewer's (`svdag view --screenshot` under Xvfb, same
    window size) within a stated tolerance: at least 99.5 % of the viewport's pixels within 2
    levels a channel, and a mean absolute difference under 0.5 (SwiftShader's WebGPU and lavapipe
    may round floats differently; so far they agree exactly). The viewport is compared, not the
@@ -142,11 +144,15 @@ def main() -> int:
     ap.add_argument("--site", required=True)
     ap.add_argument("--svdag", required=True, help="the native svdag binary")
     ap.add_argument("--keep", help="a folder to leave the screenshots in")
+    ap.add_argument("--drop", required=True, help="a mesh to drop on the page (the bundled bunny)")
     args = ap.parse_args()
     failures = []
     out = args.keep or tempfile.mkdtemp(prefix="svdag-web-")
     os.makedirs(out, exist_ok=True)
 
+    drop_name = os.path.basename(args.drop)
+    with open(args.drop, "rb") as src, open(os.path.join(args.site, drop_name), "wb") as dst:
+        dst.write(src.read())
     http_port, driver_port = free_port(), free_port()
     server = subprocess.Popen(
         [sys.executable, "-m", "http.server", "--bind", "127.0.0.1", "--directory", args.site, str(http_port)],
@@ -211,7 +217,7 @@ def main() -> int:
         # Frame time: with `#bench` in its address the page, once ready, traces a frame every
         # animation frame for a while and writes the median interval between its frames.
         frame_ms = None
-        for _ in range(300):
+        for _ in range(1200):  # 65 frames of ~0.7 s on SwiftShader
             text = wd.script("const e = document.getElementById('svdag-frame-ms'); return e ? e.textContent : ''")
             if text:
                 frame_ms = json.loads(text)
@@ -225,7 +231,7 @@ def main() -> int:
                 f"{frame_ms['width']}x{frame_ms['height']} viewport pixels, SwiftShader)"
             )
 
-        # 4. The native viewer's window of the same size, under Xvfb on lavapipe.
+        # 5. The native viewer's window of the same size, under Xvfb on lavapipe.
         native_png = os.path.join(out, "native.png")
         subprocess.run(
             ["xvfb-run", "-a", "-s", f"-screen 0 {WIDTH}x{HEIGHT}x24", args.svdag, "view", "--depth", str(DEPTH), "--screenshot", native_png, "--frames", "10"],
@@ -243,6 +249,43 @@ def main() -> int:
             print(f"web: viewport against the native viewer: {100 * close:.2f} % of pixels within 2 levels, mean difference {mean:.3f}")
             if close < 0.995 or mean >= 0.5:
                 failures.append(f"the page's viewport differs from the native one: {100 * close:.2f} % close, mean {mean:.2f} (images in {out})")
+        # 4. A file dropped on the canvas is built in the page (the same path as the file picker).
+        wd.s(
+            "POST",
+            "/execute/async",
+            {
+                "script": """
+                const [name, done] = [arguments[0], arguments[arguments.length - 1]];
+                fetch(name).then(r => r.blob()).then(blob => {
+                  const dt = new DataTransfer();
+                  dt.items.add(new File([blob], name));
+                  const canvas = document.getElementById('svdag-canvas');
+                  for (const type of ['dragenter', 'dragover', 'drop'])
+                    canvas.dispatchEvent(new DragEvent(type, {dataTransfer: dt, bubbles: true, cancelable: true}));
+                  done(blob.size);
+                });
+                """,
+                "args": [drop_name],
+            },
+        )
+        dropped = None
+        for _ in range(600):
+            text = wd.script("return document.getElementById('svdag-stats').textContent")
+            stats = json.loads(text) if text else {}
+            if stats.get("input") == drop_name:
+                dropped = stats
+                break
+            time.sleep(0.1)
+        if dropped is None:
+            failures.append(f"the dropped {drop_name} was not built and shown within 60 s")
+        else:
+            want = json.loads(
+                subprocess.run([args.svdag, "stats", args.drop, "-d", str(DEPTH), "--normals", "--json"], check=True, capture_output=True, text=True).stdout
+            )
+            if comparable(dropped) != comparable(want):
+                failures.append(f"the dropped {drop_name}'s stats differ from `svdag stats`")
+            else:
+                print(f"web: the dropped {drop_name} was built in the page: stats equal the CLI's ({dropped['voxels']} voxels)")
     finally:
         if wd:
             wd.quit()
