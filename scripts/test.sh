@@ -44,10 +44,12 @@ if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
   XDG_RUNTIME_DIR=$(mktemp -d); chmod 700 "$XDG_RUNTIME_DIR"; export XDG_RUNTIME_DIR
 fi
 
+# The Python crate's build script needs a Python interpreter: left out of the lints with the tests.
+no_python=(); [ -z "${SVDAG_SKIP_PYTHON:-}" ] || no_python=(--exclude svdag-python)
 if [ -z "${SVDAG_SKIP_LINT:-}" ]; then
   cargo fmt --all -- --check
-  cargo clippy --workspace --all-targets --locked -- -D warnings
-  RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked -q
+  cargo clippy --workspace "${no_python[@]}" --all-targets --locked -- -D warnings
+  RUSTDOCFLAGS="-D warnings" cargo doc --workspace "${no_python[@]}" --no-deps --locked -q
   # The core without its default features pulls no mesh loader.
   if cargo tree -p svdag-core --no-default-features -e normal --locked | grep -E '^.*(tobj|gltf|base64) v'; then
     echo "test.sh: svdag-core --no-default-features still depends on a mesh loader"; exit 1
