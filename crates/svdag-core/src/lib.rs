@@ -7,7 +7,8 @@
 //! Data flows one way:
 //! [`Mesh`] → [`voxelize()`] → [`VoxelSet`] (sorted Morton codes) → [`Svo`] → [`Dag`] →
 //! [`WordBuffer`] (the GPU layout and the `.svdag` body) → [`SvdagFile`].
-//! [`build`] runs all of it for any input file and returns a [`Model`]; [`verify`] checks one;
+//! [`build`] runs all of it for any input file (and [`build_bytes`] for a file's bytes, as a browser
+//! hands them over) and returns a [`Model`]; [`verify`] checks one;
 //! [`MemoryBudget`] decides what fits; [`render`] is the CPU twin of the GPU kernel.
 //! ooc_svo_builder's `.octree` files come in and go out through [`import_octree`] and
 //! [`export_octree`]; [`Stats`] gives the per-level figures.
