@@ -386,6 +386,11 @@ impl ViewerApp {
         };
         let ppp = ui.ctx().pixels_per_point();
         let (w, h) = ((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
+        if self.last_size != (w, h) {
+            // The counters, drawn before the viewport, show the size of the frame before: one more
+            // frame brings them up to date (else they could stay a resize behind).
+            ui.ctx().request_repaint();
+        }
         self.last_size = (w, h);
         let (words, which) = match (&self.settings.structure, &r.svo, &r.tdag) {
             (StructureKind::Svo, Ok(svo), _) => (Arc::clone(svo), 1),
