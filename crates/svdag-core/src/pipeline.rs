@@ -451,6 +451,25 @@ fn encode_attribute_colours(
 
 /// [`Error::NoAttributes`] when `options` require colours or normals that the input (a file
 /// that stores them, or not) does not have.
+/// [`Error::DepthRequired`] for a mesh when `options` give neither a depth nor a voxel size,
+/// before the mesh is read.
+fn require_depth(path: &Path, options: &BuildOptions) -> Result<()> {
+    if options.depth.is_none() && options.frame.voxel_size.is_none() {
+        return Err(Error::DepthRequired { path: path.to_owned() });
+    }
+    Ok(())
+}
+
+/// [`Error::DepthMismatch`] when `options` ask for a depth other than the file's `found`.
+fn check_depth(path: &Path, options: &BuildOptions, found: Depth) -> Result<()> {
+    match options.depth {
+        Some(d) if d != found => {
+            Err(Error::DepthMismatch { path: path.to_owned(), requested: d.get(), found: found.get() })
+        }
+        _ => Ok(()),
+    }
+}
+
 fn require_attributes(path: &Path, options: &BuildOptions, colours: bool, normals: bool) -> Result<()> {
     let missing = match (options.colours.required() && !colours, options.normals == NormalMode::Required && !normals) {
         (true, true) => "colours or normals",
@@ -495,17 +514,9 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
     let kind = InputKind::of(path)?;
     let name = path.display().to_string();
     let mut t = Timings::default();
-    let check_depth = |found: Depth| match options.depth {
-        Some(d) if d != found => {
-            Err(Error::DepthMismatch { path: path.to_owned(), requested: d.get(), found: found.get() })
-        }
-        _ => Ok(()),
-    };
     match kind {
         InputKind::Mesh => {
-            if options.depth.is_none() && options.frame.voxel_size.is_none() {
-                return Err(Error::DepthRequired { path: path.to_owned() });
-            }
+            require_depth(path, options)?;
             let mut note = None;
             let mesh = timed(progress, Stage::Load, &mut t.load, || match options.colours {
                 ColourMode::None => Mesh::load_geometry_within(path, &options.budget),
@@ -525,7 +536,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
         }
         InputKind::Octree => {
             let import = timed(progress, Stage::Load, &mut t.load, || ooc::import_within(path, &options.budget))?;
-            check_depth(import.voxels.depth())?;
+            check_depth(path, options, import.voxels.depth())?;
             let voxels = import.voxels;
             // A payload file's colours and normals, as the options ask for them.
             let payload = import.payload.unwrap_or_default();
@@ -562,12 +573,7 @@ fn from_svdag_file(
 ) -> Result<Model> {
     let path = Path::new(&name).to_owned();
     let kind = InputKind::Svdag;
-    match options.depth {
-        Some(d) if d != file.buffer().depth() => {
-            return Err(Error::DepthMismatch { path, requested: d.get(), found: file.buffer().depth().get() });
-        }
-        _ => {}
-    }
+    check_depth(&path, options, file.buffer().depth())?;
     let frame = file.frame();
     let colours = file.take_colours().filter(|_| options.colours != ColourMode::None);
     let normals = file.take_normals();
@@ -621,23 +627,14 @@ fn from_svdag_file(
 /// ```
 pub fn build_bytes(name: &str, bytes: &[u8], options: &BuildOptions, progress: &dyn Progress) -> Result<Model> {
     let path = Path::new(name);
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
     let mut t = Timings::default();
     let budget = &options.budget;
     if InputKind::of(path)? == InputKind::Svdag {
         let file = timed(progress, Stage::Load, &mut t.load, || SvdagFile::from_bytes(path, bytes, budget))?;
         return from_svdag_file(name.to_owned(), file, options, t, progress);
     }
-    if options.depth.is_none() && options.frame.voxel_size.is_none() {
-        return Err(Error::DepthRequired { path: path.to_owned() });
-    }
-    let mesh = timed(progress, Stage::Load, &mut t.load, || match ext.as_str() {
-        "obj" => Mesh::load_obj_from(path, &mut std::io::Cursor::new(bytes)),
-        "ply" => Mesh::load_ply_from(path, bytes, budget),
-        "stl" | "off" => Mesh::load_simple_from(&ext, path, bytes, budget),
-        "glb" | "gltf" => Mesh::load_gltf_from(path, bytes, Path::new(""), budget),
-        _ => Err(Error::UnsupportedFormat { path: path.to_owned() }),
-    })?;
+    require_depth(path, options)?;
+    let mesh = timed(progress, Stage::Load, &mut t.load, || Mesh::load_bytes_within(path, bytes, budget))?;
     let mut model = build_mesh(name, mesh, options, progress)?;
     model.set_load_time(t.load);
     Ok(model)

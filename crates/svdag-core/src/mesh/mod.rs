@@ -77,6 +77,20 @@ impl Mesh {
         }
     }
 
+    /// A mesh file's bytes, its format chosen by `name`'s extension as [`Mesh::load_within`]
+    /// chooses it, for files that come without a folder (a browser's file picker): an OBJ's
+    /// geometry only (its material library cannot be reached), a glTF's embedded buffers only.
+    pub fn load_bytes_within(name: impl AsRef<Path>, bytes: &[u8], budget: &MemoryBudget) -> Result<Mesh> {
+        let name = name.as_ref();
+        match extension(name).as_deref() {
+            Some("obj") => Self::load_obj_from(name, &mut std::io::Cursor::new(bytes)),
+            Some("gltf" | "glb") => Self::load_gltf_from(name, bytes, Path::new(""), budget),
+            Some("ply") => Self::load_ply_from(name, bytes, budget),
+            Some(ext @ ("stl" | "off")) => Self::load_simple_from(ext, name, bytes, budget),
+            _ => Err(Error::UnsupportedFormat { path: name.to_owned() }),
+        }
+    }
+
     /// Loads a Stanford PLY file (ASCII, binary little- or big-endian): the `vertex` element's
     /// `x`, `y`, `z` and, when present, `red`, `green`, `blue` as vertex colours; the `face`
     /// element's vertex-index lists, polygons fanned into triangles; every other element and
