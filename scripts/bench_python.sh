@@ -7,12 +7,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 mesh=${1:-tests/fixtures/models/bunny.obj}; depth=${2:-11}; runs=${3:-5}
 echo "$(date -u +%F), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores"
-venv=${SVDAG_VENV:-$PWD/target/venv}
-[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
-"$venv/bin/python" -c 'import maturin, numpy' 2>/dev/null || "$venv/bin/pip" install -q "maturin>=1.9.4,<2" numpy
+. scripts/common.sh
+svdag_venv "maturin, numpy" "maturin>=1.9.4,<2" numpy
 PATH="$venv/bin:$PATH" "$venv/bin/pip" install -q --no-build-isolation --no-deps --force-reinstall crates/svdag-python
 cargo build -q --release -p svdag-viewer
-cli="$(cargo metadata --format-version 1 --no-deps | "$venv/bin/python" -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')/release/svdag"
+cli="$(target_dir)/release/svdag"
 SVDAG_CLI="$cli" "$venv/bin/python" - "$mesh" "$depth" "$runs" <<'PY'
 import statistics, subprocess, sys, time, os
 import numpy as np

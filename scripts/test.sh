@@ -10,39 +10,23 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+. scripts/common.sh
+
 need=()
 # lavapipe's ICD file is what wgpu's Vulkan backend finds.
 if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then need+=(mesa-vulkan-drivers); fi
 if ! command -v xvfb-run >/dev/null 2>&1; then need+=(xvfb xauth); fi
 if [ ${#need[@]} -gt 0 ]; then
-  if command -v apt-get >/dev/null 2>&1 && { [ "$(id -u)" = 0 ] || command -v sudo >/dev/null 2>&1; }; then
-    sudo_cmd=""; [ "$(id -u)" = 0 ] || sudo_cmd="sudo"
-    echo "test.sh: installing ${need[*]}"
-    $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null || true
-    $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null \
-      || echo "test.sh: could not install ${need[*]}; GPU/window tests need them (Debian: apt-get install ${need[*]})"
-  else
-    echo "test.sh: missing ${need[*]}; install them (Debian: apt-get install ${need[*]}) for the GPU and window tests"
-  fi
+  apt_install test.sh "${need[@]}" || echo "test.sh: the GPU and window tests need ${need[*]}"
 fi
 
 # The Python package's tests (crates/svdag-python) run in a venv of their own: Python 3 and its
 # venv module come from Debian when missing.
 if [ -z "${SVDAG_SKIP_PYTHON:-}" ] && ! { command -v python3 >/dev/null 2>&1 && python3 -c 'import venv, ensurepip' 2>/dev/null; }; then
-  if command -v apt-get >/dev/null 2>&1 && { [ "$(id -u)" = 0 ] || command -v sudo >/dev/null 2>&1; }; then
-    sudo_cmd=""; [ "$(id -u)" = 0 ] || sudo_cmd="sudo"
-    echo "test.sh: installing python3 python3-venv"
-    $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null || true
-    $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends python3 python3-venv >/dev/null
-  else
-    echo "test.sh: the Python tests need python3 with venv (Debian: apt-get install python3 python3-venv)"; exit 1
-  fi
+  apt_install test.sh python3 python3-venv || exit 1
 fi
 
-# wgpu's Vulkan loader warns without a runtime directory.
-if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
-  XDG_RUNTIME_DIR=$(mktemp -d); chmod 700 "$XDG_RUNTIME_DIR"; export XDG_RUNTIME_DIR
-fi
+ensure_runtime_dir
 
 # The Python crate's build script needs a Python interpreter: left out of the lints with the tests.
 no_python=(); [ -z "${SVDAG_SKIP_PYTHON:-}" ] || no_python=(--exclude svdag-python)
@@ -67,17 +51,13 @@ set -e
 if [ -z "${SVDAG_SKIP_PYTHON:-}" ]; then
   # The wheel as a user gets it (`pip install crates/svdag-python`, a release build by maturin),
   # tested against the CLI that `cargo test` just built.
-  venv=${SVDAG_VENV:-$PWD/target/venv}
-  [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
-  "$venv/bin/python" -c 'import maturin, pytest, trimesh, PIL, numpy' 2>/dev/null \
-    || "$venv/bin/pip" install -q --disable-pip-version-check "maturin>=1.9.4,<2" pytest trimesh pillow numpy
-  target_dir=$(cargo metadata --format-version 1 --no-deps --locked | "$venv/bin/python" -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
+  svdag_venv "maturin, pytest, trimesh, PIL, numpy" "maturin>=1.9.4,<2" pytest trimesh pillow numpy
   set +e
   PATH="$venv/bin:$PATH" "$venv/bin/pip" install -q --disable-pip-version-check --no-build-isolation --no-deps \
     --force-reinstall crates/svdag-python
   py_status=$?
   if [ "$py_status" = 0 ]; then
-    SVDAG_CLI="$target_dir/debug/svdag" "$venv/bin/python" -m pytest -q -p no:cacheprovider crates/svdag-python/tests 2>&1 | tee -a "$log"
+    SVDAG_CLI="$(target_dir)/debug/svdag" "$venv/bin/python" -m pytest -q -p no:cacheprovider crates/svdag-python/tests 2>&1 | tee -a "$log"
     py_status=${PIPESTATUS[0]}
   else
     echo "test result: FAILED. 0 passed; 1 failed; (the Python package did not build)" | tee -a "$log"
@@ -85,7 +65,6 @@ if [ -z "${SVDAG_SKIP_PYTHON:-}" ]; then
   set -e
   [ "$py_status" = 0 ] || status=$py_status
 fi
-# One closing line for the whole suite, summed over every test binary and doctest run.
 if [ -z "${SVDAG_SKIP_WEB:-}" ]; then
   # The viewer in headless Chromium (WebGPU on SwiftShader) against the native one.
   set +e
@@ -95,7 +74,8 @@ if [ -z "${SVDAG_SKIP_WEB:-}" ]; then
   if [ "$web_status" = 0 ]; then echo "test result: ok. 1 passed; 0 failed; (the browser test)" >> "$log"
   else echo "test result: FAILED. 0 passed; 1 failed; (the browser test)" >> "$log"; status=$web_status; fi
 fi
-# (pytest's closing line, "N passed, M failed, K skipped in T s", is counted the same way.)
+# One closing line for the whole suite, summed over every test binary and doctest run (pytest's
+# closing line, "N passed, M failed, K skipped in T s", is counted the same way).
 awk '/^test result:|^[0-9]+ (passed|failed|skipped).* in [0-9.]+s/ { for (i = 1; i <= NF; i++) { if ($(i) ~ /^passed[;,]?$/) p += $(i-1); if ($(i) ~ /^failed[;,]?$/) f += $(i-1); if ($(i) ~ /^(ignored|skipped)[;,]?$/) s += $(i-1) } }
      END { printf "tests: %d passed, %d failed, %d skipped\n", p, f, s }' "$log"
 rm -f "$log"

@@ -11,20 +11,8 @@
 # and a Python venv with NumPy and Pillow (target/venv, or $SVDAG_VENV, the one scripts/test.sh uses).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-target_dir=$(cargo metadata --format-version 1 --no-deps --locked | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
+. scripts/common.sh
 site="$PWD/target/web"
-
-apt_install() {
-  local need=("$@")
-  if command -v apt-get >/dev/null 2>&1 && { [ "$(id -u)" = 0 ] || command -v sudo >/dev/null 2>&1; }; then
-    local sudo_cmd=""; [ "$(id -u)" = 0 ] || sudo_cmd="sudo"
-    echo "web.sh: installing ${need[*]}"
-    $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null || true
-    $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
-  else
-    echo "web.sh: missing ${need[*]} (Debian: apt-get install ${need[*]})"; exit 1
-  fi
-}
 
 build() {
   rustup target list --installed 2>/dev/null | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
@@ -38,7 +26,7 @@ build() {
   cargo build --profile web --target wasm32-unknown-unknown -p svdag-viewer --bin svdag --locked
   rm -rf "$site"; mkdir -p "$site"
   wasm-bindgen --target web --no-typescript --out-dir "$site" --out-name svdag \
-    "$target_dir/wasm32-unknown-unknown/web/svdag.wasm"
+    "$(target_dir)/wasm32-unknown-unknown/web/svdag.wasm"
   cp web/index.html "$site/"
   local raw gz
   raw=$(stat -c %s "$site/svdag_bg.wasm"); gz=$(gzip -9 -c "$site/svdag_bg.wasm" | wc -c)
@@ -53,18 +41,14 @@ serve() {
 }
 
 web_test() {
-  command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1 || apt_install chromium chromium-driver
-  command -v xvfb-run >/dev/null 2>&1 || apt_install xvfb xauth
-  ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || apt_install mesa-vulkan-drivers
+  { command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1; } || apt_install web.sh chromium chromium-driver || exit 1
+  command -v xvfb-run >/dev/null 2>&1 || apt_install web.sh xvfb xauth || exit 1
+  ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || apt_install web.sh mesa-vulkan-drivers || exit 1
   build
-  local venv=${SVDAG_VENV:-$PWD/target/venv}
-  [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
-  "$venv/bin/python" -c 'import numpy, PIL' 2>/dev/null || "$venv/bin/pip" install -q --disable-pip-version-check numpy pillow
+  svdag_venv "numpy, PIL" numpy pillow
   cargo build -q -p svdag-viewer --bin svdag --locked
-  if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
-    XDG_RUNTIME_DIR=$(mktemp -d); chmod 700 "$XDG_RUNTIME_DIR"; export XDG_RUNTIME_DIR
-  fi
-  "$venv/bin/python" scripts/web_test.py --site "$site" --svdag "$target_dir/debug/svdag" \
+  ensure_runtime_dir
+  "$venv/bin/python" scripts/web_test.py --site "$site" --svdag "$(target_dir)/debug/svdag" \
     --drop tests/fixtures/models/bunny.obj "$@"
 }
 

@@ -396,14 +396,19 @@ impl Model {
         crate::export_vox(&*self.voxel_set(budget)?, self.colours.as_ref(), path)
     }
 
+    /// The words of the structure `kind`: the DAG's, the SVO's ([`Model::svo_buffer`], within
+    /// `budget`) or the TDAG's ([`Model::tdag_buffer`]).
+    pub fn structure_buffer(&self, kind: StructureKind, budget: &MemoryBudget) -> Result<WordBuffer> {
+        match kind {
+            StructureKind::Dag => Ok(self.dag.clone()),
+            StructureKind::Svo => self.svo_buffer(budget),
+            StructureKind::Tdag => self.tdag_buffer().cloned(),
+        }
+    }
+
     /// The structure of `kind` as an `.svdag` file in the model's frame.
     pub fn to_file(&self, kind: StructureKind, budget: &MemoryBudget) -> Result<SvdagFile> {
-        let buffer = match kind {
-            StructureKind::Dag => self.dag.clone(),
-            StructureKind::Svo => self.svo_buffer(budget)?,
-            StructureKind::Tdag => self.tdag_buffer()?.clone(),
-        };
-        let mut file = SvdagFile::new(self.frame, buffer);
+        let mut file = SvdagFile::new(self.frame, self.structure_buffer(kind, budget)?);
         if let Some(c) = &self.colours {
             file = file.with_colours(c.clone())?;
         }

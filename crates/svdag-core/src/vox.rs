@@ -70,45 +70,41 @@ impl Palette {
 /// channel. Boxes of one colour are never split, so `max` distinct colours or fewer come out
 /// exact.
 fn median_cut(colours: Vec<([u8; 3], u64)>, max: usize) -> Vec<Vec<([u8; 3], u64)>> {
-    let range = |b: &[([u8; 3], u64)], k: usize| {
-        let (lo, hi) = b.iter().fold((255u8, 0u8), |(lo, hi), (c, _)| (lo.min(c[k]), hi.max(c[k])));
-        hi.saturating_sub(lo)
+    // A box's widest channel and its range (the first channel among equals), kept beside it.
+    let widest = |b: &[([u8; 3], u64)]| {
+        let range = |k: usize| {
+            let (lo, hi) = b.iter().fold((255u8, 0u8), |(lo, hi), (c, _)| (lo.min(c[k]), hi.max(c[k])));
+            hi.saturating_sub(lo)
+        };
+        (0..3).map(|k| (range(k), k)).max_by_key(|&(r, k)| (r, 3 - k)).expect("three channels")
     };
-    let widest = |b: &[([u8; 3], u64)]| (0..3).map(|k| (range(b, k), k)).max_by_key(|&(r, k)| (r, 3 - k)).unwrap();
-    let mut boxes = vec![colours];
-    if boxes[0].is_empty() {
+    if colours.is_empty() {
         return Vec::new();
     }
+    let mut boxes = vec![(widest(&colours), colours)];
     while boxes.len() < max {
-        let Some((i, k)) = boxes
-            .iter()
-            .enumerate()
-            .map(|(i, b)| (i, widest(b)))
-            .filter(|(_, (r, _))| *r > 0)
-            .max_by_key(|&(i, (r, _))| (r, usize::MAX - i))
-            .map(|(i, (_, k))| (i, k))
+        let Some(i) = (0..boxes.len()).filter(|&i| boxes[i].0.0 > 0).max_by_key(|&i| (boxes[i].0.0, usize::MAX - i))
         else {
             break;
         };
-        let mut b = std::mem::take(&mut boxes[i]);
+        let ((_, k), mut b) = boxes.remove(i);
         b.sort_unstable_by_key(|&(c, _)| (c[k], c));
         let total: u64 = b.iter().map(|&(_, n)| n).sum();
         // The first colour past half the weight starts the upper box; both halves stay non-empty.
-        let mut seen = 0;
-        let mut cut = b.len() - 1;
-        for (j, &(_, n)) in b.iter().enumerate() {
-            seen += n;
-            if 2 * seen >= total {
-                cut = j + 1;
-                break;
-            }
-        }
-        let cut = cut.clamp(1, b.len() - 1);
+        let cut = b
+            .iter()
+            .scan(0, |seen, &(_, n)| {
+                *seen += n;
+                Some(*seen)
+            })
+            .position(|seen| 2 * seen >= total)
+            .map_or(b.len() - 1, |j| j + 1)
+            .clamp(1, b.len() - 1);
         let upper = b.split_off(cut);
-        boxes[i] = b;
-        boxes.insert(i + 1, upper);
+        boxes.insert(i, (widest(&upper), upper));
+        boxes.insert(i, (widest(&b), b));
     }
-    boxes
+    boxes.into_iter().map(|(_, b)| b).collect()
 }
 
 /// Appends a chunk: its id, content and children sizes, content, children.
@@ -174,16 +170,19 @@ pub fn export_vox(voxels: &VoxelSet, colours: Option<&EncodedColours>, path: imp
             index,
         ]);
     }
-    let placed: Vec<([u32; 3], Vec<[u8; 4]>)> = models
+    let mut placed: Vec<([u32; 3], Vec<[u8; 4]>)> = models
         .into_iter()
         .enumerate()
-        .filter(|(_, m)| !m.is_empty() || voxels.is_empty())
+        .filter(|(_, m)| !m.is_empty())
         .map(|(i, m)| {
             let i = i as u32;
             ([i % tiles, i / tiles % tiles, i / (tiles * tiles)], m)
         })
-        .take(if voxels.is_empty() { 1 } else { usize::MAX })
         .collect();
+    if placed.is_empty() {
+        // An empty grid is one empty model (a file without models is not a scene).
+        placed.push(([0; 3], Vec::new()));
+    }
 
     let mut children = Vec::new();
     for (_, m) in &placed {

@@ -185,33 +185,15 @@ pub fn device_descriptor(adapter: &wgpu::Adapter) -> wgpu::DeviceDescriptor<'sta
 /// In the browser (`wasm32`) a scope's answer is a promise that cannot be waited for on the
 /// page's one thread: the scopes are popped without waiting, `f`'s result is returned, and an
 /// error that comes back later goes to the browser's console.
-#[cfg(not(target_arch = "wasm32"))]
 pub(crate) fn scoped<T>(gpu: &Gpu, f: impl FnOnce() -> T) -> Result<T, GpuError> {
     let oom = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
     let validation = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
     let out = f();
     // Scopes pop in reverse order of their pushes.
-    let invalid = pollster::block_on(validation.pop());
-    let out_of_memory = pollster::block_on(oom.pop());
-    let adapter = || gpu.adapter_name();
-    if let Some(e) = out_of_memory {
-        return Err(GpuError::OutOfMemory { adapter: adapter(), message: e.to_string() });
-    }
-    if let Some(e) = invalid {
-        return Err(GpuError::Validation { adapter: adapter(), message: e.to_string() });
-    }
-    Ok(out)
-}
-
-/// Runs `f` inside validation and out-of-memory error scopes (see the native version): in the
-/// browser their answers go to the console when they come.
-#[cfg(target_arch = "wasm32")]
-pub(crate) fn scoped<T>(gpu: &Gpu, f: impl FnOnce() -> T) -> Result<T, GpuError> {
-    let oom = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-    let validation = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let out = f();
     let (invalid, out_of_memory) = (validation.pop(), oom.pop());
+    #[cfg(target_arch = "wasm32")]
     let adapter = gpu.adapter_name();
+    #[cfg(target_arch = "wasm32")]
     wasm_bindgen_futures::spawn_local(async move {
         for (what, error) in [("validation", invalid.await), ("out of memory", out_of_memory.await)] {
             if let Some(e) = error {
@@ -219,5 +201,15 @@ pub(crate) fn scoped<T>(gpu: &Gpu, f: impl FnOnce() -> T) -> Result<T, GpuError>
             }
         }
     });
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        let (invalid, out_of_memory) = (pollster::block_on(invalid), pollster::block_on(out_of_memory));
+        if let Some(e) = out_of_memory {
+            return Err(GpuError::OutOfMemory { adapter: gpu.adapter_name(), message: e.to_string() });
+        }
+        if let Some(e) = invalid {
+            return Err(GpuError::Validation { adapter: gpu.adapter_name(), message: e.to_string() });
+        }
+    }
     Ok(out)
 }

@@ -305,11 +305,7 @@ impl Model {
         let budget = MemoryBudget::from_environment();
         svdag_core::Limit::ImagePixels.check(u64::from(width) * u64::from(height), &budget).map_err(py_error)?;
         let (rgba, traced_on) = py.detach(|| -> PyResult<(Vec<u8>, String)> {
-            let buffer = match kind {
-                StructureKind::Dag => self.model.dag().clone(),
-                StructureKind::Svo => self.model.svo_buffer(&budget).map_err(py_error)?,
-                StructureKind::Tdag => self.model.tdag_buffer().map_err(py_error)?.clone(),
-            };
+            let buffer = self.model.structure_buffer(kind, &budget).map_err(py_error)?;
             let attributes = self.model.attribute_buffer(&buffer).map_err(py_error)?;
             let mut view = View::new(camera, width, height, mode);
             view.colours = colours;

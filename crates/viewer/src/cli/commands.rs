@@ -333,11 +333,7 @@ fn render(args: &RenderArgs, bars: &Bars) -> Result<()> {
             Ok(depth.level(l)?)
         })
         .transpose()?;
-    let buffer = match args.structure {
-        StructureArg::Dag => model.dag().clone(),
-        StructureArg::Svo => model.svo_buffer(&MemoryBudget::from_environment())?,
-        StructureArg::Tdag => model.tdag_buffer()?.clone(),
-    };
+    let buffer = model.structure_buffer(args.structure.kind(), &MemoryBudget::from_environment())?;
     let camera = match (args.camera, args.ortho_axis) {
         (Some(c), _) => c,
         (None, Some(axis)) => Camera::Ortho(axis),

@@ -87,13 +87,12 @@ impl Source {
 
     /// Whether the depth can be chosen (meshes) or is the file's.
     pub fn has_free_depth(&self) -> bool {
-        match self {
-            Source::Default => true,
-            Source::Path(p) => InputKind::of(p).map(|k| k == InputKind::Mesh).unwrap_or(true),
-            Source::Bytes { name, .. } | Source::Unreadable { name, .. } => {
-                InputKind::of(std::path::Path::new(name)).map(|k| k == InputKind::Mesh).unwrap_or(true)
-            }
-        }
+        let path = match self {
+            Source::Default => return true,
+            Source::Path(p) => p.as_path(),
+            Source::Bytes { name, .. } | Source::Unreadable { name, .. } => std::path::Path::new(name),
+        };
+        InputKind::of(path).map(|k| k == InputKind::Mesh).unwrap_or(true)
     }
 }
 
@@ -230,9 +229,10 @@ impl BuildJob {
 
 fn build(source: Source, depth: Depth, progress: &dyn Progress) -> Result<Built, BuildError> {
     let budget = MemoryBudget::from_environment();
-    // Colours when the input has them, and smooth normals, when the build is in memory.
-    let options =
-        BuildOptions { depth: Some(depth), budget, normals: svdag_core::NormalMode::Auto, ..Default::default() };
+    // Colours when the input has them, and smooth normals, when the build is in memory; files
+    // with a depth of their own keep it.
+    let depth = source.has_free_depth().then_some(depth);
+    let options = BuildOptions { depth, budget, normals: svdag_core::NormalMode::Auto, ..Default::default() };
     let model = match &source {
         Source::Default => {
             let start = web_time::Instant::now();
@@ -242,14 +242,8 @@ fn build(source: Source, depth: Depth, progress: &dyn Progress) -> Result<Built,
             model.set_load_time(load_ms);
             model
         }
-        Source::Path(p) => {
-            let depth = source.has_free_depth().then_some(depth);
-            svdag_core::build(p, &BuildOptions { depth, ..options }, progress)?
-        }
-        Source::Bytes { name, bytes } => {
-            let depth = source.has_free_depth().then_some(depth);
-            svdag_core::build_bytes(name, bytes, &BuildOptions { depth, ..options }, progress)?
-        }
+        Source::Path(p) => svdag_core::build(p, &options, progress)?,
+        Source::Bytes { name, bytes } => svdag_core::build_bytes(name, bytes, &options, progress)?,
         Source::Unreadable { name, why } => {
             return Err(BuildError::Unreadable { name: name.clone(), why: why.clone() });
         }

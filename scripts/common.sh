@@ -1,0 +1,38 @@
+# Sourced by the scripts (test.sh, web.sh, bench_python.sh): what they each need from the machine.
+
+# Installs Debian packages: `apt_install WHO PACKAGE...`; returns non-zero, saying why, when there
+# is no apt-get or no root (or sudo) to run it, or when the install fails.
+apt_install() {
+  local who=$1; shift
+  if command -v apt-get >/dev/null 2>&1 && { [ "$(id -u)" = 0 ] || command -v sudo >/dev/null 2>&1; }; then
+    local sudo_cmd=""; [ "$(id -u)" = 0 ] || sudo_cmd="sudo"
+    echo "$who: installing $*"
+    $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null || true
+    $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$@" >/dev/null \
+      || { echo "$who: could not install $* (Debian: apt-get install $*)"; return 1; }
+  else
+    echo "$who: missing $* (Debian: apt-get install $*)"; return 1
+  fi
+}
+
+# The Python venv the tests and benchmarks share (target/venv, or $SVDAG_VENV), made when missing,
+# with the pip packages given when `python -c "import MODULES"` fails: `svdag_venv MODULES SPEC...`.
+# Sets `venv`.
+svdag_venv() {
+  local modules=$1; shift
+  venv=${SVDAG_VENV:-$PWD/target/venv}
+  [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+  "$venv/bin/python" -c "import $modules" 2>/dev/null || "$venv/bin/pip" install -q --disable-pip-version-check "$@"
+}
+
+# Cargo's target folder (CARGO_TARGET_DIR or the workspace's).
+target_dir() {
+  cargo metadata --format-version 1 --no-deps --locked | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])'
+}
+
+# wgpu's Vulkan loader warns without a runtime directory.
+ensure_runtime_dir() {
+  if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
+    XDG_RUNTIME_DIR=$(mktemp -d); chmod 700 "$XDG_RUNTIME_DIR"; export XDG_RUNTIME_DIR
+  fi
+}
