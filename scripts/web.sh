@@ -27,7 +27,7 @@ build() {
   rm -rf "$site"; mkdir -p "$site"
   wasm-bindgen --target web --no-typescript --out-dir "$site" --out-name svdag \
     "$(target_dir)/wasm32-unknown-unknown/web/svdag.wasm"
-  cp web/index.html "$site/"
+  cp web/index.html web/worker.js "$site/"
   local raw gz
   raw=$(stat -c %s "$site/svdag_bg.wasm"); gz=$(gzip -9 -c "$site/svdag_bg.wasm" | wc -c)
   echo "web.sh: wrote $site (svdag_bg.wasm $raw bytes, $gz gzipped; svdag.js $(stat -c %s "$site/svdag.js") bytes)"

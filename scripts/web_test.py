@@ -8,7 +8,9 @@ chromedriver's WebDriver protocol (plain HTTP, no client library), and checks:
 3. a structure switch (Space, as on the desktop) shows the SVO: the title says so, and the SVO's
    image equals the DAG's (the same voxels);
 4. a file dropped on the canvas (the bundled bunny, as a synthetic drop of a `File` built from its
-   bytes) is built in the page: the stats shown become `svdag stats bunny.obj -d 8 --normals --json`;
+   bytes, on the page opened at `?depth=10`) is built in the page's build worker: the stats shown
+   become `svdag stats bunny.obj -d 10 --normals --json`, and the page went on drawing frames
+   meanwhile, its progress signal (#svdag-progress, what the bar shows) moving;
 5. the canvas's viewport equals the native viewer's (`svdag view --screenshot` under Xvfb, same
    window size) within a stated tolerance: at least 99.5 % of the viewport's pixels within 2
    levels a channel, and a mean absolute difference under 0.5 (SwiftShader's WebGPU and lavapipe
@@ -36,6 +38,7 @@ from PIL import Image
 
 WIDTH, HEIGHT = 1280, 800
 DEPTH = 8  # the page's default depth (crates/viewer/src/lib.rs, VIEWER_DEPTH on wasm32)
+DROP_DEPTH = 10  # the depth the dropped file is built at (`?depth=10`)
 # Columns of the window the viewport spans, with a margin: the left panel is 250 points wide and
 # the right one 330 (crates/viewer/src/viewer/mod.rs).
 VIEW_X = (290, WIDTH - 350)
@@ -249,7 +252,41 @@ def main() -> int:
             print(f"web: viewport against the native viewer: {100 * close:.2f} % of pixels within 2 levels, mean difference {mean:.3f}")
             if close < 0.995 or mean >= 0.5:
                 failures.append(f"the page's viewport differs from the native one: {100 * close:.2f} % close, mean {mean:.2f} (images in {out})")
-        # 4. A file dropped on the canvas is built in the page (the same path as the file picker).
+        # 4. A file dropped on the canvas is built in the page (the same path as the file picker),
+        # in the build worker, at a depth where the build outlasts a few of SwiftShader's frames
+        # (`?depth=`): the page records what its progress signal shows and how long its thread
+        # was busy at a time (a 10 ms timer's longest gap) while the worker builds.
+        wd.s("POST", "/url", {"url": f"http://127.0.0.1:{http_port}/?depth={DROP_DEPTH}"})
+        wd.wait_title("svdag ready", 120)
+        opened = [json.loads(t) for t in wd.script("return document.getElementById('svdag-progress-log').textContent").split("\n") if t]
+        print(f"web: the page opened at depth {DROP_DEPTH}; its progress bar showed {len(opened)} states: {', '.join(str(p['stage']) + ' ' + str(p['fraction']) for p in opened[:12])}")
+        wd.script(
+            """
+            window.__svdag = {progress: [], longest: 0, building: false, received: null, handover: null};
+            const seen = () => {
+              const e = document.getElementById('svdag-progress');
+              const text = e ? e.textContent : '';
+              const s = window.__svdag;
+              const receiving = text.includes('"receive"');
+              // The worker's part: from the first progress text to its result.
+              s.building = text !== '' && !receiving;
+              if (receiving && s.received === null) s.received = performance.now();
+              if (text === '' && s.received !== null && s.handover === null) s.handover = performance.now() - s.received;
+              if (text && !receiving && s.progress[s.progress.length - 1] !== text) s.progress.push(text);
+            };
+            new MutationObserver(seen).observe(document.body, {subtree: true, childList: true, characterData: true});
+            // A timer every 10 ms: its gaps are the times the page's thread was busy (animation
+            // frames would also count SwiftShader's, which the compositor waits for).
+            let last = performance.now();
+            const tick = () => {
+              const now = performance.now();
+              if (window.__svdag.building) window.__svdag.longest = Math.max(window.__svdag.longest, now - last);
+              last = now;
+              setTimeout(tick, 10);
+            };
+            setTimeout(tick, 10);
+            """
+        )
         wd.s(
             "POST",
             "/execute/async",
@@ -272,7 +309,7 @@ def main() -> int:
         for _ in range(600):
             text = wd.script("return document.getElementById('svdag-stats').textContent")
             stats = json.loads(text) if text else {}
-            if stats.get("input") == drop_name:
+            if stats.get("input") == drop_name and stats.get("depth") == DROP_DEPTH:
                 dropped = stats
                 break
             time.sleep(0.1)
@@ -280,12 +317,29 @@ def main() -> int:
             failures.append(f"the dropped {drop_name} was not built and shown within 60 s")
         else:
             want = json.loads(
-                subprocess.run([args.svdag, "stats", args.drop, "-d", str(DEPTH), "--normals", "--json"], check=True, capture_output=True, text=True).stdout
+                subprocess.run([args.svdag, "stats", args.drop, "-d", str(DROP_DEPTH), "--normals", "--json"], check=True, capture_output=True, text=True).stdout
             )
             if comparable(dropped) != comparable(want):
                 failures.append(f"the dropped {drop_name}'s stats differ from `svdag stats`")
             else:
                 print(f"web: the dropped {drop_name} was built in the page: stats equal the CLI's ({dropped['voxels']} voxels)")
+            seen = wd.script("return window.__svdag")
+            progress = [json.loads(t) for t in seen["progress"]]
+            print(
+                f"web: while it built ({dropped['timings_ms']['voxelize']:.0f} ms voxelizing) the page drew "
+                f"{len(progress)} progress states ({', '.join(str(p['stage']) + ' ' + str(p['fraction']) for p in progress[:12])}); "
+                f"longest the page's thread was busy {seen['longest']:.0f} ms; then the page took "
+                f"{seen['handover'] or 0:.0f} ms to check, count and upload the result"
+            )
+            # The bar moved (a stage or a fraction changed between two frames of one build), and
+            # the build did not hold the page's thread: its timers went on. How many
+            # frames a build spans here depends on SwiftShader, which shares the two cores with
+            # the worker, so both builds count.
+            moving = [p for p in opened + progress if p["fraction"] is not None and 0 < p["fraction"] < 1]
+            if len(opened) < 2 or not moving or not progress:
+                failures.append(f"the page's progress bar did not move while it built: {opened} / {progress}")
+            if seen["longest"] >= 0.5 * dropped["timings_ms"]["voxelize"]:
+                failures.append(f"the page's thread paused {seen['longest']:.0f} ms while the dropped file built")
     finally:
         if wd:
             wd.quit()

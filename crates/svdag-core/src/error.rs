@@ -110,6 +110,9 @@ pub enum Error {
         /// What is wrong.
         why: &'static str,
     },
+    /// Text that is not statistics as [`Stats::to_json`](crate::Stats::to_json) writes them.
+    #[error("not svdag statistics: {0}")]
+    BadStatsJson(String),
     /// An export whose format cannot hold a grid this deep.
     #[error("{format} holds grids up to depth {max_depth}; this one has depth {depth}")]
     TooLargeForExport {

@@ -24,6 +24,15 @@ pub enum Stage {
 }
 
 impl Stage {
+    /// Every stage, in pipeline order.
+    pub const ALL: [Stage; 6] =
+        [Stage::Load, Stage::Voxelize, Stage::BuildSvo, Stage::Reduce, Stage::Encode, Stage::Write];
+
+    /// The stage called `name` (as [`name`](Self::name) spells it), `None` for no stage.
+    pub fn from_name(name: &str) -> Option<Stage> {
+        Stage::ALL.into_iter().find(|s| s.name() == name)
+    }
+
     /// A short lower-case name.
     pub fn name(self) -> &'static str {
         match self {
@@ -56,3 +65,16 @@ pub trait Progress: Sync {
 pub struct NoProgress;
 
 impl Progress for NoProgress {}
+
+#[cfg(test)]
+mod tests {
+    use super::Stage;
+
+    #[test]
+    fn every_stage_is_found_by_its_name() {
+        for stage in Stage::ALL {
+            assert_eq!(Stage::from_name(stage.name()), Some(stage));
+        }
+        assert_eq!(Stage::from_name("sort"), None);
+    }
+}

@@ -9,10 +9,10 @@
 //! for DAGs whose SVO would not fit in memory.
 
 use crate::tree::NodeLevels;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Node counts at one level.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct LevelStats {
     /// The level (root = 0).
     pub level: u32,
@@ -25,7 +25,7 @@ pub struct LevelStats {
 }
 
 /// Totals of one structure.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct StructureStats {
     /// Sum of the per-level node counts (voxel level included).
     pub nodes: u64,
@@ -34,7 +34,7 @@ pub struct StructureStats {
 }
 
 /// Wall time of each pipeline step, in milliseconds (0 for a step the input did not need).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Timings {
     /// Reading and parsing the input.
     pub load: f64,
@@ -103,7 +103,7 @@ impl NormalStats {
 }
 
 /// Where a build's grid lies in the world (issue 12).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FrameStats {
     /// World position of the grid's minimum corner.
     pub origin: [f64; 3],
@@ -121,7 +121,7 @@ impl FrameStats {
 }
 
 /// Per-level and total figures of a voxel set's SVO and minimal DAG.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Stats {
     /// The input file as given.
     pub input: String,
@@ -245,5 +245,70 @@ impl Stats {
     /// The JSON object, pretty-printed.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("stats serialise")
+    }
+
+    /// Reads back what [`to_json`](Self::to_json) wrote (the browser's build worker hands its
+    /// figures over so); [`Error::BadStatsJson`](crate::Error::BadStatsJson) for anything else.
+    pub fn from_json(text: &str) -> crate::Result<Stats> {
+        serde_json::from_str(text).map_err(|e| crate::Error::BadStatsJson(e.to_string()))
+    }
+}
+
+/// The codec names a stats file may hold, as the codecs spell them.
+const CODEC_NAMES: [&str; 4] = ["rgb8", "palette", "block_palette", "raw16"];
+
+/// A codec's name as one of [`CODEC_NAMES`].
+fn codec_name(name: &str) -> Result<&'static str, String> {
+    CODEC_NAMES.into_iter().find(|n| *n == name).ok_or_else(|| format!("unknown codec {name:?}"))
+}
+
+/// [`ColourStats`] as JSON holds it (the codec's name as text).
+#[derive(Deserialize)]
+struct ColourStatsJson {
+    codec: String,
+    bytes: u64,
+    bits_per_voxel: f64,
+    psnr_db: Option<f64>,
+    dag_count_bytes: Option<u64>,
+}
+
+impl TryFrom<ColourStatsJson> for ColourStats {
+    type Error = String;
+    fn try_from(j: ColourStatsJson) -> Result<ColourStats, String> {
+        Ok(ColourStats {
+            codec: codec_name(&j.codec)?,
+            bytes: j.bytes,
+            bits_per_voxel: j.bits_per_voxel,
+            psnr_db: j.psnr_db,
+            dag_count_bytes: j.dag_count_bytes,
+        })
+    }
+}
+
+/// [`NormalStats`] as JSON holds it.
+#[derive(Deserialize)]
+struct NormalStatsJson {
+    codec: String,
+    bytes: u64,
+    bits_per_voxel: f64,
+}
+
+impl TryFrom<NormalStatsJson> for NormalStats {
+    type Error = String;
+    fn try_from(j: NormalStatsJson) -> Result<NormalStats, String> {
+        Ok(NormalStats { codec: codec_name(&j.codec)?, bytes: j.bytes, bits_per_voxel: j.bits_per_voxel })
+    }
+}
+
+// By hand: a derive would ask for `'de: 'static` because of the `&'static str` names.
+impl<'de> Deserialize<'de> for ColourStats {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        ColourStatsJson::deserialize(deserializer)?.try_into().map_err(serde::de::Error::custom)
+    }
+}
+
+impl<'de> Deserialize<'de> for NormalStats {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        NormalStatsJson::deserialize(deserializer)?.try_into().map_err(serde::de::Error::custom)
     }
 }

@@ -336,6 +336,30 @@ mod pipeline {
     }
 
     #[test]
+    fn stats_read_back_from_their_json() {
+        let spot_model = build(
+            spot(),
+            &BuildOptions {
+                normals: svdag_core::NormalMode::Auto,
+                ..options(ColourMode::Lossy { max_error: 8 }, BuildPath::Auto)
+            },
+            &NoProgress,
+        )
+        .unwrap();
+        let bunny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/models/bunny.obj");
+        let bunny_model = build(&bunny, &options(ColourMode::Auto, BuildPath::Auto), &NoProgress).unwrap();
+        for stats in [spot_model.stats(), bunny_model.stats()] {
+            assert_eq!(&svdag_core::Stats::from_json(&stats.to_json()).unwrap(), stats);
+        }
+        assert!(spot_model.stats().colours.is_some() && spot_model.stats().normals.is_some());
+        // Anything else is a typed error, an unknown codec name included.
+        let renamed = spot_model.stats().to_json().replacen("block_palette", "jpeg", 1);
+        for bad in ["", "{}", "[1, 2]", renamed.as_str()] {
+            assert!(matches!(svdag_core::Stats::from_json(bad), Err(Error::BadStatsJson(_))), "{bad:.40}");
+        }
+    }
+
+    #[test]
     fn lossy_colours_stay_within_their_error_and_report_psnr() {
         let lossless = build(spot(), &options(ColourMode::Lossless, BuildPath::Auto), &NoProgress).unwrap();
         let exact = lossless.colours().unwrap().decode();

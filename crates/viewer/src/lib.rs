@@ -1,7 +1,7 @@
 //! The `svdag` binary as a library, so that tests can reach it: the command line ([`cli`]), its
 //! progress bars ([`progress`]), PNG output ([`png`]), the egui viewer ([`viewer`]) and the
 //! bundled default model ([`default_model`]). In the browser build (`wasm32`) only the viewer,
-//! the model and the page's side (the `web` module) are compiled.
+//! the model and the page's side (the `web` and `web_worker` modules) are compiled.
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
@@ -12,6 +12,8 @@ pub mod progress;
 pub mod viewer;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
+#[cfg(target_arch = "wasm32")]
+pub mod web_worker;
 
 /// The bundled default model: Keenan Crane's "Spot" cow (public domain), embedded in the binary.
 pub mod default_model {

@@ -6,10 +6,15 @@
 //! with id `svdag-canvas` and an element with id `svdag-status` for messages. For tests the app
 //! keeps two signals up to date after every frame that shows a model: `document.title` begins
 //! with `svdag ready` and names the structure shown (`svdag ready: dag`), and the element with id
-//! `svdag-stats` holds the model's statistics in the `svdag stats --json` schema. With `#bench`
-//! in the address, the page then traces [`BENCH_FRAMES`] frames back to back and writes their
-//! median interval, as JSON (`median_ms`, `frames`, `width`, `height`), into an element with id
-//! `svdag-frame-ms`.
+//! `svdag-stats` holds the model's statistics in the `svdag stats --json` schema. While a model
+//! builds (in the build worker, [`crate::web_worker`]), the element with id `svdag-progress` holds
+//! what the progress bar shows, as JSON (`stage`, `fraction`: null when not known), from the
+//! worker's result until the model is shown `{"stage": "receive", "fraction": null}` (the page
+//! checks the result and uploads it), and is empty otherwise; the element with id `svdag-progress-log` keeps every such text shown since the page
+//! opened, a line each. With `#bench` in the address, the page then traces [`BENCH_FRAMES`] frames back to
+//! back and writes their median interval, as JSON (`median_ms`, `frames`, `width`, `height`),
+//! into an element with id `svdag-frame-ms`. `?depth=N` in the address opens the model at depth
+//! `N` (one of the depth control's) instead of 8.
 
 use crate::viewer::{ViewerApp, ViewerOptions, device_descriptor};
 use eframe::egui_wgpu;
@@ -62,15 +67,33 @@ struct WebApp {
     frames_shown: u32,
     /// The `#bench` mode's frame times so far (`None`: not asked for, or done).
     bench: Option<Vec<web_time::Instant>>,
+    /// The progress text last written to `#svdag-progress`.
+    progress_shown: String,
+    /// Every progress text shown so far, a line each (`#svdag-progress-log`).
+    progress_log: String,
 }
 
 impl WebApp {
     fn new(cc: &eframe::CreationContext<'_>) -> WebApp {
         // The desktop viewer's look, whatever the browser prefers.
         cc.egui_ctx.set_theme(egui::Theme::Dark);
-        let viewer = ViewerApp::new(&cc.egui_ctx, cc.wgpu_render_state.as_ref(), ViewerOptions::default());
-        let hash = web_sys::window().and_then(|w| w.location().hash().ok()).unwrap_or_default();
-        WebApp { viewer, signalled: None, frames_shown: 0, bench: (hash == "#bench").then(Vec::new) }
+        let location = web_sys::window().map(|w| w.location());
+        let query = location.as_ref().and_then(|l| l.search().ok()).unwrap_or_default();
+        let hash = location.as_ref().and_then(|l| l.hash().ok()).unwrap_or_default();
+        let options = ViewerOptions {
+            depth: depth_asked(&query),
+            trace_every_frame: hash == "#bench",
+            ..ViewerOptions::default()
+        };
+        let viewer = ViewerApp::new(&cc.egui_ctx, cc.wgpu_render_state.as_ref(), options);
+        WebApp {
+            viewer,
+            signalled: None,
+            frames_shown: 0,
+            bench: (hash == "#bench").then(Vec::new),
+            progress_shown: String::new(),
+            progress_log: String::new(),
+        }
     }
 
     /// The `#bench` mode: once the model is shown, one frame after another, timed.
@@ -92,19 +115,28 @@ impl WebApp {
             intervals[intervals.len() / 2],
             intervals.len()
         );
-        if let Some(document) = web_sys::window().and_then(|w| w.document()) {
-            let el = document.get_element_by_id("svdag-frame-ms").or_else(|| {
-                let el = document.create_element("pre").ok()?;
-                el.set_id("svdag-frame-ms");
-                el.set_attribute("hidden", "").ok()?;
-                document.body()?.append_child(&el).ok()?;
-                Some(el)
-            });
-            if let Some(el) = el {
-                el.set_text_content(Some(&report));
-            }
-        }
+        set_signal("svdag-frame-ms", &report);
         self.bench = None;
+    }
+
+    /// Keeps `#svdag-progress` equal to what the progress bar shows.
+    fn signal_progress(&mut self) {
+        let text = match self.viewer.build_progress() {
+            Some((stage, fraction)) => {
+                let fraction = fraction.map_or("null".to_owned(), |f| format!("{f:.4}"));
+                format!("{{\"stage\": \"{stage}\", \"fraction\": {fraction}}}")
+            }
+            None => String::new(),
+        };
+        if text != self.progress_shown {
+            set_signal("svdag-progress", &text);
+            if !text.is_empty() {
+                self.progress_log.push_str(&text);
+                self.progress_log.push('\n');
+                set_signal("svdag-progress-log", &self.progress_log);
+            }
+            self.progress_shown = text;
+        }
     }
 
     /// Sets the title and the stats element once a frame with the model has been drawn.
@@ -137,9 +169,32 @@ impl eframe::App for WebApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         self.viewer.show(ui);
         self.signal();
+        self.signal_progress();
         self.bench(ui.ctx());
         if self.signalled.is_none() {
             ui.ctx().request_repaint();
         }
+    }
+}
+
+/// The depth a page address asks for (`?depth=10`), when it is one the viewer offers.
+fn depth_asked(query: &str) -> Option<svdag_core::Depth> {
+    let value = query.trim_start_matches('?').split('&').find_map(|kv| kv.strip_prefix("depth="))?;
+    let depth = value.parse::<u32>().ok().filter(|d| crate::viewer::DEPTH_RANGE.contains(d))?;
+    svdag_core::Depth::new(depth).ok()
+}
+
+/// Sets the text of the page's element with id `id`, made (hidden) when the page has none.
+pub(crate) fn set_signal(id: &str, text: &str) {
+    let Some(document) = web_sys::window().and_then(|w| w.document()) else { return };
+    let el = document.get_element_by_id(id).or_else(|| {
+        let el = document.create_element("pre").ok()?;
+        el.set_id(id);
+        el.set_attribute("hidden", "").ok()?;
+        document.body()?.append_child(&el).ok()?;
+        Some(el)
+    });
+    if let Some(el) = el {
+        el.set_text_content(Some(text));
     }
 }

@@ -28,6 +28,7 @@ pub(super) fn run(cli: Cli) -> Result<()> {
             screenshot: script.screenshot,
             frames: script.frames,
             hide_timings: false,
+            trace_every_frame: false,
         })
     };
     let Some(command) = cli.command else {

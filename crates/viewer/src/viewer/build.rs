@@ -1,13 +1,17 @@
 //! Building a model on a background thread, with progress and cancellation, so the window never
-//! waits for a voxelization. In the browser (`wasm32`, one thread) the build runs in the frame
-//! after the one that shows it started, and the page waits for it.
+//! waits for a voxelization. In the browser (`wasm32`, where the page has one thread) the build
+//! runs in a Web Worker, a second instance of the same module (the `web_worker` module): the page
+//! goes on drawing frames, with the build's live progress, and a cancel ends the worker.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 #[cfg(not(target_arch = "wasm32"))]
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::sync::{Arc, Mutex};
-use svdag_core::{AttributeBuffer, BuildOptions, Depth, InputKind, MemoryBudget, Progress, Stage, Stats, WordBuffer};
+use svdag_core::{
+    AttributeBuffer, BuildOptions, Depth, EncodedColours, EncodedNormals, InputKind, MemoryBudget, Model, Progress,
+    Stage, Stats, WordBuffer,
+};
 
 /// Why a build produced nothing to show.
 #[derive(Debug, thiserror::Error)]
@@ -29,6 +33,9 @@ pub enum BuildError {
     /// The build thread ended without an answer.
     #[error("the build thread stopped unexpectedly")]
     Lost,
+    /// The browser's build worker failed; its message.
+    #[error("{0}")]
+    Worker(String),
 }
 
 impl BuildError {
@@ -121,20 +128,19 @@ pub struct Coloured {
     pub colours: Option<AttributeBuffer>,
 }
 
-/// Progress shared between the build thread and the window.
-struct Shared {
+/// Progress shared between the build thread (in the browser: the worker's messages) and the
+/// window.
+pub(crate) struct Shared {
     stage: Mutex<&'static str>,
     done: AtomicU64,
     total: AtomicU64,
     cancel: AtomicBool,
-    ctx: egui::Context,
+    /// The window's context, asked to repaint as progress comes.
+    pub(crate) ctx: egui::Context,
 }
 
 impl Progress for Shared {
     fn begin(&self, stage: Stage, total: u64) {
-        // In the browser the page waits for the build: its stages go to the console.
-        #[cfg(target_arch = "wasm32")]
-        web_sys::console::log_1(&format!("svdag: {} ({total} units)", stage.name()).into());
         *self.stage.lock().expect("stage lock") = stage.name();
         self.done.store(0, Ordering::Relaxed);
         self.total.store(total, Ordering::Relaxed);
@@ -149,14 +155,13 @@ impl Progress for Shared {
     }
 }
 
-/// A build running on its own thread (in the browser: waiting for the next frame).
+/// A build running on its own thread (in the browser: in a worker).
 pub struct BuildJob {
     shared: Arc<Shared>,
     #[cfg(not(target_arch = "wasm32"))]
     rx: Receiver<Result<Built, BuildError>>,
-    /// What to build and the frames polled so far; taken when the build runs.
     #[cfg(target_arch = "wasm32")]
-    pending: Mutex<(Option<(Source, Depth)>, u32)>,
+    worker: crate::web_worker::WorkerBuild,
     /// When it started.
     pub started: web_time::Instant,
 }
@@ -173,8 +178,8 @@ impl BuildJob {
         });
         #[cfg(target_arch = "wasm32")]
         {
-            ctx.request_repaint();
-            BuildJob { shared, pending: Mutex::new((Some((source, depth)), 0)), started: web_time::Instant::now() }
+            let worker = crate::web_worker::WorkerBuild::start(source, depth, Arc::clone(&shared));
+            BuildJob { shared, worker, started: web_time::Instant::now() }
         }
         #[cfg(not(target_arch = "wasm32"))]
         {
@@ -199,18 +204,10 @@ impl BuildJob {
         }
     }
 
-    /// The result: the build runs, and the page waits, on the second poll, so that the frame
-    /// that shows it started (and its progress bar) is drawn first.
+    /// The result, once the worker has sent it.
     #[cfg(target_arch = "wasm32")]
     pub fn poll(&self) -> Option<Result<Built, BuildError>> {
-        let mut pending = self.pending.lock().expect("pending lock");
-        pending.1 += 1;
-        if pending.1 < 2 {
-            self.shared.ctx.request_repaint();
-            return None;
-        }
-        let (source, depth) = pending.0.take()?;
-        Some(build(source, depth, &*self.shared))
+        self.worker.poll()
     }
 
     /// The current stage and its completed fraction (`None` when unknown).
@@ -218,22 +215,83 @@ impl BuildJob {
         let stage = *self.shared.stage.lock().expect("stage lock");
         let total = self.shared.total.load(Ordering::Relaxed);
         let done = self.shared.done.load(Ordering::Relaxed);
-        (stage, (total > 0).then(|| done as f32 / total as f32))
+        (stage, (total > 0).then(|| (done as f32 / total as f32).min(1.0)))
     }
 
-    /// Asks the build to stop; it ends with [`BuildError::is_cancelled`].
+    /// Asks the build to stop; it ends with [`BuildError::is_cancelled`] (in the browser at once:
+    /// the worker is ended).
     pub fn cancel(&self) {
         self.shared.cancel.store(true, Ordering::Relaxed);
+        #[cfg(target_arch = "wasm32")]
+        self.worker.cancel();
     }
 }
 
-fn build(source: Source, depth: Depth, progress: &dyn Progress) -> Result<Built, BuildError> {
+/// A finished build as plain parts: what the browser's worker hands to the page, and what
+/// [`Built`] is made of (the attribute buffers are made from the colours and normals for each
+/// structure, by [`into_built`](Self::into_built)).
+pub(crate) struct BuiltParts {
+    /// Per-level figures and timings, the input's name included.
+    pub stats: Stats,
+    /// The DAG's words.
+    pub dag: WordBuffer,
+    /// The SVO's words, or why there are none.
+    pub svo: Result<WordBuffer, String>,
+    /// The TDAG's words, or why there are none.
+    pub tdag: Result<WordBuffer, String>,
+    /// The voxel colours, when the model has them.
+    pub colours: Option<EncodedColours>,
+    /// The voxel normals, when the model has them.
+    pub normals: Option<EncodedNormals>,
+    /// Why the model's colours were left out, when they were.
+    pub colour_note: Option<String>,
+}
+
+impl BuiltParts {
+    /// The parts of `model`, built from `source`.
+    fn of(model: Model, source: &Source, budget: &MemoryBudget) -> BuiltParts {
+        let mut stats = model.stats().clone();
+        stats.input = source.name();
+        // A streamed build kept no SVO: rebuild it only when the budget allows.
+        let svo = model.svo_buffer(budget).map_err(|e| e.to_string());
+        let tdag = model.tdag_buffer().cloned().map_err(|e| e.to_string());
+        BuiltParts {
+            stats,
+            dag: model.dag().clone(),
+            svo,
+            tdag,
+            colours: model.colours().cloned(),
+            normals: model.normals().cloned(),
+            colour_note: model.colour_note().map(str::to_owned),
+        }
+    }
+
+    /// The model to show, each structure with its attribute buffer.
+    pub(crate) fn into_built(self, source: Source) -> Result<Built, BuildError> {
+        let (colours, normals) = (self.colours.as_ref(), self.normals.as_ref());
+        let coloured = |words: WordBuffer| -> Result<Coloured, String> {
+            let colours = if colours.is_none() && normals.is_none() {
+                None
+            } else {
+                Some(AttributeBuffer::new(&words, colours, normals).map_err(|e| format!("colours: {e}"))?)
+            };
+            Ok(Coloured { words, colours })
+        };
+        let svo = self.svo.and_then(coloured);
+        let tdag = self.tdag.and_then(coloured);
+        let dag = coloured(self.dag).map_err(BuildError::Colours)?;
+        Ok(Built { source, stats: self.stats, svo, tdag, dag, colour_note: self.colour_note })
+    }
+}
+
+/// Builds `source` at `depth` (ignored for files with a depth of their own) and gives its parts.
+pub(crate) fn build_parts(source: &Source, depth: Depth, progress: &dyn Progress) -> Result<BuiltParts, BuildError> {
     let budget = MemoryBudget::from_environment();
     // Colours when the input has them, and smooth normals, when the build is in memory; files
     // with a depth of their own keep it.
     let depth = source.has_free_depth().then_some(depth);
     let options = BuildOptions { depth, budget, normals: svdag_core::NormalMode::Auto, ..Default::default() };
-    let model = match &source {
+    let model = match source {
         Source::Default => {
             let start = web_time::Instant::now();
             let mesh = crate::default_model::mesh()?;
@@ -251,16 +309,10 @@ fn build(source: Source, depth: Depth, progress: &dyn Progress) -> Result<Built,
     if progress.cancelled() {
         return Err(svdag_core::Error::Cancelled.into());
     }
-    let mut stats = model.stats().clone();
-    stats.input = source.name();
-    let coloured = |words: WordBuffer| -> Result<Coloured, String> {
-        let colours = model.attribute_buffer(&words).map_err(|e| format!("colours: {e}"))?;
-        Ok(Coloured { words, colours })
-    };
-    // A streamed build kept no SVO: rebuild it only when the budget allows.
-    let svo = model.svo_buffer(&budget).map_err(|e| e.to_string()).and_then(coloured);
-    let tdag = model.tdag_buffer().cloned().map_err(|e| e.to_string()).and_then(coloured);
-    let dag = coloured(model.dag().clone()).map_err(BuildError::Colours)?;
-    let colour_note = model.colour_note().map(str::to_owned);
-    Ok(Built { source, stats, svo, tdag, dag, colour_note })
+    Ok(BuiltParts::of(model, source, &budget))
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+fn build(source: Source, depth: Depth, progress: &dyn Progress) -> Result<Built, BuildError> {
+    build_parts(&source, depth, progress)?.into_built(source)
 }

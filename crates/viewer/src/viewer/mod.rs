@@ -39,6 +39,9 @@ pub struct ViewerOptions {
     pub frames: u32,
     /// Show timings as "—" (for snapshot tests, whose pixels must not depend on the clock).
     pub hide_timings: bool,
+    /// Trace the viewport at every frame, even when its view has not changed (frame-time
+    /// measurements); otherwise a still view is traced once and composited again.
+    pub trace_every_frame: bool,
 }
 
 /// Where a scripted run leaves its outcome: the screenshot's path, or the error.
@@ -143,6 +146,12 @@ impl ViewerApp {
         if let Some(job) = &self.job {
             job.cancel();
         }
+    }
+
+    /// The running build's stage and completed fraction (`None` for a fraction not known), or
+    /// `None` when no build runs: what the progress bar shows.
+    pub fn build_progress(&self) -> Option<(&'static str, Option<f32>)> {
+        self.job.as_ref().map(BuildJob::progress)
     }
 
     /// Whether a build is running.
@@ -399,8 +408,10 @@ impl ViewerApp {
         };
         let view = self.settings.view(w, h, r.stats.depth);
         let words_key = r.generation * 3 + which;
-        ui.painter()
-            .add(egui_wgpu::Callback::new_paint_callback(rect, paint::ViewportCallback { words, view, words_key }));
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(
+            rect,
+            paint::ViewportCallback { words, view, words_key, every_frame: self.options.trace_every_frame },
+        ));
     }
 }
 

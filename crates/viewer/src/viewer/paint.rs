@@ -1,6 +1,11 @@
 //! The egui side of rendering, and all of it: one paint callback. `prepare` runs svdag-gpu's
 //! traversal kernel into an offscreen target the size of the viewport; `paint` only composites
 //! that image into egui's render pass. The renderer itself knows nothing of egui.
+//!
+//! A still view is traced once: frames drawn for other reasons (a progress bar, a counter) only
+//! composite the image again, unless the callback asks for a trace at every frame (frame-time
+//! measurements). In the browser on a software WebGPU a trace takes most of a second, which would
+//! otherwise be spent again at every frame of a build's progress bar.
 
 use eframe::egui_wgpu::{self, CallbackResources, CallbackTrait, ScreenDescriptor};
 use eframe::wgpu;
@@ -21,6 +26,8 @@ struct Target {
     key: u64,
     render: RenderTarget,
     blit: wgpu::BindGroup,
+    /// The view the image holds (`None`: not traced yet).
+    traced: Option<View>,
 }
 
 /// Installs the renderer into the render state (once, at start-up).
@@ -46,6 +53,8 @@ pub struct ViewportCallback {
     pub view: View,
     /// Identifies `words` (build generation and structure).
     pub words_key: u64,
+    /// Trace even when the image already shows this view.
+    pub every_frame: bool,
 }
 
 impl ViewportCallback {
@@ -69,7 +78,7 @@ impl CallbackTrait for ViewportCallback {
             match res.renderer.create_target(&res.gpu, &self.words, &self.view) {
                 Ok(render) => {
                     let blit = res.compositor.bind(&res.gpu.device, &render);
-                    res.target = Some(Target { key, render, blit });
+                    res.target = Some(Target { key, render, blit, traced: None });
                 }
                 Err(e) => {
                     eprintln!("svdag viewer: {e}");
@@ -78,7 +87,11 @@ impl CallbackTrait for ViewportCallback {
                 }
             }
         }
-        let Some(target) = res.target.as_ref() else { return Vec::new() };
+        let Some(target) = res.target.as_mut() else { return Vec::new() };
+        if !self.every_frame && target.traced == Some(self.view) {
+            return Vec::new();
+        }
+        target.traced = Some(self.view);
         res.renderer.update(&res.gpu, &target.render, &self.view);
         match res.timer.as_mut() {
             Some(timer) => {
