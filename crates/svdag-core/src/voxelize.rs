@@ -626,18 +626,41 @@ fn rasterize(
         }
         return;
     }
+    columns(&t, w, lo, hi, &mut set);
+}
+
+/// [`rasterize`]'s walk for a triangle whose normal's dominant axis is `w`: rows across `w`,
+/// columns along it. Every predicate is monotone along the axis it is walked on (each edge
+/// function and `n·p` is a sum of products evaluated in a fixed order, and rounding is monotone),
+/// so the cells of a row that pass, and of a column, are one run: its ends are found by exact
+/// tests from an estimate, and the cells between them pass without a test.
+fn columns(t: &Overlap, w: usize, lo: [u32; 3], hi: [u32; 3], set: &mut impl FnMut([u32; 3])) {
     let (a, b) = ((w + 1) % 3, (w + 2) % 3);
     let (s_lo, s_hi) = (-t.d1.max(t.d2), -t.d1.min(t.d2));
+    let mut p = [0.0; 3];
     for ca in lo[a]..=hi[a] {
-        for cb in lo[b]..=hi[b] {
-            let mut p = [0.0; 3];
-            p[a] = f64::from(ca);
-            p[b] = f64::from(cb);
-            if !t.projection(w, p) {
-                continue;
+        p[a] = f64::from(ca);
+        // The row's estimate: where each edge function of the projection across `w` crosses 0.
+        let (mut row_lo, mut row_hi) = (f64::from(lo[b]), f64::from(hi[b]));
+        for e in &t.edges[w] {
+            let at = -(e[0] * p[a] + e[2]) / e[1];
+            if e[1] > 0.0 {
+                row_lo = row_lo.max(at);
+            } else if e[1] < 0.0 {
+                row_hi = row_hi.min(at);
             }
-            // n·p must lie in [s_lo, s_hi]; solve for p[w], widened by a cell against rounding,
-            // then decide every cell with the exact predicate.
+        }
+        let in_row = |cb: u32| {
+            let mut q = p;
+            q[b] = f64::from(cb);
+            t.projection(w, q)
+        };
+        let Some((b0, b1)) = run_ends(lo[b], hi[b], row_lo, row_hi, in_row) else { continue };
+        for cb in b0..=b1 {
+            p[b] = f64::from(cb);
+            // n·p must lie in [s_lo, s_hi]: the column's estimate. Cells more than one cell
+            // outside it fail the plane test (|n_w| is n's largest component, so rounding moves
+            // the estimate by far less than a cell).
             let rest = t.n[a] * p[a] + t.n[b] * p[b];
             let (mut w0, mut w1) = ((s_lo - rest) / t.n[w], (s_hi - rest) / t.n[w]);
             if w0 > w1 {
@@ -648,20 +671,75 @@ fn rasterize(
             if from > to {
                 continue;
             }
-            let (from, to) = (from as u32, to as u32);
-            let (o1, o2) = ((w + 1) % 3, (w + 2) % 3);
-            for cw in from..=to {
-                p[w] = f64::from(cw);
-                if t.plane(p) && t.projection(o1, p) && t.projection(o2, p) {
-                    let mut c = [0u32; 3];
-                    c[a] = ca;
-                    c[b] = cb;
-                    c[w] = cw;
-                    set(c);
-                }
+            let in_column = |cw: u32| {
+                let mut q = p;
+                q[w] = f64::from(cw);
+                t.plane(q) && t.projection(a, q) && t.projection(b, q)
+            };
+            let Some((w_first, w_last)) = run_ends(from as u32, to as u32, w0, w1, in_column) else { continue };
+            let mut c = [0u32; 3];
+            c[a] = ca;
+            c[b] = cb;
+            for cw in w_first..=w_last {
+                c[w] = cw;
+                set(c);
             }
         }
     }
+}
+
+/// The first and last `x` in `lo..=hi` where `inside(x)` holds, for an `inside` that holds on one
+/// run of consecutive values (or none), `None` when it holds nowhere. `[estimate_lo,
+/// estimate_hi]` is where the run is thought to be (any reals: they only choose where the exact
+/// tests start, so a poor estimate costs tests, never the answer).
+fn run_ends(lo: u32, hi: u32, estimate_lo: f64, estimate_hi: f64, inside: impl Fn(u32) -> bool) -> Option<(u32, u32)> {
+    let clamp = |x: f64| -> u32 {
+        // NaN and values below `lo` give `lo`; truncation floors the rest.
+        if x.is_nan() || x <= f64::from(lo) {
+            lo
+        } else if x >= f64::from(hi) {
+            hi
+        } else {
+            x as u32
+        }
+    };
+    let middle = clamp(0.5 * (estimate_lo + estimate_hi) + 0.5);
+    let seed = if inside(middle) { middle } else { (lo..=hi).find(|&x| inside(x))? };
+    // The run's first value: at or below `seed`, where `inside` is false, then true.
+    let guess = clamp(estimate_lo.ceil()).min(seed);
+    let first = if guess == seed || inside(guess) {
+        if guess == lo || !inside(guess - 1) { guess } else { first_inside(lo, guess - 1, &inside) }
+    } else {
+        first_inside(guess + 1, seed, &inside)
+    };
+    // The run's last value: at or above `seed`, where `inside` is true, then false.
+    let guess = clamp(estimate_hi).max(seed);
+    let last = if guess == seed || inside(guess) {
+        if guess == hi || !inside(guess + 1) { guess } else { last_inside(guess + 1, hi, &inside) }
+    } else {
+        last_inside(seed, guess - 1, &inside)
+    };
+    Some((first, last))
+}
+
+/// The smallest `x` in `lo..=hi` with `inside(x)`, for an `inside` false then true there and true
+/// at `hi` (bisection).
+fn first_inside(mut lo: u32, mut hi: u32, inside: &impl Fn(u32) -> bool) -> u32 {
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if inside(mid) { hi = mid } else { lo = mid + 1 }
+    }
+    hi
+}
+
+/// The largest `x` in `lo..=hi` with `inside(x)`, for an `inside` true then false there and true
+/// at `lo` (bisection).
+fn last_inside(mut lo: u32, mut hi: u32, inside: &impl Fn(u32) -> bool) -> u32 {
+    while lo < hi {
+        let mid = lo + (hi - lo).div_ceil(2);
+        if inside(mid) { lo = mid } else { hi = mid - 1 }
+    }
+    lo
 }
 
 /// Voxelizes by testing every candidate cell of every triangle (no columns, no sub-cubes):
@@ -685,4 +763,68 @@ pub fn voxelize_reference(mesh: &Mesh, frame: &GridFrame, depth: Depth) -> Resul
         }
     }
     VoxelSet::from_unsorted(depth, codes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_ends_finds_every_run_whatever_the_estimate() {
+        let estimates = [
+            (0.0, 0.0),
+            (-1e9, 1e9),
+            (f64::NAN, f64::NAN),
+            (f64::NEG_INFINITY, f64::INFINITY),
+            (f64::INFINITY, f64::NEG_INFINITY),
+            (30.0, -5.0),
+            (3.2, 3.7),
+        ];
+        let (lo, hi) = (2u32, 19u32);
+        for first in lo..=hi + 1 {
+            for last in first.saturating_sub(1)..=hi {
+                let inside = |x: u32| x >= first && x <= last;
+                let want = (first <= last).then_some((first, last));
+                for &(e_lo, e_hi) in &estimates {
+                    assert_eq!(
+                        run_ends(lo, hi, e_lo, e_hi, inside),
+                        want,
+                        "run {first}..={last}, estimate {e_lo}..{e_hi}"
+                    );
+                }
+                assert_eq!(run_ends(lo, hi, f64::from(first), f64::from(last), inside), want);
+            }
+        }
+    }
+
+    #[test]
+    fn slivers_and_steep_triangles_voxelize_as_the_exhaustive_reference() {
+        // Triangles with nearly parallel edges (edge functions with tiny coefficients, whose
+        // estimates are far off) and every orientation, in a small grid.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let depth = Depth::new(6).unwrap();
+        let mut positions = Vec::new();
+        let mut triangles = Vec::new();
+        for i in 0..400u32 {
+            let a = [next(), next(), next()].map(|x| x as f32);
+            let d = [next() - 0.5, next() - 0.5, next() - 0.5];
+            let eps = [1e-7, 1e-4, 1e-2, 0.3][i as usize % 4];
+            let b = [0, 1, 2].map(|k| (f64::from(a[k]) + d[k]) as f32);
+            let c = [0, 1, 2].map(|k| (f64::from(a[k]) + d[k] * (1.0 + eps) + eps * (next() - 0.5)) as f32);
+            positions.extend([a, b, c]);
+            triangles.push([3 * i, 3 * i + 1, 3 * i + 2]);
+        }
+        let mesh = Mesh::from_parts("slivers", positions, triangles).unwrap();
+        let frame = GridFrame::enclosing(&mesh.bounds());
+        let fast = voxelize(&mesh, &frame, depth, &crate::NoProgress).unwrap();
+        let slow = voxelize_reference(&mesh, &frame, depth).unwrap();
+        assert!(fast.len() > 1000);
+        assert_eq!(fast.difference_count(&slow), 0);
+    }
 }
