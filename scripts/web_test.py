@@ -15,7 +15,9 @@ chromedriver's WebDriver protocol (plain HTTP, no client library), and checks:
    window size) within a stated tolerance: at least 99.5 % of the viewport's pixels within 2
    levels a channel, and a mean absolute difference under 0.5 (SwiftShader's WebGPU and lavapipe
    may round floats differently; so far they agree exactly). The viewport is compared, not the
-   panels, whose counters show each machine's timings and adapter.
+   panels, whose counters show each machine's timings and adapter;
+6. Esc during a build (a second drop) cancels it: the worker is ended, the progress goes and the
+   model shown stays.
 
 Exits non-zero on any failure; prints the figures BENCHMARKS.md records.
 """
@@ -133,6 +135,29 @@ class WebDriver:
             pass
 
 
+def drop(wd: "WebDriver", name: str):
+    """Drops the site's file `name` on the canvas, as a user's drop (a synthetic DragEvent with a
+    `File` made from its bytes, which eframe takes as a drop)."""
+    wd.s(
+        "POST",
+        "/execute/async",
+        {
+            "script": """
+            const [name, done] = [arguments[0], arguments[arguments.length - 1]];
+            fetch(name).then(r => r.blob()).then(blob => {
+              const dt = new DataTransfer();
+              dt.items.add(new File([blob], name));
+              const canvas = document.getElementById('svdag-canvas');
+              for (const type of ['dragenter', 'dragover', 'drop'])
+                canvas.dispatchEvent(new DragEvent(type, {dataTransfer: dt, bubbles: true, cancelable: true}));
+              done(blob.size);
+            });
+            """,
+            "args": [name],
+        },
+    )
+
+
 def comparable(stats: dict) -> dict:
     """The figures that must agree: everything but timings and the input's label."""
     return {k: v for k, v in stats.items() if k not in ("timings_ms", "input")}
@@ -154,8 +179,10 @@ def main() -> int:
     os.makedirs(out, exist_ok=True)
 
     drop_name = os.path.basename(args.drop)
-    with open(args.drop, "rb") as src, open(os.path.join(args.site, drop_name), "wb") as dst:
-        dst.write(src.read())
+    cancel_name = "cancelled-" + drop_name  # the same mesh under another name, for the cancel
+    for name in (drop_name, cancel_name):
+        with open(args.drop, "rb") as src, open(os.path.join(args.site, name), "wb") as dst:
+            dst.write(src.read())
     http_port, driver_port = free_port(), free_port()
     server = subprocess.Popen(
         [sys.executable, "-m", "http.server", "--bind", "127.0.0.1", "--directory", args.site, str(http_port)],
@@ -287,24 +314,7 @@ def main() -> int:
             setTimeout(tick, 10);
             """
         )
-        wd.s(
-            "POST",
-            "/execute/async",
-            {
-                "script": """
-                const [name, done] = [arguments[0], arguments[arguments.length - 1]];
-                fetch(name).then(r => r.blob()).then(blob => {
-                  const dt = new DataTransfer();
-                  dt.items.add(new File([blob], name));
-                  const canvas = document.getElementById('svdag-canvas');
-                  for (const type of ['dragenter', 'dragover', 'drop'])
-                    canvas.dispatchEvent(new DragEvent(type, {dataTransfer: dt, bubbles: true, cancelable: true}));
-                  done(blob.size);
-                });
-                """,
-                "args": [drop_name],
-            },
-        )
+        drop(wd, drop_name)
         dropped = None
         for _ in range(600):
             text = wd.script("return document.getElementById('svdag-stats').textContent")
@@ -340,6 +350,26 @@ def main() -> int:
                 failures.append(f"the page's progress bar did not move while it built: {opened} / {progress}")
             if seen["longest"] >= 0.5 * dropped["timings_ms"]["voxelize"]:
                 failures.append(f"the page's thread paused {seen['longest']:.0f} ms while the dropped file built")
+
+        # 6. Esc cancels a build in the page (its worker is ended): the progress goes, the model
+        # shown stays, and the cancelled file never appears.
+        progress_text = "return (document.getElementById('svdag-progress') || {}).textContent || ''"
+        wd.s("POST", f"/element/{wd.element('#svdag-canvas')}/click", {})  # keyboard focus
+        drop(wd, cancel_name)
+        for _ in range(300):
+            if wd.script(progress_text):
+                break
+            time.sleep(0.02)
+        wd.s("POST", "/actions", {"actions": [{"type": "key", "id": "kb", "actions": [{"type": "keyDown", "value": "\ue00c"}, {"type": "keyUp", "value": "\ue00c"}]}]})
+        pressed = time.monotonic()
+        while wd.script(progress_text) and time.monotonic() - pressed < 10:
+            time.sleep(0.02)
+        stopped = time.monotonic() - pressed
+        time.sleep(3)
+        shown = json.loads(wd.script("return document.getElementById('svdag-stats').textContent") or "{}")
+        print(f"web: Esc during the build of {cancel_name}: the progress went {stopped:.2f} s later; the page shows {shown.get('input')}")
+        if stopped >= 10 or shown.get("input") != drop_name:
+            failures.append(f"Esc did not cancel the build of {cancel_name} (progress gone after {stopped:.1f} s, shown: {shown.get('input')})")
     finally:
         if wd:
             wd.quit()

@@ -167,3 +167,21 @@ fn cancel_stops_a_build_and_says_so() {
     assert!(harness.state().stats().is_none(), "nothing was shown");
     harness.get_by_label("Error: build cancelled");
 }
+
+#[test]
+fn escape_cancels_a_build() {
+    let Some(rs) = render_state() else { return };
+    let mut harness = viewer(rs, 11);
+    harness.step();
+    assert!(harness.state().is_building());
+    harness.key_press(egui::Key::Escape);
+    let pressed = Instant::now();
+    while harness.state().is_building() {
+        assert!(pressed.elapsed() < Duration::from_secs(10), "the build did not stop");
+        std::thread::sleep(Duration::from_millis(5));
+        harness.step();
+    }
+    harness.run();
+    assert_eq!(harness.state().error(), Some("build cancelled"));
+    assert!(harness.state().stats().is_none(), "nothing was shown");
+}

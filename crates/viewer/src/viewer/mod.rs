@@ -349,6 +349,11 @@ impl ViewerApp {
             if i.consume_key(egui::Modifiers::NONE, egui::Key::R) {
                 self.settings.camera = OrbitCamera::default();
             }
+            if i.consume_key(egui::Modifiers::NONE, egui::Key::Escape)
+                && let Some(job) = &self.job
+            {
+                job.cancel();
+            }
             if i.consume_key(egui::Modifiers::NONE, egui::Key::C) {
                 self.settings.colours = !self.settings.colours;
             }
