@@ -106,19 +106,48 @@ pub(crate) struct TdagLevels {
     pub(crate) bricks: Vec<u64>,
 }
 
-/// A node's key: mask, then `id << 6 | symmetry` of each child in slot order (unused entries 0).
-/// Ids must stay below 2^26 for the key to be exact: a level of a TDAG within the layout's limits
-/// holds at most 22 classes of 2^21 nodes, fewer (past them, only the byte estimate is used, and
-/// above 2^26 nodes a level it would be wrong; not reached below 128K³).
-type Key = [u32; 9];
+/// A node's key: its mask, then each child's `(id, symmetry)` in slot order, as one bit string
+/// read from the most significant bit of word 0 on (8 bits of mask, then 38 bits a child: 32 of
+/// id, 6 of symmetry; unused children 0), so that comparing keys compares those tuples in that
+/// order, for every `u32` id.
+type Key = [u64; 5];
+
+/// Bits of one child in a [`Key`].
+const KEY_CHILD_BITS: u32 = 38;
 
 fn key(mask: u8, children: &[(u8, Ref)]) -> Key {
-    let mut k = [0u32; 9];
-    k[0] = u32::from(mask);
+    let mut k = [0u64; 5];
+    put_field(&mut k, 0, 8, u64::from(mask));
     for (i, &(_, (id, t))) in children.iter().enumerate() {
-        k[1 + i] = id << 6 | u32::from(t.index());
+        put_field(&mut k, 8 + i as u32 * KEY_CHILD_BITS, KEY_CHILD_BITS, u64::from(id) << 6 | u64::from(t.index()));
     }
     k
+}
+
+/// Child `i`'s stored node and symmetry in `k`.
+fn key_child(k: &Key, i: usize) -> (u32, Symmetry) {
+    let v = field(k, 8 + i as u32 * KEY_CHILD_BITS, KEY_CHILD_BITS);
+    ((v >> 6) as u32, Symmetry::from_index((v & 63) as u8))
+}
+
+/// Writes the `bits`-bit `value` at bit `at` of `k` (bit 0: word 0's most significant).
+fn put_field(k: &mut Key, at: u32, bits: u32, value: u64) {
+    let (word, offset) = ((at / 64) as usize, at % 64);
+    let end = offset + bits;
+    if end <= 64 {
+        k[word] |= value << (64 - end);
+    } else {
+        k[word] |= value >> (end - 64);
+        k[word + 1] |= value << (128 - end);
+    }
+}
+
+/// The `bits`-bit field at bit `at` of `k`.
+fn field(k: &Key, at: u32, bits: u32) -> u64 {
+    let (word, offset) = ((at / 64) as usize, at % 64);
+    let end = offset + bits;
+    let mask = (1u64 << bits) - 1;
+    if end <= 64 { k[word] >> (64 - end) & mask } else { (k[word] << (end - 64) | k[word + 1] >> (128 - end)) & mask }
 }
 
 /// Nodes canonicalised at once: bounds the memory of a level's candidates.
@@ -250,10 +279,8 @@ pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
                 let next = stored.len() as u32;
                 let id = *ids.entry(k).or_insert(next);
                 if id == next {
-                    let m = k[0] as u8;
-                    let children = (0..m.count_ones() as usize)
-                        .map(|i| (k[1 + i] >> 6, Symmetry::from_index((k[1 + i] & 63) as u8)))
-                        .collect();
+                    let m = field(&k, 0, 8) as u8;
+                    let children = (0..m.count_ones() as usize).map(|i| key_child(&k, i)).collect();
                     stored.push(TNode { mask: m, children });
                     stored_stabs.push(stabilizer(hits, t0));
                 }
@@ -324,6 +351,46 @@ fn emit(mask: u64, prefix: u64, out: &mut Vec<u64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn keys_order_as_their_tuples_and_hold_every_id() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let ids = [0u32, 1, (1 << 26) - 1, 1 << 26, 1 << 31, u32::MAX];
+        let mut keyed = Vec::new();
+        for _ in 0..2000 {
+            let mask = (next() as u8).max(1);
+            let children: Vec<(u8, Ref)> = (0..mask.count_ones() as u8)
+                .map(|slot| {
+                    let r = next();
+                    let id = if r & 1 == 0 { ids[(r >> 1) as usize % ids.len()] } else { (r >> 8) as u32 };
+                    (slot, (id, Symmetry::from_index(((r >> 40) % 48) as u8)))
+                })
+                .collect();
+            let k = key(mask, &children);
+            assert_eq!(field(&k, 0, 8) as u8, mask);
+            for (i, &(_, (id, t))) in children.iter().enumerate() {
+                assert_eq!(key_child(&k, i), (id, t));
+            }
+            let tuple: Vec<(u32, u8)> = children.iter().map(|&(_, (id, t))| (id, t.index())).collect();
+            keyed.push((k, (mask, tuple)));
+        }
+        for pair in keyed.windows(2) {
+            let (a, b) = (&pair[0], &pair[1]);
+            // Tuples compare child by child; a missing child counts as (0, 0), as in the key.
+            let pad = |t: &(u8, Vec<(u32, u8)>)| {
+                let mut v = t.1.clone();
+                v.resize(8, (0, 0));
+                (t.0, v)
+            };
+            assert_eq!(a.0.cmp(&b.0), pad(&a.1).cmp(&pad(&b.1)));
+        }
+    }
     use crate::{GridFrame, Mesh, NoProgress, Reducer, Svo, VoxelSet, voxelize};
 
     fn check(voxels: &VoxelSet, label: &str) -> Vec<(SymmetryGroup, u64, u64)> {
