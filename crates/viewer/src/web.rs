@@ -156,11 +156,10 @@ impl WebApp {
         if self.frames_shown < 2 || self.signalled == Some(now) {
             return;
         }
-        let Some(document) = web_sys::window().and_then(|w| w.document()) else { return };
-        if let Some(el) = document.get_element_by_id("svdag-stats") {
-            el.set_text_content(Some(&stats.to_json()));
+        set_signal("svdag-stats", &stats.to_json());
+        if let Some(document) = web_sys::window().and_then(|w| w.document()) {
+            document.set_title(&format!("svdag ready: {}", now.1));
         }
-        document.set_title(&format!("svdag ready: {}", now.1));
         self.signalled = Some(now);
     }
 }

@@ -181,27 +181,38 @@ pub struct WorkerBuild {
 impl WorkerBuild {
     /// Starts a worker that builds `source` at `depth`, reporting its progress to `shared`.
     pub(crate) fn start(source: Source, depth: Depth, shared: Arc<Shared>) -> WorkerBuild {
-        let outcome: Outcome = Arc::new(Mutex::new(None));
-        if let Source::Unreadable { name, why } = source {
+        let (name, bytes) = match &source {
+            Source::Default => (JsValue::NULL, JsValue::NULL),
+            Source::Bytes { name, bytes } => (name.as_str().into(), Uint8Array::from(&bytes[..]).into()),
+            // A page has no paths: the worker reports the name as an empty file.
+            Source::Path(p) => (p.display().to_string().into(), JsValue::NULL),
             // The page knows the answer already.
-            *outcome.lock().expect("outcome lock") = Some(Err(BuildError::Unreadable { name, why }));
-            shared.ctx.request_repaint();
-            return WorkerBuild { worker: None, outcome, _handlers: None };
-        }
-        match Self::spawn(&source, depth, &shared, &outcome) {
+            Source::Unreadable { name, why } => {
+                return Self::answered(Err(BuildError::Unreadable { name: name.clone(), why: why.clone() }), &shared);
+            }
+        };
+        let request = object(&[("name", name), ("bytes", bytes), ("depth", depth.get().into())]);
+        let outcome: Outcome = Arc::new(Mutex::new(None));
+        match Self::spawn(&request, source, &shared, &outcome) {
             Ok((worker, handlers)) => WorkerBuild { worker: Some(worker), outcome, _handlers: Some(handlers) },
             Err(e) => {
                 let why = format!("the page could not start its build worker ({WORKER_SCRIPT}): {}", describe(&e));
-                *outcome.lock().expect("outcome lock") = Some(Err(BuildError::Worker(why)));
-                shared.ctx.request_repaint();
-                WorkerBuild { worker: None, outcome, _handlers: None }
+                Self::answered(Err(BuildError::Worker(why)), &shared)
             }
         }
     }
 
+    /// A build answered without a worker.
+    fn answered(result: Result<Built, BuildError>, shared: &Shared) -> WorkerBuild {
+        shared.ctx.request_repaint();
+        WorkerBuild { worker: None, outcome: Arc::new(Mutex::new(Some(result))), _handlers: None }
+    }
+
+    /// Starts the worker on `request`; its messages about `source`'s build go to `shared` and
+    /// `outcome`.
     fn spawn(
-        source: &Source,
-        depth: Depth,
+        request: &Object,
+        source: Source,
         shared: &Arc<Shared>,
         outcome: &Outcome,
     ) -> Result<(web_sys::Worker, Handlers), JsValue> {
@@ -209,7 +220,7 @@ impl WorkerBuild {
         options.set_type(web_sys::WorkerType::Module);
         let worker = web_sys::Worker::new_with_options(WORKER_SCRIPT, &options)?;
         let on_message = {
-            let (shared, outcome, source) = (Arc::clone(shared), Arc::clone(outcome), source.clone());
+            let (shared, outcome) = (Arc::clone(shared), Arc::clone(outcome));
             Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |event: web_sys::MessageEvent| {
                 if let Some(result) = receive(&event.data(), &shared, &source) {
                     *outcome.lock().expect("outcome lock") = Some(result);
@@ -228,41 +239,34 @@ impl WorkerBuild {
         };
         worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
         worker.set_onerror(Some(on_error.as_ref().unchecked_ref()));
-        let (name, bytes) = match source {
-            Source::Default => (JsValue::NULL, JsValue::NULL),
-            Source::Bytes { name, bytes } => (name.as_str().into(), Uint8Array::from(&bytes[..]).into()),
-            // A page has no paths (nor unreadable files, answered above): the worker reports the
-            // name as an empty file.
-            Source::Path(p) => (p.display().to_string().into(), JsValue::NULL),
-            Source::Unreadable { name, .. } => (name.as_str().into(), JsValue::NULL),
-        };
-        worker.post_message(&object(&[("name", name), ("bytes", bytes), ("depth", depth.get().into())]))?;
+        worker.post_message(request)?;
         Ok((worker, (on_message, on_error)))
+    }
+
+    /// Ends the worker, if there is one running.
+    fn end(&self) {
+        if let Some(w) = &self.worker {
+            w.terminate();
+        }
     }
 
     /// The result, once the worker has sent it (the worker is then ended).
     pub fn poll(&self) -> Option<Result<Built, BuildError>> {
         let result = self.outcome.lock().expect("outcome lock").take()?;
-        if let Some(w) = &self.worker {
-            w.terminate();
-        }
+        self.end();
         Some(result)
     }
 
     /// Ends the worker; the next poll reports the cancel.
     pub fn cancel(&self) {
-        if let Some(w) = &self.worker {
-            w.terminate();
-        }
+        self.end();
         *self.outcome.lock().expect("outcome lock") = Some(Err(svdag_core::Error::Cancelled.into()));
     }
 }
 
 impl Drop for WorkerBuild {
     fn drop(&mut self) {
-        if let Some(w) = &self.worker {
-            w.terminate();
-        }
+        self.end();
     }
 }
 
