@@ -141,6 +141,19 @@ impl AttributeBuffer {
         })
     }
 
+    /// [`new`](Self::new) when there are colours or normals; `None` when there are neither
+    /// (nothing for the tracer to bind).
+    pub fn new_if_any(
+        structure: &WordBuffer,
+        colours: Option<&EncodedColours>,
+        normals: Option<&EncodedNormals>,
+    ) -> Result<Option<AttributeBuffer>> {
+        if colours.is_none() && normals.is_none() {
+            return Ok(None);
+        }
+        AttributeBuffer::new(structure, colours, normals).map(Some)
+    }
+
     /// Whether it holds colours.
     pub fn has_colours(&self) -> bool {
         self.has_colours

@@ -291,10 +291,7 @@ impl Model {
     /// model's structures: its DAG, SVO or TDAG buffer); `None` for a build with neither colours
     /// nor normals.
     pub fn attribute_buffer(&self, structure: &WordBuffer) -> Result<Option<AttributeBuffer>> {
-        if self.colours.is_none() && self.normals.is_none() {
-            return Ok(None);
-        }
-        AttributeBuffer::new(structure, self.colours.as_ref(), self.normals.as_ref()).map(Some)
+        AttributeBuffer::new_if_any(structure, self.colours.as_ref(), self.normals.as_ref())
     }
 
     /// Why the input's colours were left out under [`ColourMode::Auto`] (a colour file that

@@ -270,11 +270,7 @@ impl BuiltParts {
     pub(crate) fn into_built(self, source: Source) -> Result<Built, BuildError> {
         let (colours, normals) = (self.colours.as_ref(), self.normals.as_ref());
         let coloured = |words: WordBuffer| -> Result<Coloured, String> {
-            let colours = if colours.is_none() && normals.is_none() {
-                None
-            } else {
-                Some(AttributeBuffer::new(&words, colours, normals).map_err(|e| format!("colours: {e}"))?)
-            };
+            let colours = AttributeBuffer::new_if_any(&words, colours, normals).map_err(|e| format!("colours: {e}"))?;
             Ok(Coloured { words, colours })
         };
         let svo = self.svo.and_then(coloured);
