@@ -79,7 +79,6 @@ mod verify;
 mod vox;
 mod voxelize;
 mod voxels;
-
 pub use attribute_buffer::{ATTRIBUTE_BUFFER_MAX_WORDS, ATTRIBUTE_HEADER_WORDS, AttributeBuffer};
 pub use binvox::{BINVOX_MAX_DEPTH, export_binvox};
 pub use budget::{
@@ -131,3 +130,18 @@ pub use trace::kernel;
 /// The exhaustive voxelizer the fast one is tested against.
 #[doc(hidden)]
 pub use voxelize::voxelize_reference;
+
+/// What the unit tests share.
+#[cfg(test)]
+mod test_support {
+    /// A small deterministic generator of `u64`s (xorshift64; `seed` not zero), for samples.
+    pub(crate) fn xorshift(seed: u64) -> impl FnMut() -> u64 {
+        let mut state = seed;
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        }
+    }
+}

@@ -354,13 +354,7 @@ mod tests {
 
     #[test]
     fn keys_order_as_their_tuples_and_hold_every_id() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = crate::test_support::xorshift(0x2545_f491_4f6c_dd1d);
         let ids = [0u32, 1, (1 << 26) - 1, 1 << 26, 1 << 31, u32::MAX];
         let mut keyed = Vec::new();
         for _ in 0..2000 {

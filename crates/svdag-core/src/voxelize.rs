@@ -801,13 +801,8 @@ mod tests {
     fn slivers_and_steep_triangles_voxelize_as_the_exhaustive_reference() {
         // Triangles with nearly parallel edges (edge functions with tiny coefficients, whose
         // estimates are far off) and every orientation, in a small grid.
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut bits = crate::test_support::xorshift(0x9e37_79b9_7f4a_7c15);
+        let mut next = move || (bits() >> 11) as f64 / (1u64 << 53) as f64;
         let depth = Depth::new(6).unwrap();
         let mut positions = Vec::new();
         let mut triangles = Vec::new();

@@ -145,43 +145,42 @@ fn counters_equal_core_statistics_in_both_states() {
     assert_eq!(harness.state().structure(), StructureKind::Dag);
 }
 
-#[test]
-fn cancel_stops_a_build_and_says_so() {
-    let Some(rs) = render_state() else { return };
-    // Spot at 2048³ takes seconds here: long enough to cancel in the middle.
+/// Starts Spot at 2048³ (seconds here: long enough to cancel in the middle), cancels it with
+/// `cancel` and checks that the build stops and says so; how long it took to stop.
+fn cancelled_build(
+    rs: eframe::egui_wgpu::RenderState,
+    cancel: impl FnOnce(&mut Harness<'static, ViewerApp>),
+) -> Duration {
     let mut harness = viewer(rs, 11);
     harness.step();
     assert!(harness.state().is_building());
-    std::thread::sleep(Duration::from_millis(200));
-    harness.get_by_role_and_label(egui::accesskit::Role::Button, "Cancel").click();
-    let clicked = Instant::now();
+    cancel(&mut harness);
+    let cancelled = Instant::now();
     while harness.state().is_building() {
-        assert!(clicked.elapsed() < Duration::from_secs(10), "the build did not stop");
+        assert!(cancelled.elapsed() < Duration::from_secs(10), "the build did not stop");
         std::thread::sleep(Duration::from_millis(5));
         harness.step();
     }
-    let stopped = clicked.elapsed();
-    println!("build stopped {:.0} ms after Cancel (window frames included)", stopped.as_secs_f64() * 1e3);
+    let stopped = cancelled.elapsed();
     harness.run();
     assert_eq!(harness.state().error(), Some("build cancelled"));
     assert!(harness.state().stats().is_none(), "nothing was shown");
     harness.get_by_label("Error: build cancelled");
+    stopped
+}
+
+#[test]
+fn cancel_stops_a_build_and_says_so() {
+    let Some(rs) = render_state() else { return };
+    let stopped = cancelled_build(rs, |harness| {
+        std::thread::sleep(Duration::from_millis(200));
+        harness.get_by_role_and_label(egui::accesskit::Role::Button, "Cancel").click();
+    });
+    println!("build stopped {:.0} ms after Cancel (window frames included)", stopped.as_secs_f64() * 1e3);
 }
 
 #[test]
 fn escape_cancels_a_build() {
     let Some(rs) = render_state() else { return };
-    let mut harness = viewer(rs, 11);
-    harness.step();
-    assert!(harness.state().is_building());
-    harness.key_press(egui::Key::Escape);
-    let pressed = Instant::now();
-    while harness.state().is_building() {
-        assert!(pressed.elapsed() < Duration::from_secs(10), "the build did not stop");
-        std::thread::sleep(Duration::from_millis(5));
-        harness.step();
-    }
-    harness.run();
-    assert_eq!(harness.state().error(), Some("build cancelled"));
-    assert!(harness.state().stats().is_none(), "nothing was shown");
+    cancelled_build(rs, |harness| harness.key_press(egui::Key::Escape));
 }
