@@ -90,6 +90,8 @@ PY
 for s in "1.8,1.4,2.0,0.5,0.5,0.5,0,1,0,45" "0,0,-3,0.5,0.5,0.5,0,1,0,90" "+z" "-y" "shaded" "ao" "hash" "lossy" "-1,-1,-1,1,1,1" "0,0,0,1e38,2,3"; do
   printf '%s' "$s" > "$c/options/$(printf '%s' "$s" | md5sum | cut -c1-8)"
 done
+# Statistics JSON as `svdag stats --json` writes it (Stats::from_json), with colours and normals.
+cp fuzz/seeds/stats.json "$c/options/stats-json"
 
 dict() { case $1 in obj) echo "-dict=fuzz/dict/obj.dict";; gltf) echo "-dict=fuzz/dict/gltf.dict";; octree) echo "-dict=fuzz/dict/octree.dict";; ply) echo "-dict=fuzz/dict/ply.dict";; stl_off) echo "-dict=fuzz/dict/stl_off.dict";; esac; }
 run() {

@@ -1,5 +1,5 @@
-//! The text parsers of cameras and options; a camera that parses renders a small frame with no
-//! NaN-driven surprise.
+//! The text parsers of cameras, options and statistics JSON; a camera that parses renders a small
+//! frame with no NaN-driven surprise, and statistics that parse read back as they are written.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -13,6 +13,9 @@ fuzz_target!(|data: &[u8]| {
     let _ = text.parse::<ColourMode>();
     if let Ok(b) = text.parse::<svdag_core::Bounds>() {
         assert!((0..3).all(|k| b.min[k] <= b.max[k]), "a parsed box is ordered");
+    }
+    if let Ok(stats) = svdag_core::Stats::from_json(text) {
+        assert_eq!(svdag_core::Stats::from_json(&stats.to_json()).ok(), Some(stats), "stats read back as written");
     }
     if let Ok(camera) = Camera::parse_perspective(text) {
         let voxels = VoxelSet::from_unsorted(Depth::new(3).expect("depth"), vec![0, 9, 300, 511]).expect("voxels");
