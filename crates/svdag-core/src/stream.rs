@@ -58,8 +58,21 @@ pub struct StreamedDag {
     pub normals: Option<Vec<u16>>,
 }
 
-/// A region's voxels and, when asked for, their attributes (colour, normal code).
-type RegionVoxels = (Vec<u64>, Vec<([u8; 3], u16)>);
+/// A region's voxels as bricks (`(code >> 6, mask)`, in order) and, when asked for, their
+/// attributes (colour, normal code) in voxel order.
+type RegionVoxels = (Vec<(u64, u64)>, Vec<([u8; 3], u16)>);
+
+/// Sorted codes as [`RegionVoxels`]' bricks.
+fn bricks_of_codes(codes: &[u64]) -> Vec<(u64, u64)> {
+    let mut bricks: Vec<(u64, u64)> = Vec::with_capacity(codes.len() / 8 + 1);
+    for &c in codes {
+        match bricks.last_mut() {
+            Some((prefix, mask)) if *prefix == c >> 6 => *mask |= 1 << (c & 63),
+            _ => bricks.push((c >> 6, 1 << (c & 63))),
+        }
+    }
+    bricks
+}
 
 /// The global per-level tables: each distinct node once, with its id.
 struct Tables {
@@ -125,19 +138,10 @@ impl Tables {
         out
     }
 
-    /// Reduces one region's voxels (sorted codes) up to `top_level`; returns its nodes there.
-    fn region(&mut self, codes: &[u64], top_level: u32) -> Vec<(u64, u32)> {
-        let mut cur: Vec<(u64, u32)> = Vec::with_capacity(codes.len() / 8 + 1);
-        let mut i = 0;
-        while i < codes.len() {
-            let prefix = codes[i] >> 6;
-            let mut b = 0u64;
-            while i < codes.len() && codes[i] >> 6 == prefix {
-                b |= 1 << (codes[i] & 63);
-                i += 1;
-            }
-            cur.push((prefix, self.brick(Brick(b))));
-        }
+    /// Reduces one region's voxels (its bricks in order, `(code >> 6, mask)`) up to
+    /// `top_level`; returns its nodes there.
+    fn region(&mut self, bricks: &[(u64, u64)], top_level: u32) -> Vec<(u64, u32)> {
+        let mut cur: Vec<(u64, u32)> = bricks.iter().map(|&(prefix, mask)| (prefix, self.brick(Brick(mask)))).collect();
         for level in (top_level..self.depth.brick_level()).rev() {
             cur = self.parents(level as usize, &cur);
         }
@@ -198,19 +202,22 @@ pub fn build_dag_streaming(
         let current = pending.take();
         let (next, done) = rayon::join(
             || {
-                regions.get(k).map(|r| {
+                regions.get(k).map(|r| -> Result<RegionVoxels> {
                     if attributed {
-                        binned.rasterize_attributed(r.clone(), progress, attribute)
+                        let (codes, attributes) = binned.rasterize_attributed(r.clone(), progress, attribute)?;
+                        Ok((bricks_of_codes(&codes), attributes))
                     } else {
-                        binned.rasterize(r.clone(), progress).map(|codes| (codes, Vec::new()))
+                        let parts = binned.rasterize_bricks(r.clone(), progress)?;
+                        Ok((crate::voxelize::par_concat(&parts, (0, 0)), Vec::new()))
                     }
                 })
             },
             || {
-                current.map(|(codes, attributes)| {
+                current.map(|(bricks, attributes)| {
                     let t = web_time::Instant::now();
-                    let roots = tables.region(&codes, top);
-                    (codes.len(), roots, attributes, t.elapsed().as_secs_f64())
+                    let roots = tables.region(&bricks, top);
+                    let voxels: usize = bricks.iter().map(|&(_, m)| m.count_ones() as usize).sum();
+                    (voxels, roots, attributes, t.elapsed().as_secs_f64())
                 })
             },
         );

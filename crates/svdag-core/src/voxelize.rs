@@ -13,7 +13,13 @@
 //! - **Sub-cubes**: the grid is split into Morton-ordered sub-cubes of at most 128³ cells; each
 //!   triangle is binned into the sub-cubes its bounds overlap, each sub-cube is rasterised into a
 //!   small bitmap indexed by local Morton code (so it is read out already sorted), on all cores.
-//!   Nothing of the size of the whole grid is ever allocated.
+//!   Nothing of the size of the whole grid is ever allocated. Each 64-bit word of the bitmap is a
+//!   4³ brick, which the streaming build consumes as is.
+//! - **Walk**: a triangle's cells are visited as rows across its normal's dominant axis and
+//!   columns along it; each predicate of the test is linear along a walk, so each row and column
+//!   is one run between the predicates' crossings, trusted where rounding provably cannot move a
+//!   cell across one (`Crossing`) and found by the exact tests otherwise: the voxel set is the
+//!   f64 test's, cell for cell.
 
 use crate::mesh::{Appearance, Bounds, Mesh};
 use crate::progress::{Progress, Stage};
@@ -224,7 +230,7 @@ pub fn voxelize_normals(
 
 /// [`voxelize`] with `attribute(triangle, barycentric coordinates)` of each voxel's closest
 /// surface point, in the voxel set's order: what the coloured and normal voxelizations share.
-fn voxelize_attributed<T: Copy + Send>(
+fn voxelize_attributed<T: Copy + Send + Sync>(
     mesh: &Mesh,
     frame: &GridFrame,
     depth: Depth,
@@ -335,10 +341,21 @@ impl Binned {
     /// The sorted voxel Morton codes of the cells `cells` (indices into the non-empty cells), on
     /// all cores; one [`Progress::advance`] per cell.
     pub(crate) fn rasterize(&self, cells: std::ops::Range<usize>, progress: &dyn Progress) -> Result<Vec<u64>> {
+        Ok(expand_bricks(&self.rasterize_bricks(cells, progress)?))
+    }
+
+    /// [`Binned::rasterize`]'s voxels as the filled 4³ bricks of each cell, in order: `(code >>
+    /// 6, mask)` for the 64 codes sharing that prefix, bit `code & 63` set for each voxel.
+    pub(crate) fn rasterize_bricks(
+        &self,
+        cells: std::ops::Range<usize>,
+        progress: &dyn Progress,
+    ) -> Result<Vec<Vec<(u64, u64)>>> {
         let s = self.cell_bits;
         let words = 1usize << (3 * s - 6);
         let local_bits = 3 * s;
-        let parts: Vec<Result<Vec<u64>>> = self.groups[cells]
+        // Each word of a cell's bitmap is a brick: 64 consecutive local codes.
+        let parts: Vec<Result<Vec<(u64, u64)>>> = self.groups[cells]
             .par_iter()
             .map_init(
                 || vec![0u64; words],
@@ -352,23 +369,19 @@ impl Binned {
                             bitmap[(code >> 6) as usize] |= 1 << (code & 63);
                         });
                     }
-                    let base = sub << local_bits;
-                    let mut out = Vec::new();
+                    let first = sub << (local_bits - 6);
+                    let mut filled = Vec::new();
                     for (wi, word) in bitmap.iter_mut().enumerate() {
-                        let mut m = *word;
-                        while m != 0 {
-                            out.push(base | (wi as u64) << 6 | u64::from(m.trailing_zeros()));
-                            m &= m - 1;
+                        if *word != 0 {
+                            filled.push((first | wi as u64, std::mem::take(word)));
                         }
-                        *word = 0;
                     }
                     progress.advance(1);
-                    Ok(out)
+                    Ok(filled)
                 },
             )
             .collect();
-        let parts = parts.into_iter().map(|p| p.map(|c| (c, Vec::<()>::new()))).collect();
-        concat(parts).map(|(codes, _)| codes)
+        parts.into_iter().collect()
     }
 
     /// The Morton code, first and last cell of the sub-cube of `pairs[first]`.
@@ -382,26 +395,63 @@ impl Binned {
 }
 
 /// The sub-cubes' codes (and colours) in order, or the first error (a cancellation).
-fn concat<T: Copy>(parts: Vec<Result<(Vec<u64>, Vec<T>)>>) -> Result<(Vec<u64>, Vec<T>)> {
-    let mut totals = (0, 0);
-    for p in &parts {
-        let (c, k) = p.as_ref().map_err(|_| Error::Cancelled)?;
-        totals = (totals.0 + c.len(), totals.1 + k.len());
-    }
-    let (mut codes, mut values) = (Vec::with_capacity(totals.0), Vec::with_capacity(totals.1));
+fn concat<T: Copy + Send + Sync>(parts: Vec<Result<(Vec<u64>, Vec<T>)>>) -> Result<(Vec<u64>, Vec<T>)> {
+    let mut pairs = Vec::with_capacity(parts.len());
     for p in parts {
-        let (c, k) = p?;
-        codes.extend_from_slice(&c);
-        values.extend_from_slice(&k);
+        pairs.push(p?);
     }
-    Ok((codes, values))
+    let (codes, values): (Vec<Vec<u64>>, Vec<Vec<T>>) = pairs.into_iter().unzip();
+    let zero = values.iter().find_map(|v| v.first().copied());
+    Ok((par_concat(&codes, 0), zero.map_or_else(Vec::new, |z| par_concat(&values, z))))
+}
+
+/// The parts one after the other, copied on all cores (a single-threaded copy of a 2048³ build's
+/// codes, with the page faults of the new vector, took as long as a tenth of its rasterization).
+/// `zero` fills the vector first: for a zero integer that is a zeroed allocation, whose pages are
+/// only touched, in parallel, by the copy.
+pub(crate) fn par_concat<T: Copy + Send + Sync>(parts: &[Vec<T>], zero: T) -> Vec<T> {
+    let mut out = vec![zero; parts.iter().map(Vec::len).sum()];
+    let mut slices = Vec::with_capacity(parts.len());
+    let mut rest = out.as_mut_slice();
+    for p in parts {
+        let (head, tail) = rest.split_at_mut(p.len());
+        slices.push((head, p));
+        rest = tail;
+    }
+    slices.into_par_iter().for_each(|(dst, src)| dst.copy_from_slice(src));
+    out
+}
+
+/// The codes of the bricks of [`Binned::rasterize_bricks`], written on all cores straight into
+/// the result (a zeroed allocation: its pages are first touched there).
+pub(crate) fn expand_bricks(parts: &[Vec<(u64, u64)>]) -> Vec<u64> {
+    let counts: Vec<usize> = parts.par_iter().map(|p| p.iter().map(|&(_, m)| m.count_ones() as usize).sum()).collect();
+    let mut out = vec![0u64; counts.iter().sum()];
+    let mut slices = Vec::with_capacity(parts.len());
+    let mut rest = out.as_mut_slice();
+    for (part, &n) in parts.iter().zip(&counts) {
+        let (head, tail) = rest.split_at_mut(n);
+        slices.push((head, part));
+        rest = tail;
+    }
+    slices.into_par_iter().for_each(|(dst, bricks)| {
+        let mut i = 0;
+        for &(prefix, mut m) in bricks {
+            while m != 0 {
+                dst[i] = prefix << 6 | u64::from(m.trailing_zeros());
+                i += 1;
+                m &= m - 1;
+            }
+        }
+    });
+    out
 }
 
 impl Binned {
     /// [`Binned::rasterize`] with an attribute of each voxel: `attribute(triangle, barycentric
     /// coordinates)` of the surface point closest to the voxel's centre (the rule of
     /// [`voxelize_coloured`]), in the codes' order.
-    pub(crate) fn rasterize_attributed<T: Copy + Send>(
+    pub(crate) fn rasterize_attributed<T: Copy + Send + Sync>(
         &self,
         cells: std::ops::Range<usize>,
         progress: &dyn Progress,
@@ -589,6 +639,29 @@ impl Overlap {
     }
 }
 
+/// Bit `i` of a local coordinate (below `2^SUBCUBE_BITS`) moved to bit `3i`: [`morton::encode`]
+/// by table for the cells of a sub-cube.
+const LOCAL_SPREAD: [u32; 1 << SUBCUBE_BITS] = {
+    let mut table = [0u32; 1 << SUBCUBE_BITS];
+    let mut v = 0;
+    while v < table.len() {
+        let mut bit = 0;
+        while bit < SUBCUBE_BITS {
+            table[v] |= ((v as u32 >> bit) & 1) << (3 * bit);
+            bit += 1;
+        }
+        v += 1;
+    }
+    table
+};
+
+/// The Morton code of cell `c` within the sub-cube whose first cell is `origin`.
+#[inline]
+fn local_code(c: [u32; 3], origin: [u32; 3]) -> u64 {
+    let spread = |k: usize| LOCAL_SPREAD[(c[k] - origin[k]) as usize];
+    u64::from(spread(0) | spread(1) << 1 | spread(2) << 2)
+}
+
 /// Calls `on_cell` with the local Morton code and the cell of every cell of the sub-cube
 /// `[origin, last]` that the triangle touches.
 fn rasterize(
@@ -607,7 +680,7 @@ fn rasterize(
         }
     }
     let t = Overlap::new(v);
-    let mut set = |c: [u32; 3]| on_cell(morton::encode(c[0] - origin[0], c[1] - origin[1], c[2] - origin[2]), c);
+    let mut set = |c: [u32; 3]| on_cell(local_code(c, origin), c);
     // Walk columns along the normal's dominant axis `w`: the projection onto the plane across `w`
     // does not depend on the position along `w`, and the plane test bounds that position to a
     // couple of cells, so few cells are tested that are not set.
@@ -630,53 +703,91 @@ fn rasterize(
 }
 
 /// [`rasterize`]'s walk for a triangle whose normal's dominant axis is `w`: rows across `w`,
-/// columns along it. Every predicate is monotone along the axis it is walked on (each edge
-/// function and `n·p` is a sum of products evaluated in a fixed order, and rounding is monotone),
-/// so the cells of a row that pass, and of a column, are one run: its ends are found by exact
-/// tests from an estimate, and the cells between them pass without a test.
+/// columns along it. Each predicate of the overlap test is linear in the coordinate walked, so
+/// the cells of a row that pass, and of a column, are one run, bounded by the crossings of its
+/// predicates ([`Crossing`]); where a crossing is too close to a cell boundary for rounding to be
+/// ruled out, that row or column is found by exact tests instead ([`run_ends`]).
 fn columns(t: &Overlap, w: usize, lo: [u32; 3], hi: [u32; 3], set: &mut impl FnMut([u32; 3])) {
     let (a, b) = ((w + 1) % 3, (w + 2) % 3);
+    let walk = Walk::new(t, w);
     let (s_lo, s_hi) = (-t.d1.max(t.d2), -t.d1.min(t.d2));
     let mut p = [0.0; 3];
+    let (w_lo, w_hi) = (f64::from(lo[w]), f64::from(hi[w]));
+    // The projection across `a` depends on the column's `b` only: its range for each `b`, once
+    // (NaN where a crossing is uncertain). The sub-cube bounds the columns to `2^SUBCUBE_BITS`.
+    let mut across_a = [(f64::NAN, f64::NAN); 1 << SUBCUBE_BITS];
+    for cb in lo[b]..=hi[b] {
+        let pb = f64::from(cb);
+        let range = walk
+            .across_a
+            .iter()
+            .try_fold((w_lo, w_hi), |run, e| e.passing(e.other * pb + e.constant).map(|r| meet(run, r)));
+        across_a[(cb - lo[b]) as usize] = range.unwrap_or((f64::NAN, f64::NAN));
+    }
     for ca in lo[a]..=hi[a] {
         p[a] = f64::from(ca);
-        // The row's estimate: where each edge function of the projection across `w` crosses 0.
-        let (mut row_lo, mut row_hi) = (f64::from(lo[b]), f64::from(hi[b]));
-        for e in &t.edges[w] {
-            let at = -(e[0] * p[a] + e[2]) / e[1];
-            if e[1] > 0.0 {
-                row_lo = row_lo.max(at);
-            } else if e[1] < 0.0 {
-                row_hi = row_hi.min(at);
+        // The row: the projection across `w`, walked along `b`.
+        let row = walk.row.iter().try_fold((f64::from(lo[b]), f64::from(hi[b])), |run, e| {
+            e.passing(e.other * p[a] + e.constant).map(|r| meet(run, r))
+        });
+        let (b0, b1) = match row {
+            Some((from, to)) if from <= to => (from as u32, to as u32),
+            Some(_) => continue,
+            None => {
+                let (mut row_lo, mut row_hi) = (f64::from(lo[b]), f64::from(hi[b]));
+                for e in &t.edges[w] {
+                    let at = -(e[0] * p[a] + e[2]) / e[1];
+                    if e[1] > 0.0 {
+                        row_lo = row_lo.max(at);
+                    } else if e[1] < 0.0 {
+                        row_hi = row_hi.min(at);
+                    }
+                }
+                let in_row = |cb: u32| {
+                    let mut q = p;
+                    q[b] = f64::from(cb);
+                    t.projection(w, q)
+                };
+                let Some(run) = run_ends(lo[b], hi[b], row_lo, row_hi, in_row) else { continue };
+                run
             }
-        }
-        let in_row = |cb: u32| {
-            let mut q = p;
-            q[b] = f64::from(cb);
-            t.projection(w, q)
         };
-        let Some((b0, b1)) = run_ends(lo[b], hi[b], row_lo, row_hi, in_row) else { continue };
+        // The projection across `b` depends on the column's `a` only: one range for the row.
+        let across_b = walk
+            .across_b
+            .iter()
+            .try_fold((w_lo, w_hi), |run, e| e.passing(e.other * p[a] + e.constant).map(|r| meet(run, r)));
         for cb in b0..=b1 {
             p[b] = f64::from(cb);
-            // n·p must lie in [s_lo, s_hi]: the column's estimate. Cells more than one cell
-            // outside it fail the plane test (|n_w| is n's largest component, so rounding moves
-            // the estimate by far less than a cell).
             let rest = t.n[a] * p[a] + t.n[b] * p[b];
-            let (mut w0, mut w1) = ((s_lo - rest) / t.n[w], (s_hi - rest) / t.n[w]);
-            if w0 > w1 {
-                std::mem::swap(&mut w0, &mut w1);
-            }
-            let from = (w0.floor() - 1.0).max(f64::from(lo[w]));
-            let to = (w1.ceil() + 1.0).min(f64::from(hi[w]));
-            if from > to {
-                continue;
-            }
-            let in_column = |cw: u32| {
-                let mut q = p;
-                q[w] = f64::from(cw);
-                t.plane(q) && t.projection(a, q) && t.projection(b, q)
+            let plane = walk.plane.passing_between(rest + t.d1, rest + t.d2);
+            let by_b = across_a[(cb - lo[b]) as usize];
+            let column = across_b.zip(plane).map(|(r, s)| meet(meet(r, s), by_b)).filter(|_| !by_b.0.is_nan());
+            let (w_first, w_last) = match column {
+                Some((from, to)) if from <= to => (from as u32, to as u32),
+                Some(_) => continue,
+                None => {
+                    // n·p must lie in [s_lo, s_hi]: the column's estimate. Cells more than one
+                    // cell outside it fail the plane test (|n_w| is n's largest component, so
+                    // rounding moves the estimate by far less than a cell).
+                    let (mut w0, mut w1) = ((s_lo - rest) / t.n[w], (s_hi - rest) / t.n[w]);
+                    if w0 > w1 {
+                        std::mem::swap(&mut w0, &mut w1);
+                    }
+                    let from = (w0.floor() - 1.0).max(w_lo);
+                    let to = (w1.ceil() + 1.0).min(w_hi);
+                    if from > to {
+                        continue;
+                    }
+                    let in_column = |cw: u32| {
+                        let mut q = p;
+                        q[w] = f64::from(cw);
+                        t.plane(q) && t.projection(a, q) && t.projection(b, q)
+                    };
+                    let Some(run) = run_ends(from as u32, to as u32, w0, w1, in_column) else { continue };
+                    run
+                }
             };
-            let Some((w_first, w_last)) = run_ends(from as u32, to as u32, w0, w1, in_column) else { continue };
             let mut c = [0u32; 3];
             c[a] = ca;
             c[b] = cb;
@@ -684,6 +795,144 @@ fn columns(t: &Overlap, w: usize, lo: [u32; 3], hi: [u32; 3], set: &mut impl FnM
                 c[w] = cw;
                 set(c);
             }
+        }
+    }
+}
+
+/// The intersection of two ranges of cells (empty when `from > to`).
+#[inline]
+fn meet(r: (f64, f64), s: (f64, f64)) -> (f64, f64) {
+    (r.0.max(s.0), r.1.min(s.1))
+}
+
+/// How far, in cells, a crossing's estimate must be from a cell boundary to be trusted: 2^-44 of
+/// the largest coordinate a crossing can involve (see [`Crossing::new`]).
+const CROSSING_SLACK: f64 = 1.0 / (1u64 << 44) as f64;
+
+/// The largest cell coordinate of any grid, plus one.
+const COORDINATE_LIMIT: f64 = (1u64 << Depth::MAX) as f64;
+
+/// One linear predicate of the overlap test along the axis walked, `alpha·x + other·o + constant
+/// >= 0` for a cell at `x` whose other coordinate in the predicate is `o`, evaluated in `f64` as
+/// [`Overlap`] does.
+///
+/// Its cells are those on one side of the real root `r = −(other·o + constant) / alpha`, except
+/// within rounding of it. The f64 evaluation errs by at most `γ₄ (|alpha·x| + |other·o| +
+/// |constant|)` (Higham, *Accuracy and Stability of Numerical Algorithms*, §3.1; `γ₄ ≈ 4u`, `u =
+/// 2^-53`), i.e. by `γ₄ (|x| + M / |alpha|)` cells with `M = |other|·L + |constant|`, `L` the
+/// largest coordinate, and the estimate `r̂` of `r` (two roundings in the numerator, one in the
+/// reciprocal and one in the product) by at most `4.1u · M / |alpha|`. So when `r̂` is more than
+/// `8u (L + M / |alpha|)` from every integer, each cell's evaluated sign is its side of `r̂`;
+/// `tol` asks 64 times that ([`CROSSING_SLACK`]). Closer (rare: about one crossing in
+/// `1 / (2 · tol)`), the caller falls back on exact tests.
+#[derive(Clone, Copy)]
+struct Crossing {
+    alpha: f64,
+    other: f64,
+    constant: f64,
+    inv_alpha: f64,
+    tol: f64,
+}
+
+impl Crossing {
+    /// The predicate `alpha·x + other·o + constant >= 0`; `magnitude` bounds `|other·o| +
+    /// |constant|` over the grid.
+    fn new(alpha: f64, other: f64, constant: f64, magnitude: f64) -> Crossing {
+        let inv_alpha = 1.0 / alpha;
+        // Below 1e-100 products may underflow, where the error bound above does not hold (and
+        // the plane test's product of two such values could round to zero): exact tests only.
+        let tol = if alpha.abs() < 1e-100 {
+            f64::INFINITY
+        } else {
+            CROSSING_SLACK * (COORDINATE_LIMIT + magnitude * inv_alpha.abs())
+        };
+        Crossing { alpha, other, constant, inv_alpha, tol }
+    }
+
+    /// A projection's edge function `(e[0], e[1], e[2])`, walked along its `along`-th coordinate.
+    fn edge(e: [f64; 3], along: usize) -> Crossing {
+        let (alpha, other) = if along == 0 { (e[0], e[1]) } else { (e[1], e[0]) };
+        Crossing::new(alpha, other, e[2], other.abs() * COORDINATE_LIMIT + e[2].abs())
+    }
+
+    /// The cells `[from, to]` (either end may be infinite) where the predicate holds, given
+    /// `beta = other·o + constant` evaluated as `fl(fl(other·o) + constant)` — or `None` when
+    /// rounding could decide a cell next to the crossing. With `alpha == 0` that `beta` is the
+    /// overlap test's own value of the predicate (`0·x` adds an exact zero), whatever `x`.
+    #[inline]
+    fn passing(&self, beta: f64) -> Option<(f64, f64)> {
+        if self.alpha == 0.0 {
+            return Some(if beta >= 0.0 {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            } else {
+                (f64::INFINITY, f64::NEG_INFINITY)
+            });
+        }
+        let boundary = certified_floor(-beta * self.inv_alpha, self.tol)?;
+        Some(if self.alpha > 0.0 { (boundary + 1.0, f64::INFINITY) } else { (f64::NEG_INFINITY, boundary) })
+    }
+}
+
+/// The floor of `root` when `root` is more than `tol` from every integer and within the
+/// coordinates a crossing can involve (beyond them, a cell's side of it is the same for every
+/// cell: ±`COORDINATE_LIMIT` stands in for it), else `None`.
+#[inline]
+fn certified_floor(root: f64, tol: f64) -> Option<f64> {
+    if root.abs() < COORDINATE_LIMIT {
+        // `floor` without a libm call (baseline x86-64 has no rounding instruction).
+        let truncated = (root as i64) as f64;
+        let floor = truncated - f64::from(u8::from(truncated > root));
+        let frac = root - floor;
+        (frac > tol && frac < 1.0 - tol).then_some(floor)
+    } else if root >= COORDINATE_LIMIT && tol < 1.0 {
+        Some(COORDINATE_LIMIT)
+    } else if root <= -COORDINATE_LIMIT && tol < 1.0 {
+        Some(-COORDINATE_LIMIT - 1.0)
+    } else {
+        None // NaN: `alpha` too small for its reciprocal
+    }
+}
+
+/// The plane test along the column: `n·p + d1` and `n·p + d2` of opposite signs, i.e. the cells
+/// between the two crossings (in either order).
+#[derive(Clone, Copy)]
+struct PlaneCrossings {
+    inv_alpha: f64,
+    tol: f64,
+}
+
+impl PlaneCrossings {
+    /// The cells between the crossings of `alpha·x + beta1` and `alpha·x + beta2`, or `None`
+    /// when rounding could decide a cell next to either.
+    #[inline]
+    fn passing_between(&self, beta1: f64, beta2: f64) -> Option<(f64, f64)> {
+        let r1 = certified_floor(-beta1 * self.inv_alpha, self.tol)?;
+        let r2 = certified_floor(-beta2 * self.inv_alpha, self.tol)?;
+        Some((r1.min(r2) + 1.0, r1.max(r2)))
+    }
+}
+
+/// The crossings of a triangle's predicates along its columns and rows (see [`columns`]).
+struct Walk {
+    /// The projection across `w`, walked along `b`, its other coordinate `a`.
+    row: [Crossing; 3],
+    /// The projection across `a` (coordinates `(b, w)`), walked along `w`, its other coordinate `b`.
+    across_a: [Crossing; 3],
+    /// The projection across `b` (coordinates `(w, a)`), walked along `w`, its other coordinate `a`.
+    across_b: [Crossing; 3],
+    plane: PlaneCrossings,
+}
+
+impl Walk {
+    fn new(t: &Overlap, w: usize) -> Walk {
+        let (a, b) = ((w + 1) % 3, (w + 2) % 3);
+        let magnitude = (t.n[a].abs() + t.n[b].abs()) * COORDINATE_LIMIT + t.d1.abs().max(t.d2.abs());
+        let plane = Crossing::new(t.n[w], 0.0, 0.0, magnitude);
+        Walk {
+            row: t.edges[w].map(|e| Crossing::edge(e, 1)),
+            across_a: t.edges[a].map(|e| Crossing::edge(e, 1)),
+            across_b: t.edges[b].map(|e| Crossing::edge(e, 0)),
+            plane: PlaneCrossings { inv_alpha: plane.inv_alpha, tol: plane.tol },
         }
     }
 }
@@ -794,6 +1043,64 @@ mod tests {
                 }
                 assert_eq!(run_ends(lo, hi, f64::from(first), f64::from(last), inside), want);
             }
+        }
+    }
+
+    #[test]
+    fn certified_floor_trusts_only_roots_clear_of_cell_boundaries() {
+        let tol = 1e-6;
+        assert_eq!(certified_floor(3.5, tol), Some(3.0));
+        assert_eq!(certified_floor(-3.5, tol), Some(-4.0));
+        assert_eq!(certified_floor(0.25, tol), Some(0.0));
+        for near in [3.0, 3.0 + 1e-7, 3.0 - 1e-7, -2.0, 0.0, -1e-9] {
+            assert_eq!(certified_floor(near, tol), None, "{near}");
+        }
+        assert_eq!(certified_floor(3.5, 0.6), None);
+        assert_eq!(certified_floor(f64::NAN, tol), None);
+        assert_eq!(certified_floor(1e30, tol), Some(COORDINATE_LIMIT));
+        assert_eq!(certified_floor(f64::NEG_INFINITY, tol), Some(-COORDINATE_LIMIT - 1.0));
+        assert_eq!(certified_floor(1e30, f64::INFINITY), None);
+    }
+
+    #[test]
+    fn crossings_on_cell_boundaries_and_deep_grids_voxelize_as_the_exhaustive_reference() {
+        // Small triangles anywhere in grids up to 2^21 a side (where a crossing's rounding is
+        // largest): vertices on cell corners (crossings exactly on cell boundaries, which the
+        // walk must leave to exact tests), edges parallel to an axis (predicates that do not
+        // change along a walk) and vertices anywhere.
+        let mut bits = crate::test_support::xorshift(0x2545_f491_4f6c_dd1d);
+        for d in [9, 14, Depth::MAX] {
+            let depth = Depth::new(d).unwrap();
+            let grid = depth.grid() as f64;
+            let mut below = |n: f64| ((bits() >> 11) as f64 / (1u64 << 53) as f64 * n).floor();
+            // Two point triangles at the corners fix the grid to the unit cube.
+            let mut positions = vec![[0.0f32; 3], [1.0; 3]];
+            let mut triangles = vec![[0, 0, 0], [1, 1, 1]];
+            for i in 0..240u32 {
+                let base = [0; 3].map(|_| below(grid - 16.0));
+                let corner = |off: [f64; 3]| [0, 1, 2].map(|k| ((base[k] + off[k]) / grid) as f32);
+                let step = |below: &mut dyn FnMut(f64) -> f64| match i % 3 {
+                    0 => [0; 3].map(|_| below(12.0)),
+                    1 => [0; 3].map(|_| below(12.0) + below(1024.0) / 1024.0),
+                    _ => [0; 3].map(|_| below(12.0) + below(3.0) / 3.0),
+                };
+                let o = step(&mut below);
+                let mut q = step(&mut below);
+                let r = step(&mut below);
+                if i % 3 == 1 {
+                    q = [q[0], o[1], o[2]]; // an edge parallel to x
+                }
+                let first = positions.len() as u32;
+                positions.extend([corner(o), corner(q), corner(r)]);
+                triangles.push([first, first + 1, first + 2]);
+            }
+            let mesh = Mesh::from_parts("crossings", positions, triangles).unwrap();
+            let frame = GridFrame::enclosing(&mesh.bounds());
+            assert_eq!((frame.origin, frame.side), ([0.0; 3], 1.0));
+            let fast = voxelize(&mesh, &frame, depth, &crate::NoProgress).unwrap();
+            let slow = voxelize_reference(&mesh, &frame, depth).unwrap();
+            assert!(fast.len() > 2000, "{}", fast.len());
+            assert_eq!(fast.difference_count(&slow), 0, "depth {d}");
         }
     }
 
