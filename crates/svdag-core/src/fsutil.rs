@@ -36,8 +36,54 @@ pub(crate) fn open_input(path: &Path, budget: &MemoryBudget) -> Result<(File, u6
 /// Reads a whole input file (see [`open_input`]), at most its size when opened.
 pub(crate) fn read_input(path: &Path, budget: &MemoryBudget) -> Result<Vec<u8>> {
     let (file, len) = open_input(path, budget)?;
+    #[cfg(unix)]
+    if len >= PARALLEL_READ_BYTES {
+        return read_in_parallel(&file, len).map_err(|e| Error::io(path, e));
+    }
     let mut bytes = Vec::with_capacity(len as usize);
     file.take(len).read_to_end(&mut bytes).map_err(|e| Error::io(path, e))?;
+    Ok(bytes)
+}
+
+/// From this size on an input is read on all cores: one thread's copy out of the page cache, with
+/// the page faults of the new buffer, took 0.2 s of a 460 MB `.octreenodes` file's 0.65 s import.
+#[cfg(unix)]
+const PARALLEL_READ_BYTES: u64 = 64 << 20;
+
+/// The first `len` bytes of `file`, read as chunks at their offsets on all cores into a zeroed
+/// buffer (whose pages are first touched by the reads). A file that shrank while it was read
+/// gives the bytes up to the first chunk found short, as a sequential read would.
+#[cfg(unix)]
+fn read_in_parallel(file: &File, len: u64) -> std::io::Result<Vec<u8>> {
+    use rayon::prelude::*;
+    use std::os::unix::fs::FileExt;
+    const CHUNK: usize = 8 << 20;
+    let mut bytes = vec![0u8; len as usize];
+    let got: Vec<std::io::Result<usize>> = bytes
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(i, chunk)| {
+            let mut filled = 0;
+            while filled < chunk.len() {
+                match file.read_at(&mut chunk[filled..], (i * CHUNK + filled) as u64) {
+                    Ok(0) => break,
+                    Ok(n) => filled += n,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(e) => return Err(e),
+                }
+            }
+            Ok(filled)
+        })
+        .collect();
+    let mut total = 0;
+    for (g, chunk_len) in got.into_iter().zip(bytes.chunks(CHUNK).map(<[u8]>::len)) {
+        let n = g?;
+        total += n;
+        if n < chunk_len {
+            break;
+        }
+    }
+    bytes.truncate(total);
     Ok(bytes)
 }
 
@@ -321,4 +367,23 @@ fn create_temp(dir: &Path, target: &Path) -> std::io::Result<(File, Temp)> {
     let file = std::fs::OpenOptions::new().write(true).create_new(true).open(&name)?;
     register(&name);
     Ok((file, Temp::Named(name)))
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_parallel_read_gives_the_file_or_its_bytes_up_to_where_it_ends() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("big.bin");
+        // Two and a half chunks of a pattern that shows any misplaced chunk.
+        let bytes: Vec<u8> = (0..20u32 << 20).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+        std::fs::write(&path, &bytes).unwrap();
+        let file = File::open(&path).unwrap();
+        assert!(read_in_parallel(&file, bytes.len() as u64).unwrap() == bytes);
+        // A file shorter than the length asked for (one that shrank after it was measured).
+        assert!(read_in_parallel(&file, bytes.len() as u64 + (9 << 20)).unwrap() == bytes);
+        assert!(read_in_parallel(&file, 3).unwrap() == bytes[..3]);
+    }
 }

@@ -19,7 +19,7 @@ use crate::tree::group_parents;
 use crate::{Depth, Error, Result, VoxelSet};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Bytes of one `.octreenodes` record.
 pub const NODE_RECORD_BYTES: u64 = 24;
@@ -178,7 +178,11 @@ struct Walk<'a> {
     n_nodes: u64,
     n_data: u64,
     depth: u32,
-    visited: Vec<AtomicU64>,
+    /// One byte a node, set when the walk reaches it: a plain load and store (no atomic
+    /// read-modify-write, which cost a sixth of the import), so two threads reaching one node at
+    /// the same time can both miss the other's mark; [`import_within`] then counts visits
+    /// against marks and finds the node again in order.
+    visited: Vec<AtomicU8>,
 }
 
 impl Walk<'_> {
@@ -188,11 +192,62 @@ impl Walk<'_> {
     }
 
     fn visit(&self, i: u64) -> Result<(), OctreeProblem> {
-        let bit = 1u64 << (i & 63);
-        if self.visited[(i >> 6) as usize].fetch_or(bit, Ordering::Relaxed) & bit != 0 {
+        let mark = &self.visited[i as usize];
+        if mark.load(Ordering::Relaxed) != 0 {
             return Err(OctreeProblem::SharedNode { node: i });
         }
+        mark.store(1, Ordering::Relaxed);
         Ok(())
+    }
+
+    /// The subtrees at `starts` walked on all cores, after the nodes `top` above them, with the
+    /// number of nodes reached; a node reached twice is [`OctreeProblem::SharedNode`] even when
+    /// two threads reached it at once (visits then outnumber marks: walked again in order, the
+    /// second visit finds the first's mark).
+    fn below(&self, top: &[u64], starts: &[(u64, u32, u64)]) -> Result<(Vec<WalkedSubtree>, u64), OctreeProblem> {
+        let (parts, visits) = self.walk_all(starts, true)?;
+        self.confirm(top, starts, parts, visits)
+    }
+
+    /// [`Walk::below`]'s check of a walk that made `visits` visits below `top`.
+    fn confirm(
+        &self,
+        top: &[u64],
+        starts: &[(u64, u32, u64)],
+        parts: Vec<WalkedSubtree>,
+        visits: u64,
+    ) -> Result<(Vec<WalkedSubtree>, u64), OctreeProblem> {
+        let marked = || self.visited.par_iter().filter(|m| m.load(Ordering::Relaxed) != 0).count() as u64;
+        let reached = marked();
+        if top.len() as u64 + visits == reached {
+            return Ok((parts, reached));
+        }
+        self.visited.par_iter().for_each(|m| m.store(0, Ordering::Relaxed));
+        for &node in top {
+            self.visit(node)?;
+        }
+        let parts = self.walk_all(starts, false)?.0;
+        Ok((parts, marked()))
+    }
+
+    /// The subtrees at `starts` walked in order (on all cores when `parallel`), with the number
+    /// of nodes visited.
+    fn walk_all(&self, starts: &[(u64, u32, u64)], parallel: bool) -> Result<(Vec<WalkedSubtree>, u64), OctreeProblem> {
+        let one = |&start: &(u64, u32, u64)| -> Result<(WalkedSubtree, u64), OctreeProblem> {
+            let (mut c, mut d) = (Vec::new(), Vec::new());
+            let visits = self.walk(start, &mut c, &mut d)?;
+            Ok(((c, d), visits))
+        };
+        let parts: Vec<Result<(WalkedSubtree, u64), OctreeProblem>> =
+            if parallel { starts.par_iter().map(one).collect() } else { starts.iter().map(one).collect() };
+        let mut out = Vec::with_capacity(parts.len());
+        let mut visits = 0;
+        for p in parts {
+            let (subtree, n) = p?;
+            out.push(subtree);
+            visits += n;
+        }
+        Ok((out, visits))
     }
 
     /// The children `(index, slot)` of an interior node, checked.
@@ -239,11 +294,13 @@ impl Walk<'_> {
 
     /// Depth-first walk of the subtree at `start`, appending its voxels (and data indices) in
     /// Morton order.
-    fn walk(&self, start: (u64, u32, u64), codes: &mut Vec<u64>, data: &mut Vec<u64>) -> Result<(), OctreeProblem> {
+    fn walk(&self, start: (u64, u32, u64), codes: &mut Vec<u64>, data: &mut Vec<u64>) -> Result<u64, OctreeProblem> {
         let mut stack = vec![start];
         let mut kids = Vec::with_capacity(8);
+        let mut visits = 0;
         while let Some((node, level, prefix)) = stack.pop() {
             self.visit(node)?;
+            visits += 1;
             self.children(node, level, &mut kids)?;
             if kids.is_empty() {
                 let d = self.record(node).data();
@@ -258,7 +315,7 @@ impl Walk<'_> {
                 }
             }
         }
-        Ok(())
+        Ok(visits)
     }
 }
 
@@ -293,12 +350,13 @@ pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Oc
         n_nodes: header.n_nodes,
         n_data: header.n_data,
         depth: depth.get(),
-        visited: (0..header.n_nodes.div_ceil(64)).map(|_| AtomicU64::new(0)).collect(),
+        visited: (0..header.n_nodes).map(|_| AtomicU8::new(0)).collect(),
     };
     let octree_err = |problem| Error::Octree { path: paths.nodes.clone(), problem };
     // Expand the top levels in order, then walk the subtrees below on all cores.
     let mut frontier = vec![(header.n_nodes - 1, 0u32, 0u64)];
     let mut kids = Vec::with_capacity(8);
+    let mut top = Vec::new();
     for _ in 0..3 {
         let mut next = Vec::new();
         for &(node, level, prefix) in &frontier {
@@ -309,6 +367,7 @@ pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Oc
                 continue;
             }
             walk.visit(node).map_err(octree_err)?;
+            top.push(node);
             next.extend(kids.iter().map(|&(c, s)| (c, level + 1, prefix << 3 | u64::from(s))));
         }
         frontier = next;
@@ -316,29 +375,21 @@ pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Oc
             break;
         }
     }
-    let parts: Vec<Result<WalkedSubtree, OctreeProblem>> = frontier
-        .par_iter()
-        .map(|&start| {
-            let (mut c, mut d) = (Vec::new(), Vec::new());
-            walk.walk(start, &mut c, &mut d)?;
-            Ok((c, d))
-        })
-        .collect();
-    let mut codes = Vec::new();
-    let mut data_ix = Vec::new();
-    for p in parts {
-        let (c, d) = p.map_err(octree_err)?;
-        codes.extend_from_slice(&c);
-        data_ix.extend_from_slice(&d);
-    }
-    let reached: u64 = walk.visited.iter().map(|w| u64::from(w.load(Ordering::Relaxed).count_ones())).sum();
+    let (parts, reached) = walk.below(&top, &frontier).map_err(octree_err)?;
     if reached != header.n_nodes {
         return Err(octree_err(OctreeProblem::Unreachable {
             unreachable: header.n_nodes - reached,
             nodes: header.n_nodes,
         }));
     }
+    drop(walk);
     drop(nodes);
+    let (code_parts, data_parts): (Vec<Vec<u64>>, Vec<Vec<u64>>) = parts.into_iter().unzip();
+    let codes = crate::voxelize::par_concat(&code_parts, 0);
+    drop(code_parts);
+    // The data indices only serve a payload.
+    let data_ix = if header.n_data > 2 { crate::voxelize::par_concat(&data_parts, 0) } else { Vec::new() };
+    drop(data_parts);
     let payload = if header.n_data > 2 { Some(read_payload(&paths, &header, &codes, &data_ix, budget)?) } else { None };
     let voxels = VoxelSet::from_sorted(depth, codes)?;
     Ok(OctreeImport { header, voxels, payload })
@@ -480,4 +531,50 @@ fn write_triple(voxels: &VoxelSet, payload: Option<&[VoxelPayload]>, base: &Path
     })?;
     files.commit()?;
     Ok(header)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A node record: a leaf with `data`, or children at `base + offset` for the slots given.
+    fn record(data: u64, base: u64, children: &[(usize, i8)]) -> Vec<u8> {
+        let mut r = Vec::with_capacity(NODE_RECORD_BYTES as usize);
+        r.extend_from_slice(&data.to_le_bytes());
+        r.extend_from_slice(&base.to_le_bytes());
+        let mut offsets = [-1i8; 8];
+        for &(slot, off) in children {
+            offsets[slot] = off;
+        }
+        r.extend(offsets.map(|o| o as u8));
+        r
+    }
+
+    #[test]
+    fn a_node_reached_by_two_threads_at_once_is_still_a_shared_node() {
+        // Depth 2: a leaf (0), one level-1 node over it (1), the root (2) with node 1 in two
+        // slots, walked as two subtrees below the root.
+        let nodes = [record(0, 0, &[]), record(0, 0, &[(0, 0)]), record(0, 1, &[(0, 0), (1, 0)])].concat();
+        let walk = Walk {
+            nodes: &nodes,
+            n_nodes: 3,
+            n_data: 1,
+            depth: 2,
+            visited: (0..3).map(|_| AtomicU8::new(0)).collect(),
+        };
+        let starts = [(1, 1, 0), (1, 1, 1)];
+        walk.visit(2).unwrap();
+        assert!(matches!(walk.below(&[2], &starts), Err(OctreeProblem::SharedNode { node: 0 | 1 })));
+        // Two threads at once: each walk misses the other's marks (as if they were cleared).
+        for m in &walk.visited {
+            m.store(0, Ordering::Relaxed);
+        }
+        walk.visit(2).unwrap();
+        let (first, n) = walk.walk_all(&starts[..1], false).unwrap();
+        walk.visited[0].store(0, Ordering::Relaxed);
+        walk.visited[1].store(0, Ordering::Relaxed);
+        let (second, m) = walk.walk_all(&starts[1..], false).unwrap();
+        let got = walk.confirm(&[2], &starts, [first, second].concat(), n + m).map(|(_, reached)| reached);
+        assert!(matches!(got, Err(OctreeProblem::SharedNode { node: 1 })), "{got:?}");
+    }
 }
