@@ -719,25 +719,36 @@ pub fn build_mesh(
         return Ok(model);
     }
     // With colours or normals, the voxelization gives each voxel's too (its time includes them).
-    let (voxels, colours, normals) = timed(progress, Stage::Voxelize, &mut t.voxelize, || match (coloured, normals) {
-        (true, true) => {
-            crate::voxelize_with_normals(&mesh, &frame, depth, progress).map(|(v, c, n)| (v, Some(c), Some(n)))
-        }
-        (false, true) => crate::voxelize_normals(&mesh, &frame, depth, progress).map(|(v, n)| (v, None, Some(n))),
-        (true, false) => crate::voxelize_coloured(&mesh, &frame, depth, progress).map(|(v, c)| (v, Some(c), None)),
-        (false, false) => crate::voxelize(&mesh, &frame, depth, progress).map(|v| (v, None, None)),
-    })?;
+    // Geometry alone also hands over its bricks, which the SVO is built from.
+    let (voxels, colours, normals, mut bricks) =
+        timed(progress, Stage::Voxelize, &mut t.voxelize, || match (coloured, normals) {
+            (true, true) => crate::voxelize_with_normals(&mesh, &frame, depth, progress)
+                .map(|(v, c, n)| (v, Some(c), Some(n), None)),
+            (false, true) => {
+                crate::voxelize_normals(&mesh, &frame, depth, progress).map(|(v, n)| (v, None, Some(n), None))
+            }
+            (true, false) => {
+                crate::voxelize_coloured(&mesh, &frame, depth, progress).map(|(v, c)| (v, Some(c), None, None))
+            }
+            (false, false) => {
+                crate::voxelize::voxelize_bricks(&mesh, &frame, depth, progress).map(|(v, b)| (v, None, None, Some(b)))
+            }
+        })?;
     let voxels = if solid {
         let t0 = Instant::now();
         let filled = crate::fill_solid(&name, &mesh, &frame, &voxels, &options.budget)?;
         t.voxelize += t0.elapsed().as_secs_f64() * 1e3;
+        bricks = None; // the surface's, not the filled set's
         filled
     } else {
         voxels
     };
     drop(mesh);
     let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut t);
-    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
+    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || match bricks.take() {
+        Some(b) => Svo::from_brick_parts(depth, &b, progress),
+        None => Svo::build_cancellable(&voxels, progress),
+    })?;
     let dag = timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
     let mut model = Model::new(name, InputKind::Mesh, frame, (Some(voxels), Some(svo)), dag, t, progress)?;
     model.set_colours(colours, psnr);

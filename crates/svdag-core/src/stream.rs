@@ -58,9 +58,9 @@ pub struct StreamedDag {
     pub normals: Option<Vec<u16>>,
 }
 
-/// A region's voxels as bricks (`(code >> 6, mask)`, in order) and, when asked for, their
+/// A region's voxels as bricks (`(code >> 6, mask)`, in order, in parts one after the other) and, when asked for, their
 /// attributes (colour, normal code) in voxel order.
-type RegionVoxels = (Vec<(u64, u64)>, Vec<([u8; 3], u16)>);
+type RegionVoxels = (Vec<Vec<(u64, u64)>>, Vec<([u8; 3], u16)>);
 
 /// Sorted codes as [`RegionVoxels`]' bricks.
 fn bricks_of_codes(codes: &[u64]) -> Vec<(u64, u64)> {
@@ -140,8 +140,9 @@ impl Tables {
 
     /// Reduces one region's voxels (its bricks in order, `(code >> 6, mask)`) up to
     /// `top_level`; returns its nodes there.
-    fn region(&mut self, bricks: &[(u64, u64)], top_level: u32) -> Vec<(u64, u32)> {
-        let mut cur: Vec<(u64, u32)> = bricks.iter().map(|&(prefix, mask)| (prefix, self.brick(Brick(mask)))).collect();
+    fn region(&mut self, bricks: &[Vec<(u64, u64)>], top_level: u32) -> Vec<(u64, u32)> {
+        let mut cur: Vec<(u64, u32)> =
+            bricks.iter().flatten().map(|&(prefix, mask)| (prefix, self.brick(Brick(mask)))).collect();
         for level in (top_level..self.depth.brick_level()).rev() {
             cur = self.parents(level as usize, &cur);
         }
@@ -205,10 +206,9 @@ pub fn build_dag_streaming(
                 regions.get(k).map(|r| -> Result<RegionVoxels> {
                     if attributed {
                         let (codes, attributes) = binned.rasterize_attributed(r.clone(), progress, attribute)?;
-                        Ok((bricks_of_codes(&codes), attributes))
+                        Ok((vec![bricks_of_codes(&codes)], attributes))
                     } else {
-                        let parts = binned.rasterize_bricks(r.clone(), progress)?;
-                        Ok((crate::voxelize::par_concat(&parts, (0, 0)), Vec::new()))
+                        Ok((binned.rasterize_bricks(r.clone(), progress)?, Vec::new()))
                     }
                 })
             },
@@ -216,7 +216,7 @@ pub fn build_dag_streaming(
                 current.map(|(bricks, attributes)| {
                     let t = web_time::Instant::now();
                     let roots = tables.region(&bricks, top);
-                    let voxels: usize = bricks.iter().map(|&(_, m)| m.count_ones() as usize).sum();
+                    let voxels: usize = bricks.iter().flatten().map(|&(_, m)| m.count_ones() as usize).sum();
                     (voxels, roots, attributes, t.elapsed().as_secs_f64())
                 })
             },

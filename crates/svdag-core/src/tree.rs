@@ -182,7 +182,6 @@ impl Svo {
     /// [`Svo::build`], polling `progress` for cancellation every level and every 2^16 voxels.
     pub(crate) fn build_cancellable(voxels: &VoxelSet, progress: &dyn Progress) -> Result<Svo> {
         let depth = voxels.depth();
-        let bl = depth.brick_level();
         let codes = voxels.codes();
         if codes.is_empty() {
             return Ok(Svo(empty_levels(depth)));
@@ -203,6 +202,24 @@ impl Svo {
                 bricks.push(Brick(bit));
             }
         }
+        Self::from_bricks(depth, prefixes, bricks, progress)
+    }
+
+    /// [`Svo::build_cancellable`] from the voxels' bricks in order, as the voxelizer hands them
+    /// over (`(code >> 6, mask)`, in parts one after the other, none empty).
+    pub(crate) fn from_brick_parts(depth: Depth, parts: &[Vec<(u64, u64)>], progress: &dyn Progress) -> Result<Svo> {
+        let prefixes: Vec<u64> = parts.iter().flatten().map(|&(p, _)| p).collect();
+        if prefixes.is_empty() {
+            return Ok(Svo(empty_levels(depth)));
+        }
+        let bricks: Vec<Brick> = parts.iter().flatten().map(|&(_, m)| Brick(m)).collect();
+        debug_assert!(prefixes.windows(2).all(|w| w[0] < w[1]) && bricks.iter().all(|b| b.0 != 0));
+        Self::from_bricks(depth, prefixes, bricks, progress)
+    }
+
+    /// The levels above the bricks, grouped from the bricks' sorted prefixes.
+    fn from_bricks(depth: Depth, prefixes: Vec<u64>, bricks: Vec<Brick>, progress: &dyn Progress) -> Result<Svo> {
+        let bl = depth.brick_level();
         let mut interior = Vec::with_capacity(bl as usize);
         let mut below = prefixes;
         for _ in 0..bl {

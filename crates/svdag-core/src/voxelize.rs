@@ -160,11 +160,27 @@ const SUBCUBE_BITS: u32 = 7;
 /// # Ok::<(), svdag_core::Error>(())
 /// ```
 pub fn voxelize(mesh: &Mesh, frame: &GridFrame, depth: Depth, progress: &dyn Progress) -> Result<VoxelSet> {
+    voxelize_bricks(mesh, frame, depth, progress).map(|(voxels, _)| voxels)
+}
+
+/// Voxels as their filled 4³ bricks in Morton order, `(code >> 6, mask)` with bit `code & 63` set
+/// for each voxel, in parts (one a sub-cube) that follow each other.
+pub(crate) type BrickParts = Vec<Vec<(u64, u64)>>;
+
+/// [`voxelize`] with the voxels' [bricks](BrickParts) too, from which the SVO is built without
+/// grouping the codes again.
+pub(crate) fn voxelize_bricks(
+    mesh: &Mesh,
+    frame: &GridFrame,
+    depth: Depth,
+    progress: &dyn Progress,
+) -> Result<(VoxelSet, BrickParts)> {
     let binned = Binned::new(mesh, frame, depth);
     progress.begin(Stage::Voxelize, binned.cell_count() as u64);
-    let codes = binned.rasterize(0..binned.cell_count(), progress)?;
+    let bricks = binned.rasterize_bricks(0..binned.cell_count(), progress)?;
+    let codes = expand_bricks(&bricks);
     progress.finish(Stage::Voxelize);
-    VoxelSet::from_sorted(depth, codes)
+    Ok((VoxelSet::from_sorted_trusted(depth, codes), bricks))
 }
 
 /// [`voxelize`] with each voxel's colour (issue 11), in the voxel set's order (ascending Morton
@@ -241,7 +257,7 @@ fn voxelize_attributed<T: Copy + Send + Sync>(
     progress.begin(Stage::Voxelize, binned.cell_count() as u64);
     let (codes, values) = binned.rasterize_attributed(0..binned.cell_count(), progress, attribute)?;
     progress.finish(Stage::Voxelize);
-    Ok((VoxelSet::from_sorted(depth, codes)?, values))
+    Ok((VoxelSet::from_sorted_trusted(depth, codes), values))
 }
 
 /// The octahedral code of the mesh's smooth normal at a point of a triangle (its barycentric
@@ -338,19 +354,14 @@ impl Binned {
         self.pairs[self.groups[i].start].0
     }
 
-    /// The sorted voxel Morton codes of the cells `cells` (indices into the non-empty cells), on
-    /// all cores; one [`Progress::advance`] per cell.
-    pub(crate) fn rasterize(&self, cells: std::ops::Range<usize>, progress: &dyn Progress) -> Result<Vec<u64>> {
-        Ok(expand_bricks(&self.rasterize_bricks(cells, progress)?))
-    }
-
-    /// [`Binned::rasterize`]'s voxels as the filled 4³ bricks of each cell, in order: `(code >>
-    /// 6, mask)` for the 64 codes sharing that prefix, bit `code & 63` set for each voxel.
+    /// The voxels of the cells `cells` (indices into the non-empty cells) as their filled 4³
+    /// bricks, in order: `(code >> 6, mask)` for the 64 codes sharing that prefix, bit `code & 63`
+    /// set for each voxel; one part a cell. On all cores; one [`Progress::advance`] per cell.
     pub(crate) fn rasterize_bricks(
         &self,
         cells: std::ops::Range<usize>,
         progress: &dyn Progress,
-    ) -> Result<Vec<Vec<(u64, u64)>>> {
+    ) -> Result<BrickParts> {
         let s = self.cell_bits;
         let words = 1usize << (3 * s - 6);
         let local_bits = 3 * s;
@@ -422,7 +433,7 @@ pub(crate) fn par_concat<T: Copy + Send + Sync>(parts: &[Vec<T>], zero: T) -> Ve
     out
 }
 
-/// The codes of the bricks of [`Binned::rasterize_bricks`], written on all cores straight into
+/// The codes of the bricks of [`Binned::rasterize_bricks`], in order, written on all cores straight into
 /// the result (a zeroed allocation: its pages are first touched there).
 pub(crate) fn expand_bricks(parts: &[Vec<(u64, u64)>]) -> Vec<u64> {
     let counts: Vec<usize> = parts.par_iter().map(|p| p.iter().map(|&(_, m)| m.count_ones() as usize).sum()).collect();
@@ -448,9 +459,9 @@ pub(crate) fn expand_bricks(parts: &[Vec<(u64, u64)>]) -> Vec<u64> {
 }
 
 impl Binned {
-    /// [`Binned::rasterize`] with an attribute of each voxel: `attribute(triangle, barycentric
-    /// coordinates)` of the surface point closest to the voxel's centre (the rule of
-    /// [`voxelize_coloured`]), in the codes' order.
+    /// [`Binned::rasterize_bricks`]' voxels as sorted codes, with an attribute of each voxel:
+    /// `attribute(triangle, barycentric coordinates)` of the surface point closest to the voxel's
+    /// centre (the rule of [`voxelize_coloured`]), in the codes' order.
     pub(crate) fn rasterize_attributed<T: Copy + Send + Sync>(
         &self,
         cells: std::ops::Range<usize>,

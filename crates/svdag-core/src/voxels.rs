@@ -35,6 +35,13 @@ impl VoxelSet {
         Ok(VoxelSet { depth, codes })
     }
 
+    /// A set from codes that are strictly increasing and inside the grid by construction (the
+    /// voxelizer's), unchecked in release builds: the check is a pass over every code.
+    pub(crate) fn from_sorted_trusted(depth: Depth, codes: Vec<u64>) -> Self {
+        debug_assert!(codes.windows(2).all(|w| w[0] < w[1]) && codes.last().is_none_or(|&c| c < depth.cell_count()));
+        VoxelSet { depth, codes }
+    }
+
     /// A set from codes in any order, duplicates allowed.
     pub fn from_unsorted(depth: Depth, mut codes: Vec<u64>) -> Result<Self> {
         codes.par_sort_unstable();
