@@ -725,7 +725,8 @@ fn columns(t: &Overlap, w: usize, lo: [u32; 3], hi: [u32; 3], set: &mut impl FnM
     let mut p = [0.0; 3];
     let (w_lo, w_hi) = (f64::from(lo[w]), f64::from(hi[w]));
     // The projection across `a` depends on the column's `b` only: its range for each `b`, once
-    // (NaN where a crossing is uncertain). The sub-cube bounds the columns to `2^SUBCUBE_BITS`.
+    // (NaN where a crossing is uncertain: a plain array of ranges measured faster than one of
+    // options). The sub-cube bounds `b` to `2^SUBCUBE_BITS` values.
     let mut across_a = [(f64::NAN, f64::NAN); 1 << SUBCUBE_BITS];
     for cb in lo[b]..=hi[b] {
         let pb = f64::from(cb);
@@ -834,8 +835,9 @@ const COORDINATE_LIMIT: f64 = (1u64 << Depth::MAX) as f64;
 /// largest coordinate, and the estimate `r̂` of `r` (two roundings in the numerator, one in the
 /// reciprocal and one in the product) by at most `4.1u · M / |alpha|`. So when `r̂` is more than
 /// `8u (L + M / |alpha|)` from every integer, each cell's evaluated sign is its side of `r̂`;
-/// `tol` asks 64 times that ([`CROSSING_SLACK`]). Closer (rare: about one crossing in
-/// `1 / (2 · tol)`), the caller falls back on exact tests.
+/// `tol` asks 64 times that ([`CROSSING_SLACK`]; the plane test's bound, with two roundings more,
+/// is about `9.1u (…)`, still 56 times under it). Closer (a fraction of about `2 · tol` of the
+/// crossings), the caller falls back on exact tests.
 #[derive(Clone, Copy)]
 struct Crossing {
     alpha: f64,
@@ -849,14 +851,7 @@ impl Crossing {
     /// The predicate `alpha·x + other·o + constant >= 0`; `magnitude` bounds `|other·o| +
     /// |constant|` over the grid.
     fn new(alpha: f64, other: f64, constant: f64, magnitude: f64) -> Crossing {
-        let inv_alpha = 1.0 / alpha;
-        // Below 1e-100 products may underflow, where the error bound above does not hold (and
-        // the plane test's product of two such values could round to zero): exact tests only.
-        let tol = if alpha.abs() < 1e-100 {
-            f64::INFINITY
-        } else {
-            CROSSING_SLACK * (COORDINATE_LIMIT + magnitude * inv_alpha.abs())
-        };
+        let (inv_alpha, tol) = crossing_tolerance(alpha, magnitude);
         Crossing { alpha, other, constant, inv_alpha, tol }
     }
 
@@ -882,6 +877,20 @@ impl Crossing {
         let boundary = certified_floor(-beta * self.inv_alpha, self.tol)?;
         Some(if self.alpha > 0.0 { (boundary + 1.0, f64::INFINITY) } else { (f64::NEG_INFINITY, boundary) })
     }
+}
+
+/// `1 / alpha` and the distance from a cell boundary beyond which a crossing of `alpha·x + beta`
+/// is trusted, `magnitude` bounding `|beta|`'s terms over the grid (see [`Crossing`]).
+fn crossing_tolerance(alpha: f64, magnitude: f64) -> (f64, f64) {
+    let inv_alpha = 1.0 / alpha;
+    // Below 1e-100 products may underflow, where the error bound does not hold (and the plane
+    // test's product of two such values could round to zero): exact tests only.
+    let tol = if alpha.abs() < 1e-100 {
+        f64::INFINITY
+    } else {
+        CROSSING_SLACK * (COORDINATE_LIMIT + magnitude * inv_alpha.abs())
+    };
+    (inv_alpha, tol)
 }
 
 /// The floor of `root` when `root` is more than `tol` from every integer and within the
@@ -938,12 +947,12 @@ impl Walk {
     fn new(t: &Overlap, w: usize) -> Walk {
         let (a, b) = ((w + 1) % 3, (w + 2) % 3);
         let magnitude = (t.n[a].abs() + t.n[b].abs()) * COORDINATE_LIMIT + t.d1.abs().max(t.d2.abs());
-        let plane = Crossing::new(t.n[w], 0.0, 0.0, magnitude);
+        let (inv_alpha, tol) = crossing_tolerance(t.n[w], magnitude);
         Walk {
             row: t.edges[w].map(|e| Crossing::edge(e, 1)),
             across_a: t.edges[a].map(|e| Crossing::edge(e, 1)),
             across_b: t.edges[b].map(|e| Crossing::edge(e, 0)),
-            plane: PlaneCrossings { inv_alpha: plane.inv_alpha, tol: plane.tol },
+            plane: PlaneCrossings { inv_alpha, tol },
         }
     }
 }
