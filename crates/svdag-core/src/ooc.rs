@@ -178,6 +178,8 @@ struct Walk<'a> {
     n_nodes: u64,
     n_data: u64,
     depth: u32,
+    /// Whether the leaves' data indices are gathered (only a payload needs them).
+    keep_data: bool,
     /// One byte a node, set when the walk reaches it: a plain load and store (no atomic
     /// read-modify-write, which cost a sixth of the import), so two threads reaching one node at
     /// the same time can both miss the other's mark; [`import_within`] then counts visits
@@ -266,12 +268,7 @@ impl Walk<'_> {
             return Ok(());
         }
         if level == self.depth {
-            return Err(OctreeProblem::WrongLevel {
-                node,
-                level,
-                depth: self.depth,
-                what: "a node with children at the voxel level",
-            });
+            return Err(self.children_at_voxel_level(node));
         }
         let base = r.base();
         for slot in 0..8u8 {
@@ -303,12 +300,18 @@ impl Walk<'_> {
             visits += 1;
             self.children(node, level, &mut kids)?;
             if kids.is_empty() {
-                let d = self.record(node).data();
-                if d >= self.n_data {
-                    return Err(OctreeProblem::DataOutOfRange { node, data: d, n_data: self.n_data });
+                self.voxel(node, prefix, codes, data)?;
+            } else if level + 1 == self.depth {
+                // Children at the voxel level: taken here, in the order the stack would give
+                // them (ascending slots), with the same checks.
+                for &(child, slot) in &kids {
+                    self.visit(child)?;
+                    visits += 1;
+                    if !self.record(child).is_leaf() {
+                        return Err(self.children_at_voxel_level(child));
+                    }
+                    self.voxel(child, prefix << 3 | u64::from(slot), codes, data)?;
                 }
-                codes.push(prefix);
-                data.push(d);
             } else {
                 for &(child, slot) in kids.iter().rev() {
                     stack.push((child, level + 1, prefix << 3 | u64::from(slot)));
@@ -316,6 +319,28 @@ impl Walk<'_> {
             }
         }
         Ok(visits)
+    }
+
+    /// A leaf at the voxel level: its code, and its data index when a payload will be read.
+    fn voxel(&self, node: u64, code: u64, codes: &mut Vec<u64>, data: &mut Vec<u64>) -> Result<(), OctreeProblem> {
+        let d = self.record(node).data();
+        if d >= self.n_data {
+            return Err(OctreeProblem::DataOutOfRange { node, data: d, n_data: self.n_data });
+        }
+        codes.push(code);
+        if self.keep_data {
+            data.push(d);
+        }
+        Ok(())
+    }
+
+    fn children_at_voxel_level(&self, node: u64) -> OctreeProblem {
+        OctreeProblem::WrongLevel {
+            node,
+            level: self.depth,
+            depth: self.depth,
+            what: "a node with children at the voxel level",
+        }
     }
 }
 
@@ -350,6 +375,7 @@ pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Oc
         n_nodes: header.n_nodes,
         n_data: header.n_data,
         depth: depth.get(),
+        keep_data: header.n_data > 2,
         visited: (0..header.n_nodes).map(|_| AtomicU8::new(0)).collect(),
     };
     let octree_err = |problem| Error::Octree { path: paths.nodes.clone(), problem };
@@ -387,8 +413,7 @@ pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Oc
     let (code_parts, data_parts): (Vec<Vec<u64>>, Vec<Vec<u64>>) = parts.into_iter().unzip();
     let codes = crate::voxelize::par_concat(&code_parts, 0);
     drop(code_parts);
-    // The data indices only serve a payload.
-    let data_ix = if header.n_data > 2 { crate::voxelize::par_concat(&data_parts, 0) } else { Vec::new() };
+    let data_ix = crate::voxelize::par_concat(&data_parts, 0);
     drop(data_parts);
     let payload = if header.n_data > 2 { Some(read_payload(&paths, &header, &codes, &data_ix, budget)?) } else { None };
     let voxels = VoxelSet::from_sorted(depth, codes)?;
@@ -560,6 +585,7 @@ mod tests {
             n_nodes: 3,
             n_data: 1,
             depth: 2,
+            keep_data: false,
             visited: (0..3).map(|_| AtomicU8::new(0)).collect(),
         };
         let starts = [(1, 1, 0), (1, 1, 1)];
