@@ -416,7 +416,9 @@ pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Oc
     let data_ix = crate::voxelize::par_concat(&data_parts, 0);
     drop(data_parts);
     let payload = if header.n_data > 2 { Some(read_payload(&paths, &header, &codes, &data_ix, budget)?) } else { None };
-    let voxels = VoxelSet::from_sorted(depth, codes)?;
+    // Strictly increasing by construction: leaves at the voxel level only, each reached once,
+    // subtrees and slots in ascending order.
+    let voxels = VoxelSet::from_sorted_trusted(depth, codes);
     Ok(OctreeImport { header, voxels, payload })
 }
 
