@@ -367,6 +367,8 @@ pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Oc
     let depth = Depth::new(header.gridlength.trailing_zeros())?;
     check_size(&paths.nodes, header.n_nodes, NODE_RECORD_BYTES, budget)?;
     check_size(&paths.data, header.n_data, DATA_RECORD_BYTES, budget)?;
+    // More than two data records make a payload file (docs/formats.md); fewer, geometry only.
+    let has_payload = header.n_data > 2;
     let nodes = crate::fsutil::read_input(&paths.nodes, budget)?;
     // The file may have changed between the size check and the read.
     check_len(&paths.nodes, nodes.len() as u64, header.n_nodes, NODE_RECORD_BYTES)?;
@@ -375,7 +377,7 @@ pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Oc
         n_nodes: header.n_nodes,
         n_data: header.n_data,
         depth: depth.get(),
-        keep_data: header.n_data > 2,
+        keep_data: has_payload,
         visited: (0..header.n_nodes).map(|_| AtomicU8::new(0)).collect(),
     };
     let octree_err = |problem| Error::Octree { path: paths.nodes.clone(), problem };
@@ -415,7 +417,7 @@ pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Oc
     drop(code_parts);
     let data_ix = crate::voxelize::par_concat(&data_parts, 0);
     drop(data_parts);
-    let payload = if header.n_data > 2 { Some(read_payload(&paths, &header, &codes, &data_ix, budget)?) } else { None };
+    let payload = if has_payload { Some(read_payload(&paths, &header, &codes, &data_ix, budget)?) } else { None };
     // Strictly increasing by construction: leaves at the voxel level only, each reached once,
     // subtrees and slots in ascending order.
     let voxels = VoxelSet::from_sorted_trusted(depth, codes);

@@ -58,21 +58,9 @@ pub struct StreamedDag {
     pub normals: Option<Vec<u16>>,
 }
 
-/// A region's voxels as bricks (`(code >> 6, mask)`, in order, in parts one after the other) and, when asked for, their
-/// attributes (colour, normal code) in voxel order.
+/// A region's voxels as bricks (`(code >> 6, mask)`, in order, in parts one after the other)
+/// and, when asked for, their attributes (colour, normal code) in voxel order.
 type RegionVoxels = (Vec<Vec<(u64, u64)>>, Vec<([u8; 3], u16)>);
-
-/// Sorted codes as [`RegionVoxels`]' bricks.
-fn bricks_of_codes(codes: &[u64]) -> Vec<(u64, u64)> {
-    let mut bricks: Vec<(u64, u64)> = Vec::with_capacity(codes.len() / 8 + 1);
-    for &c in codes {
-        match bricks.last_mut() {
-            Some((prefix, mask)) if *prefix == c >> 6 => *mask |= 1 << (c & 63),
-            _ => bricks.push((c >> 6, 1 << (c & 63))),
-        }
-    }
-    bricks
-}
 
 /// The global per-level tables: each distinct node once, with its id.
 struct Tables {
@@ -206,7 +194,8 @@ pub fn build_dag_streaming(
                 regions.get(k).map(|r| -> Result<RegionVoxels> {
                     if attributed {
                         let (codes, attributes) = binned.rasterize_attributed(r.clone(), progress, attribute)?;
-                        Ok((vec![bricks_of_codes(&codes)], attributes))
+                        let (prefixes, bricks) = crate::tree::bricks_of_codes(&codes, progress)?;
+                        Ok((vec![prefixes.into_iter().zip(bricks.into_iter().map(|b| b.0)).collect()], attributes))
                     } else {
                         Ok((binned.rasterize_bricks(r.clone(), progress)?, Vec::new()))
                     }

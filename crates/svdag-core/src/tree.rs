@@ -186,22 +186,7 @@ impl Svo {
         if codes.is_empty() {
             return Ok(Svo(empty_levels(depth)));
         }
-        // Bricks: the codes grouped by everything above their low 6 bits.
-        let mut prefixes: Vec<u64> = Vec::with_capacity(codes.len() / 8 + 1);
-        let mut bricks: Vec<Brick> = Vec::with_capacity(codes.len() / 8 + 1);
-        for (i, &c) in codes.iter().enumerate() {
-            if i & 0xffff == 0 && progress.cancelled() {
-                return Err(Error::Cancelled);
-            }
-            let p = c >> 6;
-            let bit = 1u64 << (c & 63);
-            if prefixes.last() == Some(&p) {
-                bricks.last_mut().expect("a brick was pushed").0 |= bit;
-            } else {
-                prefixes.push(p);
-                bricks.push(Brick(bit));
-            }
-        }
+        let (prefixes, bricks) = bricks_of_codes(codes, progress)?;
         Self::from_bricks(depth, prefixes, bricks, progress)
     }
 
@@ -333,6 +318,27 @@ impl std::str::FromStr for Reducer {
             _ => Err(crate::ParseError::UnknownName { what: "reducer", found: s.into(), expected: "sort or hash" }),
         }
     }
+}
+
+/// Sorted codes grouped into their 4³ bricks: the bricks' prefixes (`code >> 6`) and masks (bit
+/// `code & 63` set for each voxel), in order; polls `progress` for cancellation every 2^16 codes.
+pub(crate) fn bricks_of_codes(codes: &[u64], progress: &dyn Progress) -> Result<(Vec<u64>, Vec<Brick>)> {
+    let mut prefixes: Vec<u64> = Vec::with_capacity(codes.len() / 8 + 1);
+    let mut bricks: Vec<Brick> = Vec::with_capacity(codes.len() / 8 + 1);
+    for (i, &c) in codes.iter().enumerate() {
+        if i & 0xffff == 0 && progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        let p = c >> 6;
+        let bit = 1u64 << (c & 63);
+        if prefixes.last() == Some(&p) {
+            bricks.last_mut().expect("a brick was pushed").0 |= bit;
+        } else {
+            prefixes.push(p);
+            bricks.push(Brick(bit));
+        }
+    }
+    Ok((prefixes, bricks))
 }
 
 /// A node's identity within its level once its children are canonical: mask, then child ids.

@@ -422,30 +422,31 @@ fn concat<T: Copy + Send + Sync>(parts: Vec<Result<(Vec<u64>, Vec<T>)>>) -> Resu
 /// only touched, in parallel, by the copy.
 pub(crate) fn par_concat<T: Copy + Send + Sync>(parts: &[Vec<T>], zero: T) -> Vec<T> {
     let mut out = vec![zero; parts.iter().map(Vec::len).sum()];
-    let mut slices = Vec::with_capacity(parts.len());
-    let mut rest = out.as_mut_slice();
-    for p in parts {
-        let (head, tail) = rest.split_at_mut(p.len());
-        slices.push((head, p));
-        rest = tail;
-    }
-    slices.into_par_iter().for_each(|(dst, src)| dst.copy_from_slice(src));
+    let slices = split_by_lengths(&mut out, parts.iter().map(Vec::len));
+    slices.into_par_iter().zip(parts).for_each(|(dst, src)| dst.copy_from_slice(src));
     out
 }
 
-/// The codes of the bricks of [`Binned::rasterize_bricks`], in order, written on all cores straight into
-/// the result (a zeroed allocation: its pages are first touched there).
+/// `out` cut into consecutive slices of the given lengths (which must sum to at most its length),
+/// for parts to be written on all cores.
+fn split_by_lengths<T>(out: &mut [T], lengths: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
+    let mut slices = Vec::new();
+    let mut rest = out;
+    for n in lengths {
+        let (head, tail) = rest.split_at_mut(n);
+        slices.push(head);
+        rest = tail;
+    }
+    slices
+}
+
+/// The codes of the bricks of [`Binned::rasterize_bricks`], in order, written on all cores
+/// straight into the result (a zeroed allocation: its pages are first touched there).
 pub(crate) fn expand_bricks(parts: &[Vec<(u64, u64)>]) -> Vec<u64> {
     let counts: Vec<usize> = parts.par_iter().map(|p| p.iter().map(|&(_, m)| m.count_ones() as usize).sum()).collect();
     let mut out = vec![0u64; counts.iter().sum()];
-    let mut slices = Vec::with_capacity(parts.len());
-    let mut rest = out.as_mut_slice();
-    for (part, &n) in parts.iter().zip(&counts) {
-        let (head, tail) = rest.split_at_mut(n);
-        slices.push((head, part));
-        rest = tail;
-    }
-    slices.into_par_iter().for_each(|(dst, bricks)| {
+    let slices = split_by_lengths(&mut out, counts.iter().copied());
+    slices.into_par_iter().zip(parts).for_each(|(dst, bricks)| {
         let mut i = 0;
         for &(prefix, mut m) in bricks {
             while m != 0 {
