@@ -23,6 +23,9 @@ mkdir -p $c/svdag_file $c/octree $c/obj $c/gltf $c/options $c/materials $c/ply $
 tetra=$c/obj/tetra.obj
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n' > "$tetra"
 printf 'o a\nv 0 0 0\nv 2 0 0\nv 2 2 0\nv 0 2 0\nf -4 -3 -2 -1\no b\nv 0 0 1\nv 1 1 1\nv 0 1 1\nf 5/1/1 6/1/1 7/1/1\n' > $c/obj/quad.obj
+# Parts of region builds (the smallest: regions are at least 2^7 a side).
+$svdag build "$tetra" -d 8 -q --region 0/8 -o $c/svdag_file/tetra8-part.svdag
+$svdag build assets/models/spot.obj -d 7 -q --region 0/1 -o $c/svdag_file/spot7-part.svdag
 for d in 3 5; do
   $svdag build "$tetra" -d $d -q -o $c/svdag_file/tetra$d.svdag
   $svdag build "$tetra" -d $d -q --structure svo -o $c/svdag_file/tetra$d-svo.svdag

@@ -51,7 +51,7 @@ set -e
 if [ -z "${SVDAG_SKIP_PYTHON:-}" ]; then
   # The wheel as a user gets it (`pip install crates/svdag-python`, a release build by maturin),
   # tested against the CLI that `cargo test` just built.
-  svdag_venv "maturin, pytest, trimesh, PIL, numpy" "maturin>=1.9.4,<2" pytest trimesh pillow numpy
+  svdag_venv "maturin, pytest, trimesh, PIL, numpy, distributed" "maturin>=1.9.4,<2" pytest trimesh pillow numpy "dask[distributed]"
   set +e
   PATH="$venv/bin:$PATH" "$venv/bin/pip" install -q --disable-pip-version-check --no-build-isolation --no-deps \
     --force-reinstall crates/svdag-python

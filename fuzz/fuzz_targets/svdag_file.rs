@@ -1,4 +1,5 @@
 //! `.svdag` loading: header, checksum, structure, voxel count; then what the tools do with a file.
+//! Part files (kind 3, of region builds) too: loaded as parts, and merged.
 #![no_main]
 
 mod common;
@@ -31,6 +32,15 @@ fuzz_target!(|data: &[u8]| {
             at = last + 4;
         }
         std::fs::write(&path, &fixed).expect("scratch write");
+    }
+    if let Ok(part) = svdag_core::Part::load_within(&path, &common::budget()) {
+        let body = svdag_core::WordBuffer::from_dag(part.dag()).expect("a loaded part encodes");
+        assert_eq!(body.voxel_count(), part.voxels(), "a part's voxel count is its body's");
+        let options = svdag_core::BuildOptions { budget: common::budget(), ..Default::default() };
+        let merged = svdag_core::merge_parts(&[&path], &options, &svdag_core::NoProgress);
+        if part.region().count() == 1 {
+            assert_eq!(merged.expect("a whole-grid part merges").stats().voxels, part.voxels());
+        }
     }
     if let Ok(file) = svdag_core::SvdagFile::load_within(&path, &common::budget()) {
         common::exercise(file.buffer());

@@ -140,6 +140,45 @@ pub enum Error {
         /// Why.
         why: &'static str,
     },
+    /// A region `i/N` that is not one: `N` not a power of 8, `i ≥ N`, regions too small for the
+    /// depth, or an input a region build does not take.
+    #[error("region {region}: {why}")]
+    BadRegion {
+        /// The region as given.
+        region: String,
+        /// What is wrong.
+        why: &'static str,
+    },
+    /// A merge was given an incomplete set of parts.
+    #[error("{} of the {count} parts are missing: regions {}{}", missing.len() + more, list_indices(missing), if *more > 0 { format!(" and {more} more") } else { String::new() })]
+    MissingParts {
+        /// The number of regions of the build (`N`; 0 when no part was given).
+        count: u64,
+        /// The first missing region indices.
+        missing: Vec<u64>,
+        /// How many more are missing.
+        more: usize,
+    },
+    /// Two parts of a merge are of the same region.
+    #[error("{} and {} are both region {region}", first.display(), second.display())]
+    DuplicatePart {
+        /// The region.
+        region: String,
+        /// One part.
+        first: PathBuf,
+        /// The other.
+        second: PathBuf,
+    },
+    /// A part of a merge is of another build than the others.
+    #[error("{} does not match {}: {what} differs", path.display(), other.display())]
+    PartMismatch {
+        /// The part.
+        path: PathBuf,
+        /// The part it was compared with.
+        other: PathBuf,
+        /// What differs.
+        what: &'static str,
+    },
     /// A mesh input was given without a voxelization depth.
     #[error("{}: a mesh needs a depth to be voxelized at", path.display())]
     DepthRequired {
@@ -712,9 +751,18 @@ pub enum SvdagFileProblem {
         /// The version this build reads.
         supported: u32,
     },
-    /// The structure kind is none of 0 (SVO), 1 (DAG) and 2 (TDAG).
+    /// The structure kind is none of 0 (SVO), 1 (DAG), 2 (TDAG) and 3 (part).
     #[error("bad header: unknown structure kind {0}")]
     UnknownKind(u32),
+    /// The file is a part of a region build (kind 3), not a whole structure.
+    #[error("a part of a region build (one region's DAG), not a whole model: merge the parts with `svdag merge`")]
+    IsPart,
+    /// A part was expected (a region build's output) and the file is a whole structure.
+    #[error("not a part of a region build (structure kind 3): parts come from `svdag build --region i/N`")]
+    NotPart,
+    /// The part section is malformed (what is wrong).
+    #[error("bad part section: {0}")]
+    BadPart(&'static str),
     /// The colour section is malformed (what is wrong).
     #[error("bad colour section: {0}")]
     BadColours(&'static str),
@@ -985,4 +1033,9 @@ pub enum TdagProblem {
     /// Bits after a class's last reference are not zero.
     #[error("padding bits after a class's references are set")]
     Padding,
+}
+
+/// Region indices as `0, 5, 9`.
+fn list_indices(indices: &[u64]) -> String {
+    indices.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
 }

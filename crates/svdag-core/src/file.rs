@@ -4,7 +4,7 @@
 //! |---|---|
 //! | 0–7 | magic `\x89SVDAG\r\n` (catches text-mode transfers like PNG's) |
 //! | 8–11 | format version, `u32` = 2 (1 is still read for SVOs and DAGs) |
-//! | 12–15 | structure kind, `u32`: 0 = SVO, 1 = DAG, 2 = TDAG |
+//! | 12–15 | structure kind, `u32`: 0 = SVO, 1 = DAG, 2 = TDAG, 3 = part (a DAG of one region, below) |
 //! | 16–19 | depth `D`, `u32` |
 //! | 20–23 | reserved, 0 |
 //! | 24–47 | grid origin in world units, 3 × `f64` (corner of cell (0, 0, 0)) |
@@ -14,6 +14,14 @@
 //! | 72–75 | CRC-32 (IEEE) of bytes 0–71 followed by the body |
 //! | 76–79 | reserved, 0 |
 //! | 80– | the body: `W` little-endian `u32` words, the [brick encoding](crate::encode) |
+//!
+//! Flags (bytes 20–23): bit 0, a colour section follows the body; bit 1, a normal section
+//! follows (after the colours); bit 2, a part section follows (last). A **part** (kind 3, written
+//! by region builds, read by [`merge_parts`](crate::merge_parts)) is the minimal DAG of one region
+//! of a build as a DAG of its own: the header's depth is the region's (`D − k` for a region at
+//! level `k`), its frame the whole build's; the part section says which region it is
+//! ([`Part`](crate::Part)). [`SvdagFile::load`] refuses parts with
+//! [`SvdagFileProblem::IsPart`].
 //!
 //! Everything is little-endian. The body is the GPU buffer as is: loading reads it in one go, with
 //! no per-node parsing, then checks the checksum and the structure. Files are written atomically.
@@ -65,12 +73,22 @@ pub struct SvdagFile {
     colours: Option<EncodedColours>,
     /// The voxel normals, in voxel order (the optional normal section).
     normals: Option<EncodedNormals>,
+    /// A part's section words (kind 3): what region of which build it is (`region.rs`).
+    pub(crate) part: Option<Vec<u32>>,
 }
 
 /// Bit of the header's flags word (bytes 20–23): a colour section follows the body.
 const FLAG_COLOURS: u32 = 1;
 /// Bit of the flags: a normal section follows (after the colour section, when both are there).
 const FLAG_NORMALS: u32 = 2;
+/// Bit of the flags: a part section follows (last), and the file is a part (kind 3).
+const FLAG_PART: u32 = 4;
+/// Structure kind 3: a part.
+const PART_KIND: u32 = 3;
+/// The version of a part section's words (its "codec" field).
+const PART_FORMAT: u32 = 1;
+/// Data words of a part section.
+pub(crate) const PART_WORDS: usize = 6;
 /// Words of an attribute section before its data: magic, codec, voxels (2), words (2).
 const SECTION_HEAD_WORDS: usize = 6;
 
@@ -100,6 +118,18 @@ const COLOUR_SECTION: SectionKind = SectionKind {
     problem: SvdagFileProblem::BadColours,
 };
 
+const PART_SECTION: SectionKind = SectionKind {
+    magic: u32::from_le_bytes(*b"PART"),
+    cut_short: "the part section is cut short",
+    bad_magic: "the part section does not start with PART",
+    known_codec: |id| id == PART_FORMAT,
+    unknown_codec: "an unknown part section format",
+    voxel_count: "the part section's voxel count is not the header's",
+    length: "the part section's length is not the one it announces",
+    checksum: "the part section's checksum does not match",
+    problem: SvdagFileProblem::BadPart,
+};
+
 const NORMAL_SECTION: SectionKind = SectionKind {
     magic: u32::from_le_bytes(*b"NRML"),
     cut_short: "the normal section is cut short",
@@ -117,6 +147,7 @@ fn header_bytes(file: &SvdagFile) -> [u8; HEADER_BYTES] {
     h[0..8].copy_from_slice(&MAGIC);
     h[8..12].copy_from_slice(&VERSION.to_le_bytes());
     let kind: u32 = match file.buffer.kind() {
+        _ if file.part.is_some() => PART_KIND,
         StructureKind::Svo => 0,
         StructureKind::Dag => 1,
         StructureKind::Tdag => 2,
@@ -127,7 +158,9 @@ fn header_bytes(file: &SvdagFile) -> [u8; HEADER_BYTES] {
         h[24 + 8 * k..32 + 8 * k].copy_from_slice(&file.frame.origin[k].to_le_bytes());
     }
     h[48..56].copy_from_slice(&file.frame.side.to_le_bytes());
-    let flags = (u32::from(file.colours.is_some()) * FLAG_COLOURS) | (u32::from(file.normals.is_some()) * FLAG_NORMALS);
+    let flags = (u32::from(file.colours.is_some()) * FLAG_COLOURS)
+        | (u32::from(file.normals.is_some()) * FLAG_NORMALS)
+        | (u32::from(file.part.is_some()) * FLAG_PART);
     h[20..24].copy_from_slice(&flags.to_le_bytes());
     h[56..64].copy_from_slice(&file.voxels.to_le_bytes());
     h[64..72].copy_from_slice(&(file.buffer.words().len() as u64).to_le_bytes());
@@ -141,7 +174,7 @@ impl SvdagFile {
     /// A file of `buffer` placed in `frame`; its voxel count is counted from the buffer.
     pub fn new(frame: GridFrame, buffer: WordBuffer) -> SvdagFile {
         let voxels = buffer.voxel_count();
-        SvdagFile { frame, voxels, buffer, colours: None, normals: None }
+        SvdagFile { frame, voxels, buffer, colours: None, normals: None, part: None }
     }
 
     /// The file with voxel colours (in voxel order), which must be one a voxel.
@@ -214,6 +247,7 @@ impl SvdagFile {
         let sections: Vec<Vec<u32>> = [
             self.colours.as_ref().map(|c| section(&COLOUR_SECTION, c.codec.id(), c.voxels, &c.words)),
             self.normals.as_ref().map(|n| section(&NORMAL_SECTION, n.codec_id(), n.voxels(), n.words())),
+            self.part.as_ref().map(|p| section(&PART_SECTION, PART_FORMAT, self.voxels, p)),
         ]
         .into_iter()
         .flatten()
@@ -243,53 +277,75 @@ impl SvdagFile {
     pub fn load_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<SvdagFile> {
         let path = path.as_ref();
         let (f, len) = crate::fsutil::open_input(path, budget)?;
-        Self::read_from(path, f.take(len), len, budget)
+        Self::read_from(path, f.take(len), len, budget, false)
+    }
+
+    /// A part file (kind 3), read and checked as [`SvdagFile::load_within`] reads the others; its
+    /// part section's words in `part`. [`SvdagFileProblem::NotPart`] for any other kind.
+    pub(crate) fn load_part_within(path: &Path, budget: &MemoryBudget) -> Result<SvdagFile> {
+        let (f, len) = crate::fsutil::open_input(path, budget)?;
+        Self::read_from(path, f.take(len), len, budget, true)
+    }
+
+    /// A part file's header fields (depth, frame, voxels) and its part section's words, read
+    /// from the header and the file's end without the body (whose checksum is checked when the
+    /// part is loaded).
+    pub(crate) fn read_part_header(path: &Path, budget: &MemoryBudget) -> Result<PartHeader> {
+        use std::io::{Seek, SeekFrom};
+        let problem = |p| Error::SvdagFile { path: path.to_owned(), problem: p };
+        let (mut f, len) = crate::fsutil::open_input(path, budget)?;
+        let mut h = [0u8; HEADER_BYTES];
+        let got = read_up_to(&mut f, &mut h).map_err(|e| Error::io(path, e))?;
+        let header = parse_header(&h, got, len).map_err(problem)?;
+        if header.kind != PART_KIND {
+            return Err(problem(SvdagFileProblem::NotPart));
+        }
+        let section_bytes = 4 * (SECTION_HEAD_WORDS + PART_WORDS + 1) as u64;
+        if len < HEADER_BYTES as u64 + section_bytes {
+            return Err(problem(SvdagFileProblem::BadPart(PART_SECTION.cut_short)));
+        }
+        f.seek(SeekFrom::Start(len - section_bytes)).map_err(|e| Error::io(path, e))?;
+        let mut left = section_bytes;
+        let (_, words) =
+            read_section(&mut f, &mut left, header.voxels, budget, &PART_SECTION).map_err(|e| match e {
+                SectionError::Io(e) => Error::io(path, e),
+                SectionError::Limit(e) => e,
+                SectionError::Bad(p) => problem(p),
+            })?;
+        if words.len() != PART_WORDS {
+            return Err(problem(SvdagFileProblem::BadPart(PART_SECTION.length)));
+        }
+        Ok(PartHeader {
+            depth: header.depth,
+            frame: header.frame,
+            colours: header.flags & FLAG_COLOURS != 0,
+            normals: header.flags & FLAG_NORMALS != 0,
+            words,
+        })
     }
 
     /// An `.svdag` file's bytes (`name` goes into errors), checked as [`SvdagFile::load_within`]
     /// checks a file: for files that come without a path (a browser's file picker).
     pub fn from_bytes(name: impl AsRef<Path>, bytes: &[u8], budget: &MemoryBudget) -> Result<SvdagFile> {
-        Self::read_from(name.as_ref(), bytes, bytes.len() as u64, budget)
+        Self::read_from(name.as_ref(), bytes, bytes.len() as u64, budget, false)
     }
 
-    /// Reads the `len` bytes of `f` as an `.svdag` file named `path`.
-    fn read_from(path: &Path, mut f: impl Read, len: u64, budget: &MemoryBudget) -> Result<SvdagFile> {
+    /// Reads the `len` bytes of `f` as an `.svdag` file named `path`: a part (kind 3) when
+    /// `want_part`, any other kind otherwise.
+    fn read_from(path: &Path, mut f: impl Read, len: u64, budget: &MemoryBudget, want_part: bool) -> Result<SvdagFile> {
         let problem = |p| Error::SvdagFile { path: path.to_owned(), problem: p };
         let mut h = [0u8; HEADER_BYTES];
         let got = read_up_to(&mut f, &mut h).map_err(|e| Error::io(path, e))?;
-        if got < MAGIC.len() || h[0..8] != MAGIC {
-            return Err(problem(SvdagFileProblem::BadMagic));
-        }
-        let u32_at = |i: usize| u32::from_le_bytes(h[i..i + 4].try_into().expect("4 bytes"));
-        let u64_at = |i: usize| u64::from_le_bytes(h[i..i + 8].try_into().expect("8 bytes"));
-        let f64_at = |i: usize| f64::from_le_bytes(h[i..i + 8].try_into().expect("8 bytes"));
-        if got < 12 || !(OLDEST_VERSION..=VERSION).contains(&u32_at(8)) {
-            let found = if got >= 12 { u32_at(8) } else { 0 };
-            return Err(problem(SvdagFileProblem::UnsupportedVersion { found, supported: VERSION }));
-        }
-        if got < HEADER_BYTES {
-            return Err(problem(SvdagFileProblem::SizeMismatch { expected: HEADER_BYTES as u64, actual: len }));
-        }
-        let kind = match u32_at(12) {
+        let Header { kind: kind_code, depth, frame, flags, voxels, words } =
+            parse_header(&h, got, len).map_err(problem)?;
+        let kind = match kind_code {
+            PART_KIND if !want_part => return Err(problem(SvdagFileProblem::IsPart)),
+            PART_KIND => StructureKind::Dag,
+            _ if want_part => return Err(problem(SvdagFileProblem::NotPart)),
             0 => StructureKind::Svo,
             1 => StructureKind::Dag,
-            2 if u32_at(8) < 3 => return Err(problem(SvdagFileProblem::OldTdagLayout { version: u32_at(8) })),
-            2 => StructureKind::Tdag,
-            k => return Err(problem(SvdagFileProblem::UnknownKind(k))),
+            _ => StructureKind::Tdag,
         };
-        let depth = Depth::new(u32_at(16)).map_err(|_| problem(SvdagFileProblem::DepthOutOfRange(u32_at(16))))?;
-        let origin = [f64_at(24), f64_at(32), f64_at(40)];
-        let side = f64_at(48);
-        if !(origin.iter().all(|c| c.is_finite()) && side.is_finite() && side > 0.0) {
-            return Err(problem(SvdagFileProblem::BadFrame { origin, side }));
-        }
-        let flags = u32_at(20);
-        // Flags came with version 3; before, the word was reserved.
-        if (flags & !(FLAG_COLOURS | FLAG_NORMALS) != 0 || (flags != 0 && u32_at(8) < 3)) || h[76..80] != [0; 4] {
-            return Err(problem(SvdagFileProblem::ReservedNotZero));
-        }
-        let voxels = u64_at(56);
-        let words = u64_at(64);
         Limit::HeaderWords.check(words, budget)?;
         let expected = (HEADER_BYTES as u64).saturating_add(words.saturating_mul(4));
         if (flags == 0 && expected != len) || expected > len {
@@ -297,6 +353,7 @@ impl SvdagFile {
         }
         let words = usize::try_from(words)
             .map_err(|_| problem(SvdagFileProblem::SizeMismatch { expected: words, actual: len }))?;
+        let u32_at = |i: usize| u32::from_le_bytes(h[i..i + 4].try_into().expect("4 bytes"));
         let mut crc = crc32fast::Hasher::new();
         crc.update(&h[..72]);
         let mut body: Vec<u32> = Vec::with_capacity(words);
@@ -346,11 +403,82 @@ impl SvdagFile {
             );
             last = Some(&NORMAL_SECTION);
         }
+        let mut part = None;
+        if flags & FLAG_PART != 0 {
+            let (_, words) = read_section(&mut f, &mut left, voxels, budget, &PART_SECTION).map_err(section_error)?;
+            if words.len() != PART_WORDS {
+                return Err(problem(SvdagFileProblem::BadPart(PART_SECTION.length)));
+            }
+            part = Some(words);
+            last = Some(&PART_SECTION);
+        }
         if let (Some(kind), true) = (last, left != 0) {
             return Err(problem((kind.problem)(kind.length)));
         }
-        Ok(SvdagFile { frame: GridFrame { origin, side }, voxels, buffer, colours, normals })
+        Ok(SvdagFile { frame, voxels, buffer, colours, normals, part })
     }
+}
+
+/// What a part file's header and part section say ([`SvdagFile::read_part_header`]).
+pub(crate) struct PartHeader {
+    /// The body's depth.
+    pub(crate) depth: Depth,
+    pub(crate) frame: GridFrame,
+    pub(crate) colours: bool,
+    pub(crate) normals: bool,
+    /// The part section's words.
+    pub(crate) words: Vec<u32>,
+}
+
+/// The fields of a checked 80-byte header.
+struct Header {
+    kind: u32,
+    depth: Depth,
+    frame: GridFrame,
+    flags: u32,
+    voxels: u64,
+    words: u64,
+}
+
+/// Checks the `got` header bytes of `h` (of a file of `len` bytes): magic, version, kind, depth,
+/// frame, flags (a part, kind 3, has the part flag and only it has), reserved bytes.
+fn parse_header(h: &[u8; HEADER_BYTES], got: usize, len: u64) -> std::result::Result<Header, SvdagFileProblem> {
+    if got < MAGIC.len() || h[0..8] != MAGIC {
+        return Err(SvdagFileProblem::BadMagic);
+    }
+    let u32_at = |i: usize| u32::from_le_bytes(h[i..i + 4].try_into().expect("4 bytes"));
+    let u64_at = |i: usize| u64::from_le_bytes(h[i..i + 8].try_into().expect("8 bytes"));
+    let f64_at = |i: usize| f64::from_le_bytes(h[i..i + 8].try_into().expect("8 bytes"));
+    if got < 12 || !(OLDEST_VERSION..=VERSION).contains(&u32_at(8)) {
+        let found = if got >= 12 { u32_at(8) } else { 0 };
+        return Err(SvdagFileProblem::UnsupportedVersion { found, supported: VERSION });
+    }
+    if got < HEADER_BYTES {
+        return Err(SvdagFileProblem::SizeMismatch { expected: HEADER_BYTES as u64, actual: len });
+    }
+    let kind = match u32_at(12) {
+        2 if u32_at(8) < 3 => return Err(SvdagFileProblem::OldTdagLayout { version: u32_at(8) }),
+        k @ 0..=PART_KIND => k,
+        k => return Err(SvdagFileProblem::UnknownKind(k)),
+    };
+    let depth = Depth::new(u32_at(16)).map_err(|_| SvdagFileProblem::DepthOutOfRange(u32_at(16)))?;
+    let origin = [f64_at(24), f64_at(32), f64_at(40)];
+    let side = f64_at(48);
+    if !(origin.iter().all(|c| c.is_finite()) && side.is_finite() && side > 0.0) {
+        return Err(SvdagFileProblem::BadFrame { origin, side });
+    }
+    let flags = u32_at(20);
+    // Flags came with version 3; before, the word was reserved.
+    let part_flag = (flags & FLAG_PART != 0) != (kind == PART_KIND);
+    if (flags & !(FLAG_COLOURS | FLAG_NORMALS | FLAG_PART) != 0 || (flags != 0 && u32_at(8) < 3))
+        || part_flag
+        || h[76..80] != [0; 4]
+    {
+        return Err(SvdagFileProblem::ReservedNotZero);
+    }
+    let voxels = u64_at(56);
+    let words = u64_at(64);
+    Ok(Header { kind, depth, frame: GridFrame { origin, side }, flags, voxels, words })
 }
 
 /// An attribute section's words: magic, codec, voxels, word count, the data, and the CRC-32 of

@@ -207,7 +207,7 @@ pub struct Model {
 }
 
 impl Model {
-    fn new(
+    pub(crate) fn new(
         name: String,
         kind: InputKind,
         frame: GridFrame,
@@ -416,13 +416,13 @@ impl Model {
     }
 
     /// Gives the model its normals and their figures.
-    fn set_normals(&mut self, normals: Option<EncodedNormals>) {
+    pub(crate) fn set_normals(&mut self, normals: Option<EncodedNormals>) {
         self.stats.normals = normals.as_ref().map(crate::stats::NormalStats::of);
         self.normals = normals;
     }
 
     /// Gives the model its colours and their figures (`psnr_db`: of lossy colours just made).
-    fn set_colours(&mut self, colours: Option<EncodedColours>, psnr_db: Option<f64>) {
+    pub(crate) fn set_colours(&mut self, colours: Option<EncodedColours>, psnr_db: Option<f64>) {
         self.stats.colours = colours
             .as_ref()
             .map(|c| crate::stats::ColourStats { psnr_db, ..crate::stats::ColourStats::of(c, &self.dag) });
@@ -432,7 +432,7 @@ impl Model {
 
 /// Encodes voxel colours as `mode` asks (lossy: quantised first), timing it into `t.colours`;
 /// the PSNR of lossy colours against the exact ones (`None` when lossless or unchanged).
-fn encode_attribute_colours(
+pub(crate) fn encode_attribute_colours(
     colours: Option<Vec<[u8; 3]>>,
     mode: ColourMode,
     t: &mut Timings,
@@ -472,7 +472,7 @@ fn check_depth(path: &Path, options: &BuildOptions, found: Depth) -> Result<()> 
     }
 }
 
-fn require_attributes(path: &Path, options: &BuildOptions, colours: bool, normals: bool) -> Result<()> {
+pub(crate) fn require_attributes(path: &Path, options: &BuildOptions, colours: bool, normals: bool) -> Result<()> {
     let missing = match (options.colours.required() && !colours, options.normals == NormalMode::Required && !normals) {
         (true, true) => "colours or normals",
         (true, false) => "colours",
@@ -518,19 +518,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
     let mut t = Timings::default();
     match kind {
         InputKind::Mesh => {
-            require_depth(path, options)?;
-            let mut note = None;
-            let mesh = timed(progress, Stage::Load, &mut t.load, || match options.colours {
-                ColourMode::None => Mesh::load_geometry_within(path, &options.budget),
-                ColourMode::Lossless | ColourMode::Lossy { .. } => Mesh::load_within(path, &options.budget),
-                ColourMode::Auto => match Mesh::load_within(path, &options.budget) {
-                    Err(e) if e.is_colour_problem() => {
-                        note = Some(format!("colours left out: {e}"));
-                        Mesh::load_geometry_within(path, &options.budget)
-                    }
-                    other => other,
-                },
-            })?;
+            let (mesh, note) = load_mesh(path, options, progress, &mut t.load)?;
             let mut model = build_mesh(name, mesh, options, progress)?;
             model.set_load_time(t.load);
             model.colour_note = model.colour_note.take().or(note);
@@ -563,6 +551,30 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             from_svdag_file(name, file, options, t, progress)
         }
     }
+}
+
+/// A mesh file, with its colours as `options.colours` asks (`Auto`: without them, and a note
+/// saying why, when they cannot be read); its load time into `load_ms`.
+pub(crate) fn load_mesh(
+    path: &Path,
+    options: &BuildOptions,
+    progress: &dyn Progress,
+    load_ms: &mut f64,
+) -> Result<(Mesh, Option<String>)> {
+    require_depth(path, options)?;
+    let mut note = None;
+    let mesh = timed(progress, Stage::Load, load_ms, || match options.colours {
+        ColourMode::None => Mesh::load_geometry_within(path, &options.budget),
+        ColourMode::Lossless | ColourMode::Lossy { .. } => Mesh::load_within(path, &options.budget),
+        ColourMode::Auto => match Mesh::load_within(path, &options.budget) {
+            Err(e) if e.is_colour_problem() => {
+                note = Some(format!("colours left out: {e}"));
+                Mesh::load_geometry_within(path, &options.budget)
+            }
+            other => other,
+        },
+    })?;
+    Ok((mesh, note))
 }
 
 /// The model of an `.svdag` file already read (`t` holds its load time).

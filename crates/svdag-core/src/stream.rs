@@ -63,7 +63,7 @@ pub struct StreamedDag {
 type RegionVoxels = (Vec<Vec<(u64, u64)>>, Vec<([u8; 3], u16)>);
 
 /// The global per-level tables: each distinct node once, with its id.
-struct Tables {
+pub(crate) struct Tables {
     depth: Depth,
     brick_ids: FxHashMap<u64, u32>,
     bricks: Vec<Brick>,
@@ -72,7 +72,7 @@ struct Tables {
 }
 
 impl Tables {
-    fn new(depth: Depth) -> Tables {
+    pub(crate) fn new(depth: Depth) -> Tables {
         let bl = depth.brick_level() as usize;
         Tables {
             depth,
@@ -83,7 +83,7 @@ impl Tables {
         }
     }
 
-    fn brick(&mut self, b: Brick) -> u32 {
+    pub(crate) fn brick(&mut self, b: Brick) -> u32 {
         let next = self.bricks.len() as u32;
         let id = *self.brick_ids.entry(b.0).or_insert(next);
         if id == next {
@@ -92,7 +92,7 @@ impl Tables {
         id
     }
 
-    fn node(&mut self, level: usize, mask: ChildMask, children: &[u32]) -> u32 {
+    pub(crate) fn node(&mut self, level: usize, mask: ChildMask, children: &[u32]) -> u32 {
         let key = node_key(mask, children.iter().copied());
         let next = self.levels[level].len() as u32;
         let id = *self.node_ids[level].entry(key).or_insert(next);
@@ -107,7 +107,7 @@ impl Tables {
     }
 
     /// Groups `(prefix, id)` pairs of one level into their parents at `level`, inserting them.
-    fn parents(&mut self, level: usize, below: &[(u64, u32)]) -> Vec<(u64, u32)> {
+    pub(crate) fn parents(&mut self, level: usize, below: &[(u64, u32)]) -> Vec<(u64, u32)> {
         let mut out = Vec::with_capacity(below.len() / 4 + 1);
         let mut i = 0;
         let mut kids = [0u32; 8];
@@ -136,6 +136,48 @@ impl Tables {
         }
         cur
     }
+
+    /// Builds the levels `0..top` above the nodes `roots` (`(Morton code at level top, id)`,
+    /// in order) and hands over the DAG; an empty DAG when there are no roots.
+    pub(crate) fn finish(mut self, roots: Vec<(u64, u32)>, top: u32, progress: &dyn Progress) -> Result<Dag> {
+        if roots.is_empty() {
+            return Ok(crate::Svo::build(&crate::VoxelSet::empty(self.depth)).reduce(crate::Reducer::Hash));
+        }
+        let mut cur = roots;
+        for level in (0..top).rev() {
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
+            cur = self.parents(level as usize, &cur);
+        }
+        debug_assert_eq!(cur.len(), 1, "one root");
+        Ok(Dag::from_levels(NodeLevels::from_parts(self.depth, self.levels, self.bricks)))
+    }
+
+    /// The levels `from..` as a DAG of their own, of depth `D − from` (a region's, whose root is
+    /// the one node at level `from`; the levels above are empty).
+    pub(crate) fn into_subtree(mut self, from: u32) -> Result<Dag> {
+        let depth = Depth::new(self.depth.get() - from)?;
+        if self.bricks.is_empty() {
+            return Ok(crate::Svo::build(&crate::VoxelSet::empty(depth)).reduce(crate::Reducer::Hash));
+        }
+        let levels = self.levels.split_off(from as usize);
+        debug_assert_eq!(levels[0].len(), 1, "one root");
+        Ok(Dag::from_levels(NodeLevels::from_parts(depth, levels, self.bricks)))
+    }
+}
+
+/// What [`stream_cells`] hands over: the tables, the nodes at the regions' level, and the voxels'
+/// figures and attributes.
+struct Streamed {
+    tables: Tables,
+    roots: Vec<(u64, u32)>,
+    voxels: u64,
+    regions: usize,
+    largest: usize,
+    reduce_seconds: f64,
+    colours: Vec<[u8; 3]>,
+    normals: Vec<u16>,
 }
 
 /// Builds the minimal DAG of a mesh region by region; polls `progress` for cancellation per
@@ -158,20 +200,101 @@ pub fn build_dag_streaming(
     progress: &dyn Progress,
 ) -> Result<StreamedDag> {
     let binned = Binned::new(mesh, frame, depth);
+    let region_bits = options.region_bits.max(binned.cell_bits()).min(depth.get());
+    let s = stream_cells(mesh, &binned, depth, 0..binned.cell_count(), region_bits, options, progress)?;
+    progress.begin(Stage::Reduce, 0);
+    let top_start = web_time::Instant::now();
+    let dag = s.tables.finish(s.roots, depth.get() - region_bits, progress)?;
+    progress.finish(Stage::Reduce);
+    Ok(StreamedDag {
+        dag,
+        voxels: s.voxels,
+        regions: s.regions,
+        largest_region_voxels: s.largest,
+        reduce_seconds: s.reduce_seconds + top_start.elapsed().as_secs_f64(),
+        colours: options.colours.then_some(s.colours),
+        normals: options.normals.then_some(s.normals),
+    })
+}
+
+/// The minimal DAG of one region's voxels (the region at `level` whose Morton code there is
+/// `index`), as a DAG of depth `D − level` of its own, streamed in sub-regions of
+/// `options.region_bits` like [`build_dag_streaming`]; its ids are those a build of the
+/// region's voxels alone gives (first occurrence in Morton order). `level` leaves the region at
+/// least a cell (2^7 voxels) a side (the caller checks).
+pub(crate) fn build_region_dag(
+    mesh: &Mesh,
+    frame: &GridFrame,
+    depth: Depth,
+    level: u32,
+    index: u64,
+    options: &StreamOptions,
+    progress: &dyn Progress,
+) -> Result<StreamedDag> {
+    let binned = Binned::new(mesh, frame, depth);
     let d = depth.get();
-    let region_bits = options.region_bits.max(binned.cell_bits()).min(d);
-    let top = d - region_bits;
+    debug_assert!(d - level >= binned.cell_bits());
+    // The region's cells: those whose code at the region's level is `index` (cells are in order).
+    let shift = 3 * (d - level - binned.cell_bits());
+    let code = |i: usize| binned.cell_code(i) >> shift;
+    let first_at_least = |v: u64| {
+        let (mut lo, mut hi) = (0, binned.cell_count());
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if code(mid) < v { lo = mid + 1 } else { hi = mid }
+        }
+        lo
+    };
+    let (start, end) = (first_at_least(index), first_at_least(index + 1));
+    let region_bits = options.region_bits.max(binned.cell_bits()).min(d - level);
+    let s = stream_cells(mesh, &binned, depth, start..end, region_bits, options, progress)?;
+    progress.begin(Stage::Reduce, 0);
+    let top_start = web_time::Instant::now();
+    let mut tables = s.tables;
+    let mut cur = s.roots;
+    for l in (level..d - region_bits).rev() {
+        if progress.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        cur = tables.parents(l as usize, &cur);
+    }
+    let dag = tables.into_subtree(level)?;
+    progress.finish(Stage::Reduce);
+    Ok(StreamedDag {
+        dag,
+        voxels: s.voxels,
+        regions: s.regions,
+        largest_region_voxels: s.largest,
+        reduce_seconds: s.reduce_seconds + top_start.elapsed().as_secs_f64(),
+        colours: options.colours.then_some(s.colours),
+        normals: options.normals.then_some(s.normals),
+    })
+}
+
+/// Voxelizes and reduces the cells `cells` of `binned` in regions of `2^region_bits` voxels a
+/// side (runs of cells sharing their code at that level), in Morton order, into new tables; the
+/// regions' roots are handed over for the levels above.
+fn stream_cells(
+    mesh: &Mesh,
+    binned: &Binned,
+    depth: Depth,
+    cells: std::ops::Range<usize>,
+    region_bits: u32,
+    options: &StreamOptions,
+    progress: &dyn Progress,
+) -> Result<Streamed> {
+    let top = depth.get() - region_bits;
     // Regions: runs of cells sharing the prefix at level `top`.
     let shift = 3 * (region_bits - binned.cell_bits());
     let mut regions: Vec<std::ops::Range<usize>> = Vec::new();
-    let mut start = 0;
-    for i in 1..=binned.cell_count() {
-        if i == binned.cell_count() || binned.cell_code(i) >> shift != binned.cell_code(start) >> shift {
+    let mut start = cells.start;
+    for i in cells.start + 1..=cells.end {
+        if i == cells.end || binned.cell_code(i) >> shift != binned.cell_code(start) >> shift {
             regions.push(start..i);
             start = i;
         }
     }
-    progress.begin(Stage::Voxelize, binned.cell_count() as u64);
+    progress.begin(Stage::Voxelize, cells.len() as u64);
     let mut tables = Tables::new(depth);
     let mut roots: Vec<(u64, u32)> = Vec::new();
     let (mut voxels, mut largest) = (0u64, 0usize);
@@ -225,30 +348,5 @@ pub fn build_dag_streaming(
         pending = next.transpose()?;
     }
     progress.finish(Stage::Voxelize);
-    progress.begin(Stage::Reduce, 0);
-    let top_start = web_time::Instant::now();
-    let levels = if roots.is_empty() {
-        crate::Svo::build(&crate::VoxelSet::empty(depth)).reduce(crate::Reducer::Hash).levels().clone()
-    } else {
-        let mut cur = roots;
-        for level in (0..top).rev() {
-            if progress.cancelled() {
-                return Err(Error::Cancelled);
-            }
-            cur = tables.parents(level as usize, &cur);
-        }
-        debug_assert_eq!(cur.len(), 1, "one root");
-        NodeLevels::from_parts(depth, tables.levels, tables.bricks)
-    };
-    progress.finish(Stage::Reduce);
-    reduce_seconds += top_start.elapsed().as_secs_f64();
-    Ok(StreamedDag {
-        dag: Dag::from_levels(levels),
-        voxels,
-        regions: regions.len(),
-        largest_region_voxels: largest,
-        reduce_seconds,
-        colours: options.colours.then_some(colours),
-        normals: options.normals.then_some(normals),
-    })
+    Ok(Streamed { tables, roots, voxels, regions: regions.len(), largest, reduce_seconds, colours, normals })
 }

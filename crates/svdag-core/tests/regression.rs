@@ -27,6 +27,9 @@ fn load(path: &Path) -> Result<(), String> {
     let r: svdag_core::Result<()> = match ext {
         "obj" | "gltf" | "glb" | "ply" | "stl" | "off" => Mesh::load_within(path, &budget).map(drop),
         "octree" => import_octree_within(path, &budget).map(drop),
+        "svdag" if path.to_string_lossy().ends_with(".part.svdag") => {
+            svdag_core::Part::load_within(path, &budget).map(drop)
+        }
         "svdag" => build(path, &BuildOptions { budget, ..Default::default() }, &NoProgress)
             .and_then(|model| model.voxel_set(&budget).map(drop)),
         "camera" => Camera::parse_perspective(&std::fs::read_to_string(path).unwrap()).map(drop).map_err(Into::into),
@@ -159,6 +162,21 @@ fn thousands_of_mutants_never_panic() {
         file.with_colours(encode_colours_with(&colours, codec)).unwrap().save(&p).unwrap();
         svdag_seeds.push(std::fs::read(&p).unwrap());
     }
+    // And part files of a region build (a region of the tetrahedron, and the whole of it).
+    let mesh = Mesh::from_parts(
+        "tetra",
+        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        vec![[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]],
+    )
+    .unwrap();
+    let part_options = BuildOptions { depth: Some(Depth::new(8).unwrap()), ..Default::default() };
+    let mut part_seeds = Vec::new();
+    for (i, n) in [(0, 8), (0, 1)] {
+        let region = svdag_core::Region::new(i, n).unwrap();
+        let p = d.join("seed.part.svdag");
+        svdag_core::build_region_mesh("tetra", &mesh, &part_options, region, &NoProgress).unwrap().save(&p).unwrap();
+        part_seeds.push(std::fs::read(&p).unwrap());
+    }
     export_octree(&voxels, d.join("seed")).unwrap();
     let octree: Vec<Vec<u8>> = ["octree", "octreenodes", "octreedata"]
         .iter()
@@ -193,6 +211,15 @@ fn thousands_of_mutants_never_panic() {
             }
             Err(_) => false,
         });
+        let mut bytes = mutate(&part_seeds[i % part_seeds.len()], &mut rng);
+        if i % 3 != 0 {
+            fix_checksum(&mut bytes);
+        }
+        std::fs::write(&p, &bytes).unwrap();
+        run("part", i, &mut || match svdag_core::Part::load_within(&p, &budget) {
+            Ok(part) => part.dag().levels().bricks().len() as u64 <= part.voxels(),
+            Err(_) => false,
+        });
         let which = rng.below(3);
         for (k, ext) in ["octree", "octreenodes", "octreedata"].iter().enumerate() {
             let content = if k == which { mutate(&octree[k], &mut rng) } else { octree[k].clone() };
@@ -202,7 +229,7 @@ fn thousands_of_mutants_never_panic() {
     }
     println!(
         "{} mutants: {} loaded, {} refused with a typed error, in {:.1} s",
-        4 * per_format,
+        5 * per_format,
         outcomes[1],
         outcomes[0],
         start.elapsed().as_secs_f64()

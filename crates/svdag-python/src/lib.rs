@@ -136,6 +136,46 @@ fn build_path(
     interruptible(py, |progress| svdag_core::build(&path, &options, progress)).map(|model| Model { model })
 }
 
+/// Builds region `index` of `count` of the mesh at `path` and writes its part file to `output`;
+/// returns the part's voxel count.
+#[pyfunction]
+#[pyo3(signature = (path, index, count, output, depth=None, voxel_size=None, bbox=None, colours="auto", normals=false))]
+#[allow(clippy::too_many_arguments)] // Python's keyword arguments, one a parameter
+fn build_region_path(
+    py: Python<'_>,
+    path: PathBuf,
+    index: u64,
+    count: u64,
+    output: PathBuf,
+    depth: Option<u32>,
+    voxel_size: Option<f64>,
+    bbox: Option<[f64; 6]>,
+    colours: &str,
+    normals: bool,
+) -> PyResult<u64> {
+    let mut options = options(depth, voxel_size, bbox, "surface", colours, normals)?;
+    if let ColourMode::Lossy { .. } = options.colours {
+        // Parts keep lossless colours; a lossy codec is the merge's.
+        options.colours = ColourMode::Lossless;
+    }
+    let region = svdag_core::Region::new(index, count).map_err(py_error)?;
+    interruptible(py, |progress| {
+        let part = svdag_core::build_region(&path, &options, region, progress)?;
+        part.save(&output)?;
+        Ok(part.voxels())
+    })
+}
+
+/// Merges the part files `paths` (all of a region build, any order) into the whole model.
+#[pyfunction]
+#[pyo3(signature = (paths, colours="auto"))]
+fn merge_part_paths(py: Python<'_>, paths: Vec<PathBuf>, colours: &str) -> PyResult<Model> {
+    let colours: ColourMode =
+        colours.parse().map_err(|e: svdag_core::ParseError| PyValueError::new_err(e.to_string()))?;
+    let options = BuildOptions { colours, budget: MemoryBudget::from_environment(), ..Default::default() };
+    interruptible(py, |progress| svdag_core::merge_parts(&paths, &options, progress)).map(|model| Model { model })
+}
+
 /// Builds a mesh given as little-endian `f64` vertex triples and `i64` face triples.
 #[pyfunction]
 #[pyo3(signature = (name, vertices, faces, depth=None, voxel_size=None, bbox=None, fill="surface"))]
@@ -425,6 +465,8 @@ fn _svdag(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(build_path, m)?)?;
     m.add_function(wrap_pyfunction!(build_arrays, m)?)?;
+    m.add_function(wrap_pyfunction!(build_region_path, m)?)?;
+    m.add_function(wrap_pyfunction!(merge_part_paths, m)?)?;
     m.add_function(wrap_pyfunction!(gpu_adapter, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

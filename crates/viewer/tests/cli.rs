@@ -519,3 +519,43 @@ fn solid_fill() {
     let dir = tempfile::tempdir().unwrap();
     fails(&svdag(&["stats", &fixture("models/bunny.obj"), "-d", "6", "--fill", "solid"]), dir.path(), "not closed");
 }
+
+/// `build --region i/N` writes part files (the bundled model and a mesh file); `merge` combines
+/// them, in any order, into the single build's file byte for byte (DAG and TDAG, with colours);
+/// an incomplete set, a part used as a model and bad regions fail with one line, non-zero, and
+/// no output.
+#[test]
+fn region_builds_merge_into_the_single_build() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let path = |name: &str| d.join(name).display().to_string();
+    for (input, depth) in [(None, "8"), (Some(fixture("models/bunny.obj")), "9")] {
+        let mut parts = Vec::new();
+        for i in (0..8).rev() {
+            let part = path(&format!("part_{i}.svdag"));
+            let region = format!("{i}/8");
+            let mut args = vec!["build", "-q", "-d", depth, "--region", &region, "-o", &part];
+            args.extend(input.as_deref());
+            ok(&svdag(&args));
+            parts.push(part);
+        }
+        for structure in ["dag", "tdag"] {
+            let (merged, single) = (path(&format!("merged-{structure}.svdag")), path("single.svdag"));
+            let mut args = vec!["merge", "-q", "--structure", structure, "-o", &merged];
+            args.extend(parts.iter().map(String::as_str));
+            ok(&svdag(&args));
+            let mut args = vec!["build", "-q", "-d", depth, "--structure", structure, "-o", &single];
+            args.extend(input.as_deref());
+            ok(&svdag(&args));
+            assert_eq!(std::fs::read(&merged).unwrap(), std::fs::read(&single).unwrap(), "{input:?} {structure}");
+        }
+        let out = path("out.svdag");
+        fails(&svdag(&["merge", "-q", "-o", &out, &parts[0], &parts[1]]), d, "6 of the 8 parts are missing");
+        fails(&svdag(&["stats", "-q", &parts[0]]), d, "merge the parts with `svdag merge`");
+    }
+    let out = path("out.svdag");
+    let o = svdag(&["build", "-q", "-d", "9", "--region", "3/10", "-o", &out]);
+    assert_eq!(o.status.code(), Some(2), "a usage error");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("power of 8"));
+    fails(&svdag(&["build", "-q", "-d", "9", "--region", "0/512", "-o", &out]), d, "at least 128 voxels a side");
+}

@@ -9,6 +9,12 @@ command line, through NumPy arrays::
     xyz = m.voxels()                            # (N, 3) uint32 grid coordinates
     inside = m.contains(points)                 # (N,) bool, for (N, 3) world points
     m.save("bunny.svdag"); svdag.load("bunny.svdag")
+
+A build splits into regions that any machine can build and one merge (``build_region``,
+``merge``; ``svdag.distributed.build`` maps the regions over a Dask cluster)::
+
+    parts = [svdag.build_region("bunny.obj", (i, 8), f"part_{i}.svdag", depth=11) for i in range(8)]
+    m = svdag.merge(parts)                      # the single build's DAG, word for word
     image = m.render(size=(512, 512))           # (512, 512, 4) uint8, CPU reference tracer
 
 Grid conventions (as in the CLI's docs/conventions.md): depth ``D`` is a ``2^D`` grid whose cube
@@ -28,7 +34,7 @@ import numpy as np
 from . import _svdag
 from ._svdag import SvdagError
 
-__all__ = ["Model", "SvdagError", "build", "gpu_adapter", "load", "__version__"]
+__all__ = ["Model", "SvdagError", "build", "build_region", "gpu_adapter", "load", "merge", "__version__"]
 __version__: str = _svdag.__version__
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -202,3 +208,41 @@ def load(path: PathLike) -> Model:
     """Loads an ``.svdag`` file (or an ooc_svo_builder ``.octree``) written by ``Model.save``
     or the CLI, at the depth it holds."""
     return Model(_svdag.build_path(os.fspath(path), None, None, None, "surface", "auto", False))
+
+
+def _region(region: Any) -> Tuple[int, int]:
+    if isinstance(region, str):
+        index, _, count = region.partition("/")
+        if not count:
+            raise ValueError(f"region {region!r}: write it as 'i/N', e.g. '3/64'")
+        return int(index), int(count)
+    index, count = region
+    return int(index), int(count)
+
+
+def build_region(
+    path: PathLike,
+    region: Any,
+    output: PathLike,
+    depth: Optional[int] = None,
+    voxel_size: Optional[float] = None,
+    bbox: Optional[Sequence[float]] = None,
+    colours: str = "auto",
+    normals: bool = False,
+) -> str:
+    """Builds region ``i`` of ``N`` of the mesh file ``path`` (``N`` a power of 8: the
+    Morton-ordered sub-cubes of a level; ``region`` as ``(i, N)`` or ``"i/N"``) and writes its
+    part file to ``output``, as ``svdag build --region i/N`` does; returns ``output`` as a
+    string. The grid is the whole mesh's, so every machine that has the mesh builds the same
+    part. Colours stay lossless in parts (``colours="lossy"`` is the merge's)."""
+    index, count = _region(region)
+    out = os.fspath(output)
+    _svdag.build_region_path(os.fspath(path), index, count, out, depth, voxel_size, _bbox(bbox), colours, normals)
+    return out
+
+
+def merge(parts: Sequence[PathLike], colours: str = "auto") -> Model:
+    """Merges the part files of a region build (all ``N``, any order) into the whole model,
+    equal word for word to the single build's; :class:`SvdagError` names missing, duplicate or
+    mismatched parts. ``colours``: ``"auto"``/``"lossless"``, ``"none"`` or ``"lossy"``."""
+    return Model(_svdag.merge_part_paths([os.fspath(p) for p in parts], colours))

@@ -53,3 +53,15 @@ def build_arrays(
     bbox: Optional[Tuple[float, float, float, float, float, float]] = None,
     fill: str = "surface",
 ) -> Model: ...
+def build_region_path(
+    path: str,
+    index: int,
+    count: int,
+    output: str,
+    depth: Optional[int] = None,
+    voxel_size: Optional[float] = None,
+    bbox: Optional[Tuple[float, ...]] = None,
+    colours: str = "auto",
+    normals: bool = False,
+) -> int: ...
+def merge_part_paths(paths: Sequence[str], colours: str = "auto") -> Model: ...

@@ -2,7 +2,9 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
-use svdag_core::{AxisDir, BuildOptions, BuildPath, Camera, ColourMode, Depth, Reducer, ShadeMode, StructureKind};
+use svdag_core::{
+    AxisDir, BuildOptions, BuildPath, Camera, ColourMode, Depth, Reducer, Region, ShadeMode, StructureKind,
+};
 
 /// The depth meshes are voxelized at unless `--depth` says otherwise (a 1024³ grid).
 pub const DEFAULT_MESH_DEPTH: u32 = 10;
@@ -193,6 +195,33 @@ pub enum Command {
         /// Print the statistics as one JSON object on stdout (as `stats --json`).
         #[arg(long)]
         json: bool,
+        /// Build only region i of N (N a power of 8: the Morton-ordered sub-cubes of a level) and
+        /// write it as a part file, which `svdag merge` combines with the other N - 1 (meshes).
+        #[arg(long, value_name = "i/N", value_parser = parse_region, conflicts_with_all = ["more", "json", "structure"])]
+        region: Option<Region>,
+    },
+    /// Merge the N part files of a region build (`build --region i/N`) into the whole model's
+    /// .svdag file: the same file as the single build's, word for word.
+    Merge {
+        /// The part files, all N of them, in any order.
+        #[arg(required = true, value_name = "PARTS")]
+        parts: Vec<PathBuf>,
+        /// The .svdag file to write.
+        #[arg(long, short)]
+        output: PathBuf,
+        /// Which structure to save.
+        #[arg(long, value_enum, default_value = "dag")]
+        structure: StructureArg,
+        /// The parts' colours (when they have them): auto or lossless (lossless), none, or lossy
+        /// (see --colour-error), over all voxels at once as the single build does.
+        #[arg(long, default_value = "auto", value_parser = parse_colours)]
+        colours: ColourMode,
+        /// With --colours lossy: the largest change of a colour channel of any voxel (0–64) [default: 4].
+        #[arg(long, value_name = "E", value_parser = clap::value_parser!(u8).range(0..=64))]
+        colour_error: Option<u8>,
+        /// Print the statistics as one JSON object on stdout (as `stats --json`).
+        #[arg(long)]
+        json: bool,
     },
     /// Print per-level SVO and DAG statistics.
     Stats {
@@ -285,6 +314,10 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
         None => parse(s).map(|n| (n, n)),
     };
     size.ok_or_else(|| format!("{s:?}: expected WxH or N, each 1..=16384"))
+}
+
+fn parse_region(s: &str) -> Result<Region, String> {
+    s.parse().map_err(|e: svdag_core::Error| e.to_string())
 }
 
 fn parse_depth(s: &str) -> Result<Depth, String> {

@@ -36,8 +36,12 @@ pub(super) fn run(cli: Cli) -> Result<()> {
     };
     match command {
         Command::View { path, depth, script } => view(path, depth, script),
-        Command::Build { input, more, output, structure, json } => {
+        Command::Build { input, output, region: Some(region), .. } => build_part(&input, region, &output, &bars),
+        Command::Build { input, more, output, structure, json, region: None } => {
             batch(&input, &more, |i, path| build(i, path, &output, structure, json, more.is_empty(), &bars))
+        }
+        Command::Merge { parts, output, structure, colours, colour_error, json } => {
+            merge(&parts, &output, structure, colours, colour_error, json, &bars)
         }
         Command::Stats { input, more, json, voxels } => {
             if !more.is_empty() && voxels.is_some() {
@@ -186,6 +190,87 @@ fn build(
             StructureKind::Tdag => s.tdag.nodes,
             _ => s.svo.nodes,
         },
+        file.buffer().bytes(),
+        output.display()
+    );
+    Ok(())
+}
+
+/// `build --region`: one region's part file.
+fn build_part(input: &InputArgs, region: svdag_core::Region, output: &Path, bars: &Bars) -> Result<()> {
+    ensure_extension(output, "svdag", "parts")?;
+    if input.colour_error.is_some() {
+        bail!(
+            "--colour-error applies to the merge (`svdag merge --colours lossy --colour-error E`): parts keep lossless colours"
+        );
+    }
+    let mut options = input.options();
+    if let svdag_core::ColourMode::Lossy { .. } = options.colours {
+        options.colours = svdag_core::ColourMode::Lossless;
+    }
+    let part = match input.input.as_deref() {
+        Some(path) => {
+            if options.depth.is_none() && options.frame.voxel_size.is_none() {
+                options.depth = Some(Depth::new(super::DEFAULT_MESH_DEPTH)?);
+            }
+            svdag_core::build_region(path, &options, region, bars)?
+        }
+        None => {
+            if options.frame.voxel_size.is_none() {
+                options.depth = Some(options.depth.unwrap_or(Depth::new(default_model::DEPTH)?));
+            }
+            svdag_core::build_region_mesh(default_model::NAME, &default_model::mesh()?, &options, region, bars)?
+        }
+    };
+    bars.begin(Stage::Write, 0);
+    part.save(output)?;
+    bars.finish(Stage::Write);
+    let levels = part.dag().levels();
+    let nodes: usize = levels.interior_levels().iter().map(|l| l.len()).sum::<usize>() + levels.bricks().len();
+    eprintln!(
+        "{}: region {region} ({} voxels, {nodes} unique nodes at levels {}..{}) written to {}",
+        input.input.as_deref().map_or(default_model::NAME.to_owned(), |p| p.display().to_string()),
+        part.voxels(),
+        region.level(),
+        part.depth().get(),
+        output.display()
+    );
+    Ok(())
+}
+
+/// `merge`: the parts of a region build into the whole model's file.
+fn merge(
+    parts: &[PathBuf],
+    output: &Path,
+    structure: StructureArg,
+    colours: svdag_core::ColourMode,
+    colour_error: Option<u8>,
+    json: bool,
+    bars: &Bars,
+) -> Result<()> {
+    ensure_extension(output, "svdag", "structures")?;
+    let colours = match (colours, colour_error) {
+        (svdag_core::ColourMode::Lossy { .. }, Some(max_error)) => svdag_core::ColourMode::Lossy { max_error },
+        (_, Some(_)) => bail!("--colour-error needs --colours lossy"),
+        (mode, None) => mode,
+    };
+    let options = svdag_core::BuildOptions { colours, ..Default::default() };
+    let model = svdag_core::merge_parts(parts, &options, bars)?;
+    let kind = structure.kind();
+    let file = model.to_file(kind, &options.budget)?;
+    bars.begin(Stage::Write, 0);
+    file.save(output)?;
+    bars.finish(Stage::Write);
+    let s = model.stats();
+    if json {
+        print_json(s, true)?;
+    }
+    eprintln!(
+        "merged {} parts: {} voxels at {}³ → {} ({} bytes) written to {}",
+        parts.len(),
+        s.voxels,
+        s.grid,
+        kind.to_string().to_uppercase(),
         file.buffer().bytes(),
         output.display()
     );
