@@ -312,7 +312,7 @@ pub fn build_region_mesh(
 /// let bunny = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj");
 /// let options = BuildOptions { depth: Some(Depth::new(8)?), ..Default::default() };
 /// let dir = std::env::temp_dir().join(format!("svdag-region-doc-{}", std::process::id()));
-/// std::fs::create_dir_all(&dir)?;
+/// std::fs::create_dir_all(&dir).expect("a scratch folder");
 /// let mut paths = Vec::new();
 /// for region in Region::all(8)? {
 ///     let path = dir.join(format!("part_{}.svdag", region.index()));
