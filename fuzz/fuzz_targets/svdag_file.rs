@@ -10,7 +10,7 @@ fuzz_target!(|data: &[u8]| {
     let path = common::scratch().join("in.svdag");
     std::fs::write(&path, data).expect("scratch write");
     // Half of the inputs get valid checksums (the header's over header and body, each attribute
-    // section's over the section: the colours', then the normals'), so that the structural checks
+    // section's over the section: the colours', the normals', then a part's), so that the structural checks
     // behind them are reached.
     if data.len() >= 80 && data[0] & 1 == 1 {
         let mut fixed = data.to_vec();
@@ -19,7 +19,7 @@ fuzz_target!(|data: &[u8]| {
         let crc = crc32(&fixed[..72], &fixed[80..end]);
         fixed[72..76].copy_from_slice(&crc.to_le_bytes());
         let mut at = end;
-        for _ in 0..2 {
+        for _ in 0..3 {
             // A section: 24 bytes of head (its word count at bytes 16–23), the words, the CRC.
             let Some(head) = fixed.get(at..at + 24) else { break };
             let words = u64::from_le_bytes(head[16..24].try_into().expect("8 bytes"));

@@ -365,12 +365,12 @@ impl WordBuffer {
         let mut mult: Vec<u64> = vec![1; layout.node_starts[0].len()];
         for l in 0..bl {
             let mut below = vec![0u64; layout.node_starts[l + 1].len()];
-            let next = &layout.node_starts[l + 1];
+            let next = StartRanks::new(&layout.node_starts[l + 1]);
             for (&s, &m) in layout.node_starts[l].iter().zip(&mult) {
                 let s = s as usize;
                 let n = (words[s] & HEADER_MASK_BITS).count_ones() as usize;
                 for &ptr in &words[s + 1..s + 1 + n] {
-                    let i = next.binary_search(&ptr).expect("validated pointer");
+                    let i = next.rank(ptr);
                     below[i] = below[i].saturating_add(m);
                 }
             }
@@ -398,10 +398,10 @@ impl WordBuffer {
         let words = &self.words;
         let mut interior = Vec::with_capacity(bl);
         for l in 0..bl {
-            let next = &layout.node_starts[l + 1];
-            // `next` is sorted (validate lays levels out in order), so a child's id is the rank of
-            // its word index there.
-            let id_of = |ptr: u32| NodeId(next.binary_search(&ptr).expect("validated pointer") as u32);
+            // The next level's starts are sorted (validate lays levels out in order), so a child's
+            // id is the rank of its word index among them.
+            let next = StartRanks::new(&layout.node_starts[l + 1]);
+            let id_of = |ptr: u32| NodeId(next.rank(ptr) as u32);
             let mut starts = vec![0u32];
             let mut kids = Vec::new();
             let mut masks = Vec::new();
@@ -574,5 +574,42 @@ impl Iterator for Voxels<'_> {
                 self.stack.push(v);
             }
         }
+    }
+}
+
+/// The rank of a node's first word among a level's sorted node starts, in constant time: a bit a
+/// word of the level's span (set at each start) and the count of starts before each 64-word
+/// block, about a tenth of a byte a word (a binary search a pointer was most of a large file's
+/// load).
+struct StartRanks {
+    base: u32,
+    bits: Vec<u64>,
+    before: Vec<u32>,
+}
+
+impl StartRanks {
+    fn new(starts: &[u32]) -> StartRanks {
+        let base = starts.first().copied().unwrap_or(0);
+        let span = starts.last().map_or(0, |&l| (l - base) as usize + 1);
+        let mut bits = vec![0u64; span.div_ceil(64)];
+        for &s in starts {
+            let o = (s - base) as usize;
+            bits[o / 64] |= 1 << (o % 64);
+        }
+        let mut before = Vec::with_capacity(bits.len());
+        let mut n = 0u32;
+        for b in &bits {
+            before.push(n);
+            n += b.count_ones();
+        }
+        StartRanks { base, bits, before }
+    }
+
+    /// The rank of `start`, which must be one of the starts (a validated pointer).
+    fn rank(&self, start: u32) -> usize {
+        let o = (start - self.base) as usize;
+        let (block, bit) = (o / 64, o % 64);
+        debug_assert!(self.bits[block] >> bit & 1 == 1, "a validated pointer names a node start");
+        self.before[block] as usize + (self.bits[block] & ((1u64 << bit) - 1)).count_ones() as usize
     }
 }

@@ -109,7 +109,9 @@ pub use pipeline::{
     build_mesh,
 };
 pub use progress::{NoProgress, Progress, Stage};
-pub use region::{MIN_REGION_BITS, Part, Region, build_region, build_region_mesh, merge_parts};
+pub use region::{
+    MIN_REGION_BITS, MergedParts, Part, Region, build_region, build_region_mesh, merge_part_files, merge_parts,
+};
 pub use solid::fill_solid;
 pub use stats::{ColourStats, FrameStats, LevelStats, NormalStats, Stats, StructureStats, Timings};
 pub use stream::{StreamOptions, StreamedDag, build_dag_streaming};

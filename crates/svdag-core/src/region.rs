@@ -24,7 +24,7 @@ use crate::progress::{Progress, Stage};
 use crate::stats::Timings;
 use crate::stream::{StreamOptions, Tables};
 use crate::voxelize::GridFrame;
-use crate::{Dag, Depth, EncodedColours, EncodedNormals, Error, NodeId, Result, WordBuffer};
+use crate::{Dag, Depth, EncodedColours, EncodedNormals, Error, NodeId, Result, StructureKind, WordBuffer};
 use std::path::{Path, PathBuf};
 
 /// The smallest region side, as a power of two of voxels (the voxelizer's cell).
@@ -340,11 +340,85 @@ pub fn build_region(
 }
 
 /// Merges the part files `paths` (in any order) into the model of the whole build: the minimal
-/// DAG equal word for word to the single build's, with its statistics, colours (encoded as
-/// `options.colours` asks: lossless, or lossy over all voxels) and normals. Every part's header
-/// is checked first: [`Error::MissingParts`], [`Error::DuplicatePart`] and
-/// [`Error::PartMismatch`] name the parts; then they are loaded one at a time, in region order.
+/// DAG equal word for word to the single build's, with its statistics (the TDAG's included),
+/// colours (encoded as `options.colours` asks: lossless, or lossy over all voxels) and normals.
+/// [`merge_part_files`] and [`MergedParts::into_model`]; see there for the checks.
 pub fn merge_parts(paths: &[impl AsRef<Path>], options: &BuildOptions, progress: &dyn Progress) -> Result<Model> {
+    merge_part_files(paths, options, progress)?.into_model(progress)
+}
+
+/// The whole build's minimal DAG and voxel attributes, merged from its parts, before any
+/// statistics: what a file is written from without building the TDAG ([`MergedParts::into_file`])
+/// or a [`Model`] is made of ([`MergedParts::into_model`]).
+#[derive(Clone, Debug)]
+pub struct MergedParts {
+    name: String,
+    frame: GridFrame,
+    dag: Dag,
+    colours: Option<Vec<[u8; 3]>>,
+    normals: Option<Vec<u16>>,
+    colour_mode: ColourMode,
+    merge_ms: f64,
+}
+
+impl MergedParts {
+    /// The merged minimal DAG.
+    pub fn dag(&self) -> &Dag {
+        &self.dag
+    }
+
+    /// The build's grid frame.
+    pub fn frame(&self) -> GridFrame {
+        self.frame
+    }
+
+    /// The model, with its statistics (which build the TDAG) and its colours encoded.
+    pub fn into_model(self, progress: &dyn Progress) -> Result<Model> {
+        let mut t = Timings { reduce: self.merge_ms, ..Timings::default() };
+        let (colours, psnr) = crate::pipeline::encode_attribute_colours(self.colours, self.colour_mode, &mut t);
+        let mut model = Model::new(self.name, InputKind::Svdag, self.frame, (None, None), self.dag, t, progress)?;
+        model.set_colours(colours, psnr);
+        model.set_normals(self.normals.map(|n| EncodedNormals::new(&n)));
+        Ok(model)
+    }
+
+    /// The `.svdag` file of the DAG or the TDAG, with the colours and normals, made without the
+    /// statistics (so a DAG's costs no TDAG). [`Error::BadRegion`] for an SVO, which needs the
+    /// voxels ([`MergedParts::into_model`], then [`Model::to_file`]).
+    pub fn into_file(self, kind: StructureKind) -> Result<SvdagFile> {
+        let buffer = match kind {
+            StructureKind::Dag => WordBuffer::from_dag(&self.dag)?,
+            StructureKind::Tdag => WordBuffer::from_tdag(&crate::Tdag::from_dag(&self.dag))?,
+            StructureKind::Svo => {
+                return Err(Error::BadRegion {
+                    region: "merge".into(),
+                    why: "an SVO is written from the model (into_model)",
+                });
+            }
+        };
+        drop(self.dag);
+        let mut file = SvdagFile::new(self.frame, buffer);
+        let (colours, _) =
+            crate::pipeline::encode_attribute_colours(self.colours, self.colour_mode, &mut Timings::default());
+        if let Some(c) = colours {
+            file = file.with_colours(c)?;
+        }
+        if let Some(n) = self.normals {
+            file = file.with_normals(EncodedNormals::new(&n))?;
+        }
+        Ok(file)
+    }
+}
+
+/// Merges the part files `paths` (in any order) into the whole build's DAG and attributes.
+/// Every part's header is checked first: [`Error::MissingParts`], [`Error::DuplicatePart`] and
+/// [`Error::PartMismatch`] name the parts; then they are loaded one at a time, in region order,
+/// so that memory is the result plus one part.
+pub fn merge_part_files(
+    paths: &[impl AsRef<Path>],
+    options: &BuildOptions,
+    progress: &dyn Progress,
+) -> Result<MergedParts> {
     let start = web_time::Instant::now();
     let mut infos: Vec<(PartInfo, PathBuf)> = Vec::with_capacity(paths.len());
     for p in paths {
@@ -425,13 +499,15 @@ pub fn merge_parts(paths: &[impl AsRef<Path>], options: &BuildOptions, progress:
     }
     let dag = merger.finish(progress)?;
     progress.finish(Stage::Reduce);
-    let mut t = Timings { reduce: start.elapsed().as_secs_f64() * 1e3, ..Timings::default() };
-    let name = format!("{} parts of {}", count, first_path.display());
-    let (colours, psnr) = crate::pipeline::encode_attribute_colours(colours, options.colours, &mut t);
-    let mut model = Model::new(name, InputKind::Svdag, first.frame, (None, None), dag, t, progress)?;
-    model.set_colours(colours, psnr);
-    model.set_normals(normals.map(|n| EncodedNormals::new(&n)));
-    Ok(model)
+    Ok(MergedParts {
+        name: format!("{} parts of {}", count, first_path.display()),
+        frame: first.frame,
+        dag,
+        colours,
+        normals,
+        colour_mode: options.colours,
+        merge_ms: start.elapsed().as_secs_f64() * 1e3,
+    })
 }
 
 /// How many missing parts [`Error::MissingParts`] lists.

@@ -13,7 +13,7 @@
 
 use crate::mesh::Mesh;
 use crate::progress::{Progress, Stage};
-use crate::tree::{Dag, InteriorLevel, NodeKey, NodeLevels, node_key};
+use crate::tree::{Dag, InteriorLevel, NodeLevels};
 use crate::voxelize::{Binned, GridFrame};
 use crate::{Brick, ChildMask, Depth, Error, NodeId, Result};
 use rustc_hash::FxHashMap;
@@ -63,12 +63,34 @@ pub struct StreamedDag {
 type RegionVoxels = (Vec<Vec<(u64, u64)>>, Vec<([u8; 3], u16)>);
 
 /// The global per-level tables: each distinct node once, with its id.
+///
+/// A level's table holds only `(id, hash)` pairs, 8 bytes a node: a candidate is compared with
+/// the node stored under the id in the level itself. A table of whole keys (36 bytes of mask
+/// and children and the id) was five times the size, most of a large streamed build's memory.
 pub(crate) struct Tables {
     depth: Depth,
     brick_ids: FxHashMap<u64, u32>,
     bricks: Vec<Brick>,
-    node_ids: Vec<FxHashMap<NodeKey, u32>>,
+    node_ids: Vec<hashbrown::HashTable<(u32, u32)>>,
     levels: Vec<InteriorLevel>,
+}
+
+/// The 32-bit hash a node table keeps of a node with `mask` and `children`.
+fn node_hash(mask: ChildMask, children: &[u32]) -> u32 {
+    use std::hash::Hasher;
+    let mut h = rustc_hash::FxHasher::default();
+    h.write_u8(mask.0);
+    for &c in children {
+        h.write_u32(c);
+    }
+    let h = h.finish();
+    (h >> 32) as u32 ^ h as u32
+}
+
+/// A kept 32-bit hash spread over the 64 bits the table takes (its low bits pick the bucket, its
+/// top seven are the bucket's tag), the same whenever it is recomputed (on growth).
+fn spread(h: u32) -> u64 {
+    u64::from(h).wrapping_mul(0x9e37_79b9_7f4a_7c15)
 }
 
 impl Tables {
@@ -78,7 +100,7 @@ impl Tables {
             depth,
             brick_ids: FxHashMap::default(),
             bricks: Vec::new(),
-            node_ids: (0..bl).map(|_| FxHashMap::default()).collect(),
+            node_ids: (0..bl).map(|_| hashbrown::HashTable::new()).collect(),
             levels: (0..bl).map(|_| InteriorLevel::new()).collect(),
         }
     }
@@ -93,16 +115,23 @@ impl Tables {
     }
 
     pub(crate) fn node(&mut self, level: usize, mask: ChildMask, children: &[u32]) -> u32 {
-        let key = node_key(mask, children.iter().copied());
-        let next = self.levels[level].len() as u32;
-        let id = *self.node_ids[level].entry(key).or_insert(next);
-        if id == next {
-            let mut kids = [NodeId(0); 8];
-            for (k, &c) in kids.iter_mut().zip(children) {
-                *k = NodeId(c);
-            }
-            self.levels[level].push(mask, &kids[..children.len()]);
+        let h = node_hash(mask, children);
+        let stored = &self.levels[level];
+        let same = |&(id, hash): &(u32, u32)| {
+            hash == h
+                && stored.mask(NodeId(id)) == mask
+                && stored.children(NodeId(id)).iter().map(|c| c.0).eq(children.iter().copied())
+        };
+        if let Some(&(id, _)) = self.node_ids[level].find(spread(h), same) {
+            return id;
         }
+        let id = stored.len() as u32;
+        self.node_ids[level].insert_unique(spread(h), (id, h), |&(_, hash)| spread(hash));
+        let mut kids = [NodeId(0); 8];
+        for (k, &c) in kids.iter_mut().zip(children) {
+            *k = NodeId(c);
+        }
+        self.levels[level].push(mask, &kids[..children.len()]);
         id
     }
 
@@ -231,8 +260,11 @@ pub(crate) fn build_region_dag(
     options: &StreamOptions,
     progress: &dyn Progress,
 ) -> Result<StreamedDag> {
-    let binned = Binned::new(mesh, frame, depth);
     let d = depth.get();
+    // Only the region's cells are binned: (its corner, its side) in cells.
+    let side = 1u32 << (d - level - d.min(crate::voxelize::SUBCUBE_BITS));
+    let corner = crate::morton::decode(index).map(|c| c * side);
+    let binned = Binned::within(mesh, frame, depth, Some((corner, corner.map(|c| c + side - 1))));
     debug_assert!(d - level >= binned.cell_bits());
     // The region's cells: those whose code at the region's level is `index` (cells are in order).
     let shift = 3 * (d - level - binned.cell_bits());

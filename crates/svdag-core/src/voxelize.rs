@@ -145,7 +145,7 @@ impl GridFrame {
 }
 
 /// Sub-cube side, as a power of two: 128³ cells, a 256 KiB bitmap.
-const SUBCUBE_BITS: u32 = 7;
+pub(crate) const SUBCUBE_BITS: u32 = 7;
 
 /// Voxelizes a mesh into the grid `frame` at `depth`. Reports [`Stage::Voxelize`] progress per
 /// sub-cube and stops with [`Error::Cancelled`] when `progress` asks.
@@ -306,6 +306,12 @@ pub(crate) struct Binned {
 impl Binned {
     /// Bins the mesh's triangles at `depth`.
     pub(crate) fn new(mesh: &Mesh, frame: &GridFrame, depth: Depth) -> Binned {
+        Binned::within(mesh, frame, depth, None)
+    }
+
+    /// [`Binned::new`] for the cells inside one aligned box only, `(lo, hi)` inclusive in cells
+    /// (a region build's: the other cells are never rasterised, so their pairs are not made).
+    pub(crate) fn within(mesh: &Mesh, frame: &GridFrame, depth: Depth, cells: Option<([u32; 3], [u32; 3])>) -> Binned {
         let s = depth.get().min(SUBCUBE_BITS);
         let grid_max = (depth.grid() - 1) as u32;
         let tris: Vec<[[f64; 3]; 3]> =
@@ -315,7 +321,13 @@ impl Binned {
             .enumerate()
             .flat_map_iter(|(i, v)| {
                 let (lo, hi) = cell_bounds(v, grid_max);
-                let (lo, hi) = (lo.map(|c| c >> s), hi.map(|c| c >> s));
+                let (mut lo, mut hi) = (lo.map(|c| c >> s), hi.map(|c| c >> s));
+                if let Some((box_lo, box_hi)) = cells {
+                    for k in 0..3 {
+                        lo[k] = lo[k].max(box_lo[k]);
+                        hi[k] = hi[k].min(box_hi[k]);
+                    }
+                }
                 let mut out = Vec::new();
                 for z in lo[2]..=hi[2] {
                     for y in lo[1]..=hi[1] {

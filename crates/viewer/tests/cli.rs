@@ -549,6 +549,17 @@ fn region_builds_merge_into_the_single_build() {
             ok(&svdag(&args));
             assert_eq!(std::fs::read(&merged).unwrap(), std::fs::read(&single).unwrap(), "{input:?} {structure}");
         }
+        // With --json the merge makes the model's statistics, the single build's.
+        let merged = path("merged-json.svdag");
+        let mut args = vec!["merge", "-q", "--json", "-o", &merged];
+        args.extend(parts.iter().map(String::as_str));
+        let stats = json(&svdag(&args));
+        let mut args = vec!["stats", "-q", "--json", "-d", depth];
+        args.extend(input.as_deref());
+        let single = json(&svdag(&args));
+        for key in ["voxels", "dag", "tdag", "levels"] {
+            assert_eq!(stats[key], single[key], "{input:?}: {key}");
+        }
         let out = path("out.svdag");
         fails(&svdag(&["merge", "-q", "-o", &out, &parts[0], &parts[1]]), d, "6 of the 8 parts are missing");
         fails(&svdag(&["stats", "-q", &parts[0]]), d, "merge the parts with `svdag merge`");

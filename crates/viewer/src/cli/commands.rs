@@ -255,21 +255,26 @@ fn merge(
         (mode, None) => mode,
     };
     let options = svdag_core::BuildOptions { colours, ..Default::default() };
-    let model = svdag_core::merge_parts(parts, &options, bars)?;
+    let merged = svdag_core::merge_part_files(parts, &options, bars)?;
     let kind = structure.kind();
-    let file = model.to_file(kind, &options.budget)?;
+    // Statistics (and so the TDAG) only when asked for, or for an SVO (made from the model).
+    let file = if json || kind == StructureKind::Svo {
+        let model = merged.into_model(bars)?;
+        if json {
+            print_json(model.stats(), true)?;
+        }
+        model.to_file(kind, &options.budget)?
+    } else {
+        merged.into_file(kind)?
+    };
     bars.begin(Stage::Write, 0);
     file.save(output)?;
     bars.finish(Stage::Write);
-    let s = model.stats();
-    if json {
-        print_json(s, true)?;
-    }
     eprintln!(
         "merged {} parts: {} voxels at {}³ → {} ({} bytes) written to {}",
         parts.len(),
-        s.voxels,
-        s.grid,
+        file.voxels(),
+        file.buffer().depth().grid(),
         kind.to_string().to_uppercase(),
         file.buffer().bytes(),
         output.display()
