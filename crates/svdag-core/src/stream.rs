@@ -196,17 +196,33 @@ impl Tables {
     }
 }
 
-/// What [`stream_cells`] hands over: the tables, the nodes at the regions' level, and the voxels'
+/// The regions' roots: `(Morton code at the regions' level, id)`, in order.
+type Roots = Vec<(u64, u32)>;
+
+/// What [`stream_cells`] hands over besides its tables and the regions' roots: the voxels'
 /// figures and attributes.
 struct Streamed {
-    tables: Tables,
-    roots: Vec<(u64, u32)>,
     voxels: u64,
     regions: usize,
     largest: usize,
     reduce_seconds: f64,
     colours: Vec<[u8; 3]>,
     normals: Vec<u16>,
+}
+
+impl Streamed {
+    /// The build's result: `dag`, with `top_seconds` of reduction above the regions.
+    fn with_dag(self, dag: Dag, top_seconds: f64, options: &StreamOptions) -> StreamedDag {
+        StreamedDag {
+            dag,
+            voxels: self.voxels,
+            regions: self.regions,
+            largest_region_voxels: self.largest,
+            reduce_seconds: self.reduce_seconds + top_seconds,
+            colours: options.colours.then_some(self.colours),
+            normals: options.normals.then_some(self.normals),
+        }
+    }
 }
 
 /// Builds the minimal DAG of a mesh region by region; polls `progress` for cancellation per
@@ -230,20 +246,13 @@ pub fn build_dag_streaming(
 ) -> Result<StreamedDag> {
     let binned = Binned::new(mesh, frame, depth);
     let region_bits = options.region_bits.max(binned.cell_bits()).min(depth.get());
-    let s = stream_cells(mesh, &binned, depth, 0..binned.cell_count(), region_bits, options, progress)?;
+    let (tables, roots, s) =
+        stream_cells(mesh, &binned, depth, 0..binned.cell_count(), region_bits, options, progress)?;
     progress.begin(Stage::Reduce, 0);
     let top_start = web_time::Instant::now();
-    let dag = s.tables.finish(s.roots, depth.get() - region_bits, progress)?;
+    let dag = tables.finish(roots, depth.get() - region_bits, progress)?;
     progress.finish(Stage::Reduce);
-    Ok(StreamedDag {
-        dag,
-        voxels: s.voxels,
-        regions: s.regions,
-        largest_region_voxels: s.largest,
-        reduce_seconds: s.reduce_seconds + top_start.elapsed().as_secs_f64(),
-        colours: options.colours.then_some(s.colours),
-        normals: options.normals.then_some(s.normals),
-    })
+    Ok(s.with_dag(dag, top_start.elapsed().as_secs_f64(), options))
 }
 
 /// The minimal DAG of one region's voxels (the region at `level` whose Morton code there is
@@ -279,11 +288,9 @@ pub(crate) fn build_region_dag(
     };
     let (start, end) = (first_at_least(index), first_at_least(index + 1));
     let region_bits = options.region_bits.max(binned.cell_bits()).min(d - level);
-    let s = stream_cells(mesh, &binned, depth, start..end, region_bits, options, progress)?;
+    let (mut tables, mut cur, s) = stream_cells(mesh, &binned, depth, start..end, region_bits, options, progress)?;
     progress.begin(Stage::Reduce, 0);
     let top_start = web_time::Instant::now();
-    let mut tables = s.tables;
-    let mut cur = s.roots;
     for l in (level..d - region_bits).rev() {
         if progress.cancelled() {
             return Err(Error::Cancelled);
@@ -292,15 +299,7 @@ pub(crate) fn build_region_dag(
     }
     let dag = tables.into_subtree(level)?;
     progress.finish(Stage::Reduce);
-    Ok(StreamedDag {
-        dag,
-        voxels: s.voxels,
-        regions: s.regions,
-        largest_region_voxels: s.largest,
-        reduce_seconds: s.reduce_seconds + top_start.elapsed().as_secs_f64(),
-        colours: options.colours.then_some(s.colours),
-        normals: options.normals.then_some(s.normals),
-    })
+    Ok(s.with_dag(dag, top_start.elapsed().as_secs_f64(), options))
 }
 
 /// Voxelizes and reduces the cells `cells` of `binned` in regions of `2^region_bits` voxels a
@@ -314,7 +313,7 @@ fn stream_cells(
     region_bits: u32,
     options: &StreamOptions,
     progress: &dyn Progress,
-) -> Result<Streamed> {
+) -> Result<(Tables, Roots, Streamed)> {
     let top = depth.get() - region_bits;
     // Regions: runs of cells sharing the prefix at level `top`.
     let shift = 3 * (region_bits - binned.cell_bits());
@@ -380,5 +379,6 @@ fn stream_cells(
         pending = next.transpose()?;
     }
     progress.finish(Stage::Voxelize);
-    Ok(Streamed { tables, roots, voxels, regions: regions.len(), largest, reduce_seconds, colours, normals })
+    let figures = Streamed { voxels, regions: regions.len(), largest, reduce_seconds, colours, normals };
+    Ok((tables, roots, figures))
 }

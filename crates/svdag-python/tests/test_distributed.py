@@ -1,24 +1,13 @@
 """Region builds from Python (issue 15): build_region, merge and svdag.distributed.build over a
 Dask LocalCluster of two worker processes, against the single build, byte for byte."""
 
-import os
-import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
+from test_svdag import BUNNY, cli
 
 import svdag
 import svdag.distributed
-
-REPO = Path(__file__).resolve().parents[3]
-BUNNY = REPO / "tests" / "fixtures" / "models" / "bunny.obj"
-
-
-def cli(*args: str) -> subprocess.CompletedProcess:
-    exe = os.environ.get("SVDAG_CLI") or shutil.which("svdag")
-    assert exe, "set SVDAG_CLI to the svdag binary (scripts/test.sh does) or put svdag on the PATH"
-    return subprocess.run([exe, *args], capture_output=True, text=True, check=True)
 
 
 def single_build(tmp_path: Path, depth: int) -> bytes:
