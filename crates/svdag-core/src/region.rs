@@ -461,17 +461,18 @@ pub fn merge_part_files(
     }
     let count = first.region.count();
     if infos.len() as u64 != count {
-        let mut have = infos.iter().map(|(i, _)| i.region.index).peekable();
+        // The first missing indices from the gaps between the parts given (never a walk over all
+        // `count`, which may be 8^14).
         let mut missing = Vec::new();
-        for i in 0..count {
-            if have.peek() == Some(&i) {
-                have.next();
-            } else {
-                missing.push(i);
+        let mut next = 0u64;
+        for index in infos.iter().map(|(i, _)| i.region.index).chain([count]) {
+            missing.extend((next..index).take(MISSING_LISTED - missing.len()));
+            next = index + 1;
+            if missing.len() == MISSING_LISTED {
+                break;
             }
         }
-        let more = missing.len().saturating_sub(MISSING_LISTED);
-        missing.truncate(MISSING_LISTED);
+        let more = usize::try_from(count - infos.len() as u64 - missing.len() as u64).unwrap_or(usize::MAX);
         return Err(Error::MissingParts { count, missing, more });
     }
     crate::pipeline::require_attributes(&first_path, options, first.colours, first.normals)?;

@@ -136,6 +136,26 @@ fn incomplete_duplicate_and_mismatched_parts_are_refused_by_name() {
         merge_parts(&set, &options, &NoProgress),
         Err(Error::SvdagFile { problem: SvdagFileProblem::NotPart, .. })
     ));
+    // A part that says it is one of 8^14 regions: the error lists the first missing ones at once
+    // (no walk over all 8^14 indices).
+    let mut bytes = std::fs::read(&paths[0]).unwrap();
+    let section = bytes.len() - 4 * (6 + 6 + 1);
+    let data = section + 4 * 6;
+    bytes[data..data + 4].copy_from_slice(&21u32.to_le_bytes());
+    bytes[data + 4..data + 8].copy_from_slice(&14u32.to_le_bytes());
+    let crc = crc32fast::hash(&bytes[section..bytes.len() - 4]);
+    let end = bytes.len();
+    bytes[end - 4..].copy_from_slice(&crc.to_le_bytes());
+    let one_of_many = dir.join("one_of_8_to_the_14.svdag");
+    std::fs::write(&one_of_many, &bytes).unwrap();
+    match merge_parts(&[&one_of_many], &BuildOptions { depth: None, ..options }, &NoProgress) {
+        Err(Error::MissingParts { count, missing, more }) => {
+            assert_eq!(count, 1 << 42);
+            assert_eq!(missing, (1..17).collect::<Vec<u64>>());
+            assert_eq!(more as u64, (1 << 42) - 17);
+        }
+        other => panic!("one of 8^14: {other:?}"),
+    }
     // Regions too small for the depth, and regions that are not.
     assert!(matches!(
         build_region(BUNNY, &options, Region::new(0, 64).unwrap(), &NoProgress),
