@@ -382,19 +382,14 @@ impl MergedParts {
         Ok(model)
     }
 
-    /// The `.svdag` file of the DAG or the TDAG, with the colours and normals, made without the
-    /// statistics (so a DAG's costs no TDAG). [`Error::BadRegion`] for an SVO, which needs the
-    /// voxels ([`MergedParts::into_model`], then [`Model::to_file`]).
-    pub fn into_file(self, kind: StructureKind) -> Result<SvdagFile> {
+    /// The `.svdag` file of `kind` with the colours and normals. A DAG's or a TDAG's is made
+    /// without the statistics (so a DAG's costs no TDAG); an SVO's goes through the model
+    /// ([`MergedParts::into_model`], [`Model::to_file`] within `budget`), which rebuilds it.
+    pub fn into_file(self, kind: StructureKind, budget: &MemoryBudget, progress: &dyn Progress) -> Result<SvdagFile> {
         let buffer = match kind {
             StructureKind::Dag => WordBuffer::from_dag(&self.dag)?,
             StructureKind::Tdag => WordBuffer::from_tdag(&crate::Tdag::from_dag(&self.dag))?,
-            StructureKind::Svo => {
-                return Err(Error::BadRegion {
-                    region: "merge".into(),
-                    why: "an SVO is written from the model (into_model)",
-                });
-            }
+            StructureKind::Svo => return self.into_model(progress)?.to_file(kind, budget),
         };
         drop(self.dag);
         let mut file = SvdagFile::new(self.frame, buffer);

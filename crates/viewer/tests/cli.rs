@@ -521,9 +521,9 @@ fn solid_fill() {
 }
 
 /// `build --region i/N` writes part files (the bundled model and a mesh file); `merge` combines
-/// them, in any order, into the single build's file byte for byte (DAG and TDAG, with colours);
-/// an incomplete set, a part used as a model and bad regions fail with one line, non-zero, and
-/// no output.
+/// them, in any order, into the single build's file byte for byte (DAG, SVO and TDAG, with
+/// colours); an incomplete set, a part used as a model and bad regions fail with one line,
+/// non-zero, and no output.
 #[test]
 fn region_builds_merge_into_the_single_build() {
     let dir = tempfile::tempdir().unwrap();
@@ -539,7 +539,7 @@ fn region_builds_merge_into_the_single_build() {
             ok(&svdag(&args));
             parts.push(part);
         }
-        for structure in ["dag", "tdag"] {
+        for structure in ["dag", "svo", "tdag"] {
             let (merged, single) = (path(&format!("merged-{structure}.svdag")), path("single.svdag"));
             let mut args = vec!["merge", "-q", "--structure", structure, "-o", &merged];
             args.extend(parts.iter().map(String::as_str));

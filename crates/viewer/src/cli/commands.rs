@@ -257,15 +257,13 @@ fn merge(
     let options = svdag_core::BuildOptions { colours, ..Default::default() };
     let merged = svdag_core::merge_part_files(parts, &options, bars)?;
     let kind = structure.kind();
-    // Statistics (and so the TDAG) only when asked for, or for an SVO (made from the model).
-    let file = if json || kind == StructureKind::Svo {
+    // Statistics (and so the TDAG) only when asked for.
+    let file = if json {
         let model = merged.into_model(bars)?;
-        if json {
-            print_json(model.stats(), true)?;
-        }
+        print_json(model.stats(), true)?;
         model.to_file(kind, &options.budget)?
     } else {
-        merged.into_file(kind)?
+        merged.into_file(kind, &options.budget, bars)?
     };
     bars.begin(Stage::Write, 0);
     file.save(output)?;
