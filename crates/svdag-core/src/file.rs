@@ -185,6 +185,23 @@ impl SvdagFile {
         Ok(SvdagFile { colours: Some(colours), ..self })
     }
 
+    /// The file with whichever of the colours and normals are given ([`SvdagFile::with_colours`],
+    /// [`SvdagFile::with_normals`]).
+    pub(crate) fn with_attributes(
+        self,
+        colours: Option<EncodedColours>,
+        normals: Option<EncodedNormals>,
+    ) -> Result<SvdagFile> {
+        let file = match colours {
+            Some(c) => self.with_colours(c)?,
+            None => self,
+        };
+        match normals {
+            Some(n) => file.with_normals(n),
+            None => Ok(file),
+        }
+    }
+
     /// The voxel colours, when the file has them.
     pub fn colours(&self) -> Option<&EncodedColours> {
         self.colours.as_ref()
@@ -307,11 +324,7 @@ impl SvdagFile {
         f.seek(SeekFrom::Start(len - section_bytes)).map_err(|e| Error::io(path, e))?;
         let mut left = section_bytes;
         let (_, words) =
-            read_section(&mut f, &mut left, header.voxels, budget, &PART_SECTION).map_err(|e| match e {
-                SectionError::Io(e) => Error::io(path, e),
-                SectionError::Limit(e) => e,
-                SectionError::Bad(p) => problem(p),
-            })?;
+            read_section(&mut f, &mut left, header.voxels, budget, &PART_SECTION).map_err(|e| e.of(path))?;
         if words.len() != PART_WORDS {
             return Err(problem(SvdagFileProblem::BadPart(PART_SECTION.length)));
         }
@@ -375,11 +388,7 @@ impl SvdagFile {
         if body_voxels != voxels {
             return Err(problem(SvdagFileProblem::VoxelCountMismatch { header: voxels, body: body_voxels }));
         }
-        let section_error = |e| match e {
-            SectionError::Io(e) => Error::io(path, e),
-            SectionError::Limit(e) => e,
-            SectionError::Bad(p) => problem(p),
-        };
+        let section_error = |e: SectionError| e.of(path);
         let mut left = len - expected;
         let mut last = None;
         let mut colours = None;
@@ -500,6 +509,17 @@ enum SectionError {
     Io(std::io::Error),
     Limit(Error),
     Bad(SvdagFileProblem),
+}
+
+impl SectionError {
+    /// The error of the file at `path`.
+    fn of(self, path: &Path) -> Error {
+        match self {
+            SectionError::Io(e) => Error::io(path, e),
+            SectionError::Limit(e) => e,
+            SectionError::Bad(p) => Error::SvdagFile { path: path.to_owned(), problem: p },
+        }
+    }
 }
 
 /// Reads an attribute section of `kind` from the `left` bytes after what came before (less what

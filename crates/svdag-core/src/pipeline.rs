@@ -405,14 +405,8 @@ impl Model {
 
     /// The structure of `kind` as an `.svdag` file in the model's frame.
     pub fn to_file(&self, kind: StructureKind, budget: &MemoryBudget) -> Result<SvdagFile> {
-        let mut file = SvdagFile::new(self.frame, self.structure_buffer(kind, budget)?);
-        if let Some(c) = &self.colours {
-            file = file.with_colours(c.clone())?;
-        }
-        if let Some(n) = &self.normals {
-            file = file.with_normals(n.clone())?;
-        }
-        Ok(file)
+        SvdagFile::new(self.frame, self.structure_buffer(kind, budget)?)
+            .with_attributes(self.colours.clone(), self.normals.clone())
     }
 
     /// Gives the model its normals and their figures.

@@ -167,13 +167,8 @@ impl Part {
 
     /// Writes the part file (an `.svdag` file of kind 3, `docs/formats.md`) atomically.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
-        let mut file = SvdagFile::new(self.frame, WordBuffer::from_dag(&self.dag)?);
-        if let Some(c) = &self.colours {
-            file = file.with_colours(c.clone())?;
-        }
-        if let Some(n) = &self.normals {
-            file = file.with_normals(n.clone())?;
-        }
+        let mut file = SvdagFile::new(self.frame, WordBuffer::from_dag(&self.dag)?)
+            .with_attributes(self.colours.clone(), self.normals.clone())?;
         file.part = Some(self.part_words().to_vec());
         file.save(path)
     }
@@ -189,21 +184,12 @@ impl Part {
         let path = path.as_ref();
         let mut file = SvdagFile::load_part_within(path, budget)?;
         let words = file.part.take().expect("a part file has a part section");
-        let info = PartInfo::parse(path, file.buffer().depth(), &words)?;
+        let (region, depth, fingerprint) = parse_part_section(path, file.buffer().depth(), &words)?;
         let (colours, normals) = (file.take_colours(), file.take_normals());
         let voxels = file.voxels();
         let frame = file.frame();
         let dag = file.into_buffer().decode_dag().map_err(Error::Encoding)?;
-        Ok(Part {
-            region: info.region,
-            depth: info.depth,
-            frame,
-            fingerprint: info.fingerprint,
-            dag,
-            voxels,
-            colours,
-            normals,
-        })
+        Ok(Part { region, depth, frame, fingerprint, dag, voxels, colours, normals })
     }
 
     fn part_words(&self) -> [u32; PART_WORDS] {
@@ -223,33 +209,45 @@ struct PartInfo {
     normals: bool,
 }
 
+/// The region, the build's depth and the fingerprint in the part section's words `w` of a part
+/// whose body has depth `body_depth`.
+fn parse_part_section(path: &Path, body_depth: Depth, w: &[u32]) -> Result<(Region, Depth, u64)> {
+    let bad = |what| Error::SvdagFile { path: path.to_owned(), problem: crate::SvdagFileProblem::BadPart(what) };
+    let depth = Depth::new(w[0]).map_err(|_| bad("the build's depth is out of range"))?;
+    let index = u64::from(w[2]) | u64::from(w[3]) << 32;
+    let level = w[1];
+    if level > 21 || index >> (3 * level) != 0 {
+        return Err(bad("the region index is not below 8^level"));
+    }
+    if level + body_depth.get() != depth.get() || body_depth.get() < MIN_REGION_BITS {
+        return Err(bad("the body's depth is not the build's less the region's level"));
+    }
+    Ok((Region { level, index }, depth, u64::from(w[4]) | u64::from(w[5]) << 32))
+}
+
 impl PartInfo {
-    /// The part section's words of a part whose body has depth `body_depth`.
-    fn parse(path: &Path, body_depth: Depth, w: &[u32]) -> Result<PartInfo> {
-        let bad = |what| Error::SvdagFile { path: path.to_owned(), problem: crate::SvdagFileProblem::BadPart(what) };
-        let depth = Depth::new(w[0]).map_err(|_| bad("the build's depth is out of range"))?;
-        let index = u64::from(w[2]) | u64::from(w[3]) << 32;
-        let level = w[1];
-        if level > 21 || index >> (3 * level) != 0 {
-            return Err(bad("the region index is not below 8^level"));
-        }
-        if level + body_depth.get() != depth.get() || body_depth.get() < MIN_REGION_BITS {
-            return Err(bad("the body's depth is not the build's less the region's level"));
-        }
+    fn read(path: &Path, budget: &MemoryBudget) -> Result<PartInfo> {
+        let header = SvdagFile::read_part_header(path, budget)?;
+        let (region, depth, fingerprint) = parse_part_section(path, header.depth, &header.words)?;
         Ok(PartInfo {
-            region: Region { level, index },
+            region,
             depth,
-            frame: GridFrame::UNIT,
-            fingerprint: u64::from(w[4]) | u64::from(w[5]) << 32,
-            colours: false,
-            normals: false,
+            frame: header.frame,
+            fingerprint,
+            colours: header.colours,
+            normals: header.normals,
         })
     }
 
-    fn read(path: &Path, budget: &MemoryBudget) -> Result<PartInfo> {
-        let header = SvdagFile::read_part_header(path, budget)?;
-        let info = PartInfo::parse(path, header.depth, &header.words)?;
-        Ok(PartInfo { frame: header.frame, colours: header.colours, normals: header.normals, ..info })
+    fn of(part: &Part) -> PartInfo {
+        PartInfo {
+            region: part.region,
+            depth: part.depth,
+            frame: part.frame,
+            fingerprint: part.fingerprint,
+            colours: part.colours.is_some(),
+            normals: part.normals.is_some(),
+        }
     }
 }
 
@@ -392,16 +390,9 @@ impl MergedParts {
             StructureKind::Svo => return self.into_model(progress)?.to_file(kind, budget),
         };
         drop(self.dag);
-        let mut file = SvdagFile::new(self.frame, buffer);
         let (colours, _) =
             crate::pipeline::encode_attribute_colours(self.colours, self.colour_mode, &mut Timings::default());
-        if let Some(c) = colours {
-            file = file.with_colours(c)?;
-        }
-        if let Some(n) = self.normals {
-            file = file.with_normals(EncodedNormals::new(&n))?;
-        }
-        Ok(file)
+        SvdagFile::new(self.frame, buffer).with_attributes(colours, self.normals.map(|n| EncodedNormals::new(&n)))
     }
 }
 
@@ -480,7 +471,7 @@ pub fn merge_part_files(
             return Err(Error::Cancelled);
         }
         let part = Part::load_within(path, &options.budget)?;
-        if part_info(&part) != *info {
+        if PartInfo::of(&part) != *info {
             let what = "its contents (the file changed while the parts were merged)";
             return Err(Error::PartMismatch { path: path.clone(), other: path.clone(), what });
         }
@@ -508,17 +499,6 @@ pub fn merge_part_files(
 
 /// How many missing parts [`Error::MissingParts`] lists.
 const MISSING_LISTED: usize = 16;
-
-fn part_info(part: &Part) -> PartInfo {
-    PartInfo {
-        region: part.region,
-        depth: part.depth,
-        frame: part.frame,
-        fingerprint: part.fingerprint,
-        colours: part.colours.is_some(),
-        normals: part.normals.is_some(),
-    }
-}
 
 /// The global tables of a merge and the regions' roots so far.
 struct Merger {

@@ -270,25 +270,16 @@ pub(crate) fn build_region_dag(
     progress: &dyn Progress,
 ) -> Result<StreamedDag> {
     let d = depth.get();
-    // Only the region's cells are binned: (its corner, its side) in cells.
-    let side = 1u32 << (d - level - d.min(crate::voxelize::SUBCUBE_BITS));
+    // Only the region's cells are binned (its corner and side in cells), so every binned cell is
+    // one of the region's.
+    let cell_bits = crate::voxelize::cell_bits(depth);
+    debug_assert!(d - level >= cell_bits);
+    let side = 1u32 << (d - level - cell_bits);
     let corner = crate::morton::decode(index).map(|c| c * side);
     let binned = Binned::within(mesh, frame, depth, Some((corner, corner.map(|c| c + side - 1))));
-    debug_assert!(d - level >= binned.cell_bits());
-    // The region's cells: those whose code at the region's level is `index` (cells are in order).
-    let shift = 3 * (d - level - binned.cell_bits());
-    let code = |i: usize| binned.cell_code(i) >> shift;
-    let first_at_least = |v: u64| {
-        let (mut lo, mut hi) = (0, binned.cell_count());
-        while lo < hi {
-            let mid = (lo + hi) / 2;
-            if code(mid) < v { lo = mid + 1 } else { hi = mid }
-        }
-        lo
-    };
-    let (start, end) = (first_at_least(index), first_at_least(index + 1));
-    let region_bits = options.region_bits.max(binned.cell_bits()).min(d - level);
-    let (mut tables, mut cur, s) = stream_cells(mesh, &binned, depth, start..end, region_bits, options, progress)?;
+    let region_bits = options.region_bits.max(cell_bits).min(d - level);
+    let cells = 0..binned.cell_count();
+    let (mut tables, mut cur, s) = stream_cells(mesh, &binned, depth, cells, region_bits, options, progress)?;
     progress.begin(Stage::Reduce, 0);
     let top_start = web_time::Instant::now();
     for l in (level..d - region_bits).rev() {

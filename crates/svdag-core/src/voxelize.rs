@@ -145,7 +145,12 @@ impl GridFrame {
 }
 
 /// Sub-cube side, as a power of two: 128³ cells, a 256 KiB bitmap.
-pub(crate) const SUBCUBE_BITS: u32 = 7;
+const SUBCUBE_BITS: u32 = 7;
+
+/// The side of the voxelizer's cells at `depth`, as a power of two of voxels.
+pub(crate) fn cell_bits(depth: Depth) -> u32 {
+    depth.get().min(SUBCUBE_BITS)
+}
 
 /// Voxelizes a mesh into the grid `frame` at `depth`. Reports [`Stage::Voxelize`] progress per
 /// sub-cube and stops with [`Error::Cancelled`] when `progress` asks.
@@ -312,7 +317,7 @@ impl Binned {
     /// [`Binned::new`] for the cells inside one aligned box only, `(lo, hi)` inclusive in cells
     /// (a region build's: the other cells are never rasterised, so their pairs are not made).
     pub(crate) fn within(mesh: &Mesh, frame: &GridFrame, depth: Depth, cells: Option<([u32; 3], [u32; 3])>) -> Binned {
-        let s = depth.get().min(SUBCUBE_BITS);
+        let s = cell_bits(depth);
         let grid_max = (depth.grid() - 1) as u32;
         let tris: Vec<[[f64; 3]; 3]> =
             mesh.triangles.par_iter().map(|t| t.map(|i| frame.to_grid(depth, mesh.positions[i as usize]))).collect();

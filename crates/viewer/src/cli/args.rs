@@ -102,10 +102,8 @@ impl InputArgs {
             reducer: self.reducer,
             path,
             force: self.force,
-            colours: match (self.colours, self.colour_error) {
-                (ColourMode::Lossy { .. }, Some(max_error)) => ColourMode::Lossy { max_error },
-                (mode, _) => mode,
-            },
+            // A --colour-error without lossy is refused by the commands (`colour_mode`) first.
+            colours: colour_mode(self.colours, self.colour_error).unwrap_or(self.colours),
             normals: if self.normals { svdag_core::NormalMode::Required } else { svdag_core::NormalMode::None },
             frame: svdag_core::FrameOptions { bbox: self.bbox, voxel_size: self.voxel_size },
             fill: match self.fill {
@@ -314,6 +312,15 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
         None => parse(s).map(|n| (n, n)),
     };
     size.ok_or_else(|| format!("{s:?}: expected WxH or N, each 1..=16384"))
+}
+
+/// `--colours` with `--colour-error` applied; an error when `--colour-error` comes without lossy.
+pub fn colour_mode(colours: ColourMode, colour_error: Option<u8>) -> Result<ColourMode, &'static str> {
+    match (colours, colour_error) {
+        (ColourMode::Lossy { .. }, Some(max_error)) => Ok(ColourMode::Lossy { max_error }),
+        (_, Some(_)) => Err("--colour-error needs --colours lossy"),
+        (mode, None) => Ok(mode),
+    }
 }
 
 fn parse_region(s: &str) -> Result<Region, String> {

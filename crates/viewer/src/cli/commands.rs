@@ -1,6 +1,6 @@
 //! What each subcommand does, on top of svdag-core and svdag-gpu.
 
-use super::args::{Cli, Command, ExportFormat, InputArgs, RenderArgs, ScriptArgs, StructureArg};
+use super::args::{Cli, Command, ExportFormat, InputArgs, RenderArgs, ScriptArgs, StructureArg, colour_mode};
 use crate::default_model;
 use crate::progress::Bars;
 use anyhow::{Context, Result, bail, ensure};
@@ -90,16 +90,11 @@ fn load(input: &InputArgs, bars: &Bars) -> Result<Model> {
 
 /// [`load`] of `path` (the bundled model for `None`) with the options of `input`.
 fn load_path(input: &InputArgs, path: Option<&Path>, bars: &Bars) -> Result<Model> {
-    if input.colour_error.is_some() && !matches!(input.colours, svdag_core::ColourMode::Lossy { .. }) {
-        anyhow::bail!("--colour-error needs --colours lossy");
-    }
+    colour_mode(input.colours, input.colour_error).map_err(anyhow::Error::msg)?;
     let mut options = input.options();
+    default_depth(&mut options, path)?;
     match path {
         Some(path) => {
-            if options.depth.is_none() && options.frame.voxel_size.is_none() && InputKind::of(path)? == InputKind::Mesh
-            {
-                options.depth = Some(Depth::new(super::DEFAULT_MESH_DEPTH)?);
-            }
             let model = svdag_core::build(path, &options, bars)?;
             if let Some(note) = model.colour_note() {
                 eprintln!("svdag: {}: {note}", model.name());
@@ -107,9 +102,6 @@ fn load_path(input: &InputArgs, path: Option<&Path>, bars: &Bars) -> Result<Mode
             Ok(model)
         }
         None => {
-            if options.frame.voxel_size.is_none() {
-                options.depth = Some(options.depth.unwrap_or(Depth::new(default_model::DEPTH)?));
-            }
             let t = std::time::Instant::now();
             let mesh = default_model::mesh()?;
             let load_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -118,6 +110,22 @@ fn load_path(input: &InputArgs, path: Option<&Path>, bars: &Bars) -> Result<Mode
             Ok(model)
         }
     }
+}
+
+/// Gives `options` the depth a mesh is built at when neither `--depth` nor `--voxel-size` is
+/// given: [`super::DEFAULT_MESH_DEPTH`] for a mesh file, the bundled model's for `None`.
+fn default_depth(options: &mut svdag_core::BuildOptions, path: Option<&Path>) -> Result<()> {
+    if options.depth.is_some() || options.frame.voxel_size.is_some() {
+        return Ok(());
+    }
+    match path {
+        Some(path) if InputKind::of(path)? == InputKind::Mesh => {
+            options.depth = Some(Depth::new(super::DEFAULT_MESH_DEPTH)?);
+        }
+        Some(_) => {}
+        None => options.depth = Some(Depth::new(default_model::DEPTH)?),
+    }
+    Ok(())
 }
 
 /// Runs `one` on the input of `input` and on each of `more` (issue 12's batches): one failure
@@ -208,19 +216,10 @@ fn build_part(input: &InputArgs, region: svdag_core::Region, output: &Path, bars
     if let svdag_core::ColourMode::Lossy { .. } = options.colours {
         options.colours = svdag_core::ColourMode::Lossless;
     }
+    default_depth(&mut options, input.input.as_deref())?;
     let part = match input.input.as_deref() {
-        Some(path) => {
-            if options.depth.is_none() && options.frame.voxel_size.is_none() {
-                options.depth = Some(Depth::new(super::DEFAULT_MESH_DEPTH)?);
-            }
-            svdag_core::build_region(path, &options, region, bars)?
-        }
-        None => {
-            if options.frame.voxel_size.is_none() {
-                options.depth = Some(options.depth.unwrap_or(Depth::new(default_model::DEPTH)?));
-            }
-            svdag_core::build_region_mesh(default_model::NAME, &default_model::mesh()?, &options, region, bars)?
-        }
+        Some(path) => svdag_core::build_region(path, &options, region, bars)?,
+        None => svdag_core::build_region_mesh(default_model::NAME, &default_model::mesh()?, &options, region, bars)?,
     };
     bars.begin(Stage::Write, 0);
     part.save(output)?;
@@ -249,11 +248,7 @@ fn merge(
     bars: &Bars,
 ) -> Result<()> {
     ensure_extension(output, "svdag", "structures")?;
-    let colours = match (colours, colour_error) {
-        (svdag_core::ColourMode::Lossy { .. }, Some(max_error)) => svdag_core::ColourMode::Lossy { max_error },
-        (_, Some(_)) => bail!("--colour-error needs --colours lossy"),
-        (mode, None) => mode,
-    };
+    let colours = colour_mode(colours, colour_error).map_err(anyhow::Error::msg)?;
     let options = svdag_core::BuildOptions { colours, ..Default::default() };
     let merged = svdag_core::merge_part_files(parts, &options, bars)?;
     let kind = structure.kind();
