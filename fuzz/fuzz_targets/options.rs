@@ -1,4 +1,4 @@
-//! The text parsers of cameras, options and statistics JSON; a camera that parses renders a small
+//! The text parsers of cameras, options (regions `i/N` among them) and statistics JSON; a camera that parses renders a small
 //! frame with no NaN-driven surprise, and statistics that parse read back as they are written.
 #![no_main]
 
@@ -13,6 +13,10 @@ fuzz_target!(|data: &[u8]| {
     let _ = text.parse::<ColourMode>();
     if let Ok(b) = text.parse::<svdag_core::Bounds>() {
         assert!((0..3).all(|k| b.min[k] <= b.max[k]), "a parsed box is ordered");
+    }
+    if let Ok(region) = text.parse::<svdag_core::Region>() {
+        assert!(region.index() < region.count(), "a parsed region is below its count");
+        assert_eq!(region.to_string().parse::<svdag_core::Region>().ok(), Some(region), "regions read back as written");
     }
     if let Ok(stats) = svdag_core::Stats::from_json(text) {
         assert_eq!(svdag_core::Stats::from_json(&stats.to_json()).ok(), Some(stats), "stats read back as written");

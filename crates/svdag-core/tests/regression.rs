@@ -34,6 +34,7 @@ fn load(path: &Path) -> Result<(), String> {
             .and_then(|model| model.voxel_set(&budget).map(drop)),
         "camera" => Camera::parse_perspective(&std::fs::read_to_string(path).unwrap()).map(drop).map_err(Into::into),
         "bbox" => std::fs::read_to_string(path).unwrap().parse::<svdag_core::Bounds>().map(drop).map_err(Into::into),
+        "region" => std::fs::read_to_string(path).unwrap().trim().parse::<svdag_core::Region>().map(drop),
         "json" => svdag_core::Stats::from_json(&std::fs::read_to_string(path).unwrap()).map(drop),
         other => panic!("{}: no loader for .{other}", path.display()),
     };
