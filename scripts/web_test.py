@@ -8,8 +8,8 @@ chromedriver's WebDriver protocol (plain HTTP, no client library), and checks:
 3. a structure switch (Space, as on the desktop) shows the SVO: the title says so, and the SVO's
    image equals the DAG's (the same voxels);
 4. a file dropped on the canvas (the bundled bunny, as a synthetic drop of a `File` built from its
-   bytes, on the page opened at `?depth=10`) is built in the page's build worker: the stats shown
-   become `svdag stats bunny.obj -d 10 --normals --json`, and the page went on drawing frames
+   bytes, on the page opened at `?depth=11`) is built in the page's build worker: the stats shown
+   become `svdag stats bunny.obj -d 11 --normals --json`, and the page went on drawing frames
    meanwhile, its progress signal (#svdag-progress, what the bar shows) moving;
 5. the canvas's viewport equals the native viewer's (`svdag view --screenshot` under Xvfb, same
    window size) within a stated tolerance: at least 99.5 % of the viewport's pixels within 2
@@ -40,7 +40,7 @@ from PIL import Image
 
 WIDTH, HEIGHT = 1280, 800
 DEPTH = 8  # the page's default depth (crates/viewer/src/lib.rs, VIEWER_DEPTH on wasm32)
-DROP_DEPTH = 10  # the depth the dropped file is built at (`?depth=10`)
+DROP_DEPTH = 11  # the depth the dropped file is built at (`?depth=11`): builds long enough to span several of SwiftShader's frames
 # Columns of the window the viewport spans, with a margin: the left panel is 250 points wide and
 # the right one 330 (crates/viewer/src/viewer/mod.rs).
 VIEW_X = (290, WIDTH - 350)

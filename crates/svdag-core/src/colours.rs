@@ -121,6 +121,31 @@ impl Bits {
         }
         self.len += u64::from(w);
     }
+
+    /// Appends every bit of `other`.
+    pub(crate) fn append(&mut self, other: &Bits) {
+        let s = (self.len % 32) as u32;
+        if s == 0 {
+            self.words.extend_from_slice(&other.words);
+        } else {
+            let last = self.words.len() - 1;
+            let (mut i, mut rest) = (0, other.len);
+            // Whole words of `other` shifted in; its last, partial one bit by bit (as pushes).
+            while rest >= 32 {
+                let w = other.words[i];
+                self.words[last + i] |= w << s;
+                self.words.push(w >> (32 - s));
+                i += 1;
+                rest -= 32;
+            }
+            self.len += other.len - rest;
+            if rest > 0 {
+                self.push(other.words[i], rest as u32);
+            }
+            return;
+        }
+        self.len += other.len;
+    }
 }
 
 /// The `w`-bit field at bit `pos` of `words` (zero past the end).
@@ -136,63 +161,216 @@ fn read(words: &[u32], pos: u64, w: u32) -> u32 {
 
 /// Encodes `colours` by `codec`.
 pub fn encode_colours_with(colours: &[[u8; 3]], codec: ColourCodec) -> EncodedColours {
-    let palette = if codec == ColourCodec::Rgb8 { Default::default() } else { palette_of(colours) };
-    encode_with_palette(colours, codec, palette)
+    let palette = (codec != ColourCodec::Rgb8).then(|| Palette::of(colours));
+    match codec {
+        ColourCodec::Rgb8 => encode_rgb8(colours),
+        ColourCodec::Palette => encode_palette(colours, &palette.expect("made for the palette codec")),
+        ColourCodec::BlockPalette => {
+            block_palette(colours, &palette.expect("made for the block palette")).into_encoded(colours.len())
+        }
+    }
 }
 
-/// [`encode_colours_with`] given the palette and each colour's index in it ([`palette_of`];
-/// unused for `Rgb8`).
-fn encode_with_palette(
-    colours: &[[u8; 3]],
-    codec: ColourCodec,
-    (palette, lookup): (Vec<u32>, rustc_hash::FxHashMap<u32, u32>),
-) -> EncodedColours {
-    let voxels = colours.len() as u64;
-    if codec == ColourCodec::Rgb8 {
+/// Voxels a part of the parallel encoders: whole blocks, and a multiple of 32 so that the fixed-width
+/// codecs' parts start on word boundaries.
+const PART_VOXELS: usize = 1 << 16;
+
+/// Each part of `colours` encoded by `encode_part` on all cores, appended in order.
+fn encode_parts(colours: &[[u8; 3]], encode_part: impl Fn(&[[u8; 3]]) -> Bits + Sync) -> Bits {
+    use rayon::prelude::*;
+    let parts: Vec<Bits> = colours.par_chunks(PART_VOXELS).map(&encode_part).collect();
+    let mut all = Bits::new();
+    for p in &parts {
+        all.append(p);
+    }
+    all
+}
+
+fn encode_rgb8(colours: &[[u8; 3]]) -> EncodedColours {
+    let bits = encode_parts(colours, |part| {
         let mut bits = Bits::new();
-        for &c in colours {
+        for &c in part {
             bits.push(pack(c), 24);
         }
-        return EncodedColours { codec, voxels, words: bits.words, regions: [0; 3] };
-    }
-    let index = |c: [u8; 3]| lookup[&pack(c)];
-    let pbits = bits_for(palette.len() as u64);
-    let mut words = vec![palette.len() as u32];
-    words.extend_from_slice(&palette);
-    if codec == ColourCodec::Palette {
+        bits
+    });
+    EncodedColours { codec: ColourCodec::Rgb8, voxels: colours.len() as u64, words: bits.words, regions: [0; 3] }
+}
+
+fn encode_palette(colours: &[[u8; 3]], palette: &Palette) -> EncodedColours {
+    let pbits = palette.bits();
+    let bits = encode_parts(colours, |part| {
         let mut bits = Bits::new();
-        for &c in colours {
-            bits.push(index(c), pbits);
+        let mut run = (u32::MAX, 0);
+        for &c in part {
+            let c = pack(c);
+            if c != run.0 {
+                run = (c, palette.index(c));
+            }
+            bits.push(run.1, pbits);
         }
-        words.extend(bits.words);
-        return EncodedColours { codec, voxels, words, regions: [0; 3] };
+        bits
+    });
+    let mut words = palette.header();
+    words.extend(bits.words);
+    EncodedColours { codec: ColourCodec::Palette, voxels: colours.len() as u64, words, regions: [0; 3] }
+}
+
+/// The palette: the distinct colours as a bitmap over the 2^24 colours (2 MiB) with the count of
+/// colours before each of its words, so that a colour's index is a read and a popcount (no hash).
+struct Palette {
+    bitmap: Vec<u64>,
+    before: Vec<u32>,
+    len: u64,
+}
+
+impl Palette {
+    /// The palette of `colours`, on all cores.
+    fn of(colours: &[[u8; 3]]) -> Palette {
+        use rayon::prelude::*;
+        const WORDS: usize = 1 << 18;
+        let part = colours.len().div_ceil(rayon::current_num_threads()).max(PART_VOXELS);
+        let bitmap = colours
+            .par_chunks(part)
+            .map(|chunk| {
+                let mut bitmap = vec![0u64; WORDS];
+                for &c in chunk {
+                    let c = pack(c);
+                    bitmap[(c >> 6) as usize] |= 1 << (c & 63);
+                }
+                bitmap
+            })
+            .reduce_with(|mut a, b| {
+                a.iter_mut().zip(&b).for_each(|(x, y)| *x |= y);
+                a
+            })
+            .unwrap_or_else(|| vec![0u64; WORDS]);
+        let mut before = Vec::with_capacity(WORDS);
+        let mut len = 0u32;
+        for w in &bitmap {
+            before.push(len);
+            len += w.count_ones();
+        }
+        Palette { bitmap, before, len: u64::from(len) }
     }
-    let (mut records, mut local, mut indices) = (Vec::new(), Bits::new(), Bits::new());
-    let mut block_colours: Vec<u32> = Vec::with_capacity(BLOCK_VOXELS);
-    for block in colours.chunks(BLOCK_VOXELS) {
-        block_colours.clear();
-        block_colours.extend(block.iter().map(|&c| index(c)));
-        block_colours.sort_unstable();
-        block_colours.dedup();
-        let k = block_colours.len() as u32;
-        records.push(u32::try_from(local.len).expect("colour region under 2^32 bits"));
-        records.push(u32::try_from(indices.len).expect("index region under 2^32 bits"));
-        records.push(k);
-        for &p in &block_colours {
-            local.push(p, pbits);
-        }
-        let kbits = bits_for(u64::from(k));
-        for &c in block {
-            let i = block_colours.binary_search(&index(c)).expect("in the block") as u32;
-            indices.push(i, kbits);
-        }
+
+    /// Bits of an index into the palette.
+    fn bits(&self) -> u32 {
+        bits_for(self.len)
     }
-    let start = words.len();
-    let regions = [start, start + records.len(), start + records.len() + local.words.len()];
-    words.extend(records);
-    words.extend(local.words);
-    words.extend(indices.words);
-    EncodedColours { codec, voxels, words, regions }
+
+    /// The index of colour `c` (packed; in the palette).
+    #[inline]
+    fn index(&self, c: u32) -> u32 {
+        let w = (c >> 6) as usize;
+        self.before[w] + (self.bitmap[w] & ((1u64 << (c & 63)) - 1)).count_ones()
+    }
+
+    /// Word 0 (the palette's size) and the palette's colours, ascending: how the palette codecs'
+    /// words begin.
+    fn header(&self) -> Vec<u32> {
+        let mut words = Vec::with_capacity(1 + self.len as usize);
+        words.push(self.len as u32);
+        for (i, &w) in self.bitmap.iter().enumerate() {
+            let mut m = w;
+            while m != 0 {
+                words.push((i as u32) << 6 | m.trailing_zeros());
+                m &= m - 1;
+            }
+        }
+        words
+    }
+}
+
+/// [`ColourCodec::BlockPalette`]'s words of a run of blocks, made on all cores part by part: the
+/// blocks' records (offsets relative to the run's regions), their colours and their indices.
+struct BlockParts {
+    /// Word 0 and the palette.
+    header: Vec<u32>,
+    /// Each part's records (three words a block, offsets from the part's own regions), colour and
+    /// index regions.
+    parts: Vec<(Vec<u32>, Bits, Bits)>,
+}
+
+/// Every block's colours and indices, part by part on all cores.
+fn block_palette(colours: &[[u8; 3]], palette: &Palette) -> BlockParts {
+    use rayon::prelude::*;
+    let pbits = palette.bits();
+    let parts = colours
+        .par_chunks(PART_VOXELS)
+        .map(|part| {
+            let (mut records, mut local, mut indices) = (Vec::new(), Bits::new(), Bits::new());
+            let mut index = [0u32; BLOCK_VOXELS];
+            let mut distinct: Vec<u32> = Vec::with_capacity(BLOCK_VOXELS);
+            for block in part.chunks(BLOCK_VOXELS) {
+                // The block's colours as palette indices, and its distinct ones ascending (a
+                // block holds few, mostly in runs: the last one is checked first).
+                distinct.clear();
+                let mut last = u32::MAX;
+                let mut run = (u32::MAX, 0); // the last colour and its index: most voxels repeat it
+                for (i, &c) in block.iter().enumerate() {
+                    let c = pack(c);
+                    if c != run.0 {
+                        run = (c, palette.index(c));
+                    }
+                    let p = run.1;
+                    index[i] = p;
+                    if p != last {
+                        last = p;
+                        if let Err(at) = distinct.binary_search(&p) {
+                            distinct.insert(at, p);
+                        }
+                    }
+                }
+                let k = distinct.len() as u32;
+                records.extend([local.len as u32, indices.len as u32, k]);
+                for &p in &distinct {
+                    local.push(p, pbits);
+                }
+                let kbits = bits_for(u64::from(k));
+                let mut last = (u32::MAX, 0);
+                for &p in &index[..block.len()] {
+                    if p != last.0 {
+                        last = (p, distinct.binary_search(&p).expect("in the block") as u32);
+                    }
+                    indices.push(last.1, kbits);
+                }
+            }
+            (records, local, indices)
+        })
+        .collect();
+    BlockParts { header: palette.header(), parts }
+}
+
+impl BlockParts {
+    /// The words the parts will take.
+    fn words(&self) -> u64 {
+        let (records, colour_bits, index_bits) =
+            self.parts.iter().fold((0, 0, 0), |(r, c, i), p| (r + p.0.len() as u64, c + p.1.len, i + p.2.len));
+        self.header.len() as u64 + records + colour_bits.div_ceil(32) + index_bits.div_ceil(32)
+    }
+
+    /// The parts as one encoding of `voxels` voxels: records offset by the parts before, regions
+    /// appended.
+    fn into_encoded(self, voxels: usize) -> EncodedColours {
+        let BlockParts { header: mut words, parts } = self;
+        let (mut records, mut local, mut indices) = (Vec::new(), Bits::new(), Bits::new());
+        for (part_records, part_local, part_indices) in &parts {
+            let (at, idx) = (
+                u32::try_from(local.len).expect("colour region under 2^32 bits"),
+                u32::try_from(indices.len).expect("index region under 2^32 bits"),
+            );
+            records.extend(part_records.chunks_exact(3).flat_map(|r| [at + r[0], idx + r[1], r[2]]));
+            local.append(part_local);
+            indices.append(part_indices);
+        }
+        let start = words.len();
+        let regions = [start, start + records.len(), start + records.len() + local.words.len()];
+        words.extend(records);
+        words.extend(local.words);
+        words.extend(indices.words);
+        EncodedColours { codec: ColourCodec::BlockPalette, voxels: voxels as u64, words, regions }
+    }
 }
 
 /// The lossy step of `--colours lossy` (issue 11): each 64-voxel block's colours merged where
@@ -201,29 +379,37 @@ fn encode_with_palette(
 /// colour joins the first of its block's kept colours within `max_error`, else is kept itself;
 /// deterministic, and fewer colours a block make the block palette smaller.
 pub fn quantize_colours(colours: &[[u8; 3]], max_error: u8) -> Vec<[u8; 3]> {
-    let mut out = Vec::with_capacity(colours.len());
-    let mut kept: Vec<[u8; 3]> = Vec::with_capacity(BLOCK_VOXELS);
-    for block in colours.chunks(BLOCK_VOXELS) {
-        kept.clear();
-        for &c in block {
-            let near = kept.iter().find(|k| (0..3).all(|a| k[a].abs_diff(c[a]) <= max_error));
-            out.push(match near {
-                Some(&k) => k,
-                None => {
-                    kept.push(c);
-                    c
-                }
-            });
+    use rayon::prelude::*;
+    // Blocks are independent: on all cores, PART_VOXELS at a time.
+    let mut out = vec![[0u8; 3]; colours.len()];
+    out.par_chunks_mut(PART_VOXELS).zip(colours.par_chunks(PART_VOXELS)).for_each(|(out, part)| {
+        let mut kept: Vec<[u8; 3]> = Vec::with_capacity(BLOCK_VOXELS);
+        for (out, block) in out.chunks_mut(BLOCK_VOXELS).zip(part.chunks(BLOCK_VOXELS)) {
+            kept.clear();
+            for (o, &c) in out.iter_mut().zip(block) {
+                let near = kept.iter().find(|k| (0..3).all(|a| k[a].abs_diff(c[a]) <= max_error));
+                *o = match near {
+                    Some(&k) => k,
+                    None => {
+                        kept.push(c);
+                        c
+                    }
+                };
+            }
         }
-    }
+    });
     out
 }
 
 /// The peak signal-to-noise ratio of `approx` against `exact` over every channel of every voxel,
 /// in dB (infinite where they are equal).
 pub fn colour_psnr(exact: &[[u8; 3]], approx: &[[u8; 3]]) -> f64 {
-    let sum: u64 =
-        exact.iter().zip(approx).flat_map(|(a, b)| (0..3).map(move |k| u64::from(a[k].abs_diff(b[k])).pow(2))).sum();
+    use rayon::prelude::*;
+    let sum: u64 = exact
+        .par_iter()
+        .zip(approx)
+        .map(|(a, b)| (0..3).map(|k| u64::from(a[k].abs_diff(b[k])).pow(2)).sum::<u64>())
+        .sum();
     if sum == 0 {
         return f64::INFINITY;
     }
@@ -231,52 +417,25 @@ pub fn colour_psnr(exact: &[[u8; 3]], approx: &[[u8; 3]]) -> f64 {
     10.0 * (255.0f64 * 255.0 / mse).log10()
 }
 
-/// The palette (distinct colours, ascending) and each colour's index in it.
-fn palette_of(colours: &[[u8; 3]]) -> (Vec<u32>, rustc_hash::FxHashMap<u32, u32>) {
-    let distinct: rustc_hash::FxHashSet<u32> = colours.iter().map(|&c| pack(c)).collect();
-    let mut palette: Vec<u32> = distinct.into_iter().collect();
-    palette.sort_unstable();
-    let lookup = palette.iter().enumerate().map(|(i, &c)| (c, i as u32)).collect();
-    (palette, lookup)
-}
-
-/// Words each codec would take for `colours`, in the order rgb8, palette, block palette (from
-/// the palette size and each block's colour count, without encoding).
-fn codec_words(colours: &[[u8; 3]], palette_len: u64) -> [u64; 3] {
-    use rayon::prelude::*;
-    let n = colours.len() as u64;
-    let pbits = u64::from(bits_for(palette_len));
-    let (colour_bits, index_bits) = colours
-        .par_chunks(BLOCK_VOXELS)
-        .map(|block| {
-            let mut c: Vec<u32> = block.iter().map(|&c| pack(c)).collect();
-            c.sort_unstable();
-            c.dedup();
-            let k = c.len() as u64;
-            (k * pbits, block.len() as u64 * u64::from(bits_for(k)))
-        })
-        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-    let blocks = n.div_ceil(BLOCK_VOXELS as u64);
-    [
-        (24 * n).div_ceil(32),
-        1 + palette_len + (n * pbits).div_ceil(32),
-        1 + palette_len + 3 * blocks + colour_bits.div_ceil(32) + index_bits.div_ceil(32),
-    ]
-}
-
-/// Encodes `colours` losslessly by whichever codec takes the fewest words (sized first, then
-/// only that one encoded).
+/// Encodes `colours` losslessly by whichever codec takes the fewest words: the palette and the
+/// block palette are made (on all cores, in one pass over the blocks), the other two codecs' sizes
+/// follow from the palette's, and only a smaller one than the block palette is then encoded.
 pub fn encode_colours(colours: &[[u8; 3]]) -> EncodedColours {
-    let palette = palette_of(colours);
-    let sizes = codec_words(colours, palette.0.len() as u64);
-    // Ties go to the block palette, then the palette.
+    let n = colours.len() as u64;
+    let palette = Palette::of(colours);
+    let blocks = block_palette(colours, &palette);
+    let sizes = [(24 * n).div_ceil(32), 1 + palette.len + (n * u64::from(palette.bits())).div_ceil(32), blocks.words()];
     let codec =
         [(sizes[2], ColourCodec::BlockPalette), (sizes[1], ColourCodec::Palette), (sizes[0], ColourCodec::Rgb8)]
             .into_iter()
             .min_by_key(|&(w, _)| w)
             .expect("three codecs")
             .1;
-    let e = encode_with_palette(colours, codec, palette);
+    let e = match codec {
+        ColourCodec::BlockPalette => blocks.into_encoded(colours.len()),
+        ColourCodec::Palette => encode_palette(colours, &palette),
+        ColourCodec::Rgb8 => encode_rgb8(colours),
+    };
     debug_assert_eq!(e.words.len() as u64, sizes[codec.id() as usize], "{codec:?} sized right");
     e
 }
@@ -464,6 +623,44 @@ mod tests {
         assert_eq!(encode_colours(&sample(10_000, 3)).codec, ColourCodec::BlockPalette);
         let distinct: Vec<[u8; 3]> = (0..5000u32).map(|i| unpack(i.wrapping_mul(2_654_435_761) & 0xff_ffff)).collect();
         assert_eq!(encode_colours(&distinct).codec, ColourCodec::Rgb8);
+    }
+
+    #[test]
+    fn appended_bits_equal_the_same_fields_pushed() {
+        let mut x = 11u64;
+        let mut next = |m: u64| {
+            x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (x >> 33) % m
+        };
+        for _ in 0..200 {
+            let (mut pushed, mut appended) = (Bits::new(), Bits::new());
+            for _ in 0..next(5) {
+                let mut part = Bits::new();
+                for _ in 0..next(40) {
+                    let w = next(33) as u32;
+                    let v = next(1 << 32) as u32 & (u32::MAX >> (32 - w.max(1)));
+                    part.push(v, w);
+                    pushed.push(v, w);
+                }
+                appended.append(&part);
+            }
+            assert_eq!((appended.words, appended.len), (pushed.words, pushed.len));
+        }
+    }
+
+    /// Inputs of several parts (the encoders split at `PART_VOXELS`) decode as they were, for
+    /// each codec, at lengths that end parts and blocks unevenly.
+    #[test]
+    fn colours_of_several_parts_round_trip() {
+        for (n, spread) in [(3 * PART_VOXELS + 17, 3), (2 * PART_VOXELS, 1 << 12), (PART_VOXELS + 1, 1 << 24)] {
+            let colours = sample(n, spread);
+            for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
+                let e = encode_colours_with(&colours, codec);
+                assert_eq!(e.decode(), colours, "{codec:?}, {n} voxels");
+                assert_eq!(EncodedColours::from_words(codec, e.voxels, e.words.clone()).unwrap(), e);
+            }
+            assert_eq!(encode_colours(&colours).decode(), colours);
+        }
     }
 
     #[test]

@@ -726,20 +726,11 @@ pub fn build_mesh(
     }
     // With colours or normals, the voxelization gives each voxel's too (its time includes them).
     // Geometry alone also hands over its bricks, which the SVO is built from.
-    let (voxels, colours, normals, mut bricks) =
-        timed(progress, Stage::Voxelize, &mut t.voxelize, || match (coloured, normals) {
-            (true, true) => crate::voxelize_with_normals(&mesh, &frame, depth, progress)
-                .map(|(v, c, n)| (v, Some(c), Some(n), None)),
-            (false, true) => {
-                crate::voxelize_normals(&mesh, &frame, depth, progress).map(|(v, n)| (v, None, Some(n), None))
-            }
-            (true, false) => {
-                crate::voxelize_coloured(&mesh, &frame, depth, progress).map(|(v, c)| (v, Some(c), None, None))
-            }
-            (false, false) => {
-                crate::voxelize::voxelize_bricks(&mesh, &frame, depth, progress).map(|(v, b)| (v, None, None, Some(b)))
-            }
-        })?;
+    let surface = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
+        crate::voxelize::voxelize_surface(&mesh, &frame, depth, (coloured, normals), progress)
+    })?;
+    let crate::voxelize::SurfaceVoxels { voxels, bricks, colours, normals } = surface;
+    let mut bricks = Some(bricks);
     let voxels = if solid {
         let t0 = Instant::now();
         let filled = crate::fill_solid(&name, &mesh, &frame, &voxels, &options.budget)?;
@@ -750,15 +741,29 @@ pub fn build_mesh(
         voxels
     };
     drop(mesh);
-    let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut t);
-    let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || match bricks.take() {
-        Some(b) => Svo::from_brick_parts(depth, &b, progress),
-        None => Svo::build_cancellable(&voxels, progress),
-    })?;
-    let dag = timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
+    // The attributes are encoded while the SVO is built and reduced: each side is parallel, and
+    // each fills the other's serial stretches.
+    let mut colour_timings = Timings::default();
+    let ((colours, psnr, normals), structures) = rayon::join(
+        || {
+            let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut colour_timings);
+            (colours, psnr, normals.map(|n| EncodedNormals::new(&n)))
+        },
+        || -> Result<(Svo, Dag)> {
+            let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || match bricks.take() {
+                Some(b) => Svo::from_brick_parts(depth, &b, progress),
+                None => Svo::build_cancellable(&voxels, progress),
+            })?;
+            let dag =
+                timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
+            Ok((svo, dag))
+        },
+    );
+    let (svo, dag) = structures?;
+    t.colours = colour_timings.colours;
     let mut model = Model::new(name, InputKind::Mesh, frame, (Some(voxels), Some(svo)), dag, t, progress)?;
     model.set_colours(colours, psnr);
-    model.set_normals(normals.map(|n| EncodedNormals::new(&n)));
+    model.set_normals(normals);
     model.colour_note = note;
     Ok(model)
 }

@@ -48,7 +48,9 @@ pub struct Timings {
     pub encode: f64,
     /// Merging the DAG under the cube's symmetries (the TDAG).
     pub tdag: f64,
-    /// Encoding the voxel colours (their voxelization is in `voxelize`); 0 without colours.
+    /// Encoding the voxel colours (their voxelization is in `voxelize`); 0 without colours. A mesh
+    /// built in memory encodes them while it builds and reduces the SVO, so this overlaps
+    /// `build_svo` and `reduce`.
     pub colours: f64,
 }
 

@@ -324,9 +324,10 @@ fn stream_cells(
     let mut reduce_seconds = 0.0;
     let attributed = options.colours || options.normals;
     let appearance = options.colours.then(|| crate::voxelize::appearance_or_white(mesh));
-    let smooth = options.normals.then(|| crate::voxelize::smooth_normals(mesh));
-    let attribute = |t: usize, bary: [f64; 3]| {
-        (appearance.as_ref().map_or([0; 3], |a| a.colour(t, bary)), smooth.as_ref().map_or(0, |n| n(t, bary)))
+    let smooth = options.normals.then(|| crate::voxelize::SmoothNormals::new(mesh));
+    let attribute = |t: usize| {
+        let (c, n) = (appearance.as_ref().map(|a| a.triangle(t)), smooth.as_ref().map(|s| s.triangle(t)));
+        move |bary: [f64; 3]| (c.map_or([0; 3], |c| c.colour(bary)), n.map_or(0, |n| n.code(bary)))
     };
     let (mut colours, mut normals) = (Vec::new(), Vec::new());
     for k in 0..=regions.len() {
@@ -338,9 +339,7 @@ fn stream_cells(
             || {
                 regions.get(k).map(|r| -> Result<RegionVoxels> {
                     if attributed {
-                        let (codes, attributes) = binned.rasterize_attributed(r.clone(), progress, attribute)?;
-                        let (prefixes, bricks) = crate::tree::bricks_of_codes(&codes, progress)?;
-                        Ok((vec![prefixes.into_iter().zip(bricks.into_iter().map(|b| b.0)).collect()], attributes))
+                        binned.rasterize_attributed(r.clone(), progress, attribute)
                     } else {
                         Ok((binned.rasterize_bricks(r.clone(), progress)?, Vec::new()))
                     }

@@ -216,8 +216,8 @@ pub fn voxelize_coloured(
     depth: Depth,
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<[u8; 3]>)> {
-    let appearance = appearance_or_white(mesh);
-    voxelize_attributed(mesh, frame, depth, progress, |t, bary| appearance.colour(t, bary))
+    let s = voxelize_surface(mesh, frame, depth, (true, false), progress)?;
+    Ok((s.voxels, s.colours.expect("asked for")))
 }
 
 /// [`voxelize_coloured`] with each voxel's normal too: the mesh's smooth normal at the same
@@ -230,12 +230,8 @@ pub fn voxelize_with_normals(
     depth: Depth,
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<[u8; 3]>, Vec<u16>)> {
-    let appearance = appearance_or_white(mesh);
-    let smooth = smooth_normals(mesh);
-    let (voxels, both) =
-        voxelize_attributed(mesh, frame, depth, progress, |t, bary| (appearance.colour(t, bary), smooth(t, bary)))?;
-    let (colours, normals) = both.into_iter().unzip();
-    Ok((voxels, colours, normals))
+    let s = voxelize_surface(mesh, frame, depth, (true, true), progress)?;
+    Ok((s.voxels, s.colours.expect("asked for"), s.normals.expect("asked for")))
 }
 
 /// [`voxelize_with_normals`] without the colours: each voxel's smooth normal as a 16-bit
@@ -246,36 +242,103 @@ pub fn voxelize_normals(
     depth: Depth,
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<u16>)> {
-    voxelize_attributed(mesh, frame, depth, progress, smooth_normals(mesh))
+    let s = voxelize_surface(mesh, frame, depth, (false, true), progress)?;
+    Ok((s.voxels, s.normals.expect("asked for")))
 }
 
-/// [`voxelize`] with `attribute(triangle, barycentric coordinates)` of each voxel's closest
-/// surface point, in the voxel set's order: what the coloured and normal voxelizations share.
-fn voxelize_attributed<T: Copy + Send + Sync>(
+/// A voxelization with the attributes asked for, and its [bricks](BrickParts) (which the SVO is
+/// built from).
+pub(crate) struct SurfaceVoxels {
+    pub(crate) voxels: VoxelSet,
+    pub(crate) bricks: BrickParts,
+    pub(crate) colours: Option<Vec<[u8; 3]>>,
+    pub(crate) normals: Option<Vec<u16>>,
+}
+
+/// The voxels of `mesh` with, as `(colours, normals)` asks, each voxel's colour
+/// ([`voxelize_coloured`]'s rule) and smooth normal ([`voxelize_with_normals`]'), in voxel order.
+pub(crate) fn voxelize_surface(
     mesh: &Mesh,
     frame: &GridFrame,
     depth: Depth,
+    (colours, normals): (bool, bool),
     progress: &dyn Progress,
-    attribute: impl Fn(usize, [f64; 3]) -> T + Sync,
-) -> Result<(VoxelSet, Vec<T>)> {
+) -> Result<SurfaceVoxels> {
     let binned = Binned::new(mesh, frame, depth);
     progress.begin(Stage::Voxelize, binned.cell_count() as u64);
-    let (codes, values) = binned.rasterize_attributed(0..binned.cell_count(), progress, attribute)?;
+    let cells = 0..binned.cell_count();
+    // Made only where asked for: the normals of every vertex, a white material for a plain mesh.
+    let appearance = colours.then(|| appearance_or_white(mesh));
+    let smooth = normals.then(|| SmoothNormals::new(mesh));
+    let (appearance, smooth) = (appearance.as_deref(), smooth.as_ref());
+    let (bricks, colours, normals) = match (colours, normals) {
+        (false, false) => (binned.rasterize_bricks(cells, progress)?, None, None),
+        (true, false) => {
+            let (b, c) = binned.rasterize_attributed(cells, progress, |t| {
+                let c = appearance.expect("made for colours").triangle(t);
+                move |bary| c.colour(bary)
+            })?;
+            (b, Some(c), None)
+        }
+        (false, true) => {
+            let (b, n) = binned.rasterize_attributed(cells, progress, |t| {
+                let n = smooth.expect("made for normals").triangle(t);
+                move |bary| n.code(bary)
+            })?;
+            (b, None, Some(n))
+        }
+        (true, true) => {
+            let (b, both) = binned.rasterize_attributed(cells, progress, |t| {
+                let c = appearance.expect("made for colours").triangle(t);
+                let n = smooth.expect("made for normals").triangle(t);
+                move |bary| (c.colour(bary), n.code(bary))
+            })?;
+            let (c, n) = both.into_iter().unzip();
+            (b, Some(c), Some(n))
+        }
+    };
     progress.finish(Stage::Voxelize);
-    Ok((VoxelSet::from_sorted_trusted(depth, codes), values))
+    let voxels = VoxelSet::from_sorted_trusted(depth, expand_bricks(&bricks));
+    Ok(SurfaceVoxels { voxels, bricks, colours, normals })
 }
 
-/// The octahedral code of the mesh's smooth normal at a point of a triangle (its barycentric
-/// coordinates): the blend of the triangle's vertex normals, or its face normal where they cancel.
-pub(crate) fn smooth_normals(mesh: &Mesh) -> impl Fn(usize, [f64; 3]) -> u16 + Sync + '_ {
-    let vertex = crate::normals::vertex_normals(mesh);
-    move |t, bary| {
-        let tri = mesh.triangles[t];
-        let n = [0, 1, 2].map(|k| (0..3).map(|c| bary[c] * vertex[tri[c] as usize][k]).sum::<f64>());
+/// The mesh's smooth normals: each vertex's ([`vertex_normals`](crate::vertex_normals)), blended
+/// across a triangle by barycentric coordinates and encoded as a 16-bit octahedral code; the face
+/// normal where the blend cancels.
+pub(crate) struct SmoothNormals<'a> {
+    mesh: &'a Mesh,
+    vertex: Vec<[f64; 3]>,
+}
+
+impl<'a> SmoothNormals<'a> {
+    pub(crate) fn new(mesh: &'a Mesh) -> SmoothNormals<'a> {
+        SmoothNormals { mesh, vertex: crate::normals::vertex_normals(mesh) }
+    }
+
+    /// Triangle `t`'s corners' normals, for [`TriangleNormals::code`].
+    pub(crate) fn triangle(&self, t: usize) -> TriangleNormals<'a> {
+        let tri = self.mesh.triangles[t];
+        TriangleNormals { mesh: self.mesh, tri, corners: tri.map(|i| self.vertex[i as usize]) }
+    }
+}
+
+/// One triangle's vertex normals ([`SmoothNormals::triangle`]).
+#[derive(Clone, Copy)]
+pub(crate) struct TriangleNormals<'a> {
+    mesh: &'a Mesh,
+    tri: [u32; 3],
+    corners: [[f64; 3]; 3],
+}
+
+impl TriangleNormals<'_> {
+    /// The octahedral code of the smooth normal at barycentric coordinates `bary`.
+    #[inline]
+    pub(crate) fn code(&self, bary: [f64; 3]) -> u16 {
+        let n = [0, 1, 2].map(|k| (0..3).map(|c| bary[c] * self.corners[c][k]).sum::<f64>());
         if n.iter().any(|&x| x != 0.0) {
             return crate::normals::encode_normal(n);
         }
-        crate::normals::encode_normal(crate::normals::face_normal(mesh, tri))
+        crate::normals::encode_normal(crate::normals::face_normal(self.mesh, self.tri))
     }
 }
 
@@ -290,10 +353,6 @@ pub(crate) fn appearance_or_white(mesh: &Mesh) -> std::borrow::Cow<'_, Appearanc
         }),
     }
 }
-
-/// The best-triangle key of a voxel met by one triangle so far, its distance not measured (above
-/// every measured key, whose high half is a finite `f32`'s bits, below the empty `u64::MAX`).
-const UNMEASURED: u64 = 0xffff_fffe << 32;
 
 /// A mesh's triangles in grid units, binned into the Morton-ordered sub-cubes ("cells" of
 /// `2^cell_bits` voxels a side) that their candidate cells overlap. Cells can then be rasterised
@@ -379,14 +438,11 @@ impl Binned {
         cells: std::ops::Range<usize>,
         progress: &dyn Progress,
     ) -> Result<BrickParts> {
-        let s = self.cell_bits;
-        let words = 1usize << (3 * s - 6);
-        let local_bits = 3 * s;
-        // Each word of a cell's bitmap is a brick: 64 consecutive local codes.
+        let local_bits = 3 * self.cell_bits;
         let parts: Vec<Result<Vec<(u64, u64)>>> = self.groups[cells]
             .par_iter()
             .map_init(
-                || vec![0u64; words],
+                || CellBitmap::new(self.cell_bits),
                 |bitmap, range| {
                     if progress.cancelled() {
                         return Err(Error::Cancelled);
@@ -394,16 +450,12 @@ impl Binned {
                     let (sub, origin, last) = self.subcube(range.start);
                     for &(_, t) in &self.pairs[range.clone()] {
                         rasterize(&self.tris[t as usize], self.grid_max, origin, last, |code, _| {
-                            bitmap[(code >> 6) as usize] |= 1 << (code & 63);
+                            bitmap.set(code);
                         });
                     }
                     let first = sub << (local_bits - 6);
                     let mut filled = Vec::new();
-                    for (wi, word) in bitmap.iter_mut().enumerate() {
-                        if *word != 0 {
-                            filled.push((first | wi as u64, std::mem::take(word)));
-                        }
-                    }
+                    bitmap.drain(|wi, word| filled.push((first | wi as u64, word)));
                     progress.advance(1);
                     Ok(filled)
                 },
@@ -422,15 +474,50 @@ impl Binned {
     }
 }
 
-/// The sub-cubes' codes (and colours) in order, or the first error (a cancellation).
-fn concat<T: Copy + Send + Sync>(parts: Vec<Result<(Vec<u64>, Vec<T>)>>) -> Result<(Vec<u64>, Vec<T>)> {
+/// The voxels set in one sub-cube so far, as a bitmap of its local Morton codes: bit `code & 63`
+/// of word `code >> 6`, so that a word is a 4³ brick. (Keeping which words are not zero, to skip
+/// the zero ones when reading the bricks out, cost more at each voxel than it saved.)
+struct CellBitmap {
+    words: Vec<u64>,
+}
+
+impl CellBitmap {
+    fn new(cell_bits: u32) -> CellBitmap {
+        CellBitmap { words: vec![0; 1usize << (3 * cell_bits - 6)] }
+    }
+
+    /// Sets voxel `code`; whether it was not set before.
+    #[inline]
+    fn set(&mut self, code: u64) -> bool {
+        let (word, bit) = (&mut self.words[(code >> 6) as usize], 1u64 << (code & 63));
+        let new = *word & bit == 0;
+        *word |= bit;
+        new
+    }
+
+    /// Calls `f(index, word)` for every word that is not zero, in order, and clears the bitmap.
+    #[inline]
+    fn drain(&mut self, mut f: impl FnMut(usize, u64)) {
+        for (w, word) in self.words.iter_mut().enumerate() {
+            if *word != 0 {
+                f(w, std::mem::take(word));
+            }
+        }
+    }
+}
+
+/// One sub-cube's bricks and its voxels' attributes, in order.
+type CellPart<T> = (Vec<(u64, u64)>, Vec<T>);
+
+/// The sub-cubes' bricks and attributes in order, or the first error (a cancellation).
+fn concat<T: Copy + Send + Sync>(parts: Vec<Result<CellPart<T>>>) -> Result<(BrickParts, Vec<T>)> {
     let mut pairs = Vec::with_capacity(parts.len());
     for p in parts {
         pairs.push(p?);
     }
-    let (codes, values): (Vec<Vec<u64>>, Vec<Vec<T>>) = pairs.into_iter().unzip();
+    let (bricks, values): (BrickParts, Vec<Vec<T>>) = pairs.into_iter().unzip();
     let zero = values.iter().find_map(|v| v.first().copied());
-    Ok((par_concat(&codes, 0), zero.map_or_else(Vec::new, |z| par_concat(&values, z))))
+    Ok((bricks, zero.map_or_else(Vec::new, |z| par_concat(&values, z))))
 }
 
 /// The parts one after the other, copied on all cores (a single-threaded copy of a 2048³ build's
@@ -477,80 +564,141 @@ pub(crate) fn expand_bricks(parts: &[Vec<(u64, u64)>]) -> Vec<u64> {
 }
 
 impl Binned {
-    /// [`Binned::rasterize_bricks`]' voxels as sorted codes, with an attribute of each voxel:
-    /// `attribute(triangle, barycentric coordinates)` of the surface point closest to the voxel's
-    /// centre (the rule of [`voxelize_coloured`]), in the codes' order.
-    pub(crate) fn rasterize_attributed<T: Copy + Send + Sync>(
+    /// [`Binned::rasterize_bricks`] with an attribute of each voxel, in voxel order:
+    /// `prepare(triangle)` gives the function of barycentric coordinates that the attribute is of
+    /// the surface point closest to the voxel's centre (the rule of [`voxelize_coloured`]); it is
+    /// called once a triangle and cell.
+    pub(crate) fn rasterize_attributed<T: Copy + Send + Sync, A: Fn([f64; 3]) -> T>(
         &self,
         cells: std::ops::Range<usize>,
         progress: &dyn Progress,
-        attribute: impl Fn(usize, [f64; 3]) -> T + Sync,
-    ) -> Result<(Vec<u64>, Vec<T>)> {
-        let s = self.cell_bits;
-        let words = 1usize << (3 * s - 6);
-        let local_bits = 3 * s;
-        type Part<T> = (Vec<u64>, Vec<T>);
+        prepare: impl Fn(usize) -> A + Sync,
+    ) -> Result<(BrickParts, Vec<T>)> {
+        let local_bits = 3 * self.cell_bits;
         thread_local! {
-            // Per cell of a sub-cube, the best (squared distance as f32 bits, triangle) so far:
-            // 16 MiB at 128³, allocated once a thread and left all-ones after each sub-cube.
-            static BEST: std::cell::RefCell<Vec<u64>> = const { std::cell::RefCell::new(Vec::new()) };
+            // Per cell of a sub-cube, the nearest of its triangles so far (its position in the
+            // cell's): 8 MiB at 128³, allocated once a thread (a slot counts once its voxel's bit
+            // is set).
+            static BEST: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
         }
-        let parts: Vec<Result<Part<T>>> = self.groups[cells]
+        let parts: Vec<Result<CellPart<T>>> = self.groups[cells]
             .par_iter()
             .map_init(
-                || vec![0u64; words],
-                |bitmap, range| {
+                || (CellBitmap::new(self.cell_bits), Vec::new()),
+                |(bitmap, nearest), range| {
                     BEST.with_borrow_mut(|best| {
                         if best.len() != 1usize << local_bits {
-                            *best = vec![u64::MAX; 1usize << local_bits];
+                            *best = vec![0; 1usize << local_bits];
                         }
                         if progress.cancelled() {
                             return Err(Error::Cancelled);
                         }
                         let (sub, origin, last) = self.subcube(range.start);
-                        for &(_, t) in &self.pairs[range.clone()] {
+                        // The cell's triangles ascend, so their positions in the cell break
+                        // ties as their indices do; a slot holds the position.
+                        let cell = &self.pairs[range.clone()];
+                        nearest.clear();
+                        nearest.extend(cell.iter().map(|&(_, t)| NearestPoint::new(&self.tris[t as usize])));
+                        let attributes: Vec<A> = cell.iter().map(|&(_, t)| prepare(t as usize)).collect();
+                        for (i, &(_, t)) in cell.iter().enumerate() {
                             let v = &self.tris[t as usize];
                             rasterize(v, self.grid_max, origin, last, |code, c| {
-                                bitmap[(code >> 6) as usize] |= 1 << (code & 63);
                                 let slot = &mut best[code as usize];
-                                // Most voxels meet one triangle: its distance is only measured
-                                // once a second one comes (the winner is the same).
-                                if *slot == u64::MAX {
-                                    *slot = UNMEASURED | u64::from(t);
+                                // A voxel's slot is only read once it is set (its bit tells), so
+                                // slots are never cleared. Most voxels meet one triangle, whose
+                                // distance is then never measured; a second one measures both
+                                // (again for each further one: the slot keeps only the winner, in
+                                // 4 bytes, which measured faster than keeping its distance too).
+                                if bitmap.set(code) {
+                                    *slot = i as u32;
                                     return;
                                 }
                                 let centre = c.map(|x| f64::from(x) + 0.5);
-                                let key = |tri: u32| {
-                                    let (d2, _) = closest_point(&self.tris[tri as usize], centre);
-                                    u64::from((d2 as f32).to_bits()) << 32 | u64::from(tri)
+                                let key = |j: u32| {
+                                    let (d2, _) =
+                                        nearest[j as usize].closest(&self.tris[cell[j as usize].1 as usize], centre);
+                                    ((d2 as f32).to_bits(), j)
                                 };
-                                let held = if *slot >> 32 == UNMEASURED >> 32 { key(*slot as u32) } else { *slot };
-                                *slot = held.min(key(t));
+                                *slot = key(*slot).min(key(i as u32)).1;
                             });
                         }
-                        let base = sub << local_bits;
-                        let (mut codes, mut colours) = (Vec::new(), Vec::new());
-                        for (wi, word) in bitmap.iter_mut().enumerate() {
-                            let mut m = *word;
+                        let first = sub << (local_bits - 6);
+                        let (mut bricks, mut values) = (Vec::new(), Vec::new());
+                        bitmap.drain(|wi, word| {
+                            bricks.push((first | wi as u64, word));
+                            // The brick's first cell, then each voxel's offset in it by table.
+                            let corner = morton::decode(wi as u64).map(|x| x << 2);
+                            let corner = [0, 1, 2].map(|k| f64::from(origin[k] + corner[k]) + 0.5);
+                            let mut m = word;
                             while m != 0 {
-                                let local = (wi as u64) << 6 | u64::from(m.trailing_zeros());
+                                let bit = m.trailing_zeros();
                                 m &= m - 1;
-                                let key = std::mem::replace(&mut best[local as usize], u64::MAX);
-                                let t = (key & 0xffff_ffff) as usize;
-                                let c = morton::decode(base | local);
-                                let (_, bary) = closest_point(&self.tris[t], c.map(|x| f64::from(x) + 0.5));
-                                codes.push(base | local);
-                                colours.push(attribute(t, bary));
+                                let local = (wi as u64) << 6 | u64::from(bit);
+                                let j = best[local as usize] as usize;
+                                let offset = BRICK_OFFSETS[bit as usize];
+                                let centre = [0, 1, 2].map(|k| corner[k] + f64::from(offset[k]));
+                                let (_, bary) = nearest[j].closest(&self.tris[cell[j].1 as usize], centre);
+                                values.push(attributes[j](bary));
                             }
-                            *word = 0;
-                        }
+                        });
                         progress.advance(1);
-                        Ok((codes, colours))
+                        Ok((bricks, values))
                     })
                 },
             )
             .collect();
         concat(parts)
+    }
+}
+
+/// A triangle's orthogonal projection as affine maps of the point projected: its barycentric
+/// coordinates `v`, `w` (of the second and third corners) and its signed distance to the plane.
+/// Where the projection falls inside the triangle it is the closest point, which is found so for
+/// most voxels at the price of three dot products instead of [`closest_point`]'s case analysis.
+struct NearestPoint {
+    /// `v = bary_v[..3] · p + bary_v[3]`.
+    bary_v: [f64; 4],
+    /// `w = bary_w[..3] · p + bary_w[3]`.
+    bary_w: [f64; 4],
+    /// The signed distance `plane[..3] · p + plane[3]` (a unit normal).
+    plane: [f64; 4],
+}
+
+impl NearestPoint {
+    fn new(v: &[[f64; 3]; 3]) -> NearestPoint {
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let (e0, e1) = (sub(v[1], v[0]), sub(v[2], v[0]));
+        let (d00, d01, d11) = (dot(e0, e0), dot(e0, e1), dot(e1, e1));
+        let denom = d00 * d11 - d01 * d01;
+        let n = [e0[1] * e1[2] - e0[2] * e1[1], e0[2] * e1[0] - e0[0] * e1[2], e0[0] * e1[1] - e0[1] * e1[0]];
+        let len = dot(n, n).sqrt();
+        let affine = |g: [f64; 3]| {
+            if denom > 0.0 && len > 0.0 && g.iter().all(|x| x.is_finite()) {
+                [g[0], g[1], g[2], -dot(g, v[0])]
+            } else {
+                [f64::NAN; 4] // degenerate: no projection test passes, `closest_point` decides
+            }
+        };
+        let gv = [0, 1, 2].map(|k| (d11 * e0[k] - d01 * e1[k]) / denom);
+        let gw = [0, 1, 2].map(|k| (d00 * e1[k] - d01 * e0[k]) / denom);
+        NearestPoint { bary_v: affine(gv), bary_w: affine(gw), plane: affine(n.map(|x| x / len)) }
+    }
+
+    /// [`closest_point`] of triangle `v` (the one this was made from) to `p`: the projection where
+    /// it falls inside the closed triangle, the case analysis elsewhere. Always inlined: returned
+    /// through the stack, the coordinates were read back before their stores had landed (a stall
+    /// that cost a quarter of a coloured voxelization).
+    #[inline(always)]
+    fn closest(&self, v: &[[f64; 3]; 3], p: [f64; 3]) -> (f64, [f64; 3]) {
+        let at = |g: &[f64; 4]| g[0] * p[0] + g[1] * p[1] + g[2] * p[2] + g[3];
+        let (bv, bw) = (at(&self.bary_v), at(&self.bary_w));
+        let bu = 1.0 - bv - bw;
+        if bv >= 0.0 && bw >= 0.0 && bu >= 0.0 {
+            let d = at(&self.plane);
+            return (d * d, [bu, bv, bw]);
+        }
+        closest_point(v, p)
     }
 }
 
@@ -667,6 +815,21 @@ impl Overlap {
         self.plane(p) && self.projection(0, p) && self.projection(1, p) && self.projection(2, p)
     }
 }
+
+/// The cell of each of a 4³ brick's 64 Morton codes, from the brick's first.
+const BRICK_OFFSETS: [[u8; 3]; 64] = {
+    let mut table = [[0u8; 3]; 64];
+    let mut code = 0;
+    while code < 64 {
+        let mut k = 0;
+        while k < 3 {
+            table[code][k] = ((code >> k) & 1 | (code >> (k + 2)) & 2) as u8;
+            k += 1;
+        }
+        code += 1;
+    }
+    table
+};
 
 /// Bit `i` of a local coordinate (below `2^SUBCUBE_BITS`) moved to bit `3i`: [`morton::encode`]
 /// by table for the cells of a sub-cube.
@@ -818,12 +981,13 @@ fn columns(t: &Overlap, w: usize, lo: [u32; 3], hi: [u32; 3], set: &mut impl FnM
                     run
                 }
             };
-            let mut c = [0u32; 3];
-            c[a] = ca;
-            c[b] = cb;
-            for cw in w_first..=w_last {
-                c[w] = cw;
-                set(c);
+            // One loop per axis, each placing the coordinates by constant indices: a cell
+            // assembled by indexing with `w` went through memory, and reading it back stalled on
+            // the partial stores (a third of the rasterizer's time).
+            match w {
+                0 => (w_first..=w_last).for_each(|cw| set([cw, ca, cb])),
+                1 => (w_first..=w_last).for_each(|cw| set([cb, cw, ca])),
+                _ => (w_first..=w_last).for_each(|cw| set([ca, cb, cw])),
             }
         }
     }
@@ -1055,6 +1219,48 @@ pub fn voxelize_reference(mesh: &Mesh, frame: &GridFrame, depth: Depth) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The projection shortcut finds the point `closest_point`'s case analysis finds, on random
+    /// triangles (slivers and degenerate ones among them) and points on both sides of the plane.
+    #[test]
+    fn nearest_points_by_projection_equal_the_case_analysis() {
+        let mut x = 3u64;
+        let mut unit = || {
+            x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut inside, mut total) = (0, 0);
+        for case in 0..2000 {
+            let mut v: [[f64; 3]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| 100.0 * unit()));
+            match case % 5 {
+                3 => v[2] = [0, 1, 2].map(|k| v[0][k] + 1e-7 * (v[1][k] - v[0][k]) + 1e-9), // a sliver
+                4 => v[2] = v[1],                                                           // degenerate
+                _ => {}
+            }
+            let near = NearestPoint::new(&v);
+            let point = |b: [f64; 3]| [0, 1, 2].map(|k| b[0] * v[0][k] + b[1] * v[1][k] + b[2] * v[2][k]);
+            for i in 0..50 {
+                // Half the points anywhere, half near the triangle (over its inside, mostly).
+                let p = if i % 2 == 0 {
+                    [0, 1, 2].map(|_| 120.0 * unit() - 10.0)
+                } else {
+                    let (s, t) = (unit(), unit());
+                    let (s, t) = if s + t > 1.0 { (1.0 - s, 1.0 - t) } else { (s, t) };
+                    let q = point([1.0 - s - t, s, t]);
+                    [0, 1, 2].map(|k| q[k] + 4.0 * unit() - 2.0)
+                };
+                let (d2, bary) = near.closest(&v, p);
+                let (want_d2, want) = closest_point(&v, p);
+                let (q, r) = (point(bary), point(want));
+                assert!((d2 - want_d2).abs() <= 1e-9 * want_d2.max(1.0), "{v:?} {p:?}: {d2} against {want_d2}");
+                assert!((0..3).all(|k| (q[k] - r[k]).abs() <= 1e-6), "{v:?} {p:?}: {q:?} against {r:?}");
+                inside += usize::from(want.iter().all(|&b| b > 0.0));
+                total += 1;
+            }
+        }
+        // Many points project inside their triangle, where the shortcut answers.
+        assert!(inside * 10 > total, "{inside} of {total}");
+    }
 
     #[test]
     fn run_ends_finds_every_run_whatever_the_estimate() {

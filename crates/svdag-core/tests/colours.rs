@@ -30,7 +30,8 @@ fn srgb_round_trips_every_byte() {
 }
 
 /// The encoder equals its definition (the count of the sRGB midpoints' linear values at or below
-/// the input) on a dense sweep of `[0, 1]` and at every threshold and its neighbours.
+/// the input) on dense sweeps of `[0, 1]` (by value and by bit pattern) and at every threshold and
+/// its neighbours.
 #[test]
 fn srgb_encoding_equals_its_definition() {
     let thresholds: Vec<f32> = (0..255)
@@ -45,6 +46,12 @@ fn srgb_encoding_equals_its_definition() {
         inputs.extend([f32::from_bits(t.to_bits() - 1), t, f32::from_bits(t.to_bits() + 1)]);
     }
     inputs.extend((0..=4096).map(|b| b as f32 / 4096.0));
+    // Every 1024th `f32` from 2^-14 to 1, and the bit patterns either side of each step (the
+    // encoder's buckets start at such patterns).
+    let (low, one) = (2f32.powi(-14).to_bits(), 1f32.to_bits());
+    for b in (low..=one).step_by(1024) {
+        inputs.extend([b - 1, b, b + 1].map(f32::from_bits));
+    }
     for c in inputs {
         assert_eq!(encode_srgb(c), reference(c), "{c:e}");
     }
@@ -135,6 +142,43 @@ fn spot_loads_with_its_texture_and_the_bunny_without_colours() {
     }
     let bunny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/models/bunny.obj");
     assert!(Mesh::load(bunny).unwrap().appearance.is_none());
+}
+
+/// A voxel's colour is the texture sampled at its point, encoded: on Spot (a white material, whose
+/// texels the colour takes unfiltered where the four around a point are equal) at many points of
+/// every triangle, against [`Texture::sample`] and [`encode_srgb`]; and the same with a grey base
+/// (the general path), against the product.
+#[test]
+fn surface_colours_are_the_encoded_texture_samples() {
+    let mesh = Mesh::load(spot()).unwrap();
+    let mut a = mesh.appearance.clone().unwrap();
+    let encode = |c: [f32; 4]| [encode_srgb(c[0]), encode_srgb(c[1]), encode_srgb(c[2])];
+    let mut x = 5u64;
+    let mut unit = || {
+        x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut points = Vec::new();
+    for tri in 0..mesh.triangles.len() {
+        for _ in 0..20 {
+            let (u, v) = (unit(), unit());
+            let (u, v) = if u + v > 1.0 { (1.0 - u, 1.0 - v) } else { (u, v) };
+            points.push((tri, [1.0 - u - v, u, v]));
+        }
+    }
+    let uv_of = |a: &Appearance, tri: usize, b: [f64; 3]| {
+        let k = &a.corner_uvs[3 * tri..3 * tri + 3];
+        [0, 1].map(|c| b[0] * f64::from(k[0][c]) + b[1] * f64::from(k[1][c]) + b[2] * f64::from(k[2][c]))
+    };
+    let t = a.textures[0].clone();
+    for &(tri, b) in &points {
+        assert_eq!(a.colour(tri, b), encode(t.sample(uv_of(&a, tri, b))), "triangle {tri} at {b:?}");
+    }
+    a.materials[0].base = [0.5, 0.5, 0.5, 1.0];
+    for &(tri, b) in &points {
+        let s = t.sample(uv_of(&a, tri, b));
+        assert_eq!(a.colour(tri, b), encode([0.5 * s[0], 0.5 * s[1], 0.5 * s[2], 1.0]), "grey {tri} at {b:?}");
+    }
 }
 
 #[test]

@@ -124,26 +124,62 @@ impl Appearance {
     /// The 8-bit sRGB colour of triangle `tri` at barycentric coordinates `bary` (weights of its
     /// three corners, summing to 1).
     pub fn colour(&self, tri: usize, bary: [f64; 3]) -> [u8; 3] {
+        self.triangle(tri).colour(bary)
+    }
+
+    /// What [`Appearance::colour`] reads of triangle `tri`, gathered once for the many points a
+    /// voxelization takes on it.
+    pub(crate) fn triangle(&self, tri: usize) -> TriangleColour<'_> {
         let material = &self.materials[self.triangle_materials[tri] as usize];
-        let mut c = material.base;
-        if let Some(t) = material.texture {
-            let uv = if self.corner_uvs.is_empty() {
-                [0.0, 0.0]
-            } else {
-                let k = &self.corner_uvs[3 * tri..3 * tri + 3];
-                let at = |a: usize| {
-                    bary[0] * f64::from(k[0][a]) + bary[1] * f64::from(k[1][a]) + bary[2] * f64::from(k[2][a])
-                };
-                [at(0), at(1)]
-            };
-            let texel = self.textures[t].sample(uv);
+        let corners = |k: &[[f32; 2]]| [0, 1, 2].map(|c| k[c].map(f64::from));
+        TriangleColour {
+            plain: material.base[..3] == [1.0; 3] && self.corner_colours.is_empty(),
+            base: material.base,
+            texture: material.texture.map(|t| {
+                let uvs = if self.corner_uvs.is_empty() { [[0.0; 2]; 3] } else { corners(&self.corner_uvs[3 * tri..]) };
+                (&self.textures[t], uvs)
+            }),
+            corner_colours: (!self.corner_colours.is_empty())
+                .then(|| [0, 1, 2].map(|c| self.corner_colours[3 * tri + c].map(f64::from))),
+        }
+    }
+}
+
+/// One triangle's colour ([`Appearance::triangle`]): its material's base colour, its texture with
+/// its corners' texture coordinates, its corners' vertex colours.
+#[derive(Clone, Copy)]
+pub(crate) struct TriangleColour<'a> {
+    /// A white base and no vertex colours: the texture's colour is the surface's.
+    plain: bool,
+    base: [f32; 4],
+    texture: Option<(&'a Texture, [[f64; 2]; 3])>,
+    corner_colours: Option<[[f64; 4]; 3]>,
+}
+
+impl TriangleColour<'_> {
+    /// The 8-bit sRGB colour at barycentric coordinates `bary`. Always inlined into the voxelizer's
+    /// loop, which calls it once a voxel (as a call it took its coordinates through the stack).
+    #[inline(always)]
+    pub(crate) fn colour(&self, bary: [f64; 3]) -> [u8; 3] {
+        let blend = |k: [f64; 3]| bary[0] * k[0] + bary[1] * k[1] + bary[2] * k[2];
+        let mut c = self.base;
+        if let Some((texture, uvs)) = &self.texture {
+            let uv = [0, 1].map(|a| blend([uvs[0][a], uvs[1][a], uvs[2][a]]));
+            let (corners, weights) = texture.footprint(uv);
+            let [a, b, c2, d] = corners.map(|i| texture.texels[i]);
+            // Four equal texels blend to their own linear value exactly, which a white base and no
+            // vertex colours leave as it is and which encodes back to the texel (`encode_srgb` of
+            // `decode_srgb(v)` is `v` for every byte): the texel is the colour. Nine samples in ten
+            // of the bundled Spot's texture are such.
+            if self.plain && a == b && a == c2 && a == d {
+                return [a[0], a[1], a[2]];
+            }
+            let texel = bilinear_rgb([a, b, c2, d], weights);
             c = [c[0] * texel[0], c[1] * texel[1], c[2] * texel[2], c[3]];
         }
-        if !self.corner_colours.is_empty() {
-            let k = &self.corner_colours[3 * tri..3 * tri + 3];
+        if let Some(k) = &self.corner_colours {
             for (a, ca) in c.iter_mut().enumerate().take(3) {
-                let v = bary[0] * f64::from(k[0][a]) + bary[1] * f64::from(k[1][a]) + bary[2] * f64::from(k[2][a]);
-                *ca *= v as f32;
+                *ca *= blend([k[0][a], k[1][a], k[2][a]]) as f32;
             }
         }
         [encode_srgb(c[0]), encode_srgb(c[1]), encode_srgb(c[2])]
@@ -191,29 +227,60 @@ impl Texture {
     /// The linear RGBA colour at `uv` (`v` down the image), bilinear between texel centres; a
     /// coordinate that is not finite counts as 0.
     pub fn sample(&self, uv: [f64; 2]) -> [f32; 4] {
-        let uv = uv.map(|c| if c.is_finite() { c } else { 0.0 });
-        let (w, h) = (self.width as i64, self.height as i64);
-        let x = uv[0] * w as f64 - 0.5;
-        let y = uv[1] * h as f64 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
-        let (x0, y0) = (clamp_i64(x0), clamp_i64(y0));
-        let linear = srgb_table();
-        let at = |xi: i64, yi: i64| {
-            let (xi, yi) = (wrapped(self.wrap[0], xi, w), wrapped(self.wrap[1], yi, h));
-            let t = self.texels[(yi * w + xi) as usize];
-            let l = |v: u8| linear[usize::from(v)];
-            [l(t[0]), l(t[1]), l(t[2]), f32::from(t[3]) / 255.0]
-        };
-        let (a, b, c, d) = (at(x0, y0), at(x0 + 1, y0), at(x0, y0 + 1), at(x0 + 1, y0 + 1));
-        let mut out = [0f32; 4];
-        for k in 0..4 {
-            let top = a[k] + (b[k] - a[k]) * fx;
-            let bottom = c[k] + (d[k] - c[k]) * fx;
-            out[k] = top + (bottom - top) * fy;
-        }
-        out
+        let (corners, [fx, fy]) = self.footprint(uv);
+        let texels = corners.map(|i| self.texels[i]);
+        let [r, g, b] = bilinear_rgb(texels, [fx, fy]);
+        let [a00, a10, a01, a11] = texels.map(|t| f32::from(t[3]) / 255.0);
+        let top = a00 + (a10 - a00) * fx;
+        let bottom = a01 + (a11 - a01) * fx;
+        [r, g, b, top + (bottom - top) * fy]
     }
+
+    /// The indices of the four texels around `uv` (top left, top right, bottom left, bottom
+    /// right) and the bilinear weights between them. Always inlined (as a call it measured
+    /// slower in the voxelizer's loop).
+    #[inline(always)]
+    fn footprint(&self, uv: [f64; 2]) -> ([usize; 4], [f32; 2]) {
+        let finite = |c: f64| if c.is_finite() { c } else { 0.0 };
+        let (w, h) = (i64::from(self.width), i64::from(self.height));
+        let x = finite(uv[0]) * w as f64 - 0.5;
+        let y = finite(uv[1]) * h as f64 - 0.5;
+        // The texel left of and above the point, and the weights: `floor` by a truncation and a
+        // correction below 2^52 (every sample of a texture with coordinates near 0..1), by the
+        // library beyond.
+        let (x0, y0, weights) = if x.abs() < 4_503_599_627_370_496.0 && y.abs() < 4_503_599_627_370_496.0 {
+            let (tx, ty) = (x as i64, y as i64);
+            let (x0, y0) = (tx - i64::from((tx as f64) > x), ty - i64::from((ty as f64) > y));
+            (x0, y0, [(x - x0 as f64) as f32, (y - y0 as f64) as f32])
+        } else {
+            let (x0, y0) = (x.floor(), y.floor());
+            (clamp_i64(x0), clamp_i64(y0), [(x - x0) as f32, (y - y0) as f32])
+        };
+        // Inside the texture (almost every sample) no wrap is needed.
+        if x0 >= 0 && y0 >= 0 && x0 + 1 < w && y0 + 1 < h {
+            let i = (y0 * w + x0) as usize;
+            let w = w as usize;
+            return ([i, i + 1, i + w, i + w + 1], weights);
+        }
+        let at = |xi: i64, yi: i64| (wrapped(self.wrap[1], yi, h) * w + wrapped(self.wrap[0], xi, w)) as usize;
+        ([at(x0, y0), at(x0 + 1, y0), at(x0, y0 + 1), at(x0 + 1, y0 + 1)], weights)
+    }
+}
+
+/// The bilinear blend of four texels' linear RGB (top left, top right, bottom left, bottom right)
+/// by `[fx, fy]`: [`Texture::sample`]'s arithmetic without the alpha.
+#[inline]
+fn bilinear_rgb(texels: [[u8; 4]; 4], [fx, fy]: [f32; 2]) -> [f32; 3] {
+    let l = srgb_table();
+    let [a, b, c, d] = texels;
+    let mut out = [0f32; 3];
+    for k in 0..3 {
+        let (a, b, c, d) = (l[usize::from(a[k])], l[usize::from(b[k])], l[usize::from(c[k])], l[usize::from(d[k])]);
+        let top = a + (b - a) * fx;
+        let bottom = c + (d - c) * fx;
+        out[k] = top + (bottom - top) * fy;
+    }
+    out
 }
 
 /// A texel coordinate far outside any texture kept finite (the wrap modes are periodic).
@@ -253,18 +320,55 @@ fn srgb_table() -> &'static [f32; 256] {
 }
 
 /// Linear light (clamped to `0..=1`; NaN as 0) as the nearest 8-bit sRGB value: the count of the
-/// 255 thresholds, the linear values of the sRGB midpoints `(k + ½) / 255`, at or below it (a
-/// binary search, no `powf` a call).
+/// 255 thresholds, the linear values of the sRGB midpoints `(k + ½) / 255`, at or below it. The
+/// count is found from a table indexed by the value's exponent and top 8 mantissa bits (the
+/// count at the bucket's lowest value), then the thresholds inside the bucket (at most one: a
+/// bucket spans under 0.4 % of its value, the thresholds lie 0.89 % or more apart): two reads, no
+/// search (the binary search this replaced was a third of a coloured voxelization).
 pub fn encode_srgb(c: f32) -> u8 {
-    static THRESHOLDS: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
-    let t = THRESHOLDS.get_or_init(|| {
-        std::array::from_fn(|k| {
-            let v = (k as f64 + 0.5) / 255.0;
-            (if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }) as f32
-        })
-    });
-    if c.is_nan() {
+    let table = srgb_encode_table();
+    // NaN and everything below the first threshold (negative values, zero) encode as 0.
+    if c.is_nan() || c < table.thresholds[0] {
         return 0;
     }
-    t.partition_point(|&x| x <= c) as u8
+    if c >= table.thresholds[254] {
+        return 255;
+    }
+    let k = usize::from(table.bucket_counts[((c.to_bits() - SRGB_BUCKET_BASE) >> SRGB_BUCKET_SHIFT) as usize]);
+    // At most one threshold in a bucket (checked when the table is made), and the last is below 1.
+    (k + usize::from(table.thresholds[k.min(254)] <= c)) as u8
+}
+
+/// Bits of an `f32` below a bucket of [`encode_srgb`]'s table: each bucket is one exponent and the
+/// top 8 bits of the mantissa.
+const SRGB_BUCKET_SHIFT: u32 = 15;
+/// The bits of 2^-13, the lowest bucket's start (below the first threshold, ≈ 1.5 × 10^-4).
+const SRGB_BUCKET_BASE: u32 = (127 - 13) << 23;
+
+/// The thresholds of [`encode_srgb`] and the count at each bucket's start.
+struct SrgbEncodeTable {
+    thresholds: [f32; 255],
+    bucket_counts: Vec<u8>,
+}
+
+fn srgb_encode_table() -> &'static SrgbEncodeTable {
+    static TABLE: std::sync::OnceLock<SrgbEncodeTable> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let thresholds: [f32; 255] = std::array::from_fn(|k| {
+            let v = (k as f64 + 0.5) / 255.0;
+            (if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }) as f32
+        });
+        let buckets = ((1.0f32.to_bits() - SRGB_BUCKET_BASE) >> SRGB_BUCKET_SHIFT) as usize;
+        let bucket_counts = (0..buckets)
+            .map(|b| {
+                let lowest = f32::from_bits(SRGB_BUCKET_BASE + ((b as u32) << SRGB_BUCKET_SHIFT));
+                thresholds.partition_point(|&x| x <= lowest) as u8
+            })
+            .collect::<Vec<u8>>();
+        // What `encode_srgb`'s single comparison relies on: the next bucket's count is at most one
+        // more (a bucket holds at most one threshold).
+        let ends = bucket_counts.iter().skip(1).copied().chain([255]);
+        assert!(bucket_counts.iter().zip(ends).all(|(&a, b)| b - a <= 1), "one threshold a bucket at most");
+        SrgbEncodeTable { thresholds, bucket_counts }
+    })
 }
