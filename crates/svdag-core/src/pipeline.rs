@@ -729,17 +729,17 @@ pub fn build_mesh(
     let surface = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
         crate::voxelize::voxelize_surface(&mesh, &frame, depth, (coloured, normals), progress)
     })?;
-    let crate::voxelize::SurfaceVoxels { voxels, bricks, colours, normals } = surface;
-    let mut bricks = Some(bricks);
+    // The voxel set (8 bytes a voxel) is made for a solid fill only; the SVO is built from the
+    // bricks, and a later export expands the DAG.
     let voxels = if solid {
         let t0 = Instant::now();
-        let filled = crate::fill_solid(&name, &mesh, &frame, &voxels, &options.budget)?;
+        let filled = crate::fill_solid(&name, &mesh, &frame, &surface.voxel_set(), &options.budget)?;
         t.voxelize += t0.elapsed().as_secs_f64() * 1e3;
-        bricks = None; // the surface's, not the filled set's
-        filled
+        Some(filled)
     } else {
-        voxels
+        None
     };
+    let crate::voxelize::SurfaceVoxels { bricks, colours, normals, .. } = surface;
     drop(mesh);
     // The attributes are encoded while the SVO is built and reduced: each side is parallel, and
     // each fills the other's serial stretches.
@@ -750,9 +750,10 @@ pub fn build_mesh(
             (colours, psnr, normals.map(|n| EncodedNormals::new(&n)))
         },
         || -> Result<(Svo, Dag)> {
-            let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || match bricks.take() {
-                Some(b) => Svo::from_brick_parts(depth, &b, progress),
-                None => Svo::build_cancellable(&voxels, progress),
+            // A solid fill's SVO is of the filled set; a surface's, of its bricks.
+            let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || match &voxels {
+                Some(filled) => Svo::build_cancellable(filled, progress),
+                None => Svo::from_brick_parts(depth, &bricks, progress),
             })?;
             let dag =
                 timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
@@ -761,7 +762,7 @@ pub fn build_mesh(
     );
     let (svo, dag) = structures?;
     t.colours = colour_timings.colours;
-    let mut model = Model::new(name, InputKind::Mesh, frame, (Some(voxels), Some(svo)), dag, t, progress)?;
+    let mut model = Model::new(name, InputKind::Mesh, frame, (voxels, Some(svo)), dag, t, progress)?;
     model.set_colours(colours, psnr);
     model.set_normals(normals);
     model.colour_note = note;

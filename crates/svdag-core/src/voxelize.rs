@@ -217,7 +217,7 @@ pub fn voxelize_coloured(
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<[u8; 3]>)> {
     let s = voxelize_surface(mesh, frame, depth, (true, false), progress)?;
-    Ok((s.voxels, s.colours.expect("asked for")))
+    Ok((s.voxel_set(), s.colours.expect("asked for")))
 }
 
 /// [`voxelize_coloured`] with each voxel's normal too: the mesh's smooth normal at the same
@@ -231,7 +231,7 @@ pub fn voxelize_with_normals(
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<[u8; 3]>, Vec<u16>)> {
     let s = voxelize_surface(mesh, frame, depth, (true, true), progress)?;
-    Ok((s.voxels, s.colours.expect("asked for"), s.normals.expect("asked for")))
+    Ok((s.voxel_set(), s.colours.expect("asked for"), s.normals.expect("asked for")))
 }
 
 /// [`voxelize_with_normals`] without the colours: each voxel's smooth normal as a 16-bit
@@ -243,13 +243,13 @@ pub fn voxelize_normals(
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<u16>)> {
     let s = voxelize_surface(mesh, frame, depth, (false, true), progress)?;
-    Ok((s.voxels, s.normals.expect("asked for")))
+    Ok((s.voxel_set(), s.normals.expect("asked for")))
 }
 
-/// A voxelization with the attributes asked for, and its [bricks](BrickParts) (which the SVO is
-/// built from).
+/// A voxelization as its [bricks](BrickParts) (which the SVO is built from), with the attributes
+/// asked for.
 pub(crate) struct SurfaceVoxels {
-    pub(crate) voxels: VoxelSet,
+    pub(crate) depth: Depth,
     pub(crate) bricks: BrickParts,
     pub(crate) colours: Option<Vec<[u8; 3]>>,
     pub(crate) normals: Option<Vec<u16>>,
@@ -298,8 +298,14 @@ pub(crate) fn voxelize_surface(
         }
     };
     progress.finish(Stage::Voxelize);
-    let voxels = VoxelSet::from_sorted_trusted(depth, expand_bricks(&bricks));
-    Ok(SurfaceVoxels { voxels, bricks, colours, normals })
+    Ok(SurfaceVoxels { depth, bricks, colours, normals })
+}
+
+impl SurfaceVoxels {
+    /// The voxels as a set of codes (8 bytes a voxel: made only where asked for).
+    pub(crate) fn voxel_set(&self) -> VoxelSet {
+        VoxelSet::from_sorted_trusted(self.depth, expand_bricks(&self.bricks))
+    }
 }
 
 /// The mesh's smooth normals: each vertex's ([`vertex_normals`](crate::vertex_normals)), blended
