@@ -291,7 +291,12 @@ impl Walk<'_> {
 
     /// Depth-first walk of the subtree at `start`, appending its voxels (and data indices) in
     /// Morton order.
-    fn walk(&self, start: (u64, u32, u64), codes: &mut Vec<u64>, data: &mut Vec<u64>) -> Result<u64, OctreeProblem> {
+    fn walk(
+        &self,
+        start: (u64, u32, u64),
+        bricks: &mut Vec<(u64, u64)>,
+        data: &mut Vec<u64>,
+    ) -> Result<u64, OctreeProblem> {
         let mut stack = vec![start];
         let mut kids = Vec::with_capacity(8);
         let mut visits = 0;
@@ -300,7 +305,7 @@ impl Walk<'_> {
             visits += 1;
             self.children(node, level, &mut kids)?;
             if kids.is_empty() {
-                self.voxel(node, prefix, codes, data)?;
+                self.voxel(node, prefix, bricks, data)?;
             } else if level + 1 == self.depth {
                 // Children at the voxel level: taken here, in the order the stack would give
                 // them (ascending slots), with the same checks.
@@ -310,7 +315,7 @@ impl Walk<'_> {
                     if !self.record(child).is_leaf() {
                         return Err(self.children_at_voxel_level(child));
                     }
-                    self.voxel(child, prefix << 3 | u64::from(slot), codes, data)?;
+                    self.voxel(child, prefix << 3 | u64::from(slot), bricks, data)?;
                 }
             } else {
                 for &(child, slot) in kids.iter().rev() {
@@ -321,13 +326,24 @@ impl Walk<'_> {
         Ok(visits)
     }
 
-    /// A leaf at the voxel level: its code, and its data index when a payload will be read.
-    fn voxel(&self, node: u64, code: u64, codes: &mut Vec<u64>, data: &mut Vec<u64>) -> Result<(), OctreeProblem> {
+    /// A leaf at the voxel level: its bit in its 4³ brick (the walk's codes ascend, so a brick's
+    /// voxels come one after the other), and its data index when a payload will be read.
+    fn voxel(
+        &self,
+        node: u64,
+        code: u64,
+        bricks: &mut Vec<(u64, u64)>,
+        data: &mut Vec<u64>,
+    ) -> Result<(), OctreeProblem> {
         let d = self.record(node).data();
         if d >= self.n_data {
             return Err(OctreeProblem::DataOutOfRange { node, data: d, n_data: self.n_data });
         }
-        codes.push(code);
+        let (prefix, bit) = (code >> 6, 1u64 << (code & 63));
+        match bricks.last_mut() {
+            Some((p, mask)) if *p == prefix => *mask |= bit,
+            _ => bricks.push((prefix, bit)),
+        }
         if self.keep_data {
             data.push(d);
         }
@@ -344,8 +360,9 @@ impl Walk<'_> {
     }
 }
 
-/// The voxels of one subtree and their data indices, in Morton order.
-type WalkedSubtree = (Vec<u64>, Vec<u64>);
+/// The voxels of one subtree as 4³ bricks `(code >> 6, mask)` and their data indices, in Morton
+/// order.
+type WalkedSubtree = (Vec<(u64, u64)>, Vec<u64>);
 
 /// Imports a triple (name any of its files or its base name).
 ///
@@ -362,6 +379,24 @@ pub fn import(path: impl AsRef<Path>) -> Result<OctreeImport> {
 
 /// [`import`] within `budget`: each file must be a regular file within the input limit.
 pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<OctreeImport> {
+    let ImportedBricks { header, depth, bricks, payload } = import_bricks_within(path, budget)?;
+    // Strictly increasing by construction: leaves at the voxel level only, each reached once,
+    // subtrees and slots in ascending order.
+    let voxels = VoxelSet::from_sorted_trusted(depth, crate::voxelize::expand_bricks(&bricks));
+    Ok(OctreeImport { header, voxels, payload })
+}
+
+/// An import as its voxels' 4³ bricks, what an SVO is built from without the voxel set.
+pub(crate) struct ImportedBricks {
+    pub(crate) header: OctreeHeader,
+    pub(crate) depth: Depth,
+    /// `(code >> 6, mask)` in Morton order, in parts (a brick in one part only).
+    pub(crate) bricks: crate::voxelize::BrickParts,
+    pub(crate) payload: Option<Vec<VoxelPayload>>,
+}
+
+/// [`import_within`] without the voxel set (8 bytes a voxel): the bricks.
+pub(crate) fn import_bricks_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<ImportedBricks> {
     let paths = OctreePaths::new(path);
     let header = read_header_within(&paths.header, budget)?;
     let depth = Depth::new(header.gridlength.trailing_zeros())?;
@@ -412,30 +447,46 @@ pub fn import_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Oc
     }
     drop(walk);
     drop(nodes);
-    let (code_parts, data_parts): (Vec<Vec<u64>>, Vec<Vec<u64>>) = parts.into_iter().unzip();
-    let codes = crate::voxelize::par_concat(&code_parts, 0);
-    drop(code_parts);
+    let (mut brick_parts, data_parts): (Vec<Vec<(u64, u64)>>, Vec<Vec<u64>>) = parts.into_iter().unzip();
+    // In a grid of under 32³ a subtree may be smaller than a brick: a brick split between two
+    // parts is joined into the first.
+    for k in 1..brick_parts.len() {
+        let (before, after) = brick_parts.split_at_mut(k);
+        if let (Some(last), Some(&first)) = (before.iter_mut().rev().find_map(|p| p.last_mut()), after[0].first()) {
+            if last.0 == first.0 {
+                last.1 |= first.1;
+                after[0].remove(0);
+            }
+        }
+    }
     let data_ix = crate::voxelize::par_concat(&data_parts, 0);
     drop(data_parts);
-    let payload = if has_payload { Some(read_payload(&paths, &header, &codes, &data_ix, budget)?) } else { None };
-    // Strictly increasing by construction: leaves at the voxel level only, each reached once,
-    // subtrees and slots in ascending order.
-    let voxels = VoxelSet::from_sorted_trusted(depth, codes);
-    Ok(OctreeImport { header, voxels, payload })
+    let payload = if has_payload { Some(read_payload(&paths, &header, &brick_parts, &data_ix, budget)?) } else { None };
+    Ok(ImportedBricks { header, depth, bricks: brick_parts, payload })
 }
 
 fn read_payload(
     paths: &OctreePaths,
     header: &OctreeHeader,
-    codes: &[u64],
+    bricks: &[Vec<(u64, u64)>],
     data_ix: &[u64],
     budget: &MemoryBudget,
 ) -> Result<Vec<VoxelPayload>> {
     let bytes = crate::fsutil::read_input(&paths.data, budget)?;
     check_len(&paths.data, bytes.len() as u64, header.n_data, DATA_RECORD_BYTES)?;
     let f = |b: &[u8], i: usize| f32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes"));
-    let mut out = Vec::with_capacity(codes.len());
-    for (&code, &d) in codes.iter().zip(data_ix) {
+    let mut out = Vec::with_capacity(data_ix.len());
+    let codes = bricks.iter().flatten().flat_map(|&(prefix, mask)| {
+        let mut m = mask;
+        std::iter::from_fn(move || {
+            (m != 0).then(|| {
+                let code = prefix << 6 | u64::from(m.trailing_zeros());
+                m &= m - 1;
+                code
+            })
+        })
+    });
+    for (code, &d) in codes.zip(data_ix) {
         let r = &bytes[(d * DATA_RECORD_BYTES) as usize..((d + 1) * DATA_RECORD_BYTES) as usize];
         let found = u64::from_le_bytes(r[0..8].try_into().expect("8 bytes"));
         if found != code {

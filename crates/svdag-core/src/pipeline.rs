@@ -310,7 +310,8 @@ impl Model {
         self.dag
     }
 
-    /// The voxel set, when the build kept it (in-memory mesh builds and `.octree` inputs).
+    /// The voxel set, when the build kept it (solid fills; other builds keep their SVO and DAG, and
+    /// [`Model::voxel_set`] expands the DAG).
     pub fn kept_voxels(&self) -> Option<&VoxelSet> {
         self.voxels.as_ref()
     }
@@ -519,9 +520,11 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             Ok(model)
         }
         InputKind::Octree => {
-            let import = timed(progress, Stage::Load, &mut t.load, || ooc::import_within(path, &options.budget))?;
-            check_depth(path, options, import.voxels.depth())?;
-            let voxels = import.voxels;
+            // The import's bricks, not its voxel set (8 bytes a voxel): the SVO is built from them.
+            let import =
+                timed(progress, Stage::Load, &mut t.load, || ooc::import_bricks_within(path, &options.budget))?;
+            check_depth(path, options, import.depth)?;
+            let (depth, bricks) = (import.depth, import.bricks);
             // A payload file's colours and normals, as the options ask for them.
             let payload = import.payload.unwrap_or_default();
             let colours = (!payload.is_empty() && options.colours != ColourMode::None)
@@ -531,11 +534,13 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
                 has_normals.then(|| payload.iter().map(|p| crate::encode_normal(p.normal.map(f64::from))).collect());
             drop(payload);
             require_attributes(path, options, colours.is_some(), normals.is_some())?;
-            let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::build_cancellable(&voxels, progress))?;
+            let svo =
+                timed(progress, Stage::BuildSvo, &mut t.build_svo, || Svo::from_brick_parts(depth, &bricks, progress))?;
+            drop(bricks);
             let dag =
                 timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
             let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut t);
-            let mut model = Model::new(name, kind, GridFrame::UNIT, (Some(voxels), Some(svo)), dag, t, progress)?;
+            let mut model = Model::new(name, kind, GridFrame::UNIT, (None, Some(svo)), dag, t, progress)?;
             model.set_colours(colours, psnr);
             model.set_normals(normals.map(|n| EncodedNormals::new(&n)));
             Ok(model)
