@@ -447,16 +447,16 @@ pub(crate) fn import_bricks_within(path: impl AsRef<Path>, budget: &MemoryBudget
     }
     drop(walk);
     drop(nodes);
-    let (mut brick_parts, data_parts): (Vec<Vec<(u64, u64)>>, Vec<Vec<u64>>) = parts.into_iter().unzip();
+    let (mut brick_parts, data_parts): (crate::voxelize::BrickParts, Vec<Vec<u64>>) = parts.into_iter().unzip();
     // In a grid of under 32³ a subtree may be smaller than a brick: a brick split between two
     // parts is joined into the first.
     for k in 1..brick_parts.len() {
         let (before, after) = brick_parts.split_at_mut(k);
-        if let (Some(last), Some(&first)) = (before.iter_mut().rev().find_map(|p| p.last_mut()), after[0].first()) {
-            if last.0 == first.0 {
-                last.1 |= first.1;
-                after[0].remove(0);
-            }
+        if let (Some(last), Some(&first)) = (before.iter_mut().rev().find_map(|p| p.last_mut()), after[0].first())
+            && last.0 == first.0
+        {
+            last.1 |= first.1;
+            after[0].remove(0);
         }
     }
     let data_ix = crate::voxelize::par_concat(&data_parts, 0);
