@@ -617,6 +617,34 @@ fn write_triple(voxels: &VoxelSet, payload: Option<&[VoxelPayload]>, base: &Path
 mod tests {
     use super::*;
 
+    /// Small grids, whose walked subtrees can be smaller than a 4³ brick (a brick then spans
+    /// several of them): the bricks are each in one part, and the voxels come back as exported.
+    #[test]
+    fn small_grids_import_as_exported_with_each_brick_once() {
+        let dir = std::env::temp_dir().join(format!("svdag-ooc-small-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut x = 9u64;
+        for d in 2..=6u32 {
+            let depth = Depth::new(d).unwrap();
+            for n in [1usize, 3, 40, 500] {
+                let codes: Vec<u64> = (0..n)
+                    .map(|_| {
+                        x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                        (x >> 20) % depth.cell_count()
+                    })
+                    .collect();
+                let voxels = VoxelSet::from_unsorted(depth, codes).unwrap();
+                let base = dir.join(format!("d{d}n{n}"));
+                export(&voxels, &base).unwrap();
+                assert_eq!(import(&base).unwrap().voxels, voxels, "depth {d}, {n} voxels");
+                let bricks = import_bricks_within(&base, &MemoryBudget::UNLIMITED).unwrap().bricks;
+                let all: Vec<u64> = bricks.iter().flatten().map(|b| b.0).collect();
+                assert!(all.windows(2).all(|w| w[0] < w[1]), "each brick once, ascending (depth {d})");
+            }
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
     /// A node record: a leaf with `data`, or children at `base + offset` for the slots given.
     fn record(data: u64, base: u64, children: &[(usize, i8)]) -> Vec<u8> {
         let mut r = Vec::with_capacity(NODE_RECORD_BYTES as usize);
