@@ -229,7 +229,8 @@ impl Palette {
     fn of(colours: &[[u8; 3]]) -> Palette {
         use rayon::prelude::*;
         const WORDS: usize = 1 << 18;
-        let part = colours.len().div_ceil(rayon::current_num_threads()).max(PART_VOXELS);
+        // One 2 MiB bitmap a part: at most 16 parts (32 MiB), however many cores.
+        let part = colours.len().div_ceil(rayon::current_num_threads().min(16)).max(PART_VOXELS);
         let bitmap = colours
             .par_chunks(part)
             .map(|chunk| {
