@@ -216,13 +216,10 @@ fn encode_palette(colours: &[[u8; 3]], palette: &Palette) -> EncodedColours {
     EncodedColours { codec: ColourCodec::Palette, voxels: colours.len() as u64, words, regions: [0; 3] }
 }
 
-/// The palette: the distinct colours as a bitmap over the 2^24 colours (2 MiB) with the count of
-/// colours before each of its words, so that a colour's index is a read and a popcount (no hash).
-struct Palette {
-    bitmap: Vec<u64>,
-    before: Vec<u32>,
-    len: u64,
-}
+/// The palette: the distinct colours as a bitmap over the 2^24 colours (2 MiB) with its ranks
+/// ([`RankedBits`](crate::rank::RankedBits)), so that a colour's index is a read and a popcount
+/// (no hash).
+struct Palette(crate::rank::RankedBits);
 
 impl Palette {
     /// The palette of `colours`, on all cores.
@@ -246,39 +243,31 @@ impl Palette {
                 a
             })
             .unwrap_or_else(|| vec![0u64; WORDS]);
-        let mut before = Vec::with_capacity(WORDS);
-        let mut len = 0u32;
-        for w in &bitmap {
-            before.push(len);
-            len += w.count_ones();
-        }
-        Palette { bitmap, before, len: u64::from(len) }
+        Palette(crate::rank::RankedBits::new(bitmap))
+    }
+
+    /// Colours in the palette.
+    fn len(&self) -> u64 {
+        u64::from(self.0.ones())
     }
 
     /// Bits of an index into the palette.
     fn bits(&self) -> u32 {
-        bits_for(self.len)
+        bits_for(self.len())
     }
 
     /// The index of colour `c` (packed; in the palette).
     #[inline]
     fn index(&self, c: u32) -> u32 {
-        let w = (c >> 6) as usize;
-        self.before[w] + (self.bitmap[w] & ((1u64 << (c & 63)) - 1)).count_ones()
+        self.0.rank(c as usize)
     }
 
     /// Word 0 (the palette's size) and the palette's colours, ascending: how the palette codecs'
     /// words begin.
     fn header(&self) -> Vec<u32> {
-        let mut words = Vec::with_capacity(1 + self.len as usize);
-        words.push(self.len as u32);
-        for (i, &w) in self.bitmap.iter().enumerate() {
-            let mut m = w;
-            while m != 0 {
-                words.push((i as u32) << 6 | m.trailing_zeros());
-                m &= m - 1;
-            }
-        }
+        let mut words = Vec::with_capacity(1 + self.len() as usize);
+        words.push(self.len() as u32);
+        words.extend(self.0.positions().map(|c| c as u32));
         words
     }
 }
@@ -357,10 +346,10 @@ impl BlockParts {
         let BlockParts { header: mut words, parts } = self;
         let (mut records, mut local, mut indices) = (Vec::new(), Bits::new(), Bits::new());
         for (part_records, part_local, part_indices) in &parts {
-            let (at, idx) = (
-                u32::try_from(local.len).expect("colour region under 2^32 bits"),
-                u32::try_from(indices.len).expect("index region under 2^32 bits"),
-            );
+            // Every record's offset lies below the part's end, so the ends bound them all.
+            let (at, idx) = (local.len as u32, indices.len as u32);
+            u32::try_from(local.len + part_local.len).expect("colour region under 2^32 bits");
+            u32::try_from(indices.len + part_indices.len).expect("index region under 2^32 bits");
             records.extend(part_records.chunks_exact(3).flat_map(|r| [at + r[0], idx + r[1], r[2]]));
             local.append(part_local);
             indices.append(part_indices);
@@ -425,7 +414,8 @@ pub fn encode_colours(colours: &[[u8; 3]]) -> EncodedColours {
     let n = colours.len() as u64;
     let palette = Palette::of(colours);
     let blocks = block_palette(colours, &palette);
-    let sizes = [(24 * n).div_ceil(32), 1 + palette.len + (n * u64::from(palette.bits())).div_ceil(32), blocks.words()];
+    let sizes =
+        [(24 * n).div_ceil(32), 1 + palette.len() + (n * u64::from(palette.bits())).div_ceil(32), blocks.words()];
     let codec =
         [(sizes[2], ColourCodec::BlockPalette), (sizes[1], ColourCodec::Palette), (sizes[0], ColourCodec::Rgb8)]
             .into_iter()

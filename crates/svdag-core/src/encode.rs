@@ -578,38 +578,27 @@ impl Iterator for Voxels<'_> {
 }
 
 /// The rank of a node's first word among a level's sorted node starts, in constant time: a bit a
-/// word of the level's span (set at each start) and the count of starts before each 64-word
-/// block, about a tenth of a byte a word (a binary search a pointer was most of a large file's
-/// load).
+/// word of the level's span, set at each start, with its ranks ([`RankedBits`]; about a tenth of a
+/// byte a word: a binary search a pointer was most of a large file's load).
 struct StartRanks {
     base: u32,
-    bits: Vec<u64>,
-    before: Vec<u32>,
+    starts: crate::rank::RankedBits,
 }
 
 impl StartRanks {
     fn new(starts: &[u32]) -> StartRanks {
         let base = starts.first().copied().unwrap_or(0);
         let span = starts.last().map_or(0, |&l| (l - base) as usize + 1);
-        let mut bits = vec![0u64; span.div_ceil(64)];
-        for &s in starts {
-            let o = (s - base) as usize;
-            bits[o / 64] |= 1 << (o % 64);
+        StartRanks {
+            base,
+            starts: crate::rank::RankedBits::of_positions(starts.iter().map(|&s| (s - base) as usize), span),
         }
-        let mut before = Vec::with_capacity(bits.len());
-        let mut n = 0u32;
-        for b in &bits {
-            before.push(n);
-            n += b.count_ones();
-        }
-        StartRanks { base, bits, before }
     }
 
     /// The rank of `start`, which must be one of the starts (a validated pointer).
     fn rank(&self, start: u32) -> usize {
         let o = (start - self.base) as usize;
-        let (block, bit) = (o / 64, o % 64);
-        debug_assert!(self.bits[block] >> bit & 1 == 1, "a validated pointer names a node start");
-        self.before[block] as usize + (self.bits[block] & ((1u64 << bit) - 1)).count_ones() as usize
+        debug_assert!(self.starts.contains(o), "a validated pointer names a node start");
+        self.starts.rank(o) as usize
     }
 }

@@ -66,6 +66,7 @@ mod npy;
 mod ooc;
 mod pipeline;
 mod progress;
+mod rank;
 mod region;
 mod solid;
 mod stats;
