@@ -165,28 +165,12 @@ pub(crate) fn cell_bits(depth: Depth) -> u32 {
 /// # Ok::<(), svdag_core::Error>(())
 /// ```
 pub fn voxelize(mesh: &Mesh, frame: &GridFrame, depth: Depth, progress: &dyn Progress) -> Result<VoxelSet> {
-    voxelize_bricks(mesh, frame, depth, progress).map(|(voxels, _)| voxels)
+    voxelize_surface(mesh, frame, depth, (false, false), progress).map(|s| s.voxel_set())
 }
 
 /// Voxels as their filled 4³ bricks in Morton order, `(code >> 6, mask)` with bit `code & 63` set
 /// for each voxel, in parts (one a sub-cube) that follow each other.
 pub(crate) type BrickParts = Vec<Vec<(u64, u64)>>;
-
-/// [`voxelize`] with the voxels' [bricks](BrickParts) too, from which the SVO is built without
-/// grouping the codes again.
-pub(crate) fn voxelize_bricks(
-    mesh: &Mesh,
-    frame: &GridFrame,
-    depth: Depth,
-    progress: &dyn Progress,
-) -> Result<(VoxelSet, BrickParts)> {
-    let binned = Binned::new(mesh, frame, depth);
-    progress.begin(Stage::Voxelize, binned.cell_count() as u64);
-    let bricks = binned.rasterize_bricks(0..binned.cell_count(), progress)?;
-    let codes = expand_bricks(&bricks);
-    progress.finish(Stage::Voxelize);
-    Ok((VoxelSet::from_sorted_trusted(depth, codes), bricks))
-}
 
 /// [`voxelize`] with each voxel's colour (issue 11), in the voxel set's order (ascending Morton
 /// code, the order a DAG's voxels are counted in): the 8-bit sRGB colour of the mesh's surface at
