@@ -88,8 +88,9 @@ pub struct InputArgs {
 }
 
 impl InputArgs {
-    /// The build options these arguments ask for (the budget from the environment).
-    pub fn options(&self) -> BuildOptions {
+    /// The build options these arguments ask for (the budget from the environment); refused where
+    /// `--colour-error` comes without `--colours lossy` ([`colour_mode`]).
+    pub fn options(&self) -> Result<BuildOptions, &'static str> {
         let path = if self.streaming {
             BuildPath::Streaming
         } else if self.in_memory {
@@ -97,13 +98,12 @@ impl InputArgs {
         } else {
             BuildPath::Auto
         };
-        BuildOptions {
+        Ok(BuildOptions {
             depth: self.depth,
             reducer: self.reducer,
             path,
             force: self.force,
-            // A --colour-error without lossy is refused by the commands (`colour_mode`) first.
-            colours: colour_mode(self.colours, self.colour_error).unwrap_or(self.colours),
+            colours: colour_mode(self.colours, self.colour_error)?,
             normals: if self.normals { svdag_core::NormalMode::Required } else { svdag_core::NormalMode::None },
             frame: svdag_core::FrameOptions { bbox: self.bbox, voxel_size: self.voxel_size },
             fill: match self.fill {
@@ -111,7 +111,7 @@ impl InputArgs {
                 FillArg::Solid => svdag_core::Fill::Solid,
             },
             ..Default::default()
-        }
+        })
     }
 }
 

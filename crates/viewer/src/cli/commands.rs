@@ -90,8 +90,7 @@ fn load(input: &InputArgs, bars: &Bars) -> Result<Model> {
 
 /// [`load`] of `path` (the bundled model for `None`) with the options of `input`.
 fn load_path(input: &InputArgs, path: Option<&Path>, bars: &Bars) -> Result<Model> {
-    colour_mode(input.colours, input.colour_error).map_err(anyhow::Error::msg)?;
-    let mut options = input.options();
+    let mut options = input.options().map_err(anyhow::Error::msg)?;
     default_depth(&mut options, path)?;
     match path {
         Some(path) => {
@@ -212,7 +211,7 @@ fn build_part(input: &InputArgs, region: svdag_core::Region, output: &Path, bars
             "--colour-error applies to the merge (`svdag merge --colours lossy --colour-error E`): parts keep lossless colours"
         );
     }
-    let mut options = input.options();
+    let mut options = input.options().map_err(anyhow::Error::msg)?;
     if let svdag_core::ColourMode::Lossy { .. } = options.colours {
         options.colours = svdag_core::ColourMode::Lossless;
     }
