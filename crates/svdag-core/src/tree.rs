@@ -354,27 +354,74 @@ pub(crate) fn node_key(mask: ChildMask, children: impl IntoIterator<Item = u32>)
     key
 }
 
-/// Canonical ids from content keys: `remap[i]` is the id of node `i`'s class, where classes are
-/// numbered in the order of their first member. Returns `remap` and the first member of each class.
-fn classes_by_hash<K: std::hash::Hash + Eq + Copy>(
-    keys: impl Iterator<Item = K>,
+/// Keys a partition of [`classes_by_hash`] holds on average: few enough that its table (40-byte
+/// entries for interior nodes) stays in one core's L2 cache. One table for a whole level (16 MB
+/// for the bunny's 898 K bricks at 2048³) missed the caches at almost every probe.
+const PARTITION_KEYS: usize = 8192;
+
+/// Canonical ids from content keys: `remap[i]` is the id of node `i`'s class (nodes with equal
+/// `key_of`), where classes are numbered in the order of their first member. Returns `remap` and
+/// the first member of each class.
+///
+/// The keys are hashed into partitions by a hash of their own (equal keys share one), in index
+/// order; the partitions are deduplicated on all cores, each in a small hash table that tells
+/// every key its class's first member; the classes are then numbered by their first members.
+/// The result is the same for any partition and thread count.
+fn classes_by_hash<K: std::hash::Hash + Eq + Copy + Send + Sync>(
     n: usize,
+    key_of: impl Fn(usize) -> K + Sync,
     progress: &dyn Progress,
 ) -> Result<(Vec<u32>, Vec<u32>)> {
-    let mut table: FxHashMap<K, u32> = FxHashMap::with_capacity_and_hasher(n / 2 + 16, Default::default());
-    let mut remap = Vec::with_capacity(n);
-    let mut firsts = Vec::new();
-    for (i, key) in keys.enumerate() {
-        if i & 0xffff == 0xffff && progress.cancelled() {
+    use std::hash::BuildHasher;
+    use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+    let partitions = (n / PARTITION_KEYS).next_power_of_two().min(1024);
+    let partition_of = |key: &K| {
+        // A second mix of the table's hash, so that the top bits that pick a partition are not
+        // the ones its table takes its tags from.
+        let h = rustc_hash::FxBuildHasher.hash_one(key);
+        let h = (h ^ (h >> 31)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        ((u128::from(h ^ (h >> 29)) * partitions as u128) >> 64) as usize
+    };
+    // Each chunk of nodes sorts its keys into the partitions, keeping their order.
+    let chunk_len = n.div_ceil(rayon::current_num_threads() * 4).max(1 << 14);
+    let chunks: Vec<Vec<Vec<(K, u32)>>> = (0..n.div_ceil(chunk_len))
+        .into_par_iter()
+        .map(|c| {
+            if progress.cancelled() {
+                return Err(Error::Cancelled);
+            }
+            let range = c * chunk_len..n.min((c + 1) * chunk_len);
+            let expected = range.len() / partitions;
+            let mut parts: Vec<Vec<(K, u32)>> =
+                (0..partitions).map(|_| Vec::with_capacity(expected + expected / 4 + 4)).collect();
+            for i in range {
+                let key = key_of(i);
+                parts[partition_of(&key)].push((key, i as u32));
+            }
+            Ok(parts)
+        })
+        .collect::<Result<_>>()?;
+    // `first[i]`: the first member of node `i`'s class (each node is written by its partition).
+    let first: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+    (0..partitions).into_par_iter().try_for_each(|p| {
+        if progress.cancelled() {
             return Err(Error::Cancelled);
         }
-        let next = firsts.len() as u32;
-        let id = *table.entry(key).or_insert(next);
-        if id == next {
-            firsts.push(i as u32);
+        let len: usize = chunks.iter().map(|parts| parts[p].len()).sum();
+        let mut table: FxHashMap<K, u32> = FxHashMap::with_capacity_and_hasher(len / 4 + 16, Default::default());
+        for &(key, i) in chunks.iter().flat_map(|parts| &parts[p]) {
+            first[i as usize].store(*table.entry(key).or_insert(i), Relaxed);
         }
-        remap.push(id);
+        Ok(())
+    })?;
+    drop(chunks);
+    let first: Vec<u32> = first.into_iter().map(AtomicU32::into_inner).collect();
+    let firsts: Vec<u32> = (0..n as u32).into_par_iter().filter(|&i| first[i as usize] == i).collect();
+    let mut id_of_first = vec![0u32; n];
+    for (id, &f) in firsts.iter().enumerate() {
+        id_of_first[f as usize] = id as u32;
     }
+    let remap = first.par_iter().map(|&f| id_of_first[f as usize]).collect();
     Ok((remap, firsts))
 }
 
@@ -418,7 +465,7 @@ fn reduce_levels(levels: &NodeLevels, reducer: Reducer, progress: &dyn Progress)
         return Err(Error::Cancelled);
     }
     let (mut remap, firsts) = match reducer {
-        Reducer::Hash => classes_by_hash(bricks.iter().copied(), bricks.len(), progress)?,
+        Reducer::Hash => classes_by_hash(bricks.len(), |i| bricks[i], progress)?,
         Reducer::Sort => classes_by_sort(bricks.par_iter().enumerate().map(|(i, b)| (*b, i as u32)).collect()),
     };
     let dag_bricks: Vec<Brick> = firsts.iter().map(|&i| bricks[i as usize]).collect();
@@ -431,7 +478,7 @@ fn reduce_levels(levels: &NodeLevels, reducer: Reducer, progress: &dyn Progress)
         let key_of =
             |i: usize| node_key(level.masks[i], level.children(NodeId(i as u32)).iter().map(|c| remap[c.index()]));
         let (next_remap, firsts) = match reducer {
-            Reducer::Hash => classes_by_hash((0..n).map(key_of), n, progress)?,
+            Reducer::Hash => classes_by_hash(n, key_of, progress)?,
             Reducer::Sort => classes_by_sort((0..n).into_par_iter().map(|i| (key_of(i), i as u32)).collect()),
         };
         let mut out = InteriorLevel::new();
@@ -446,4 +493,32 @@ fn reduce_levels(levels: &NodeLevels, reducer: Reducer, progress: &dyn Progress)
     }
     interior.reverse();
     Ok(NodeLevels { depth, interior, bricks: dag_bricks })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The partitioned hash classes equal the sorted ones, with several partitions and chunks,
+    /// few and many distinct keys, and with a cancelling progress.
+    #[test]
+    fn hash_classes_equal_sort_classes() {
+        for (n, distinct) in [(0usize, 1u64), (1, 1), (1000, 7), (70_000, 50), (70_000, 60_000), (200_000, 1 << 40)] {
+            let keys: Vec<u64> =
+                (0..n as u64).map(|i| (i.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 7) % distinct).collect();
+            let by_hash = classes_by_hash(n, |i| keys[i], &NoProgress).unwrap();
+            let by_sort = classes_by_sort(keys.iter().enumerate().map(|(i, &k)| (k, i as u32)).collect());
+            assert_eq!(by_hash, by_sort, "{n} keys, {distinct} distinct");
+            if n > PARTITION_KEYS {
+                assert!(by_hash.1.len() > 1);
+            }
+        }
+        struct Cancelled;
+        impl Progress for Cancelled {
+            fn cancelled(&self) -> bool {
+                true
+            }
+        }
+        assert!(matches!(classes_by_hash(100, |i| i as u64, &Cancelled), Err(Error::Cancelled)));
+    }
 }
