@@ -311,6 +311,13 @@ pub fn verification_bytes(stats: &Stats) -> u64 {
         .saturating_add(stats.dag.bytes.saturating_mul(2))
 }
 
+/// Bytes the TDAG takes beside its DAG of `dag_nodes` nodes while it is merged and encoded: its
+/// merge tables, its nodes and its words. Measured 61–123 bytes a DAG node for the bunny and the
+/// dragon at 2048³ and 4096³ (peak resident memory over the DAG's, 2026-12-18).
+pub fn tdag_bytes(dag_nodes: u64) -> u64 {
+    dag_nodes.saturating_mul(128)
+}
+
 /// Bytes of writing an `.octree` triple: the voxel list and every level's prefixes and masks.
 pub fn octree_export_bytes(voxels: u64) -> u64 {
     voxels.saturating_mul(40)

@@ -302,6 +302,8 @@ pub enum BudgetedWork {
     Verification,
     /// Writing an ooc_svo_builder triple (voxel list and levels).
     OctreeExport,
+    /// The TDAG every model makes for its statistics and its `tdag` structure.
+    Tdag,
 }
 
 impl std::fmt::Display for BudgetedWork {
@@ -313,6 +315,7 @@ impl std::fmt::Display for BudgetedWork {
             BudgetedWork::Expansion => "expanding the voxels",
             BudgetedWork::Verification => "verifying",
             BudgetedWork::OctreeExport => "the .octree export",
+            BudgetedWork::Tdag => "the TDAG of the statistics",
         })
     }
 }

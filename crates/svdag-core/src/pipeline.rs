@@ -214,12 +214,16 @@ impl Model {
         (voxels, svo): (Option<VoxelSet>, Option<Svo>),
         dag: Dag,
         mut timings: Timings,
-        progress: &dyn Progress,
+        (budget, progress): (&MemoryBudget, &dyn Progress),
     ) -> Result<Model> {
         let buffer = timed(progress, Stage::Encode, &mut timings.encode, || {
             WordBuffer::encode(dag.levels(), StructureKind::Dag, progress)
         })?;
-        // The TDAG once, for its statistics and its words (the step's time includes the encoding).
+        // The TDAG once, for its statistics and its words (the step's time includes the encoding),
+        // when it fits: a DAG read from a file may be far larger than what made it.
+        let dag_nodes = dag.levels().interior_levels().iter().map(|l| l.len() as u64).sum::<u64>()
+            + dag.levels().bricks().len() as u64;
+        budget.check(BudgetedWork::Tdag, &name, budget::tdag_bytes(dag_nodes))?;
         let start = Instant::now();
         let tdag_levels = Tdag::from_dag(&dag);
         let tdag = match WordBuffer::from_tdag(&tdag_levels) {
@@ -540,7 +544,8 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             let dag =
                 timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
             let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut t);
-            let mut model = Model::new(name, kind, GridFrame::UNIT, (None, Some(svo)), dag, t, progress)?;
+            let mut model =
+                Model::new(name, kind, GridFrame::UNIT, (None, Some(svo)), dag, t, (&options.budget, progress))?;
             model.set_colours(colours, psnr);
             model.set_normals(normals.map(|n| EncodedNormals::new(&n)));
             Ok(model)
@@ -595,14 +600,14 @@ fn from_svdag_file(
         StructureKind::Dag => {
             let dag = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_dag()?))?;
             drop(file);
-            Model::new(name, kind, frame, (None, None), dag, t, progress)?
+            Model::new(name, kind, frame, (None, None), dag, t, (&options.budget, progress))?
         }
         StructureKind::Svo => {
             let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || Ok(file.buffer().decode_svo()?))?;
             drop(file);
             let dag =
                 timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
-            Model::new(name, kind, frame, (None, Some(svo)), dag, t, progress)?
+            Model::new(name, kind, frame, (None, Some(svo)), dag, t, (&options.budget, progress))?
         }
         StructureKind::Tdag => {
             // Back to the minimal DAG through the voxels (a TDAG stores fewer, symmetric nodes).
@@ -617,7 +622,7 @@ fn from_svdag_file(
             drop(file);
             let dag =
                 timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
-            Model::new(name, kind, frame, (Some(voxels), Some(svo)), dag, t, progress)?
+            Model::new(name, kind, frame, (Some(voxels), Some(svo)), dag, t, (&options.budget, progress))?
         }
     };
     model.set_colours(colours, None);
@@ -723,7 +728,7 @@ pub fn build_mesh(
         drop(mesh);
         t.reduce = s.reduce_seconds * 1e3;
         let (colours, psnr) = encode_attribute_colours(s.colours, options.colours, &mut t);
-        let mut model = Model::new(name, InputKind::Mesh, frame, (None, None), s.dag, t, progress)?;
+        let mut model = Model::new(name, InputKind::Mesh, frame, (None, None), s.dag, t, (&options.budget, progress))?;
         model.set_colours(colours, psnr);
         model.set_normals(s.normals.map(|n| EncodedNormals::new(&n)));
         model.colour_note = note;
@@ -767,7 +772,7 @@ pub fn build_mesh(
     );
     let (svo, dag) = structures?;
     t.colours = colour_timings.colours;
-    let mut model = Model::new(name, InputKind::Mesh, frame, (voxels, Some(svo)), dag, t, progress)?;
+    let mut model = Model::new(name, InputKind::Mesh, frame, (voxels, Some(svo)), dag, t, (&options.budget, progress))?;
     model.set_colours(colours, psnr);
     model.set_normals(normals);
     model.colour_note = note;

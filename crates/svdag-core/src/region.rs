@@ -357,6 +357,8 @@ pub struct MergedParts {
     normals: Option<Vec<u16>>,
     colour_mode: ColourMode,
     merge_ms: f64,
+    /// The merge's budget, which the model's TDAG is made within.
+    budget: MemoryBudget,
 }
 
 impl MergedParts {
@@ -374,7 +376,8 @@ impl MergedParts {
     pub fn into_model(self, progress: &dyn Progress) -> Result<Model> {
         let mut t = Timings { reduce: self.merge_ms, ..Timings::default() };
         let (colours, psnr) = crate::pipeline::encode_attribute_colours(self.colours, self.colour_mode, &mut t);
-        let mut model = Model::new(self.name, InputKind::Svdag, self.frame, (None, None), self.dag, t, progress)?;
+        let mut model =
+            Model::new(self.name, InputKind::Svdag, self.frame, (None, None), self.dag, t, (&self.budget, progress))?;
         model.set_colours(colours, psnr);
         model.set_normals(self.normals.map(|n| EncodedNormals::new(&n)));
         Ok(model)
@@ -494,6 +497,7 @@ pub fn merge_part_files(
         normals,
         colour_mode: options.colours,
         merge_ms: start.elapsed().as_secs_f64() * 1e3,
+        budget: options.budget,
     })
 }
 

@@ -167,6 +167,28 @@ fn a_tiny_file_of_2_pow_63_voxels_is_refused_by_the_budget_not_expanded() {
     assert!(matches!(svdag_core::verify(&model, None, &budget), Err(Error::OverBudget { .. })));
 }
 
+/// A DAG read from a file is small beside its TDAG (made for the statistics): that is checked
+/// against the budget too, before it is merged (a 128K³ file made `stats` run out of memory).
+#[test]
+fn the_statistics_tdag_of_a_file_is_made_within_the_budget() {
+    let options = BuildOptions { depth: Some(Depth::new(10).unwrap()), ..BuildOptions::default() };
+    let model = svdag_core::build_mesh("bunny", bunny_mesh(), &options, &NoProgress).unwrap();
+    let dir = tempdir();
+    let path = dir.path().join("bunny.svdag");
+    model.to_file(StructureKind::Dag, &MemoryBudget::UNLIMITED).unwrap().save(&path).unwrap();
+    let within = |bytes| {
+        build(&path, &BuildOptions { budget: MemoryBudget::bytes(bytes), ..BuildOptions::default() }, &NoProgress)
+    };
+    // The file itself fits in far less than the TDAG's estimate, which grows with the DAG's nodes.
+    let needed = match within(8 << 20) {
+        Err(Error::OverBudget { work: svdag_core::BudgetedWork::Tdag, needed_bytes, .. }) => needed_bytes,
+        other => panic!("expected the TDAG over budget, got {:?}", other.map(|m| m.stats().tdag)),
+    };
+    assert!(needed >= 64 * model.stats().dag.nodes, "{needed} bytes for {} nodes", model.stats().dag.nodes);
+    assert!(matches!(within(needed - 1), Err(Error::OverBudget { .. })));
+    assert_eq!(within(needed).unwrap().stats().tdag, model.stats().tdag);
+}
+
 #[test]
 fn svdag_headers_that_announce_huge_bodies_are_refused_before_allocating() {
     let dir = tempdir();
