@@ -434,7 +434,7 @@ mod tests {
             })
             .collect();
         for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
-            let encoded = encode_colours_with(&colours, codec);
+            let encoded = encode_colours_with(&colours, codec).unwrap();
             let buffer = AttributeBuffer::new(&dag, Some(&encoded), None).unwrap();
             for (i, c) in colours.iter().enumerate() {
                 let got = crate::trace::kernel::voxel_colour(buffer.words(), i as u32);

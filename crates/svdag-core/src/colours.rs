@@ -159,16 +159,20 @@ fn read(words: &[u32], pos: u64, w: u32) -> u32 {
     v & (u32::MAX >> (32 - w))
 }
 
-/// Encodes `colours` by `codec`.
-pub fn encode_colours_with(colours: &[[u8; 3]], codec: ColourCodec) -> EncodedColours {
+/// Encodes `colours` by `codec`; `None` when the codec cannot hold them: the block palette's
+/// colour and index regions address at most 2^32 bits each (about two billion voxels of a few
+/// colours a block), which [`encode_colours`] then leaves for another codec.
+pub fn encode_colours_with(colours: &[[u8; 3]], codec: ColourCodec) -> Option<EncodedColours> {
     let palette = (codec != ColourCodec::Rgb8).then(|| Palette::of(colours));
-    match codec {
+    Some(match codec {
         ColourCodec::Rgb8 => encode_rgb8(colours),
         ColourCodec::Palette => encode_palette(colours, &palette.expect("made for the palette codec")),
         ColourCodec::BlockPalette => {
-            block_palette(colours, &palette.expect("made for the block palette")).into_encoded(colours.len())
+            let blocks = block_palette(colours, &palette.expect("made for the block palette"));
+            blocks.words()?;
+            blocks.into_encoded(colours.len())
         }
-    }
+    })
 }
 
 /// Voxels a part of the parallel encoders: whole blocks, and a multiple of 32 so that the fixed-width
@@ -333,23 +337,26 @@ fn block_palette(colours: &[[u8; 3]], palette: &Palette) -> BlockParts {
 }
 
 impl BlockParts {
-    /// The words the parts will take.
-    fn words(&self) -> u64 {
+    /// The words the parts will take; `None` when the colour or the index region would pass the
+    /// 2^32 bits a block record's offsets address.
+    fn words(&self) -> Option<u64> {
         let (records, colour_bits, index_bits) =
             self.parts.iter().fold((0, 0, 0), |(r, c, i), p| (r + p.0.len() as u64, c + p.1.len, i + p.2.len));
-        self.header.len() as u64 + records + colour_bits.div_ceil(32) + index_bits.div_ceil(32)
+        let limit = u64::from(u32::MAX);
+        (colour_bits <= limit && index_bits <= limit)
+            .then(|| self.header.len() as u64 + records + colour_bits.div_ceil(32) + index_bits.div_ceil(32))
     }
 
     /// The parts as one encoding of `voxels` voxels: records offset by the parts before, regions
-    /// appended.
+    /// appended. Only for parts whose [`BlockParts::words`] is `Some` (their regions' offsets fit).
     fn into_encoded(self, voxels: usize) -> EncodedColours {
         let BlockParts { header: mut words, parts } = self;
         let (mut records, mut local, mut indices) = (Vec::new(), Bits::new(), Bits::new());
         for (part_records, part_local, part_indices) in &parts {
             // Every record's offset lies below the part's end, so the ends bound them all.
             let (at, idx) = (local.len as u32, indices.len as u32);
-            u32::try_from(local.len + part_local.len).expect("colour region under 2^32 bits");
-            u32::try_from(indices.len + part_indices.len).expect("index region under 2^32 bits");
+            u32::try_from(local.len + part_local.len).expect("colour region under 2^32 bits (words() checked)");
+            u32::try_from(indices.len + part_indices.len).expect("index region under 2^32 bits (words() checked)");
             records.extend(part_records.chunks_exact(3).flat_map(|r| [at + r[0], idx + r[1], r[2]]));
             local.append(part_local);
             indices.append(part_indices);
@@ -414,8 +421,12 @@ pub fn encode_colours(colours: &[[u8; 3]]) -> EncodedColours {
     let n = colours.len() as u64;
     let palette = Palette::of(colours);
     let blocks = block_palette(colours, &palette);
-    let sizes =
-        [(24 * n).div_ceil(32), 1 + palette.len() + (n * u64::from(palette.bits())).div_ceil(32), blocks.words()];
+    // A block palette past its regions' 2^32 bits is never chosen (`u64::MAX` words).
+    let sizes = [
+        (24 * n).div_ceil(32),
+        1 + palette.len() + (n * u64::from(palette.bits())).div_ceil(32),
+        blocks.words().unwrap_or(u64::MAX),
+    ];
     let codec =
         [(sizes[2], ColourCodec::BlockPalette), (sizes[1], ColourCodec::Palette), (sizes[0], ColourCodec::Rgb8)]
             .into_iter()
@@ -596,14 +607,14 @@ mod tests {
         for (n, spread) in [(0, 1), (1, 1), (63, 3), (64, 5), (65, 1), (1000, 7), (5000, 1 << 20)] {
             let colours = sample(n, spread);
             for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
-                let e = encode_colours_with(&colours, codec);
+                let e = encode_colours_with(&colours, codec).unwrap();
                 assert_eq!(e.decode(), colours, "{codec:?}, {n} voxels");
                 assert_eq!(e.get(n as u64), None);
             }
             let best = encode_colours(&colours);
             assert_eq!(best.decode(), colours);
             let smallest = [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette]
-                .map(|c| encode_colours_with(&colours, c).words.len())
+                .map(|c| encode_colours_with(&colours, c).unwrap().words.len())
                 .into_iter()
                 .min()
                 .unwrap();
@@ -614,6 +625,20 @@ mod tests {
         assert_eq!(encode_colours(&sample(10_000, 3)).codec, ColourCodec::BlockPalette);
         let distinct: Vec<[u8; 3]> = (0..5000u32).map(|i| unpack(i.wrapping_mul(2_654_435_761) & 0xff_ffff)).collect();
         assert_eq!(encode_colours(&distinct).codec, ColourCodec::Rgb8);
+    }
+
+    /// Regions past 2^32 bits (about two billion voxels; lengths made up here) make the block
+    /// palette unavailable rather than wrap its record offsets.
+    #[test]
+    fn block_regions_past_2_pow_32_bits_are_refused() {
+        let part = |colour_bits: u64, index_bits: u64| {
+            (vec![0; 3], Bits { words: Vec::new(), len: colour_bits }, Bits { words: Vec::new(), len: index_bits })
+        };
+        let limit = u64::from(u32::MAX);
+        let blocks = |parts| BlockParts { header: vec![0; 2], parts };
+        assert_eq!(blocks(vec![part(limit, 64), part(0, limit - 64)]).words(), Some(2 + 6 + 2 * limit.div_ceil(32)));
+        assert_eq!(blocks(vec![part(limit, 0), part(1, 0)]).words(), None);
+        assert_eq!(blocks(vec![part(0, limit), part(0, 1)]).words(), None);
     }
 
     #[test]
@@ -646,7 +671,7 @@ mod tests {
         for (n, spread) in [(3 * PART_VOXELS + 17, 3), (2 * PART_VOXELS, 1 << 12), (PART_VOXELS + 1, 1 << 24)] {
             let colours = sample(n, spread);
             for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
-                let e = encode_colours_with(&colours, codec);
+                let e = encode_colours_with(&colours, codec).unwrap();
                 assert_eq!(e.decode(), colours, "{codec:?}, {n} voxels");
                 assert_eq!(EncodedColours::from_words(codec, e.voxels, e.words.clone()).unwrap(), e);
             }
@@ -673,7 +698,7 @@ mod tests {
         for (n, spread) in [(0, 1), (1, 1), (64, 5), (1000, 7), (3000, 1 << 20)] {
             let colours = sample(n, spread);
             for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
-                let e = encode_colours_with(&colours, codec);
+                let e = encode_colours_with(&colours, codec).unwrap();
                 let back = EncodedColours::from_words(codec, e.voxels, e.words.clone()).unwrap();
                 assert_eq!(back, e, "{codec:?}, {n} voxels");
                 // Every single flipped bit and every prefix is refused or still decodes, never

@@ -267,13 +267,13 @@ mod tests {
             assert_eq!(EncodedNormals::from_words(e.codec_id(), n, e.words().to_vec()).unwrap(), e);
             let values: Vec<[u8; 3]> = codes.iter().map(|&c| [0, (c >> 8) as u8, c as u8]).collect();
             for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
-                let words = crate::encode_colours_with(&values, codec).words;
+                let words = crate::encode_colours_with(&values, codec).unwrap().words;
                 let back = EncodedNormals::from_words(codec.id(), n, words).unwrap();
                 assert!((0..n).all(|i| back.get(i) == Some(codes[i as usize])), "{codec:?}");
                 // A 24-bit value is no normal.
                 let mut wide = values.clone();
                 wide[5][0] = 1;
-                let words = crate::encode_colours_with(&wide, codec).words;
+                let words = crate::encode_colours_with(&wide, codec).unwrap().words;
                 assert!(EncodedNormals::from_words(codec.id(), n, words).is_err(), "{codec:?}");
             }
         }
