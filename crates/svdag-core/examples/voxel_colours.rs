@@ -41,7 +41,10 @@ fn main() -> anyhow::Result<()> {
     println!("{} distinct colours", distinct.len());
     for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
         let start = Instant::now();
-        let e = encode_colours_with(&colours, codec);
+        let Some(e) = encode_colours_with(&colours, codec) else {
+            println!("{:>13}: cannot hold {} voxels", codec.name(), colours.len());
+            continue;
+        };
         let t = start.elapsed().as_secs_f64();
         anyhow::ensure!(e.decode() == colours, "{codec:?} does not round-trip");
         println!(

@@ -160,7 +160,7 @@ fn thousands_of_mutants_never_panic() {
     for codec in [ColourCodec::BlockPalette, ColourCodec::Palette, ColourCodec::Rgb8] {
         let p = d.join("seed.svdag");
         let file = SvdagFile::new(GridFrame::UNIT, WordBuffer::from_dag(&dag).unwrap());
-        file.with_colours(encode_colours_with(&colours, codec)).unwrap().save(&p).unwrap();
+        file.with_colours(encode_colours_with(&colours, codec).unwrap()).unwrap().save(&p).unwrap();
         svdag_seeds.push(std::fs::read(&p).unwrap());
     }
     // And part files of a region build (a region of the tetrahedron, and the whole of it).
