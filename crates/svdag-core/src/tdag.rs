@@ -115,11 +115,13 @@ type Key = [u64; 5];
 /// Bits of one child in a [`Key`].
 const KEY_CHILD_BITS: u32 = 38;
 
-fn key(mask: u8, children: &[(u8, Ref)]) -> Key {
+/// The key of a node with `mask` whose children, in slot order, have the fields `children`
+/// (`id << 6 | symmetry`).
+fn key(mask: u8, children: &[u64]) -> Key {
     let mut k = [0u64; 5];
     put_field(&mut k, 0, 8, u64::from(mask));
-    for (i, &(_, (id, t))) in children.iter().enumerate() {
-        put_field(&mut k, 8 + i as u32 * KEY_CHILD_BITS, KEY_CHILD_BITS, u64::from(id) << 6 | u64::from(t.index()));
+    for (i, &child) in children.iter().enumerate() {
+        put_field(&mut k, 8 + i as u32 * KEY_CHILD_BITS, KEY_CHILD_BITS, child);
     }
     k
 }
@@ -192,6 +194,56 @@ fn reference(id: u32, hits: SymSet) -> Ref {
     (id, members_of(hits).map(Symmetry::inverse).min().expect("a node has its canonical form"))
 }
 
+/// A node's smallest image under `group`: its [`Key`], the first symmetry of `group` that gives
+/// it and the set of all that do. `kids` are its children (slot order); `candidates` is scratch.
+///
+/// The mask leads the key, so only the symmetries that give the smallest mask can give the
+/// smallest key; the key then compares child by child, so the smallest is found position by
+/// position among the candidates still tied (most nodes leave one after the first child), and
+/// those tied to the end are the symmetries that give it.
+fn smallest_image(
+    mask: u8,
+    kids: &[Kid],
+    group: &[Symmetry],
+    candidates: &mut Vec<(Symmetry, [u8; 8])>,
+) -> (Key, Symmetry, SymSet) {
+    let least = group.iter().map(|t| t.mask(mask)).min().expect("a group is not empty");
+    // Each candidate's children in the order of their new slots: `order[p]` is the kid at
+    // position `p` of its key.
+    candidates.clear();
+    for &t in group.iter().filter(|t| t.mask(mask) == least) {
+        let mut order = [0u8; 8];
+        for (j, &(slot, ..)) in kids.iter().enumerate() {
+            let rank = (u32::from(least) & ((1u32 << t.slot(slot)) - 1)).count_ones();
+            order[rank as usize] = j as u8;
+        }
+        candidates.push((t, order));
+    }
+    let mut alive = candidates.len();
+    let mut fields = [0u64; 8];
+    let mut values = [0u64; 48];
+    for (p, field) in fields.iter_mut().enumerate().take(kids.len()) {
+        let mut least_value = u64::MAX;
+        for (value, &(t, order)) in values.iter_mut().zip(&candidates[..alive]) {
+            let (_, cid, ct, stab) = kids[order[p] as usize];
+            *value = u64::from(cid) << 6 | u64::from(normalize(stab, ct.then(t)).index());
+            least_value = least_value.min(*value);
+        }
+        // The tied candidates stay, in the group's order.
+        let mut kept = 0;
+        for c in 0..alive {
+            if values[c] == least_value {
+                candidates[kept] = candidates[c];
+                kept += 1;
+            }
+        }
+        alive = kept;
+        *field = least_value;
+    }
+    let hits = candidates[..alive].iter().fold(0, |set, &(t, _)| set | 1 << t.index());
+    (key(least, &fields[..kids.len()]), candidates[0].0, hits)
+}
+
 /// Reduces the minimal DAG `dag` under `group`.
 pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
     let members: Vec<Symmetry> = group.members().collect();
@@ -244,8 +296,8 @@ pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
             let best: Vec<(Key, Symmetry, SymSet)> = (chunk..(chunk + CHUNK).min(level.len()))
                 .into_par_iter()
                 .map_init(
-                    || (Vec::with_capacity(8), Vec::with_capacity(8)),
-                    |(kids, children): &mut (Vec<Kid>, Vec<(u8, Ref)>), i| {
+                    || (Vec::with_capacity(8), Vec::with_capacity(48)),
+                    |(kids, candidates): &mut (Vec<Kid>, Vec<(Symmetry, [u8; 8])>), i| {
                         let id = NodeId(i as u32);
                         let mask = level.mask(id);
                         // The children's references and stabilizers, read once for all candidates.
@@ -254,24 +306,7 @@ pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
                             let (cid, ct) = below[c.index()];
                             kids.push((slot.index(), cid, ct, stabs[cid as usize]));
                         }
-                        let mut best: Option<(Key, Symmetry, SymSet)> = None;
-                        // The mask leads the key: only the symmetries that give the smallest mask
-                        // can give the smallest key.
-                        let least = group_here.iter().map(|t| t.mask(mask.0)).min().expect("a group is not empty");
-                        for &t in group_here.iter().filter(|t| t.mask(mask.0) == least) {
-                            children.clear();
-                            for &(slot, cid, ct, stab) in kids.iter() {
-                                children.push((t.slot(slot), (cid, normalize(stab, ct.then(t)))));
-                            }
-                            children.sort_unstable_by_key(|&(s, _)| s);
-                            let k = key(least, children);
-                            match &mut best {
-                                Some(b) if k == b.0 => b.2 |= 1 << t.index(),
-                                Some(b) if k > b.0 => {}
-                                _ => best = Some((k, t, 1 << t.index())),
-                            }
-                        }
-                        best.expect("a group is not empty")
+                        smallest_image(mask.0, kids, group_here, candidates)
                     },
                 )
                 .collect();
@@ -352,6 +387,51 @@ fn emit(mask: u64, prefix: u64, out: &mut Vec<u64>) {
 mod tests {
     use super::*;
 
+    /// The smallest image found child by child equals the one found by making every candidate's
+    /// whole key and keeping the least (the merge as first written), ties and all: random
+    /// children with repeated ids, symmetric stabilizers and every mask, under both groups.
+    #[test]
+    fn smallest_image_equals_the_least_of_all_keys() {
+        let mut next = crate::test_support::xorshift(0x9e37_79b9_7f4a_7c15);
+        let full: Vec<Symmetry> = SymmetryGroup::Full.members().collect();
+        let mirrors: Vec<Symmetry> = SymmetryGroup::Mirrors.members().collect();
+        let stabs = [1u64, stabilizer(0b11, Symmetry::IDENTITY), stabilizer(u64::MAX >> 16, Symmetry::IDENTITY)];
+        let mut scratch = Vec::new();
+        for round in 0..20_000 {
+            let mask = (next() as u8).max(1);
+            let ids = 1 + next() % 3; // few ids: ties between candidates are common
+            let kids: Vec<Kid> = (0..8u8)
+                .filter(|s| mask >> s & 1 == 1)
+                .map(|slot| {
+                    let r = next();
+                    let t =
+                        if r >> 8 & 1 == 0 { Symmetry::IDENTITY } else { Symmetry::from_index((r >> 16) as u8 % 48) };
+                    (slot, (r % ids) as u32, t, stabs[(r >> 32) as usize % stabs.len()])
+                })
+                .collect();
+            let group = if round % 4 == 0 { &mirrors } else { &full };
+            let least = group.iter().map(|t| t.mask(mask)).min().unwrap();
+            let mut best: Option<(Key, Symmetry, SymSet)> = None;
+            for &t in group.iter().filter(|t| t.mask(mask) == least) {
+                let mut children: Vec<(u8, u64)> = kids
+                    .iter()
+                    .map(|&(slot, cid, ct, stab)| {
+                        (t.slot(slot), u64::from(cid) << 6 | u64::from(normalize(stab, ct.then(t)).index()))
+                    })
+                    .collect();
+                children.sort_unstable_by_key(|&(s, _)| s);
+                let fields: Vec<u64> = children.iter().map(|&(_, f)| f).collect();
+                let k = key(least, &fields);
+                match &mut best {
+                    Some(b) if k == b.0 => b.2 |= 1 << t.index(),
+                    Some(b) if k > b.0 => {}
+                    _ => best = Some((k, t, 1 << t.index())),
+                }
+            }
+            assert_eq!(smallest_image(mask, &kids, group, &mut scratch), best.unwrap(), "mask {mask:#010b}");
+        }
+    }
+
     #[test]
     fn keys_order_as_their_tuples_and_hold_every_id() {
         let mut next = crate::test_support::xorshift(0x2545_f491_4f6c_dd1d);
@@ -366,7 +446,9 @@ mod tests {
                     (slot, (id, Symmetry::from_index(((r >> 40) % 48) as u8)))
                 })
                 .collect();
-            let k = key(mask, &children);
+            let fields: Vec<u64> =
+                children.iter().map(|&(_, (id, t))| u64::from(id) << 6 | u64::from(t.index())).collect();
+            let k = key(mask, &fields);
             assert_eq!(field(&k, 0, 8) as u8, mask);
             for (i, &(_, (id, t))) in children.iter().enumerate() {
                 assert_eq!(key_child(&k, i), (id, t));
