@@ -194,6 +194,12 @@ fn reference(id: u32, hits: SymSet) -> Ref {
     (id, members_of(hits).map(Symmetry::inverse).min().expect("a node has its canonical form"))
 }
 
+/// The stored node a key describes.
+fn node_of_key(k: &Key) -> TNode {
+    let mask = field(k, 0, 8) as u8;
+    TNode { mask, children: (0..mask.count_ones() as usize).map(|i| key_child(k, i)).collect() }
+}
+
 /// A node's smallest image under `group`: its [`Key`], the first symmetry of `group` that gives
 /// it and the set of all that do. `kids` are its children (slot order); `candidates` is scratch.
 ///
@@ -246,6 +252,11 @@ fn smallest_image(
 
 /// Reduces the minimal DAG `dag` under `group`.
 pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
+    reduce_in_chunks(dag, group, CHUNK)
+}
+
+/// [`reduce`], canonicalising `chunk` nodes of a level at once (the same TDAG for every `chunk`).
+fn reduce_in_chunks(dag: &NodeLevels, group: SymmetryGroup, chunk_len: usize) -> TdagLevels {
     let members: Vec<Symmetry> = group.members().collect();
     let identity = [Symmetry::IDENTITY];
     let bl = dag.depth().brick_level() as usize;
@@ -292,8 +303,8 @@ pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
         let mut stored: Vec<TNode> = Vec::new();
         let mut stored_stabs: Vec<SymSet> = Vec::new();
         let mut refs: Vec<Ref> = Vec::with_capacity(level.len());
-        for chunk in (0..level.len()).step_by(CHUNK) {
-            let best: Vec<(Key, Symmetry, SymSet)> = (chunk..(chunk + CHUNK).min(level.len()))
+        for chunk in (0..level.len()).step_by(chunk_len) {
+            let best: Vec<(Key, Symmetry, SymSet)> = (chunk..(chunk + chunk_len).min(level.len()))
                 .into_par_iter()
                 .map_init(
                     || (Vec::with_capacity(8), Vec::with_capacity(48)),
@@ -310,17 +321,34 @@ pub(crate) fn reduce(dag: &NodeLevels, group: SymmetryGroup) -> TdagLevels {
                     },
                 )
                 .collect();
-            for (k, t0, hits) in best {
-                let next = stored.len() as u32;
-                let id = *ids.entry(k).or_insert(next);
-                if id == next {
-                    let m = field(&k, 0, 8) as u8;
-                    let children = (0..m.count_ones() as usize).map(|i| key_child(&k, i)).collect();
-                    stored.push(TNode { mask: m, children });
-                    stored_stabs.push(stabilizer(hits, t0));
-                }
-                refs.push(reference(id, hits));
-            }
+            // Equal keys by the partitioned hash of the DAG's reducer (on all cores, classes in
+            // the order of their first member). A level of several chunks also keeps a table of
+            // its chunks' distinct keys, which gives each class its level-wide id.
+            let (local, firsts) = crate::tree::classes_by_hash(best.len(), |i| best[i].0, &crate::NoProgress)
+                .unwrap_or_else(|_| unreachable!("NoProgress never cancels"));
+            let mut new_firsts = Vec::with_capacity(firsts.len());
+            let level_ids: Vec<u32> = if level.len() <= chunk_len {
+                new_firsts = firsts;
+                (0..new_firsts.len() as u32).collect()
+            } else {
+                firsts
+                    .iter()
+                    .map(|&f| {
+                        let next = (stored.len() + new_firsts.len()) as u32;
+                        let id = *ids.entry(best[f as usize].0).or_insert(next);
+                        if id == next {
+                            new_firsts.push(f);
+                        }
+                        id
+                    })
+                    .collect()
+            };
+            let first_of = |f: &u32| &best[*f as usize];
+            stored.par_extend(new_firsts.par_iter().map(|f| node_of_key(&first_of(f).0)));
+            stored_stabs.par_extend(new_firsts.par_iter().map(|f| stabilizer(first_of(f).2, first_of(f).1)));
+            refs.par_extend(
+                local.par_iter().zip(&best).map(|(&c, &(_, _, hits))| reference(level_ids[c as usize], hits)),
+            );
         }
         below = refs;
         stabs = stored_stabs;
@@ -584,6 +612,13 @@ mod tests {
         let voxels = voxelize(&mesh, &GridFrame::enclosing(&mesh.bounds()), depth, &NoProgress).unwrap();
         for (group, nodes, bytes) in check(&voxels, "bunny 256³") {
             println!("bunny 256³ {group:?}: {nodes} nodes, {bytes} bytes");
+        }
+        // Levels canonicalised a few nodes at a time share their table of keys: the same TDAG.
+        let dag = Svo::build(&voxels).reduce(Reducer::Hash);
+        let whole = reduce(dag.levels(), SymmetryGroup::Full);
+        for chunk_len in [1, 7, 1000] {
+            let chunked = reduce_in_chunks(dag.levels(), SymmetryGroup::Full, chunk_len);
+            assert_eq!((&chunked.interior, &chunked.bricks), (&whole.interior, &whole.bricks), "chunks of {chunk_len}");
         }
     }
 

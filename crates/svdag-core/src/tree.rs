@@ -367,7 +367,7 @@ const PARTITION_KEYS: usize = 8192;
 /// order; the partitions are deduplicated on all cores, each in a small hash table that tells
 /// every key its class's first member; the classes are then numbered by their first members.
 /// The result is the same for any partition and thread count.
-fn classes_by_hash<K: std::hash::Hash + Eq + Copy + Send + Sync>(
+pub(crate) fn classes_by_hash<K: std::hash::Hash + Eq + Copy + Send + Sync>(
     n: usize,
     key_of: impl Fn(usize) -> K + Sync,
     progress: &dyn Progress,
