@@ -304,7 +304,8 @@ pub enum Reducer {
     /// Per level, sort the nodes by content and group equal neighbours (the original SVDAG tool and
     /// Kämpe et al. 2013); parallel sort.
     Sort,
-    /// Per level, look every node up in a hash table of the nodes seen so far.
+    /// Per level, hash the nodes into partitions small enough for the caches and look each up in
+    /// its partition's table, the partitions on all cores.
     #[default]
     Hash,
 }
