@@ -312,8 +312,9 @@ pub fn verification_bytes(stats: &Stats) -> u64 {
 }
 
 /// Bytes the TDAG takes beside its DAG of `dag_nodes` nodes while it is merged and encoded: its
-/// merge tables, its nodes and its words. Measured 61–123 bytes a DAG node for the bunny and the
-/// dragon at 2048³ and 4096³ (peak resident memory over the DAG's, 2026-12-18).
+/// merge tables, its nodes and its words. Measured (peak resident memory over the DAG's,
+/// 2026-12-18): 77–90 bytes a DAG node for the bunny and the dragon at 2048³–8192³ (61–123 before
+/// the merge's partitioned hash).
 pub fn tdag_bytes(dag_nodes: u64) -> u64 {
     dag_nodes.saturating_mul(128)
 }
