@@ -326,12 +326,13 @@ fn reduce_in_chunks(dag: &NodeLevels, group: SymmetryGroup, chunk_len: usize) ->
             // its chunks' distinct keys, which gives each class its level-wide id.
             let (local, firsts) = crate::tree::classes_by_hash(best.len(), |i| best[i].0, &crate::NoProgress)
                 .unwrap_or_else(|_| unreachable!("NoProgress never cancels"));
-            let mut new_firsts = Vec::with_capacity(firsts.len());
-            let level_ids: Vec<u32> = if level.len() <= chunk_len {
-                new_firsts = firsts;
-                (0..new_firsts.len() as u32).collect()
+            // The classes first met in this chunk, and each class's id in the level.
+            let (new_firsts, level_ids): (Vec<u32>, Vec<u32>) = if level.len() <= chunk_len {
+                let ids = (0..firsts.len() as u32).collect();
+                (firsts, ids)
             } else {
-                firsts
+                let mut new_firsts = Vec::new();
+                let level_ids = firsts
                     .iter()
                     .map(|&f| {
                         let next = (stored.len() + new_firsts.len()) as u32;
@@ -341,7 +342,8 @@ fn reduce_in_chunks(dag: &NodeLevels, group: SymmetryGroup, chunk_len: usize) ->
                         }
                         id
                     })
-                    .collect()
+                    .collect();
+                (new_firsts, level_ids)
             };
             let first_of = |f: &u32| &best[*f as usize];
             stored.par_extend(new_firsts.par_iter().map(|f| node_of_key(&first_of(f).0)));

@@ -416,14 +416,19 @@ pub(crate) fn classes_by_hash<K: std::hash::Hash + Eq + Copy + Send + Sync>(
         Ok(())
     })?;
     drop(chunks);
-    let first: Vec<u32> = first.into_iter().map(AtomicU32::into_inner).collect();
-    let firsts: Vec<u32> = (0..n as u32).into_par_iter().filter(|&i| first[i as usize] == i).collect();
-    let mut id_of_first = vec![0u32; n];
+    Ok(number_classes(first.into_iter().map(AtomicU32::into_inner).collect()))
+}
+
+/// `remap` and the first members of the classes, from `first[i]`, the first member of node `i`'s
+/// class: classes are numbered in the order of their first members.
+fn number_classes(first: Vec<u32>) -> (Vec<u32>, Vec<u32>) {
+    let firsts: Vec<u32> = (0..first.len() as u32).into_par_iter().filter(|&i| first[i as usize] == i).collect();
+    let mut id_of_first = vec![0u32; first.len()];
     for (id, &f) in firsts.iter().enumerate() {
         id_of_first[f as usize] = id as u32;
     }
     let remap = first.par_iter().map(|&f| id_of_first[f as usize]).collect();
-    Ok((remap, firsts))
+    (remap, firsts)
 }
 
 /// The same classes as [`classes_by_hash`], found by sorting `(key, index)` pairs.
@@ -445,18 +450,7 @@ fn classes_by_sort<K: Ord + Send + Copy>(mut pairs: Vec<(K, u32)>) -> (Vec<u32>,
         start = end;
     }
     drop(pairs);
-    let mut remap = vec![0u32; n];
-    let mut firsts = Vec::new();
-    for i in 0..n {
-        let r = rep[i] as usize;
-        if r == i {
-            remap[i] = firsts.len() as u32;
-            firsts.push(i as u32);
-        } else {
-            remap[i] = remap[r];
-        }
-    }
-    (remap, firsts)
+    number_classes(rep)
 }
 
 fn reduce_levels(levels: &NodeLevels, reducer: Reducer, progress: &dyn Progress) -> Result<NodeLevels> {
