@@ -4,8 +4,9 @@
 #   bash scripts/bench_colours.sh [MESH] [DEPTH] [RUNS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/common.sh
+ensure_gpu_bench bench_colours.sh
 echo "$(date -u +%F), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores"
 cargo run -q --release -p svdag-core --example voxel_colours -- "${1:-assets/models/spot.obj}" "${2:-11}" "${3:-3}"
-# Frame time with colours against without, lavapipe (or the adapter there is), DAG and TDAG.
-export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
+# Frame time with colours against without, on lavapipe, DAG and TDAG.
 cargo bench -q -p svdag-gpu --bench colours 2>/dev/null

@@ -5,6 +5,7 @@
 #                                          #      SVDAG_BENCH_QUICK=1 (bunny, TDAG/DAG per-round ratios)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
+. scripts/common.sh
+ensure_gpu_bench bench_gpu.sh
 echo "$(date -u +%F), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores"
 cargo bench -q -p svdag-gpu --bench traversal 2>/dev/null

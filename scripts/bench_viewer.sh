@@ -5,8 +5,9 @@
 #   bash scripts/bench_viewer.sh [RUNS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/common.sh
+ensure_gpu_bench bench_viewer.sh
 runs=${1:-3}
-export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
 cargo build --release -q -p svdag-viewer
 out=$(mktemp -d)
 echo "$(date -u +%F), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores"

@@ -1,4 +1,4 @@
-# Sourced by the scripts (test.sh, web.sh, bench_python.sh): what they each need from the machine.
+# Sourced by the scripts (test.sh, web.sh, bench_*.sh): what they each need from the machine.
 
 # Installs Debian packages: `apt_install WHO PACKAGE...`; returns non-zero, saying why, when there
 # is no apt-get or no root (or sudo) to run it, or when the install fails.
@@ -35,4 +35,18 @@ ensure_runtime_dir() {
   if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
     XDG_RUNTIME_DIR=$(mktemp -d); chmod 700 "$XDG_RUNTIME_DIR"; export XDG_RUNTIME_DIR
   fi
+}
+
+# Whether Mesa's software Vulkan driver (lavapipe) is installed: its ICD file is what wgpu's Vulkan
+# backend finds. Without it wgpu falls back to llvmpipe's OpenGL, whose frame times are not
+# lavapipe's (2026-12-20: the colour bench ran 20 % slower there, with other ratios).
+lavapipe_present() {
+  ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1
+}
+
+# What the GPU benchmarks need: lavapipe, installed when missing (`ensure_gpu_bench WHO`), and a
+# runtime directory; they stop when it cannot be had rather than time another backend.
+ensure_gpu_bench() {
+  lavapipe_present || apt_install "$1" mesa-vulkan-drivers || exit 1
+  ensure_runtime_dir
 }

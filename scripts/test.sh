@@ -13,8 +13,7 @@ cd "$(dirname "$0")/.."
 . scripts/common.sh
 
 need=()
-# lavapipe's ICD file is what wgpu's Vulkan backend finds.
-if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then need+=(mesa-vulkan-drivers); fi
+lavapipe_present || need+=(mesa-vulkan-drivers)
 if ! command -v xvfb-run >/dev/null 2>&1; then need+=(xvfb xauth); fi
 if [ ${#need[@]} -gt 0 ]; then
   apt_install test.sh "${need[@]}" || echo "test.sh: the GPU and window tests need ${need[*]}"

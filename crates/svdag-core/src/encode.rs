@@ -173,7 +173,46 @@ impl WordBuffer {
     /// Where each level's nodes start, without the kind checks of [`validate`](Self::validate)
     /// (a `WordBuffer` was checked when it was made).
     pub(crate) fn layout(&self) -> Layout {
-        self.walk(false).expect("a WordBuffer is valid")
+        if self.kind == StructureKind::Tdag {
+            return self.walk(false).expect("a WordBuffer is valid");
+        }
+        self.trusted_layout()
+    }
+
+    /// [`layout`](Self::layout) of an SVO or DAG buffer by one linear scan: in a valid buffer each
+    /// level's nodes follow the level above's, in order, and the last of them is the one its
+    /// greatest pointer names (the walk of [`validate`](Self::validate) sorts every level's
+    /// pointers to find that out, which decoding a bunny 2048³ DAG spent 40–60 ms on).
+    fn trusted_layout(&self) -> Layout {
+        let words = &self.words;
+        let bl = self.depth.brick_level();
+        let mut node_starts: Vec<Vec<u32>> = Vec::with_capacity(bl as usize + 1);
+        let (mut cursor, mut last) = (0usize, Some(0u32));
+        for level in 0..=bl {
+            let mut starts = Vec::new();
+            let mut next_last: Option<u32> = None;
+            if let Some(last) = last {
+                loop {
+                    let node = cursor as u32;
+                    starts.push(node);
+                    if level < bl {
+                        let n = words[cursor].count_ones() as usize;
+                        let children = &words[cursor + 1..cursor + 1 + n];
+                        next_last = next_last.max(children.iter().copied().max());
+                        cursor += 1 + n;
+                    } else {
+                        cursor += 2;
+                    }
+                    if node == last {
+                        break;
+                    }
+                }
+            }
+            node_starts.push(starts);
+            last = next_last;
+        }
+        debug_assert_eq!(cursor, words.len(), "the levels tile a valid buffer");
+        Layout { node_starts }
     }
 
     /// The level-by-level walk behind [`validate`](Self::validate); `kind_checks` adds the SVO's
@@ -352,7 +391,7 @@ impl WordBuffer {
     /// The number of voxels the structure holds, counted through the number of paths to each
     /// stored node (no expansion: linear in the stored nodes).
     pub fn voxel_count(&self) -> u64 {
-        self.voxel_count_in(&self.walk(false).expect("a WordBuffer is valid"))
+        self.voxel_count_in(&self.layout())
     }
 
     /// [`voxel_count`](Self::voxel_count) over the buffer's own layout.
@@ -393,7 +432,7 @@ impl WordBuffer {
             // Its references carry symmetries that plain levels cannot hold.
             return Err(EncodingError::WrongKind { expected: StructureKind::Dag, found: self.kind });
         }
-        let layout = self.walk(false)?;
+        let layout = self.layout();
         let bl = self.depth.brick_level() as usize;
         let words = &self.words;
         let mut interior = Vec::with_capacity(bl);
@@ -600,5 +639,40 @@ impl StartRanks {
         let o = (start - self.base) as usize;
         debug_assert!(self.starts.contains(o), "a validated pointer names a node start");
         self.starts.rank(o) as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Depth, Reducer, VoxelSet};
+    use proptest::prelude::*;
+
+    /// The linear scan finds the same node starts as the validating walk, for SVOs and DAGs.
+    fn same_layouts(depth: u32, codes: Vec<u64>) {
+        let depth = Depth::new(depth).unwrap();
+        let cells = depth.grid().pow(3);
+        let codes: Vec<u64> = codes.into_iter().map(|c| c % cells).collect();
+        let svo = Svo::build(&VoxelSet::from_unsorted(depth, codes).unwrap());
+        for buffer in [WordBuffer::from_svo(&svo).unwrap(), WordBuffer::from_dag(&svo.reduce(Reducer::Hash)).unwrap()] {
+            assert_eq!(buffer.trusted_layout().node_starts, buffer.walk(false).unwrap().node_starts);
+        }
+    }
+
+    #[test]
+    fn trusted_layout_of_empty_and_tiny_grids() {
+        for depth in 2..=5 {
+            same_layouts(depth, Vec::new());
+            same_layouts(depth, vec![0]);
+            same_layouts(depth, (0..64).collect());
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+        #[test]
+        fn trusted_layout_equals_the_walk(depth in 2u32..=8, codes in prop::collection::vec(any::<u64>(), 0..600)) {
+            same_layouts(depth, codes);
+        }
     }
 }

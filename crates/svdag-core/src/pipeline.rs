@@ -194,10 +194,12 @@ pub struct Model {
     voxels: Option<VoxelSet>,
     svo: Option<Svo>,
     dag: WordBuffer,
-    /// The TDAG's words, made with the statistics; the words it would need when they exceed its
-    /// layout's limits (2^27 words, 2^21 nodes in one class of a level).
-    tdag: std::result::Result<WordBuffer, u64>,
+    /// The statistics without the TDAG's figures.
     stats: Stats,
+    /// The TDAG and the statistics with its figures, made from the DAG the first time either is
+    /// asked for: a build that writes a DAG never pays for it (a seventh of a bunny 2048³ run, a
+    /// fifth of the dragon's at 64K³ and most of its peak memory).
+    tdag: std::sync::OnceLock<TdagPart>,
     /// The voxel colours, in voxel order, losslessly encoded.
     colours: Option<EncodedColours>,
     /// The voxel normals, in voxel order.
@@ -219,21 +221,12 @@ impl Model {
         let buffer = timed(progress, Stage::Encode, &mut timings.encode, || {
             WordBuffer::encode(dag.levels(), StructureKind::Dag, progress)
         })?;
-        // The TDAG once, for its statistics and its words (the step's time includes the encoding),
-        // when it fits: a DAG read from a file may be far larger than what made it.
+        // The TDAG is made later, when asked for, but whether it fits is known now: a DAG read
+        // from a file may be far larger than what made it.
         let dag_nodes = dag.levels().interior_levels().iter().map(|l| l.len() as u64).sum::<u64>()
             + dag.levels().bricks().len() as u64;
         budget.check(BudgetedWork::Tdag, &name, budget::tdag_bytes(dag_nodes))?;
-        let start = Instant::now();
-        let tdag_levels = Tdag::from_dag(&dag);
-        let tdag = match WordBuffer::from_tdag(&tdag_levels) {
-            Ok(words) => Ok(words),
-            Err(Error::TooLargeForTdag { words }) => Err(words),
-            Err(e) => return Err(e),
-        };
-        timings.tdag = start.elapsed().as_secs_f64() * 1e3;
-        let tdag_bytes = tdag.as_ref().map_or_else(|&words| 4 * words, WordBuffer::bytes);
-        let mut stats = Stats::of_dag_and_tdag(name, &dag, &tdag_levels, tdag_bytes, timings);
+        let mut stats = Stats::without_tdag(name, &dag, timings);
         stats.frame = crate::stats::FrameStats::of(&frame, dag.depth());
         Ok(Model {
             kind,
@@ -241,8 +234,8 @@ impl Model {
             voxels,
             svo,
             dag: buffer,
-            tdag,
             stats,
+            tdag: std::sync::OnceLock::new(),
             colours: None,
             normals: None,
             colour_note: None,
@@ -269,15 +262,45 @@ impl Model {
         self.dag.depth()
     }
 
-    /// Per-level statistics and the build's timings.
+    /// Per-level statistics and the build's timings. The first call (or the first
+    /// [`Model::tdag_buffer`]) makes the TDAG, whose figures they hold, from the DAG: its time is
+    /// the `tdag` timing.
     pub fn stats(&self) -> &Stats {
-        &self.stats
+        &self.tdag_part().stats
+    }
+
+    /// The voxels (the statistics' `voxels`, without making the TDAG).
+    pub fn voxel_count(&self) -> u64 {
+        self.stats.voxels
+    }
+
+    /// The nodes of the structure `kind` (with the SVO's voxels and the DAG's one leaf, as the
+    /// statistics count them); for the TDAG this makes it, as [`Model::stats`] does.
+    pub fn structure_nodes(&self, kind: StructureKind) -> u64 {
+        match kind {
+            StructureKind::Dag => self.stats.dag.nodes,
+            StructureKind::Svo => self.stats.svo.nodes,
+            StructureKind::Tdag => self.stats().tdag.nodes,
+        }
+    }
+
+    /// The TDAG and the statistics with its figures, made the first time they are asked for.
+    fn tdag_part(&self) -> &TdagPart {
+        self.tdag.get_or_init(|| TdagPart::new(&self.dag, &self.stats))
+    }
+
+    /// Changes the statistics, both with and without the TDAG's figures.
+    fn update_stats(&mut self, change: impl Fn(&mut Stats)) {
+        change(&mut self.stats);
+        if let Some(part) = self.tdag.get_mut() {
+            change(&mut part.stats);
+        }
     }
 
     /// Records the time spent loading the mesh given to [`build_mesh`] (which cannot know it), in
     /// milliseconds, as the statistics' `load` timing.
     pub fn set_load_time(&mut self, ms: f64) {
-        self.stats.timings_ms.load = ms;
+        self.update_stats(|s| s.timings_ms.load = ms);
     }
 
     /// The voxel colours in voxel order (ascending Morton code: the order in which the DAG's
@@ -351,7 +374,7 @@ impl Model {
     /// The transform-aware DAG's word buffer ([`Error::TooLargeForTdag`] when it would exceed its
     /// layout's limits: 2^27 words, 2^21 nodes in one class of a level).
     pub fn tdag_buffer(&self) -> Result<&WordBuffer> {
-        self.tdag.as_ref().map_err(|&words| Error::TooLargeForTdag { words })
+        self.tdag_part().buffer.as_ref().map_err(|&words| Error::TooLargeForTdag { words })
     }
 
     /// The SVO's word buffer (see [`Model::svo`]).
@@ -416,16 +439,47 @@ impl Model {
 
     /// Gives the model its normals and their figures.
     pub(crate) fn set_normals(&mut self, normals: Option<EncodedNormals>) {
-        self.stats.normals = normals.as_ref().map(crate::stats::NormalStats::of);
+        let figures = normals.as_ref().map(crate::stats::NormalStats::of);
+        self.update_stats(|s| s.normals = figures.clone());
         self.normals = normals;
     }
 
     /// Gives the model its colours and their figures (`psnr_db`: of lossy colours just made).
     pub(crate) fn set_colours(&mut self, colours: Option<EncodedColours>, psnr_db: Option<f64>) {
-        self.stats.colours = colours
+        let figures = colours
             .as_ref()
             .map(|c| crate::stats::ColourStats { psnr_db, ..crate::stats::ColourStats::of(c, &self.dag) });
+        self.update_stats(|s| s.colours = figures.clone());
         self.colours = colours;
+    }
+}
+
+/// A model's TDAG ([`Model::tdag_buffer`]) and the statistics with its figures.
+#[derive(Clone, Debug)]
+struct TdagPart {
+    /// The TDAG's words; the words it would need when they exceed its layout's limits (2^27
+    /// words, 2^21 nodes in one class of a level).
+    buffer: std::result::Result<WordBuffer, u64>,
+    stats: Stats,
+}
+
+impl TdagPart {
+    /// The TDAG of the DAG `dag` (decoded from its words: the model keeps no other copy) and
+    /// `stats` with its figures; the `tdag` timing is this step's, encoding included.
+    fn new(dag: &WordBuffer, stats: &Stats) -> TdagPart {
+        let start = Instant::now();
+        // The model's own words, encoded by `WordBuffer::encode`: they decode.
+        let dag = dag.decode_dag().expect("a model's DAG words decode");
+        let tdag = Tdag::from_dag(&dag);
+        let buffer = match WordBuffer::from_tdag(&tdag) {
+            Ok(words) => Ok(words),
+            Err(Error::TooLargeForTdag { words }) => Err(words),
+            Err(e) => unreachable!("the TDAG layout fails only for its size: {e}"),
+        };
+        let mut stats = stats.clone();
+        stats.timings_ms.tdag = start.elapsed().as_secs_f64() * 1e3;
+        stats.add_tdag(&tdag, buffer.as_ref().map_or_else(|&words| 4 * words, WordBuffer::bytes));
+        TdagPart { buffer, stats }
     }
 }
 
@@ -777,4 +831,41 @@ pub fn build_mesh(
     model.set_normals(normals);
     model.colour_note = note;
     Ok(model)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Mesh, NoProgress};
+
+    fn tetrahedron() -> Model {
+        let mesh = Mesh::from_parts(
+            "tetrahedron",
+            vec![[0.0, 0.0, 0.0], [1.0, 0.1, 0.0], [0.2, 1.0, 0.1], [0.3, 0.2, 1.0]],
+            vec![[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]],
+        )
+        .unwrap();
+        let options = BuildOptions { depth: Some(Depth::new(6).unwrap()), ..Default::default() };
+        build_mesh("tetrahedron", mesh, &options, &NoProgress).unwrap()
+    }
+
+    /// A build makes no TDAG until its statistics or its words are asked for; then both agree with
+    /// a TDAG made directly from the DAG.
+    #[test]
+    fn the_tdag_is_made_when_asked_for() {
+        let mut model = tetrahedron();
+        assert!(model.tdag.get().is_none(), "the build made the TDAG");
+        let file = model.to_file(StructureKind::Dag, &MemoryBudget::UNLIMITED).unwrap();
+        assert_eq!(model.structure_nodes(StructureKind::Dag), model.stats.dag.nodes);
+        assert!(model.tdag.get().is_none(), "writing the DAG made the TDAG");
+        let direct = Stats::of_dag("tetrahedron", &file.buffer().decode_dag().unwrap(), Timings::default());
+        let stats = model.stats().clone();
+        assert_eq!((stats.tdag, stats.levels.clone()), (direct.tdag, direct.levels));
+        assert_eq!(model.tdag_buffer().unwrap().bytes(), stats.tdag.bytes);
+        assert!(stats.timings_ms.tdag > 0.0);
+        // Changes after the TDAG was made reach both sets of figures.
+        model.set_load_time(12.5);
+        assert_eq!(model.stats().timings_ms.load, 12.5);
+        assert_eq!(model.stats.timings_ms.load, 12.5);
+    }
 }

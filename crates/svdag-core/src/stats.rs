@@ -163,29 +163,28 @@ impl Stats {
         let start = web_time::Instant::now();
         let tdag = crate::Tdag::from_dag(dag);
         timings.tdag = start.elapsed().as_secs_f64() * 1e3;
-        let bytes = tdag.bytes();
-        Self::of_dag_and_tdag(input.into(), dag, &tdag, bytes, timings)
+        let mut s = Self::without_tdag(input.into(), dag, timings);
+        s.add_tdag(&tdag, tdag.bytes());
+        s
     }
 
-    /// The figures of a minimal DAG and of the TDAG already made from it, whose word buffer takes
+    /// The figures of a minimal DAG, with zero for the TDAG's (which [`Stats::add_tdag`] fills
+    /// in).
+    pub(crate) fn without_tdag(input: String, dag: &crate::Dag, timings: Timings) -> Stats {
+        Self::of_levels(input, dag.levels(), timings)
+    }
+
+    /// Fills in the figures of `tdag`, made from the DAG these are of, whose word buffer takes
     /// `tdag_bytes`.
-    pub(crate) fn of_dag_and_tdag(
-        input: String,
-        dag: &crate::Dag,
-        tdag: &crate::Tdag,
-        tdag_bytes: u64,
-        timings: Timings,
-    ) -> Stats {
-        let mut s = Self::of_levels(input, dag.levels(), timings);
+    pub(crate) fn add_tdag(&mut self, tdag: &crate::Tdag, tdag_bytes: u64) {
         let counts = tdag.level_counts();
-        for (l, c) in s.levels.iter_mut().zip(&counts) {
+        for (l, c) in self.levels.iter_mut().zip(&counts) {
             l.tdag_nodes = *c;
         }
-        let d = s.depth as usize;
-        s.levels[d - 1].tdag_nodes = tdag.distinct_octants();
-        s.levels[d].tdag_nodes = s.levels[d].dag_nodes;
-        s.tdag = StructureStats { nodes: s.levels.iter().map(|l| l.tdag_nodes).sum(), bytes: tdag_bytes };
-        s
+        let d = self.depth as usize;
+        self.levels[d - 1].tdag_nodes = tdag.distinct_octants();
+        self.levels[d].tdag_nodes = self.levels[d].dag_nodes;
+        self.tdag = StructureStats { nodes: self.levels.iter().map(|l| l.tdag_nodes).sum(), bytes: tdag_bytes };
     }
 
     fn of_levels(input: String, dag: &NodeLevels, timings: Timings) -> Stats {

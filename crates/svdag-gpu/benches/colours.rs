@@ -1,12 +1,13 @@
 //! Frame time with colours (and smooth normals) against without (issue 11): the textured Spot,
 //! the same view, each structure uploaded three times (grey; with its colours; with colours and
 //! normals), alternating round by round; the figures are the medians of the per-round ratios to
-//! grey (and their quartiles), which share the machine's state. Also the bytes: structure,
+//! grey (and their quartiles), which share the machine's state, and the ratios of the fastest frames (on a noisy
+//! machine the steadier figure: noise only adds). Also the bytes: structure,
 //! colours, normals, voxel counts.
 //!
 //! `cargo bench -p svdag-gpu --bench colours` — env: `SVDAG_BENCH_DEPTH` (11), `SVDAG_BENCH_ROUNDS`
-//! (9), `SVDAG_BENCH_SIZE` (512), `SVDAG_BENCH_QUICK` (set: the DAG's primary rays alone, for
-//! comparing kernel variants).
+//! (9), `SVDAG_BENCH_SIZE` (512), `SVDAG_BENCH_QUICK` (set: primary rays alone, for comparing
+//! kernel variants), `SVDAG_BENCH_STRUCTURES` (`DAG,TDAG`: which structures).
 #![allow(missing_docs)]
 
 use std::path::PathBuf;
@@ -49,11 +50,12 @@ fn main() {
     );
     println!();
     println!(
-        "| structure | rays | grey ms/frame | coloured ms/frame | coloured/grey (quartiles) | + normals ms/frame | + normals/grey (quartiles) | structure MB | colours MB | normals MB | voxel counts MB |"
+        "| structure | rays | grey ms/frame | coloured ms/frame | coloured/grey (quartiles) | fastest coloured/grey | + normals ms/frame | + normals/grey (quartiles) | fastest + normals/grey | structure MB | colours MB | normals MB | voxel counts MB |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let quick = std::env::var_os("SVDAG_BENCH_QUICK").is_some();
-    for (name, words) in structures.iter().take(if quick { 1 } else { 2 }) {
+    let wanted = std::env::var("SVDAG_BENCH_STRUCTURES").unwrap_or_else(|_| "DAG,TDAG".into());
+    for (name, words) in structures.iter().filter(|(name, _)| wanted.split(',').any(|w| w == *name)) {
         let buffer = AttributeBuffer::new(words, Some(&colours), None).expect("attribute buffer");
         let both = AttributeBuffer::new(words, Some(&colours), Some(&normals)).expect("attribute buffer");
         let grey = GpuWords::upload(&gpu, words).expect("upload");
@@ -67,10 +69,13 @@ fn main() {
             let view = View::new(Camera::DEFAULT, size, size, mode);
             let (mut g, mut c, mut ratios, mut s, mut s_ratios) =
                 (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            let mut fastest = [f64::INFINITY; 3];
             for _ in 0..rounds {
-                let a = renderer.time_frames(&gpu, &grey, &view, 3).expect("time").median_ms;
-                let b = renderer.time_frames(&gpu, &coloured, &view, 3).expect("time").median_ms;
-                let n = renderer.time_frames(&gpu, &smooth, &view, 3).expect("time").median_ms;
+                let a = renderer.time_frames(&gpu, &grey, &view, 3).expect("time");
+                let b = renderer.time_frames(&gpu, &coloured, &view, 3).expect("time");
+                let n = renderer.time_frames(&gpu, &smooth, &view, 3).expect("time");
+                fastest = [fastest[0].min(a.min_ms), fastest[1].min(b.min_ms), fastest[2].min(n.min_ms)];
+                let (a, b, n) = (a.median_ms, b.median_ms, n.median_ms);
                 g.push(a);
                 c.push(b);
                 ratios.push(b / a);
@@ -87,16 +92,18 @@ fn main() {
                 _ => format!("primary + AO ({} rays)", view.ao_samples),
             };
             println!(
-                "| {name} | {label} | {:.2} | {:.2} | {:.3} ({:.3}–{:.3}) | {:.2} | {:.3} ({:.3}–{:.3}) | {:.2} | {:.2} | {:.2} | {:.2} |",
+                "| {name} | {label} | {:.2} | {:.2} | {:.3} ({:.3}–{:.3}) | {:.3} | {:.2} | {:.3} ({:.3}–{:.3}) | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} |",
                 g[n / 2],
                 c[n / 2],
                 ratios[n / 2],
                 ratios[n / 4],
                 ratios[3 * n / 4],
+                fastest[1] / fastest[0],
                 s[n / 2],
                 s_ratios[n / 2],
                 s_ratios[n / 4],
                 s_ratios[3 * n / 4],
+                fastest[2] / fastest[0],
                 words.bytes() as f64 / 1e6,
                 colours.bytes() as f64 / 1e6,
                 normals.bytes() as f64 / 1e6,

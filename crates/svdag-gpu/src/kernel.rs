@@ -370,7 +370,12 @@ impl Renderer {
             t
         };
         times.sort_by(f64::total_cmp);
-        Ok(FrameTiming { median_ms: times[times.len() / 2], frames, timestamps: gpu.has_timestamps() })
+        Ok(FrameTiming {
+            median_ms: times[times.len() / 2],
+            min_ms: times[0],
+            frames,
+            timestamps: gpu.has_timestamps(),
+        })
     }
 }
 

@@ -11,6 +11,8 @@ use std::sync::{Arc, Mutex};
 pub struct FrameTiming {
     /// Median milliseconds per frame.
     pub median_ms: f64,
+    /// The fastest frame's milliseconds (what a noisy machine's frames approach: noise only adds).
+    pub min_ms: f64,
     /// Frames measured.
     pub frames: u32,
     /// Whether GPU timestamps measured them (else wall time around submit + wait).

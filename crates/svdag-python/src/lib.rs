@@ -245,7 +245,7 @@ impl Model {
     /// The number of voxels.
     #[getter]
     fn voxel_count(&self) -> u64 {
-        self.model.stats().voxels
+        self.model.voxel_count()
     }
 
     /// The grid's world minimum corner.

@@ -68,7 +68,7 @@ pub(super) fn run(cli: Cli) -> Result<()> {
                 _ => model.export_npy(&output, format == ExportFormat::NpyDense, &budget)?,
             }
             bars.finish(Stage::Write);
-            eprintln!("{}: wrote {} ({} voxels)", model.name(), output.display(), model.stats().voxels);
+            eprintln!("{}: wrote {} ({} voxels)", model.name(), output.display(), model.voxel_count());
             Ok(())
         }
     }
@@ -181,22 +181,18 @@ fn build(
     bars.begin(Stage::Write, 0);
     file.save(output)?;
     bars.finish(Stage::Write);
-    let s = model.stats();
+    // The statistics (and the TDAG they hold) only where they are printed.
     if json {
-        print_json(s, single)?;
+        print_json(model.stats(), single)?;
     }
     eprintln!(
         "{}: {} voxels at {}³ → {}{} ({} nodes, {} bytes) written to {}",
         model.name(),
-        s.voxels,
-        s.grid,
+        model.voxel_count(),
+        model.depth().grid(),
         kind.to_string().to_uppercase(),
         if kind == StructureKind::Dag { " (minimal)" } else { "" },
-        match kind {
-            StructureKind::Dag => s.dag.nodes,
-            StructureKind::Tdag => s.tdag.nodes,
-            _ => s.svo.nodes,
-        },
+        model.structure_nodes(kind),
         file.buffer().bytes(),
         output.display()
     );
@@ -360,7 +356,7 @@ fn verify(input: &InputArgs, bars: &Bars) -> Result<()> {
         (InputKind::Svdag, Some(path)) => Some(svdag_core::SvdagFile::load(path)?),
         _ => None,
     };
-    eprintln!("verifying {}: {} voxels at {}³", model.name(), model.stats().voxels, model.depth().grid());
+    eprintln!("verifying {}: {} voxels at {}³", model.name(), model.voxel_count(), model.depth().grid());
     let report = svdag_core::verify(&model, file.as_ref(), &MemoryBudget::from_environment())?;
     for c in &report.checks {
         let detail = if c.detail.is_empty() { String::new() } else { format!(" ({})", c.detail) };
@@ -399,7 +395,7 @@ fn export(input: &InputArgs, output: &Path, bars: &Bars) -> Result<()> {
         model.name(),
         OctreePaths::new(output).header.display(),
         header.n_nodes,
-        model.stats().voxels,
+        model.voxel_count(),
         header.gridlength
     );
     Ok(())
