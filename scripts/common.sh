@@ -39,7 +39,7 @@ ensure_runtime_dir() {
 
 # Whether Mesa's software Vulkan driver (lavapipe) is installed: its ICD file is what wgpu's Vulkan
 # backend finds. Without it wgpu falls back to llvmpipe's OpenGL, whose frame times are not
-# lavapipe's (2026-12-20: the colour bench ran 20 % slower there, with other ratios).
+# lavapipe's (2026-12-20: the colour bench's grey frames 25 % shorter there, its ratios larger).
 lavapipe_present() {
   ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1
 }
