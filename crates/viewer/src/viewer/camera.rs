@@ -23,13 +23,13 @@ pub struct OrbitCamera {
 impl Default for OrbitCamera {
     /// The default view of `svdag render`: eye (1.8, 1.4, 2.0) looking at the centre, 45°.
     fn default() -> Self {
-        let offset = [1.3f32, 0.9, 1.5];
+        let offset = [1.3f64, 0.9, 1.5];
         let distance = (offset[0] * offset[0] + offset[1] * offset[1] + offset[2] * offset[2]).sqrt();
         OrbitCamera {
             target: [0.5; 3],
-            yaw: offset[0].atan2(offset[2]),
-            pitch: (offset[1] / distance).asin(),
-            distance,
+            yaw: offset[0].atan2(offset[2]) as f32,
+            pitch: (offset[1] / distance).asin() as f32,
+            distance: distance as f32,
             fov_deg: 45.0,
         }
     }
@@ -38,8 +38,7 @@ impl Default for OrbitCamera {
 impl OrbitCamera {
     /// The eye position.
     pub fn eye(&self) -> [f32; 3] {
-        let (cp, sp) = (self.pitch.cos(), self.pitch.sin());
-        let dir = [cp * self.yaw.sin(), sp, cp * self.yaw.cos()];
+        let dir = unit_from_angles(self.yaw, self.pitch);
         [0, 1, 2].map(|k| self.target[k] + self.distance * dir[k])
     }
 
@@ -104,4 +103,14 @@ mod tests {
             assert!((a - b).abs() < 1e-5, "{e:?}");
         }
     }
+}
+
+/// The unit vector at `azimuth` about the vertical axis (from +z towards +x) and `elevation` above
+/// the ground plane, in radians. Its trigonometry runs in `f64`: a release build folds the calls
+/// on constant angles at compile time, and LLVM folds `f32` ones through `f64` where the runtime
+/// calls the `f32` functions, which can differ in the last bit (the viewer's default view came
+/// out 2–3 pixels apart between debug and release builds); `f64` calls fold to what they return.
+pub fn unit_from_angles(azimuth: f32, elevation: f32) -> [f32; 3] {
+    let (a, e) = (f64::from(azimuth), f64::from(elevation));
+    [e.cos() * a.sin(), e.sin(), e.cos() * a.cos()].map(|x| x as f32)
 }

@@ -47,8 +47,7 @@ impl Default for RenderSettings {
 impl RenderSettings {
     /// The direction towards the light.
     pub fn light(&self) -> [f32; 3] {
-        let (a, e) = (self.light_azimuth.to_radians(), self.light_elevation.to_radians());
-        [e.cos() * a.sin(), e.sin(), e.cos() * a.cos()]
+        super::camera::unit_from_angles(self.light_azimuth.to_radians(), self.light_elevation.to_radians())
     }
 
     /// The kernel's view of a `width`×`height` viewport on a structure of `depth`.
