@@ -92,6 +92,16 @@ fn normalize(v: [f32; 3]) -> [f32; 3] {
     if l > 0.0 { v.map(|x| x / l) } else { v }
 }
 
+/// The unit vector at `azimuth` about the vertical axis (from +z towards +x) and `elevation` above
+/// the ground plane, in radians. Its trigonometry runs in `f64`: a release build folds the calls
+/// on constant angles at compile time, and LLVM folds `f32` ones through `f64` where the runtime
+/// calls the `f32` functions, which can differ in the last bit (the viewer's default view came
+/// out 2–3 pixels apart between debug and release builds); `f64` calls fold to what they return.
+pub fn unit_from_angles(azimuth: f32, elevation: f32) -> [f32; 3] {
+    let (a, e) = (f64::from(azimuth), f64::from(elevation));
+    [e.cos() * a.sin(), e.sin(), e.cos() * a.cos()].map(|x| x as f32)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -103,14 +113,4 @@ mod tests {
             assert!((a - b).abs() < 1e-5, "{e:?}");
         }
     }
-}
-
-/// The unit vector at `azimuth` about the vertical axis (from +z towards +x) and `elevation` above
-/// the ground plane, in radians. Its trigonometry runs in `f64`: a release build folds the calls
-/// on constant angles at compile time, and LLVM folds `f32` ones through `f64` where the runtime
-/// calls the `f32` functions, which can differ in the last bit (the viewer's default view came
-/// out 2–3 pixels apart between debug and release builds); `f64` calls fold to what they return.
-pub fn unit_from_angles(azimuth: f32, elevation: f32) -> [f32; 3] {
-    let (a, e) = (f64::from(azimuth), f64::from(elevation));
-    [e.cos() * a.sin(), e.sin(), e.cos() * a.cos()].map(|x| x as f32)
 }
