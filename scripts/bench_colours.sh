@@ -5,7 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 . scripts/common.sh
-ensure_gpu_bench bench_colours.sh
+ensure_lavapipe bench_colours.sh
+ensure_runtime_dir
 echo "$(date -u +%F), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores"
 cargo run -q --release -p svdag-core --example voxel_colours -- "${1:-assets/models/spot.obj}" "${2:-11}" "${3:-3}"
 # Frame time with colours against without, on lavapipe, DAG and TDAG.

@@ -6,6 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 . scripts/common.sh
-ensure_gpu_bench bench_gpu.sh
+ensure_lavapipe bench_gpu.sh
+ensure_runtime_dir
 echo "$(date -u +%F), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores"
 cargo bench -q -p svdag-gpu --bench traversal 2>/dev/null

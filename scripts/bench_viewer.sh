@@ -6,7 +6,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 . scripts/common.sh
-ensure_gpu_bench bench_viewer.sh
+ensure_lavapipe bench_viewer.sh
+ensure_runtime_dir
 runs=${1:-3}
 cargo build --release -q -p svdag-viewer
 out=$(mktemp -d)

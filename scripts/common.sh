@@ -44,9 +44,8 @@ lavapipe_present() {
   ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1
 }
 
-# What the GPU benchmarks need: lavapipe, installed when missing (`ensure_gpu_bench WHO`), and a
-# runtime directory; they stop when it cannot be had rather than time another backend.
-ensure_gpu_bench() {
+# Lavapipe, installed when missing (`ensure_lavapipe WHO`), or the script stops: what needs it (the
+# browser test, the GPU benchmarks) would otherwise run on another backend.
+ensure_lavapipe() {
   lavapipe_present || apt_install "$1" mesa-vulkan-drivers || exit 1
-  ensure_runtime_dir
 }

@@ -43,7 +43,7 @@ serve() {
 web_test() {
   { command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1; } || apt_install web.sh chromium chromium-driver || exit 1
   command -v xvfb-run >/dev/null 2>&1 || apt_install web.sh xvfb xauth || exit 1
-  lavapipe_present || apt_install web.sh mesa-vulkan-drivers || exit 1
+  ensure_lavapipe web.sh
   build
   svdag_venv "numpy, PIL" numpy pillow
   cargo build -q -p svdag-viewer --bin svdag --locked
