@@ -5,6 +5,7 @@
 //   in bits 0-7; at the root level the root's child mask in bits 8-15), the level's node count,
 //   then per class (the 22 canonical child masks, ascending) its record (first word in bits 0-26,
 //   w - 1 in bits 27-31) and its node count;
+//   (the kernel reads words 0 .. 3 + 46 B from their uniform copy, tdag_directory.wgsl);
 // - the oriented bricks at word 3 + 46 B, two words each;
 // - each level's nodes class by class, each popcount(mask) references of w bits, bit-packed (bit
 //   b is bit b % 32 of word b / 32): child code << 6 | symmetry (a child's code: its class in the
@@ -68,15 +69,16 @@ fn node_at(record: u32, local: u32, mask: u32) -> vec3<u32> {
 // level's info word (bits 8-15), as it is the one node not brought to a canonical form.
 fn tdag_root() -> vec3<u32> {
     let d = tdag_level(0u);
-    return node_at(word(d + DESC_CLASSES), 0u, (word(d) >> 8u) & 0xffu);
+    return node_at(tdag_record(d + DESC_CLASSES), 0u, (tdag_record(d) >> 8u) & 0xffu);
 }
 
 // Node `code` of interior level `l` >= 1 (its class in the low TDAG_CLASS_BITS, its index in the
 // class above them): the bit position of its first child reference, its child mask and the
-// level's reference width; one read of the class record, the mask from the class.
+// level's reference width; one read of the class record (from the uniform directory,
+// tdag_directory.wgsl), the mask from the class.
 fn tdag_node(l: u32, code: u32) -> vec3<u32> {
     let c = code & ((1u << TDAG_CLASS_BITS) - 1u);
-    let record = word(tdag_level(l) + DESC_CLASSES + TDAG_CLASS_WORDS * c);
+    let record = tdag_record(tdag_level(l) + DESC_CLASSES + TDAG_CLASS_WORDS * c);
     return node_at(record, code >> TDAG_CLASS_BITS, tdag_class_mask(c));
 }
 

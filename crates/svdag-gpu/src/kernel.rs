@@ -14,6 +14,8 @@ const HITS_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 1;
 const IMAGE_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 2;
 /// Binding of the attribute buffer (the attributed variants).
 const ATTRIBUTES_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 3;
+/// Binding of a TDAG's uniform directory (the symmetric variants).
+const DIRECTORY_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 4;
 
 /// The compute pipelines of the traversal kernel: one binding or split, plain (SVO, DAG) or
 /// symmetric (TDAG), without attributes or with colours, normals or both; the plain
@@ -223,6 +225,9 @@ impl Renderer {
             binding: IMAGE_BINDING,
             resource: wgpu::BindingResource::TextureView(&texture_view),
         });
+        if let Some(directory) = &words.directory {
+            entries.push(wgpu::BindGroupEntry { binding: DIRECTORY_BINDING, resource: directory.as_entire_binding() });
+        }
         if let Some(colours) = &words.attributes {
             entries.push(wgpu::BindGroupEntry { binding: ATTRIBUTES_BINDING, resource: colours.as_entire_binding() });
         }
@@ -430,6 +435,18 @@ impl Kernel {
             },
             count: None,
         });
+        if symmetric {
+            entries.push(wgpu::BindGroupLayoutEntry {
+                binding: DIRECTORY_BINDING,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(u64::from(crate::TDAG_DIRECTORY_CAPACITY) * 16),
+                },
+                count: None,
+            });
+        }
         if attribute_kinds != 0 {
             entries.push(storage(ATTRIBUTES_BINDING, true));
         }

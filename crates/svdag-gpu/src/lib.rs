@@ -25,7 +25,9 @@ pub use kernel::{GpuFrame, RenderTarget, Renderer};
 pub use timing::{FrameTiming, GpuTimer, KernelTimes, Timestamps};
 /// The wgpu this crate is built on, so that users name the same types.
 pub use wgpu;
-pub use words::{GpuWords, MAX_WORD_BINDINGS, STORAGE_BUFFERS_NEEDED, STORAGE_BUFFERS_NEEDED_UNSPLIT};
+pub use words::{
+    GpuWords, MAX_WORD_BINDINGS, STORAGE_BUFFERS_NEEDED, STORAGE_BUFFERS_NEEDED_UNSPLIT, TDAG_DIRECTORY_CAPACITY,
+};
 
 /// `shaders/encoding.wgsl`: decoding of header words, child ranks and bricks.
 pub const ENCODING_WGSL: &str = include_str!("../../../shaders/encoding.wgsl");
@@ -39,6 +41,11 @@ pub const WORDS_SPLIT_WGSL: &str = include_str!("../../../shaders/words_split.wg
 pub const SYMMETRY_WGSL: &str = include_str!("../../../shaders/symmetry.wgsl");
 /// `shaders/tdag.wgsl`: reading the TDAG's compact layout.
 pub const TDAG_WGSL: &str = include_str!("../../../shaders/tdag.wgsl");
+/// `shaders/tdag_directory.wgsl`: the TDAG variant's uniform copy of the word buffer's
+/// directory, read at every descent.
+pub const TDAG_DIRECTORY_WGSL: &str = include_str!("../../../shaders/tdag_directory.wgsl");
+/// `shaders/tdag_directory_none.wgsl`: the other variants' stand-in (no binding).
+pub const TDAG_DIRECTORY_NONE_WGSL: &str = include_str!("../../../shaders/tdag_directory_none.wgsl");
 /// `shaders/trace.wgsl`: the traversal.
 pub const TRACE_WGSL: &str = include_str!("../../../shaders/trace.wgsl");
 /// `shaders/attributes.wgsl`: a hit's colour and normal from the attribute buffer (the attributed variant).
@@ -55,13 +62,15 @@ pub const BLIT_WGSL: &str = include_str!("../../../shaders/blit.wgsl");
 
 /// Every WGSL file of the traversal kernel, by name, in the order it concatenates them; `words`
 /// stands for `words.wgsl` or `words_split.wgsl`, `attributes` for `attributes.wgsl` or
-/// `attributes_none.wgsl`, whichever variant is built.
+/// `attributes_none.wgsl`, `tdag_directory` for `tdag_directory.wgsl` (TDAGs) or
+/// `tdag_directory_none.wgsl`, whichever variant is built.
 pub const SHADERS: &[(&str, &str)] = &[
     ("encoding.wgsl", ENCODING_WGSL),
     ("params.wgsl", PARAMS_WGSL),
     ("words.wgsl", WORDS_WGSL),
     ("symmetry.wgsl", SYMMETRY_WGSL),
     ("tdag.wgsl", TDAG_WGSL),
+    ("tdag_directory.wgsl", TDAG_DIRECTORY_WGSL),
     ("trace.wgsl", TRACE_WGSL),
     ("attributes.wgsl", ATTRIBUTES_WGSL),
     ("shade.wgsl", SHADE_WGSL),
@@ -79,15 +88,17 @@ pub const SHADERS: &[(&str, &str)] = &[
 /// kernel without the attribute code or binding.
 pub fn kernel_wgsl(split: bool, symmetric: bool, attributes: u32) -> String {
     let variant = format!(
-        "// ---- variant ----\nconst SYMMETRIC: u32 = {}u;\nconst ATTRIBUTE_KINDS: u32 = {}u;\n\n",
+        "// ---- variant ----\nconst SYMMETRIC: u32 = {}u;\nconst ATTRIBUTE_KINDS: u32 = {}u;\nconst TDAG_DIRECTORY_CAPACITY: u32 = {}u;\n\n",
         u32::from(symmetric),
-        attributes & 3
+        attributes & 3,
+        TDAG_DIRECTORY_CAPACITY
     );
     let modules: String = SHADERS
         .iter()
-        .map(|&(name, src)| match (name, split, attributes != 0) {
-            ("words.wgsl", true, _) => ("words_split.wgsl", WORDS_SPLIT_WGSL),
-            ("attributes.wgsl", _, false) => ("attributes_none.wgsl", ATTRIBUTES_NONE_WGSL),
+        .map(|&(name, src)| match (name, split, attributes != 0, symmetric) {
+            ("words.wgsl", true, _, _) => ("words_split.wgsl", WORDS_SPLIT_WGSL),
+            ("attributes.wgsl", _, false, _) => ("attributes_none.wgsl", ATTRIBUTES_NONE_WGSL),
+            ("tdag_directory.wgsl", _, _, false) => ("tdag_directory_none.wgsl", TDAG_DIRECTORY_NONE_WGSL),
             _ => (name, src),
         })
         .map(|(name, src)| format!("// ---- {name} ----\n{src}\n"))

@@ -14,6 +14,11 @@ pub const MAX_WORD_BINDINGS: u64 = 12;
 /// bindings, the hits buffer and the colour buffer.
 pub const STORAGE_BUFFERS_NEEDED: u32 = MAX_WORD_BINDINGS as u32 + 2;
 
+/// Words of a TDAG's directory (its level descriptors, `tdag_level(B)` words for `B` interior
+/// levels) that the kernel's uniform copy holds: the directory of the deepest grid,
+/// [`Depth::MAX`]; 16 bytes a word on the GPU (14 KiB, within WebGPU's 64 KiB uniform binding).
+pub const TDAG_DIRECTORY_CAPACITY: u32 = svdag_core::TDAG_DIRECTORY_WORDS + svdag_core::TDAG_LEVEL_WORDS * (Depth::MAX - 2);
+
 /// Storage buffers per shader stage the kernel needs for a word buffer in one binding: the
 /// words, the hits buffer and the colour buffer (WebGPU guarantees 8).
 pub const STORAGE_BUFFERS_NEEDED_UNSPLIT: u32 = 3;
@@ -22,6 +27,9 @@ pub const STORAGE_BUFFERS_NEEDED_UNSPLIT: u32 = 3;
 /// words each, and the colour buffer of its voxels when it has one ([`GpuWords::attach_attributes`]).
 pub struct GpuWords {
     pub(crate) buffer: wgpu::Buffer,
+    /// A TDAG's directory as a uniform buffer (`shaders/tdag_directory.wgsl`); `None` for the
+    /// SVO and the DAG.
+    pub(crate) directory: Option<wgpu::Buffer>,
     pub(crate) attributes: Option<wgpu::Buffer>,
     /// What the attached buffer holds: colours (bit 0), normals (bit 1), as `Params::attributes`.
     pub(crate) attribute_kinds: u32,
@@ -87,6 +95,16 @@ impl GpuWords {
                 usage: wgpu::BufferUsages::STORAGE,
             })
         })?;
+        let directory = match words.kind() {
+            StructureKind::Tdag => Some(scoped(gpu, || {
+                gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("svdag TDAG directory"),
+                    contents: &directory_bytes(words),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                })
+            })?),
+            _ => None,
+        };
         let ranges = (0..count)
             .map(|k| {
                 let offset = k * chunk_words * 4;
@@ -95,6 +113,7 @@ impl GpuWords {
             .collect();
         Ok(GpuWords {
             buffer,
+            directory,
             attributes: None,
             attribute_kinds: 0,
             ranges,
@@ -171,7 +190,8 @@ impl GpuWords {
         self.ranges.len()
     }
 
-    /// Bytes of the structure on the GPU (the colours apart: [`GpuWords::attribute_bytes`]).
+    /// Bytes of the structure on the GPU (the colours apart: [`GpuWords::attribute_bytes`]; a
+    /// TDAG's uniform copy of its directory, 16 × [`TDAG_DIRECTORY_CAPACITY`] bytes, apart too).
     pub fn bytes(&self) -> u64 {
         self.words * 4
     }
@@ -184,5 +204,43 @@ impl GpuWords {
     /// The depth.
     pub fn depth(&self) -> Depth {
         self.depth
+    }
+}
+
+/// The uniform copy of a TDAG's directory (`shaders/tdag_directory.wgsl`): its first
+/// `tdag_level(B)` words (the brick count, the interior levels, the level descriptors), each in
+/// the first of four little-endian words, the rest zero, [`TDAG_DIRECTORY_CAPACITY`] of them.
+fn directory_bytes(words: &WordBuffer) -> Vec<u8> {
+    let interior = words.depth().get().saturating_sub(2);
+    let len = svdag_core::TDAG_DIRECTORY_WORDS + svdag_core::TDAG_LEVEL_WORDS * interior;
+    debug_assert!(len <= TDAG_DIRECTORY_CAPACITY, "a directory within Depth::MAX's");
+    let mut bytes = vec![0u8; TDAG_DIRECTORY_CAPACITY as usize * 16];
+    for (i, w) in words.words().iter().take(len as usize).enumerate() {
+        bytes[16 * i..16 * i + 4].copy_from_slice(&w.to_le_bytes());
+    }
+    bytes
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn directory_copies_the_descriptors_word_for_word() {
+        let mesh = svdag_core::Mesh::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj"))
+            .expect("bunny");
+        let depth = Depth::new(7).expect("depth");
+        let frame = svdag_core::GridFrame::enclosing(&mesh.bounds());
+        let voxels = svdag_core::voxelize(&mesh, &frame, depth, &svdag_core::NoProgress).expect("voxelize");
+        let dag = svdag_core::Svo::build(&voxels).reduce(svdag_core::Reducer::Hash);
+        let words = WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(&dag)).expect("tdag");
+        let bytes = directory_bytes(&words);
+        assert_eq!(bytes.len(), TDAG_DIRECTORY_CAPACITY as usize * 16);
+        let len = (svdag_core::TDAG_DIRECTORY_WORDS + svdag_core::TDAG_LEVEL_WORDS * 5) as usize;
+        for i in 0..TDAG_DIRECTORY_CAPACITY as usize {
+            let x = u32::from_le_bytes(bytes[16 * i..16 * i + 4].try_into().expect("four bytes"));
+            assert_eq!(x, if i < len { words.words()[i] } else { 0 }, "word {i}");
+            assert!(bytes[16 * i + 4..16 * i + 16].iter().all(|&b| b == 0));
+        }
     }
 }

@@ -26,6 +26,7 @@ fn every_shader_validates() {
     embedded.push("blit.wgsl".into());
     embedded.push("words_split.wgsl".into());
     embedded.push("attributes_none.wgsl".into());
+    embedded.push("tdag_directory_none.wgsl".into());
     embedded.sort();
     assert_eq!(on_disk, embedded, "every .wgsl file in shaders/ is embedded (kernel or blit)");
     // Files without dependencies validate on their own; all of them together as the kernel.
@@ -63,6 +64,7 @@ fn wgsl_constants_match_rust() {
     use naga::Literal::{F32, U32};
     assert_eq!(constant(&m, "HEADER_MASK_BITS"), U32(svdag_gpu::HEADER_MASK_BITS));
     assert_eq!(constant(&m, "TDAG_DIRECTORY_WORDS"), U32(svdag_core::TDAG_DIRECTORY_WORDS));
+    assert_eq!(constant(&m, "TDAG_DIRECTORY_CAPACITY"), U32(svdag_gpu::TDAG_DIRECTORY_CAPACITY));
     assert_eq!(constant(&m, "TDAG_LEVEL_WORDS"), U32(svdag_core::TDAG_LEVEL_WORDS));
     assert_eq!(constant(&m, "TDAG_SYMMETRY_BITS"), U32(svdag_core::TDAG_SYMMETRY_BITS));
     assert_eq!(constant(&m, "DESC_CLASSES"), U32(kernel::DESC_CLASSES));

@@ -8,7 +8,7 @@
 //! | `params.rs` | `params.wgsl` |
 //! | `words.rs` | `words.wgsl` / `words_split.wgsl` |
 //! | `symmetry.rs` | `symmetry.wgsl` |
-//! | `tdag.rs` | `tdag.wgsl` |
+//! | `tdag.rs` | `tdag.wgsl`, `tdag_directory.wgsl` / `tdag_directory_none.wgsl` |
 //! | `trace.rs` | `trace.wgsl` |
 //! | `shade.rs` | `shade.wgsl` |
 //! | `render.rs` | `render.wgsl` (and the CPU driver, [`render`]) |

@@ -13,6 +13,13 @@ pub use crate::tdag_layout::{
 /// above them.
 pub const RECORD_START_BITS: u32 = 27;
 
+/// Word `i` of the buffer's directory (its first `tdag_level(B)` words): twin of
+/// `tdag_directory.wgsl`'s, which reads them from a uniform copy (a storage read at a
+/// per-invocation index costs lavapipe a loop over the SIMD lanes); here the buffer itself.
+pub fn tdag_record(words: &[u32], i: u32) -> u32 {
+    word(words, i)
+}
+
 /// Word index of the descriptor of interior level `l`.
 pub fn tdag_level(l: u32) -> u32 {
     TDAG_DIRECTORY_WORDS + l * TDAG_LEVEL_WORDS
@@ -49,7 +56,7 @@ fn node_at(record: u32, local: u32, mask: u32) -> [u32; 3] {
 /// level's info word (bits 8–15), as it is the one node not brought to a canonical form.
 pub fn tdag_root(words: &[u32]) -> [u32; 3] {
     let d = tdag_level(0);
-    node_at(word(words, d + DESC_CLASSES), 0, (word(words, d) >> 8) & 0xff)
+    node_at(tdag_record(words, d + DESC_CLASSES), 0, (tdag_record(words, d) >> 8) & 0xff)
 }
 
 /// Node `code` of interior level `l >= 1` (its class in the low [`TDAG_CLASS_BITS`], its index in
@@ -58,7 +65,7 @@ pub fn tdag_root(words: &[u32]) -> [u32; 3] {
 /// read of the class record, the mask from the class.
 pub fn tdag_node(words: &[u32], l: u32, code: u32) -> [u32; 3] {
     let class = code & ((1 << TDAG_CLASS_BITS) - 1);
-    let record = word(words, tdag_level(l) + DESC_CLASSES + TDAG_CLASS_WORDS * class);
+    let record = tdag_record(words, tdag_level(l) + DESC_CLASSES + TDAG_CLASS_WORDS * class);
     node_at(record, code >> TDAG_CLASS_BITS, tdag_class_mask(class))
 }
 
