@@ -15,15 +15,38 @@
 //   through the slot map.
 
 @group(0) @binding(15) var<storage, read> attribute_words: array<u32>;
+// The buffer's directory, the words read at the same place for every pixel, in a uniform copy
+// (svdag_core's AttributeBuffer::directory), one word in the x of each vec4: the header, the first
+// word of the colours' and of the normals' data, the counts' table. Why: on lavapipe a storage
+// read at a per-invocation index is a loop over the SIMD lanes with a bounds check and a branch
+// each, a uniform read one gather (BENCHMARKS.md, issue 11).
+@group(0) @binding(17) var<uniform> attribute_directory: array<vec4<u32>, ATTRIBUTE_DIRECTORY_WORDS>;
 
 const TDAG_COUNT_ENTRY_WORDS: u32 = 23u;
 const ATTRIBUTE_COLOURS: u32 = 1u;
 const ATTRIBUTE_NORMALS: u32 = 2u;
 const COLOUR_BLOCK_VOXELS: u32 = 64u;
+const ATTRIBUTE_HEADER_WORDS: u32 = 12u;
 
 // Word `i` of the attribute buffer.
 fn attribute_word(i: u32) -> u32 {
     return attribute_words[i];
+}
+
+// Header word `i` of the attribute buffer, from the directory.
+fn attribute_header(i: u32) -> u32 {
+    return attribute_directory[i].x;
+}
+
+// The first word of the data described at header word `desc` (a palette's size), from the
+// directory.
+fn attribute_first(desc: u32) -> u32 {
+    return attribute_directory[ATTRIBUTE_HEADER_WORDS + select(0u, 1u, desc == NORMAL_DESCRIPTOR)].x;
+}
+
+// Word `i` of the counts' table, from the directory.
+fn count_table(i: u32) -> u32 {
+    return attribute_directory[ATTRIBUTE_HEADER_WORDS + 2u + i].x;
 }
 
 // Bits that tell `n` values apart (0 for one value).
@@ -64,7 +87,7 @@ fn ones_below(lo: u32, hi: u32, b: u32) -> u32 {
 // child counts, added over the real slots below the voxel's through the slot map.
 fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
     let brick_level = depth - 2u;
-    let counts = attribute_word(1u);
+    let counts = attribute_header(1u);
     var rank = 0u;
     var node = 0u;
     var imap = IDENTITY_MAP;
@@ -76,9 +99,9 @@ fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
             var in_class = 0u;
             for (var l = 0u; l < top; l = l + 1u) {
                 let s = slot_at(cell, depth, l);
-                let entry = counts + l * TDAG_COUNT_ENTRY_WORDS;
-                let cw = attribute_word(entry);
-                let first = attribute_word(entry + 1u + node_class) + in_class * countOneBits(n.y) * cw;
+                let entry = l * TDAG_COUNT_ENTRY_WORDS;
+                let cw = count_table(entry);
+                let first = count_table(entry + 1u + node_class) + in_class * countOneBits(n.y) * cw;
                 for (var r = 0u; r < s; r = r + 1u) {
                     let stored = map_slot(imap, r);
                     if (has_child(n.y, stored)) {
@@ -119,8 +142,8 @@ fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
     }
     for (var l = 0u; l < top; l = l + 1u) {
         let i = node + 1u + child_rank(child_mask(word(node)), slot_at(cell, depth, l));
-        let cw = attribute_word(counts + 2u * l + 1u);
-        rank = rank + attribute_bits(counts, attribute_word(counts + 2u * l) + i * cw, cw);
+        let cw = count_table(2u * l + 1u);
+        rank = rank + attribute_bits(counts, count_table(2u * l) + i * cw, cw);
         node = word(i);
     }
     if (level > brick_level) {
@@ -140,23 +163,23 @@ const NORMAL_DESCRIPTOR: u32 = 7u;
 // 1 palette, 2 block palette, 3 raw 16-bit normal codes; the start of the words; the three
 // region starts).
 fn attribute_value(desc: u32, rank: u32) -> u32 {
-    let codec = attribute_word(desc);
-    let at = attribute_word(desc + 1u);
+    let codec = attribute_header(desc);
+    let at = attribute_header(desc + 1u);
     if (codec == 0u) {
         return attribute_bits(at, rank * 24u, 24u);
     }
     if (codec == 3u) {
         return attribute_bits(at, rank * 16u, 16u);
     }
-    let pbits = bits_for(attribute_word(at));
+    let pbits = bits_for(attribute_first(desc));
     var p = 0u;
     if (codec == 1u) {
-        p = attribute_bits(at + attribute_word(desc + 2u), rank * pbits, pbits);
+        p = attribute_bits(at + attribute_header(desc + 2u), rank * pbits, pbits);
     } else {
-        let record = at + attribute_word(desc + 2u) + 3u * (rank / COLOUR_BLOCK_VOXELS);
+        let record = at + attribute_header(desc + 2u) + 3u * (rank / COLOUR_BLOCK_VOXELS);
         let kbits = bits_for(attribute_word(record + 2u));
-        let j = attribute_bits(at + attribute_word(desc + 4u), attribute_word(record + 1u) + (rank % COLOUR_BLOCK_VOXELS) * kbits, kbits);
-        p = attribute_bits(at + attribute_word(desc + 3u), attribute_word(record) + j * pbits, pbits);
+        let j = attribute_bits(at + attribute_header(desc + 4u), attribute_word(record + 1u) + (rank % COLOUR_BLOCK_VOXELS) * kbits, kbits);
+        p = attribute_bits(at + attribute_header(desc + 3u), attribute_word(record) + j * pbits, pbits);
     }
     return attribute_word(at + 1u + p);
 }

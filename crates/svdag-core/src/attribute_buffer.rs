@@ -44,6 +44,16 @@ use crate::{
 /// Words of the attribute buffer's header.
 pub const ATTRIBUTE_HEADER_WORDS: u32 = 12;
 
+/// Words of an attribute buffer's **directory**: the words that a hit's lookup reads at the same
+/// place for every pixel, which the GPU keeps in a uniform copy (`shaders/attributes.wgsl`; on
+/// lavapipe a storage read at a per-invocation index is a loop over the SIMD lanes, a uniform
+/// read one gather) — the header, the first word of the colours' and of the normals' data (a
+/// palette's size), and the counts' table, two words a level for an SVO or a DAG and
+/// [`TDAG_COUNT_ENTRY_WORDS`] for a TDAG, as many levels as the deepest grid has
+/// ([`Depth::MAX`](crate::Depth::MAX)).
+pub const ATTRIBUTE_DIRECTORY_WORDS: u32 =
+    ATTRIBUTE_HEADER_WORDS + 2 + TDAG_COUNT_ENTRY_WORDS * (crate::Depth::MAX - 2);
+
 /// An attribute's codec id, region starts and words, as the buffer lays them out.
 type Part<'a> = (u32, [usize; 3], &'a [u32]);
 
@@ -173,6 +183,27 @@ impl AttributeBuffer {
     /// The words, as the kernel binds them.
     pub fn words(&self) -> &[u32] {
         &self.words
+    }
+
+    /// The directory ([`ATTRIBUTE_DIRECTORY_WORDS`] words, zero-padded): header words
+    /// `0..ATTRIBUTE_HEADER_WORDS`, the first word of the colours' and of the normals' data (0
+    /// without them), then the counts' table. Every word is one of the buffer's, where the
+    /// CPU tracer reads it.
+    pub fn directory(&self) -> Vec<u32> {
+        let mut d = vec![0u32; ATTRIBUTE_DIRECTORY_WORDS as usize];
+        let header = ATTRIBUTE_HEADER_WORDS as usize;
+        d[..header].copy_from_slice(&self.words[..header]);
+        for (k, desc) in [2usize, 7].into_iter().enumerate() {
+            let at = self.words[desc + 1] as usize;
+            if self.words[desc] != NO_ATTRIBUTE && at < self.words.len() {
+                d[header + k] = self.words[at];
+            }
+        }
+        let per_level = if self.symmetric() != 0 { TDAG_COUNT_ENTRY_WORDS } else { 2 };
+        let table = (per_level * self.depth.get().saturating_sub(2)) as usize;
+        let counts = self.words[1] as usize;
+        d[header + 2..header + 2 + table].copy_from_slice(&self.words[counts..counts + table]);
+        d
     }
 
     /// Bytes of the whole buffer.
@@ -452,6 +483,45 @@ mod tests {
         for s in [WordBuffer::from_dag(&dag).unwrap(), WordBuffer::from_tdag(&Tdag::from_dag(&dag)).unwrap()] {
             let buffer = AttributeBuffer::new(&s, Some(&colours), None).unwrap();
             assert_eq!(count_bytes_of(&s, &colours), Some(buffer.count_bytes()), "{:?}", s.kind());
+        }
+    }
+
+    /// The directory, which the kernel reads from a uniform copy, holds the words the CPU tracer
+    /// reads from the buffer, at the places the kernel expects them.
+    #[test]
+    fn the_directory_holds_the_words_the_tracer_reads() {
+        use crate::trace::kernel::{attribute_first, attribute_header, count_table};
+        for depth in [2, 5, 7] {
+            let voxels = random_voxels(depth, 1500, 31);
+            let svo = Svo::build(&voxels);
+            let dag = svo.reduce(Reducer::Hash);
+            let colours = colours_for(voxels.len());
+            let normals = crate::EncodedNormals::new(&(0..voxels.len()).map(|i| (i % 5) as u16).collect::<Vec<_>>());
+            for s in [
+                WordBuffer::from_svo(&svo).unwrap(),
+                WordBuffer::from_dag(&dag).unwrap(),
+                WordBuffer::from_tdag(&Tdag::from_dag(&dag)).unwrap(),
+            ] {
+                for (c, n) in [(Some(&colours), None), (None, Some(&normals)), (Some(&colours), Some(&normals))] {
+                    let buffer = AttributeBuffer::new(&s, c, n).unwrap();
+                    let (w, d) = (buffer.words(), buffer.directory());
+                    assert_eq!(d.len(), ATTRIBUTE_DIRECTORY_WORDS as usize);
+                    let header = ATTRIBUTE_HEADER_WORDS as usize;
+                    for i in 0..header {
+                        assert_eq!(d[i], attribute_header(w, i as u32), "header word {i}");
+                    }
+                    for (k, desc, present) in [(0, 2, c.is_some()), (1, 7, n.is_some())] {
+                        let want = if present { attribute_first(w, desc) } else { 0 };
+                        assert_eq!(d[header + k], want, "first word of descriptor {desc}");
+                    }
+                    let per_level = if s.kind() == StructureKind::Tdag { TDAG_COUNT_ENTRY_WORDS } else { 2 };
+                    let table = (per_level * (depth - 2)) as usize;
+                    for j in 0..table {
+                        assert_eq!(d[header + 2 + j], count_table(w, j as u32), "{:?} table word {j}", s.kind());
+                    }
+                    assert!(d[header + 2 + table..].iter().all(|&x| x == 0));
+                }
+            }
         }
     }
 

@@ -16,6 +16,8 @@ const IMAGE_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 2;
 const ATTRIBUTES_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 3;
 /// Binding of a TDAG's uniform directory (the symmetric variants).
 const DIRECTORY_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 4;
+/// Binding of the attribute buffer's uniform directory (the attributed variants).
+const ATTRIBUTE_DIRECTORY_BINDING: u32 = MAX_WORD_BINDINGS as u32 + 5;
 
 /// The compute pipelines of the traversal kernel: one binding or split, plain (SVO, DAG) or
 /// symmetric (TDAG), without attributes or with colours, normals or both; the plain
@@ -228,8 +230,12 @@ impl Renderer {
         if let Some(directory) = &words.directory {
             entries.push(wgpu::BindGroupEntry { binding: DIRECTORY_BINDING, resource: directory.as_entire_binding() });
         }
-        if let Some(colours) = &words.attributes {
+        if let (Some(colours), Some(directory)) = (&words.attributes, &words.attribute_directory) {
             entries.push(wgpu::BindGroupEntry { binding: ATTRIBUTES_BINDING, resource: colours.as_entire_binding() });
+            entries.push(wgpu::BindGroupEntry {
+                binding: ATTRIBUTE_DIRECTORY_BINDING,
+                resource: directory.as_entire_binding(),
+            });
         }
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("svdag traversal"),
@@ -435,20 +441,23 @@ impl Kernel {
             },
             count: None,
         });
+        // The directories: one word a 16-byte element.
+        let directory = |binding, words: u32| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(u64::from(words) * 16),
+            },
+            count: None,
+        };
         if symmetric {
-            entries.push(wgpu::BindGroupLayoutEntry {
-                binding: DIRECTORY_BINDING,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(u64::from(crate::TDAG_DIRECTORY_CAPACITY) * 16),
-                },
-                count: None,
-            });
+            entries.push(directory(DIRECTORY_BINDING, crate::TDAG_DIRECTORY_CAPACITY));
         }
         if attribute_kinds != 0 {
             entries.push(storage(ATTRIBUTES_BINDING, true));
+            entries.push(directory(ATTRIBUTE_DIRECTORY_BINDING, svdag_core::ATTRIBUTE_DIRECTORY_WORDS));
         }
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("svdag traversal"),

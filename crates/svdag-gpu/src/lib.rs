@@ -88,10 +88,11 @@ pub const SHADERS: &[(&str, &str)] = &[
 /// kernel without the attribute code or binding.
 pub fn kernel_wgsl(split: bool, symmetric: bool, attributes: u32) -> String {
     let variant = format!(
-        "// ---- variant ----\nconst SYMMETRIC: u32 = {}u;\nconst ATTRIBUTE_KINDS: u32 = {}u;\nconst TDAG_DIRECTORY_CAPACITY: u32 = {}u;\n\n",
+        "// ---- variant ----\nconst SYMMETRIC: u32 = {}u;\nconst ATTRIBUTE_KINDS: u32 = {}u;\nconst TDAG_DIRECTORY_CAPACITY: u32 = {}u;\nconst ATTRIBUTE_DIRECTORY_WORDS: u32 = {}u;\n\n",
         u32::from(symmetric),
         attributes & 3,
-        TDAG_DIRECTORY_CAPACITY
+        TDAG_DIRECTORY_CAPACITY,
+        svdag_core::ATTRIBUTE_DIRECTORY_WORDS
     );
     let modules: String = SHADERS
         .iter()

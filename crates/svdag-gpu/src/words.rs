@@ -31,6 +31,9 @@ pub struct GpuWords {
     /// SVO and the DAG.
     pub(crate) directory: Option<wgpu::Buffer>,
     pub(crate) attributes: Option<wgpu::Buffer>,
+    /// The attached attribute buffer's directory as a uniform buffer
+    /// ([`AttributeBuffer::directory`]); present with `attributes`.
+    pub(crate) attribute_directory: Option<wgpu::Buffer>,
     /// What the attached buffer holds: colours (bit 0), normals (bit 1), as `Params::attributes`.
     pub(crate) attribute_kinds: u32,
     pub(crate) ranges: Vec<(u64, u64)>,
@@ -115,6 +118,7 @@ impl GpuWords {
             buffer,
             directory,
             attributes: None,
+            attribute_directory: None,
             attribute_kinds: 0,
             ranges,
             chunk_shift: chunk_words.trailing_zeros(),
@@ -154,7 +158,16 @@ impl GpuWords {
                 usage: wgpu::BufferUsages::STORAGE,
             })
         })?;
+        let directory: Vec<u8> = colours.directory().iter().flat_map(|&w| [w, 0, 0, 0]).flat_map(u32::to_le_bytes).collect();
+        let directory = scoped(gpu, || {
+            gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("svdag attribute directory"),
+                contents: &directory,
+                usage: wgpu::BufferUsages::UNIFORM,
+            })
+        })?;
         self.attributes = Some(buffer);
+        self.attribute_directory = Some(directory);
         self.attribute_kinds = colours.flags(true, true);
         Ok(())
     }
@@ -162,6 +175,7 @@ impl GpuWords {
     /// Drops the colour buffer: frames are grey again and the memory is freed.
     pub fn detach_attributes(&mut self) {
         self.attributes = None;
+        self.attribute_directory = None;
         self.attribute_kinds = 0;
     }
 

@@ -28,6 +28,26 @@ pub fn attribute_word(attributes: &[u32], i: u32) -> u32 {
     attributes[i as usize]
 }
 
+/// Header word `i` of the attribute buffer. The kernel reads this, [`attribute_first`] and
+/// [`count_table`] from its uniform copy of the buffer's directory
+/// ([`AttributeBuffer::directory`](crate::AttributeBuffer::directory)), the same words.
+#[inline]
+pub fn attribute_header(attributes: &[u32], i: u32) -> u32 {
+    attribute_word(attributes, i)
+}
+
+/// The first word of the data described at header word `desc` (a palette's size).
+#[inline]
+pub fn attribute_first(attributes: &[u32], desc: u32) -> u32 {
+    attribute_word(attributes, attribute_header(attributes, desc + 1))
+}
+
+/// Word `i` of the counts' table (at the counts' start).
+#[inline]
+pub fn count_table(attributes: &[u32], i: u32) -> u32 {
+    attribute_word(attributes, attribute_header(attributes, 1) + i)
+}
+
 /// Bits that tell `n` values apart (0 for one value).
 pub fn bits_for(n: u32) -> u32 {
     if n <= 1 { 0 } else { 32 - (n - 1).leading_zeros() }
@@ -67,7 +87,7 @@ pub fn ones_below(lo: u32, hi: u32, b: u32) -> u32 {
 /// `symmetric`) child counts, added over the real slots below the voxel's through the slot map.
 pub fn voxel_rank(words: &[u32], attributes: &[u32], cell: [u32; 3], level: u32, depth: u32, symmetric: u32) -> u32 {
     let brick_level = depth - 2;
-    let counts = attribute_word(attributes, 1);
+    let counts = attribute_header(attributes, 1);
     let mut rank = 0u32;
     let mut node = 0u32;
     let mut imap = IDENTITY_MAP;
@@ -79,9 +99,9 @@ pub fn voxel_rank(words: &[u32], attributes: &[u32], cell: [u32; 3], level: u32,
             let mut local = 0u32;
             for l in 0..top {
                 let s = slot_at(cell, depth, l);
-                let entry = counts + l * TDAG_COUNT_ENTRY_WORDS;
-                let cw = attribute_word(attributes, entry);
-                let first = attribute_word(attributes, entry + 1 + class) + local * mask.count_ones() * cw;
+                let entry = l * TDAG_COUNT_ENTRY_WORDS;
+                let cw = count_table(attributes, entry);
+                let first = count_table(attributes, entry + 1 + class) + local * mask.count_ones() * cw;
                 for r in 0..s {
                     let stored = map_slot(imap, r);
                     if has_child(mask, stored) {
@@ -120,11 +140,11 @@ pub fn voxel_rank(words: &[u32], attributes: &[u32], cell: [u32; 3], level: u32,
     }
     for l in 0..top {
         let i = node + 1 + child_rank(child_mask(word(words, node)), slot_at(cell, depth, l));
-        let cw = attribute_word(attributes, counts + 2 * l + 1);
+        let cw = count_table(attributes, 2 * l + 1);
         rank += attribute_bits(
             attributes,
             counts,
-            attribute_word(attributes, counts + 2 * l).wrapping_add(i.wrapping_mul(cw)),
+            count_table(attributes, 2 * l).wrapping_add(i.wrapping_mul(cw)),
             cw,
         );
         node = word(words, i);
@@ -148,29 +168,29 @@ pub const NORMAL_DESCRIPTOR: u32 = 7;
 /// `Rgb8`, 1 `Palette`, 2 `BlockPalette`, 3 raw 16-bit normal codes; the start of the words; the
 /// three region starts).
 pub fn attribute_value(attributes: &[u32], desc: u32, rank: u32) -> u32 {
-    let codec = attribute_word(attributes, desc);
-    let at = attribute_word(attributes, desc + 1);
+    let codec = attribute_header(attributes, desc);
+    let at = attribute_header(attributes, desc + 1);
     if codec == 0 {
         return attribute_bits(attributes, at, rank * 24, 24);
     }
     if codec == 3 {
         return attribute_bits(attributes, at, rank * 16, 16);
     }
-    let pbits = bits_for(attribute_word(attributes, at));
+    let pbits = bits_for(attribute_first(attributes, desc));
     let p = if codec == 1 {
-        attribute_bits(attributes, at + attribute_word(attributes, desc + 2), rank * pbits, pbits)
+        attribute_bits(attributes, at + attribute_header(attributes, desc + 2), rank * pbits, pbits)
     } else {
-        let record = at + attribute_word(attributes, desc + 2) + 3 * (rank / COLOUR_BLOCK_VOXELS);
+        let record = at + attribute_header(attributes, desc + 2) + 3 * (rank / COLOUR_BLOCK_VOXELS);
         let kbits = bits_for(attribute_word(attributes, record + 2));
         let j = attribute_bits(
             attributes,
-            at + attribute_word(attributes, desc + 4),
+            at + attribute_header(attributes, desc + 4),
             attribute_word(attributes, record + 1) + (rank % COLOUR_BLOCK_VOXELS) * kbits,
             kbits,
         );
         attribute_bits(
             attributes,
-            at + attribute_word(attributes, desc + 3),
+            at + attribute_header(attributes, desc + 3),
             attribute_word(attributes, record) + j * pbits,
             pbits,
         )
