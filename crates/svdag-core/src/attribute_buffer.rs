@@ -507,8 +507,8 @@ mod tests {
                     let (w, d) = (buffer.words(), buffer.directory());
                     assert_eq!(d.len(), ATTRIBUTE_DIRECTORY_WORDS as usize);
                     let header = ATTRIBUTE_HEADER_WORDS as usize;
-                    for i in 0..header {
-                        assert_eq!(d[i], attribute_header(w, i as u32), "header word {i}");
+                    for (i, &x) in d.iter().enumerate().take(header) {
+                        assert_eq!(x, attribute_header(w, i as u32), "header word {i}");
                     }
                     for (k, desc, present) in [(0, 2, c.is_some()), (1, 7, n.is_some())] {
                         let want = if present { attribute_first(w, desc) } else { 0 };

@@ -81,7 +81,9 @@ mod verify;
 mod vox;
 mod voxelize;
 mod voxels;
-pub use attribute_buffer::{ATTRIBUTE_BUFFER_MAX_WORDS, ATTRIBUTE_DIRECTORY_WORDS, ATTRIBUTE_HEADER_WORDS, AttributeBuffer};
+pub use attribute_buffer::{
+    ATTRIBUTE_BUFFER_MAX_WORDS, ATTRIBUTE_DIRECTORY_WORDS, ATTRIBUTE_HEADER_WORDS, AttributeBuffer,
+};
 pub use binvox::{BINVOX_MAX_DEPTH, export_binvox};
 pub use budget::{
     BUDGET_ENV, BuildPlan, Estimate, HEADROOM, Limit, MemoryBudget, STREAMING_DEPTH, estimate, plan_build,

@@ -17,7 +17,8 @@ pub const STORAGE_BUFFERS_NEEDED: u32 = MAX_WORD_BINDINGS as u32 + 2;
 /// Words of a TDAG's directory (its level descriptors, `tdag_level(B)` words for `B` interior
 /// levels) that the kernel's uniform copy holds: the directory of the deepest grid,
 /// [`Depth::MAX`]; 16 bytes a word on the GPU (14 KiB, within WebGPU's 64 KiB uniform binding).
-pub const TDAG_DIRECTORY_CAPACITY: u32 = svdag_core::TDAG_DIRECTORY_WORDS + svdag_core::TDAG_LEVEL_WORDS * (Depth::MAX - 2);
+pub const TDAG_DIRECTORY_CAPACITY: u32 =
+    svdag_core::TDAG_DIRECTORY_WORDS + svdag_core::TDAG_LEVEL_WORDS * (Depth::MAX - 2);
 
 /// Storage buffers per shader stage the kernel needs for a word buffer in one binding: the
 /// words, the hits buffer and the colour buffer (WebGPU guarantees 8).
@@ -158,7 +159,8 @@ impl GpuWords {
                 usage: wgpu::BufferUsages::STORAGE,
             })
         })?;
-        let directory: Vec<u8> = colours.directory().iter().flat_map(|&w| [w, 0, 0, 0]).flat_map(u32::to_le_bytes).collect();
+        let directory: Vec<u8> =
+            colours.directory().iter().flat_map(|&w| [w, 0, 0, 0]).flat_map(u32::to_le_bytes).collect();
         let directory = scoped(gpu, || {
             gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("svdag attribute directory"),
@@ -241,8 +243,9 @@ mod tests {
 
     #[test]
     fn directory_copies_the_descriptors_word_for_word() {
-        let mesh = svdag_core::Mesh::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj"))
-            .expect("bunny");
+        let mesh =
+            svdag_core::Mesh::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj"))
+                .expect("bunny");
         let depth = Depth::new(7).expect("depth");
         let frame = svdag_core::GridFrame::enclosing(&mesh.bounds());
         let voxels = svdag_core::voxelize(&mesh, &frame, depth, &svdag_core::NoProgress).expect("voxelize");

@@ -141,12 +141,7 @@ pub fn voxel_rank(words: &[u32], attributes: &[u32], cell: [u32; 3], level: u32,
     for l in 0..top {
         let i = node + 1 + child_rank(child_mask(word(words, node)), slot_at(cell, depth, l));
         let cw = count_table(attributes, 2 * l + 1);
-        rank += attribute_bits(
-            attributes,
-            counts,
-            count_table(attributes, 2 * l).wrapping_add(i.wrapping_mul(cw)),
-            cw,
-        );
+        rank += attribute_bits(attributes, counts, count_table(attributes, 2 * l).wrapping_add(i.wrapping_mul(cw)), cw);
         node = word(words, i);
     }
     if level > brick_level {
