@@ -100,13 +100,7 @@ impl GpuWords {
             })
         })?;
         let directory = match words.kind() {
-            StructureKind::Tdag => Some(scoped(gpu, || {
-                gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("svdag TDAG directory"),
-                    contents: &directory_bytes(words),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                })
-            })?),
+            StructureKind::Tdag => Some(upload_uniform(gpu, "svdag TDAG directory", &directory_bytes(words))?),
             _ => None,
         };
         let ranges = (0..count)
@@ -159,15 +153,8 @@ impl GpuWords {
                 usage: wgpu::BufferUsages::STORAGE,
             })
         })?;
-        let directory: Vec<u8> =
-            colours.directory().iter().flat_map(|&w| [w, 0, 0, 0]).flat_map(u32::to_le_bytes).collect();
-        let directory = scoped(gpu, || {
-            gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("svdag attribute directory"),
-                contents: &directory,
-                usage: wgpu::BufferUsages::UNIFORM,
-            })
-        })?;
+        let directory = uniform_elements(&colours.directory(), svdag_core::ATTRIBUTE_DIRECTORY_WORDS);
+        let directory = upload_uniform(gpu, "svdag attribute directory", &directory)?;
         self.attributes = Some(buffer);
         self.attribute_directory = Some(directory);
         self.attribute_kinds = colours.flags(true, true);
@@ -223,18 +210,36 @@ impl GpuWords {
     }
 }
 
-/// The uniform copy of a TDAG's directory (`shaders/tdag_directory.wgsl`): its first
-/// `tdag_level(B)` words (the brick count, the interior levels, the level descriptors), each in
-/// the first of four little-endian words, the rest zero, [`TDAG_DIRECTORY_CAPACITY`] of them.
-fn directory_bytes(words: &WordBuffer) -> Vec<u8> {
-    let interior = words.depth().get().saturating_sub(2);
-    let len = svdag_core::TDAG_DIRECTORY_WORDS + svdag_core::TDAG_LEVEL_WORDS * interior;
-    debug_assert!(len <= TDAG_DIRECTORY_CAPACITY, "a directory within Depth::MAX's");
-    let mut bytes = vec![0u8; TDAG_DIRECTORY_CAPACITY as usize * 16];
-    for (i, w) in words.words().iter().take(len as usize).enumerate() {
+/// A uniform buffer holding `bytes`.
+fn upload_uniform(gpu: &Gpu, label: &str, bytes: &[u8]) -> Result<wgpu::Buffer, GpuError> {
+    scoped(gpu, || {
+        gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: bytes,
+            usage: wgpu::BufferUsages::UNIFORM,
+        })
+    })
+}
+
+/// `words` as a WGSL `array<vec4<u32>, capacity>` that holds one word in each element's x (a
+/// uniform array's stride is 16 bytes), little-endian, zero past them.
+fn uniform_elements(words: &[u32], capacity: u32) -> Vec<u8> {
+    debug_assert!(words.len() <= capacity as usize, "within the declared array");
+    let mut bytes = vec![0u8; capacity as usize * 16];
+    for (i, w) in words.iter().take(capacity as usize).enumerate() {
         bytes[16 * i..16 * i + 4].copy_from_slice(&w.to_le_bytes());
     }
     bytes
+}
+
+/// The uniform copy of a TDAG's directory (`shaders/tdag_directory.wgsl`): its first
+/// `tdag_level(B)` words (the brick count, the interior levels, the level descriptors),
+/// [`TDAG_DIRECTORY_CAPACITY`] elements.
+fn directory_bytes(words: &WordBuffer) -> Vec<u8> {
+    let interior = words.depth().get().saturating_sub(2);
+    let len = svdag_core::TDAG_DIRECTORY_WORDS + svdag_core::TDAG_LEVEL_WORDS * interior;
+    let len = (len as usize).min(words.words().len());
+    uniform_elements(&words.words()[..len], TDAG_DIRECTORY_CAPACITY)
 }
 
 #[cfg(test)]
