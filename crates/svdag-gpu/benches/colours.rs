@@ -1,8 +1,8 @@
 //! Frame time with colours (and smooth normals) against without (issue 11): the textured Spot,
 //! the same view, each structure uploaded three times (grey; with its colours; with colours and
 //! normals), alternating round by round; the figures are the medians of the per-round ratios to
-//! grey (and their quartiles), which share the machine's state, and the ratios of the fastest frames (on a noisy
-//! machine the steadier figure: noise only adds). Also the bytes: structure,
+//! grey (and their quartiles), which share the machine's state, and the ratios of the fastest
+//! frames (on a noisy machine the steadier figure: noise only adds). Also the bytes: structure,
 //! colours, normals, voxel counts.
 //!
 //! `cargo bench -p svdag-gpu --bench colours` — env: `SVDAG_BENCH_DEPTH` (11), `SVDAG_BENCH_ROUNDS`

@@ -236,9 +236,8 @@ fn uniform_elements(words: &[u32], capacity: u32) -> Vec<u8> {
 /// `tdag_level(B)` words (the brick count, the interior levels, the level descriptors),
 /// [`TDAG_DIRECTORY_CAPACITY`] elements.
 fn directory_bytes(words: &WordBuffer) -> Vec<u8> {
-    let interior = words.depth().get().saturating_sub(2);
-    let len = svdag_core::TDAG_DIRECTORY_WORDS + svdag_core::TDAG_LEVEL_WORDS * interior;
-    let len = (len as usize).min(words.words().len());
+    let len = svdag_core::kernel::tdag_level(words.depth().get().saturating_sub(2)) as usize;
+    let len = len.min(words.words().len());
     uniform_elements(&words.words()[..len], TDAG_DIRECTORY_CAPACITY)
 }
 
@@ -258,7 +257,7 @@ mod tests {
         let words = WordBuffer::from_tdag(&svdag_core::Tdag::from_dag(&dag)).expect("tdag");
         let bytes = directory_bytes(&words);
         assert_eq!(bytes.len(), TDAG_DIRECTORY_CAPACITY as usize * 16);
-        let len = (svdag_core::TDAG_DIRECTORY_WORDS + svdag_core::TDAG_LEVEL_WORDS * 5) as usize;
+        let len = svdag_core::kernel::tdag_level(5) as usize;
         for i in 0..TDAG_DIRECTORY_CAPACITY as usize {
             let x = u32::from_le_bytes(bytes[16 * i..16 * i + 4].try_into().expect("four bytes"));
             assert_eq!(x, if i < len { words.words()[i] } else { 0 }, "word {i}");
