@@ -323,12 +323,9 @@ fn stream_cells(
     let mut pending: Option<RegionVoxels> = None;
     let mut reduce_seconds = 0.0;
     let attributed = options.colours || options.normals;
-    let appearance = options.colours.then(|| crate::voxelize::appearance_or_white(mesh));
+    let appearance = options.colours.then(|| crate::voxelize::SurfaceColours::new(mesh));
     let smooth = options.normals.then(|| crate::voxelize::SmoothNormals::new(mesh));
-    let attribute = |t: usize| {
-        let (c, n) = (appearance.as_ref().map(|a| a.triangle(t)), smooth.as_ref().map(|s| s.triangle(t)));
-        move |bary: [f64; 3]| (c.map_or([0; 3], |c| c.colour(bary)), n.map_or(0, |n| n.code(bary)))
-    };
+    let attribute = |t: usize| crate::voxelize::VoxelAttributes::of(appearance.as_ref(), smooth.as_ref(), t);
     let (mut colours, mut normals) = (Vec::new(), Vec::new());
     for k in 0..=regions.len() {
         if progress.cancelled() {

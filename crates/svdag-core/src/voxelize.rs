@@ -21,7 +21,7 @@
 //!   cell across one (`Crossing`) and found by the exact tests otherwise: the voxel set is the
 //!   f64 test's, cell for cell.
 
-use crate::mesh::{Appearance, Bounds, Mesh};
+use crate::mesh::{Appearance, Bounds, Mesh, Texture, TriangleColour};
 use crate::progress::{Progress, Stage};
 use crate::{Depth, Error, Result, VoxelSet, morton};
 use rayon::prelude::*;
@@ -252,31 +252,24 @@ pub(crate) fn voxelize_surface(
     progress.begin(Stage::Voxelize, binned.cell_count() as u64);
     let cells = 0..binned.cell_count();
     // Made only where asked for: the normals of every vertex, a white material for a plain mesh.
-    let appearance = colours.then(|| appearance_or_white(mesh));
+    let appearance = colours.then(|| SurfaceColours::new(mesh));
     let smooth = normals.then(|| SmoothNormals::new(mesh));
-    let (appearance, smooth) = (appearance.as_deref(), smooth.as_ref());
+    let (appearance, smooth) = (appearance.as_ref(), smooth.as_ref());
     let (bricks, colours, normals) = match (colours, normals) {
         (false, false) => (binned.rasterize_bricks(cells, progress)?, None, None),
         (true, false) => {
-            let (b, c) = binned.rasterize_attributed(cells, progress, |t| {
-                let c = appearance.expect("made for colours").triangle(t);
-                move |bary| c.colour(bary)
-            })?;
+            let (b, c) =
+                binned.rasterize_attributed(cells, progress, |t| appearance.expect("made for colours").triangle(t))?;
             (b, Some(c), None)
         }
         (false, true) => {
-            let (b, n) = binned.rasterize_attributed(cells, progress, |t| {
-                let n = smooth.expect("made for normals").triangle(t);
-                move |bary| n.code(bary)
-            })?;
+            let (b, n) =
+                binned.rasterize_attributed(cells, progress, |t| smooth.expect("made for normals").triangle(t))?;
             (b, None, Some(n))
         }
         (true, true) => {
-            let (b, both) = binned.rasterize_attributed(cells, progress, |t| {
-                let c = appearance.expect("made for colours").triangle(t);
-                let n = smooth.expect("made for normals").triangle(t);
-                move |bary| (c.colour(bary), n.code(bary))
-            })?;
+            let (b, both) =
+                binned.rasterize_attributed(cells, progress, |t| VoxelAttributes::of(appearance, smooth, t))?;
             let (c, n) = both.into_iter().unzip();
             (b, Some(c), Some(n))
         }
@@ -289,6 +282,96 @@ impl SurfaceVoxels {
     /// The voxels as a set of codes (8 bytes a voxel: made only where asked for).
     pub(crate) fn voxel_set(&self) -> VoxelSet {
         VoxelSet::from_sorted_trusted(self.depth, expand_bricks(&self.bricks))
+    }
+}
+
+/// What an attributed voxelization computes of a voxel from the point of its triangle nearest to
+/// the voxel's centre ([`Binned::rasterize_attributed`]), for one triangle.
+pub(crate) trait PointAttribute {
+    /// The attribute.
+    type Value: Copy + PartialEq + Send + Sync;
+    /// The attribute at barycentric coordinates `bary`.
+    fn at(&self, bary: [f64; 3]) -> Self::Value;
+    /// What [`PointAttribute::at`] gives at every point `[1 − v − w, v, w]` with `v` in `v_range`
+    /// and `w` in `w_range`, when that is one value, exactly, and can be told cheaply; `None`
+    /// otherwise.
+    fn constant_over(&self, v_range: [f64; 2], w_range: [f64; 2]) -> Option<Self::Value>;
+}
+
+impl PointAttribute for TriangleColour<'_> {
+    type Value = [u8; 3];
+    #[inline(always)]
+    fn at(&self, bary: [f64; 3]) -> [u8; 3] {
+        self.colour(bary)
+    }
+    fn constant_over(&self, v_range: [f64; 2], w_range: [f64; 2]) -> Option<[u8; 3]> {
+        TriangleColour::constant_over(self, v_range, w_range)
+    }
+}
+
+impl PointAttribute for TriangleNormals<'_> {
+    type Value = u16;
+    #[inline(always)]
+    fn at(&self, bary: [f64; 3]) -> u16 {
+        self.code(bary)
+    }
+    /// Smooth normals vary over the triangle.
+    fn constant_over(&self, _: [f64; 2], _: [f64; 2]) -> Option<u16> {
+        None
+    }
+}
+
+/// A triangle's colour and normal, either left out (then `[0; 3]` and `0`): the streaming build's
+/// attribute, and the in-memory build's when it makes both.
+#[derive(Clone, Copy)]
+pub(crate) struct VoxelAttributes<'a> {
+    colour: Option<TriangleColour<'a>>,
+    normal: Option<TriangleNormals<'a>>,
+}
+
+impl<'a> VoxelAttributes<'a> {
+    /// Triangle `t`'s, of those of `colours` and `normals` that are given.
+    pub(crate) fn of(
+        colours: Option<&'a SurfaceColours<'_>>,
+        normals: Option<&'a SmoothNormals<'_>>,
+        t: usize,
+    ) -> VoxelAttributes<'a> {
+        VoxelAttributes { colour: colours.map(|c| c.triangle(t)), normal: normals.map(|n| n.triangle(t)) }
+    }
+}
+
+impl PointAttribute for VoxelAttributes<'_> {
+    type Value = ([u8; 3], u16);
+    #[inline(always)]
+    fn at(&self, bary: [f64; 3]) -> ([u8; 3], u16) {
+        (self.colour.map_or([0; 3], |c| c.colour(bary)), self.normal.map_or(0, |n| n.code(bary)))
+    }
+    fn constant_over(&self, v_range: [f64; 2], w_range: [f64; 2]) -> Option<([u8; 3], u16)> {
+        if self.normal.is_some() {
+            return None;
+        }
+        Some((self.colour.map_or(Some([0; 3]), |c| c.constant_over(v_range, w_range))?, 0))
+    }
+}
+
+/// The mesh's appearance (plain white for a mesh without one) with the [runs](Texture::runs) of
+/// its textures, which tell where a triangle's colour is one texel's
+/// ([`TriangleColour::constant_over`]).
+pub(crate) struct SurfaceColours<'a> {
+    appearance: std::borrow::Cow<'a, Appearance>,
+    runs: Vec<Vec<u16>>,
+}
+
+impl<'a> SurfaceColours<'a> {
+    pub(crate) fn new(mesh: &'a Mesh) -> SurfaceColours<'a> {
+        let appearance = appearance_or_white(mesh);
+        let runs = appearance.textures.par_iter().map(Texture::runs).collect();
+        SurfaceColours { appearance, runs }
+    }
+
+    /// Triangle `t`'s colour inputs.
+    pub(crate) fn triangle(&self, t: usize) -> TriangleColour<'_> {
+        self.appearance.triangle_with_runs(t, &self.runs)
     }
 }
 
@@ -333,7 +416,7 @@ impl TriangleNormals<'_> {
 }
 
 /// The mesh's appearance, or plain white for a mesh without one.
-pub(crate) fn appearance_or_white(mesh: &Mesh) -> std::borrow::Cow<'_, Appearance> {
+fn appearance_or_white(mesh: &Mesh) -> std::borrow::Cow<'_, Appearance> {
     match &mesh.appearance {
         Some(a) => std::borrow::Cow::Borrowed(a),
         None => std::borrow::Cow::Owned(Appearance {
@@ -558,24 +641,24 @@ impl Binned {
     /// `prepare(triangle)` gives the function of barycentric coordinates that the attribute is of
     /// the surface point closest to the voxel's centre (the rule of [`voxelize_coloured`]); it is
     /// called once a triangle and cell.
-    pub(crate) fn rasterize_attributed<T: Copy + Send + Sync, A: Fn([f64; 3]) -> T>(
+    pub(crate) fn rasterize_attributed<A: PointAttribute>(
         &self,
         cells: std::ops::Range<usize>,
         progress: &dyn Progress,
         prepare: impl Fn(usize) -> A + Sync,
-    ) -> Result<(BrickParts, Vec<T>)> {
+    ) -> Result<(BrickParts, Vec<A::Value>)> {
         let local_bits = 3 * self.cell_bits;
         thread_local! {
-            // Per cell of a sub-cube, the nearest of its triangles so far (its position in the
+            // Per cell of a sub-cube, the first of its triangles to touch it (its position in the
             // cell's): 8 MiB at 128³, allocated once a thread (a slot counts once its voxel's bit
             // is set).
             static BEST: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
         }
-        let parts: Vec<Result<CellPart<T>>> = self.groups[cells]
+        let parts: Vec<Result<CellPart<A::Value>>> = self.groups[cells]
             .par_iter()
             .map_init(
-                || (CellBitmap::new(self.cell_bits), Vec::new()),
-                |(bitmap, nearest), range| {
+                || (CellBitmap::new(self.cell_bits), Vec::new(), Vec::new(), Vec::new()),
+                |(bitmap, nearest, contested, groups), range| {
                     BEST.with_borrow_mut(|best| {
                         if best.len() != 1usize << local_bits {
                             *best = vec![0; 1usize << local_bits];
@@ -590,47 +673,83 @@ impl Binned {
                         nearest.clear();
                         nearest.extend(cell.iter().map(|&(_, t)| NearestPoint::new(&self.tris[t as usize])));
                         let attributes: Vec<A> = cell.iter().map(|&(_, t)| prepare(t as usize)).collect();
+                        // A voxel's first triangle takes its slot (slots are only read once their
+                        // voxel's bit is set, so they are never cleared); every further one is
+                        // listed with the voxel, to be settled once all are known: most such
+                        // voxels get one value from each of their triangles, and need no distance.
+                        contested.clear();
                         for (i, &(_, t)) in cell.iter().enumerate() {
-                            let v = &self.tris[t as usize];
-                            rasterize(v, self.grid_max, origin, last, |code, c| {
-                                let slot = &mut best[code as usize];
-                                // A voxel's slot is only read once it is set (its bit tells), so
-                                // slots are never cleared. Most voxels meet one triangle, whose
-                                // distance is then never measured; a second one measures both
-                                // (again for each further one: the slot keeps only the winner, in
-                                // 4 bytes, which measured faster than keeping its distance too).
+                            rasterize(&self.tris[t as usize], self.grid_max, origin, last, |code, _| {
                                 if bitmap.set(code) {
-                                    *slot = i as u32;
-                                    return;
+                                    best[code as usize] = i as u32;
+                                } else {
+                                    contested.push((code as u32, i as u32));
                                 }
-                                let centre = c.map(|x| f64::from(x) + 0.5);
-                                let key = |j: u32| {
-                                    let (d2, _) =
-                                        nearest[j as usize].closest(&self.tris[cell[j as usize].1 as usize], centre);
-                                    ((d2 as f32).to_bits(), j)
-                                };
-                                *slot = key(*slot).min(key(i as u32)).1;
                             });
                         }
+                        contested.sort_unstable();
                         let first = sub << (local_bits - 6);
-                        let (mut bricks, mut values) = (Vec::new(), Vec::new());
-                        bitmap.drain(|wi, word| {
-                            bricks.push((first | wi as u64, word));
+                        // The bricks first, so that the values are written into a vector of
+                        // their exact length (grown by pushes, its copies cost a tenth).
+                        let mut bricks = Vec::new();
+                        bitmap.drain(|wi, word| bricks.push((first | wi as u64, word)));
+                        let mut values = Vec::with_capacity(bricks.iter().map(|&(_, w)| w.count_ones() as usize).sum());
+                        let mut next_contested = 0;
+                        for &(code, word) in &bricks {
+                            let wi = code & ((1u64 << (local_bits - 6)) - 1);
                             // The brick's first cell, then each voxel's offset in it by table.
-                            let corner = morton::decode(wi as u64).map(|x| x << 2);
+                            let corner = morton::decode(wi).map(|x| x << 2);
                             let corner = [0, 1, 2].map(|k| f64::from(origin[k] + corner[k]) + 0.5);
+                            // A triangle's value is mostly one value (one texel's colour) over all
+                            // the brick's voxels it touches: told once a brick and triangle by
+                            // `constant_over` over the box their nearest points lie in (each is
+                            // within `NEAREST_REACH` of its voxel's centre), and asked point by
+                            // point where it is not one value.
+                            let (near_lo, near_hi) =
+                                (corner.map(|x| x - NEAREST_REACH), corner.map(|x| x + 3.0 + NEAREST_REACH));
+                            groups.clear();
+                            let mut value_of = |j: usize| -> Option<A::Value> {
+                                if let Some(&(_, v)) = groups.iter().find(|g: &&(usize, _)| g.0 == j) {
+                                    return v;
+                                }
+                                let ranges = nearest[j].bary_ranges(near_lo, near_hi);
+                                let v = ranges.and_then(|(v, w)| attributes[j].constant_over(v, w));
+                                groups.push((j, v));
+                                v
+                            };
                             let mut m = word;
                             while m != 0 {
                                 let bit = m.trailing_zeros();
                                 m &= m - 1;
-                                let local = (wi as u64) << 6 | u64::from(bit);
-                                let j = best[local as usize] as usize;
-                                let offset = BRICK_OFFSETS[bit as usize];
-                                let centre = [0, 1, 2].map(|k| corner[k] + f64::from(offset[k]));
-                                let (_, bary) = nearest[j].closest(&self.tris[cell[j].1 as usize], centre);
-                                values.push(attributes[j](bary));
+                                let local = wi << 6 | u64::from(bit);
+                                let centre = || {
+                                    let offset = BRICK_OFFSETS[bit as usize];
+                                    [0, 1, 2].map(|k| corner[k] + f64::from(offset[k]))
+                                };
+                                let mut j = best[local as usize] as usize;
+                                let mut value = value_of(j);
+                                let others = contested[next_contested..].iter().take_while(|c| u64::from(c.0) == local);
+                                let others = &contested[next_contested..next_contested + others.count()];
+                                next_contested += others.len();
+                                if !others.is_empty()
+                                    && (value.is_none() || others.iter().any(|&(_, i)| value_of(i as usize) != value))
+                                {
+                                    // The nearest of the voxel's triangles, ties in distance
+                                    // (rounded to `f32`) to the lowest position.
+                                    let p = centre();
+                                    let key = |j: usize| {
+                                        let (d2, _) = nearest[j].closest(&self.tris[cell[j].1 as usize], p);
+                                        ((d2 as f32).to_bits(), j)
+                                    };
+                                    j = others.iter().map(|&(_, i)| key(i as usize)).fold(key(j), std::cmp::min).1;
+                                    value = value_of(j);
+                                }
+                                values.push(value.unwrap_or_else(|| {
+                                    let (_, bary) = nearest[j].closest(&self.tris[cell[j].1 as usize], centre());
+                                    attributes[j].at(bary)
+                                }));
                             }
-                        });
+                        }
                         progress.advance(1);
                         Ok((bricks, values))
                     })
@@ -652,7 +771,23 @@ struct NearestPoint {
     bary_w: [f64; 4],
     /// The signed distance `plane[..3] · p + plane[3]` (a unit normal).
     plane: [f64; 4],
+    /// Whether the triangle is far enough from degenerate for [`NearestPoint::bary_ranges`].
+    ranged: bool,
 }
+
+/// How far from a voxel's centre the nearest point of a triangle that touches the voxel can be:
+/// half the cell's diagonal (√3/2), rounded up.
+const NEAREST_REACH: f64 = 0.867;
+
+/// The largest `d00·d11 / (d00·d11 − d01²)` (1 / sin² of the angle between two edges) for which
+/// [`NearestPoint::bary_ranges`] is given: slivers beyond it are left to the point-by-point path,
+/// where the affine maps' rounding could exceed the ranges' slack.
+const MAX_SLIVER: f64 = 1e4;
+
+/// What [`NearestPoint::bary_ranges`] adds to each side of a range, beyond its evaluation's
+/// rounding: the difference between the affine maps and [`closest_point`]'s coordinates, which for
+/// a triangle within [`MAX_SLIVER`] is many orders below it.
+const BARY_SLACK: f64 = 1e-9;
 
 impl NearestPoint {
     fn new(v: &[[f64; 3]; 3]) -> NearestPoint {
@@ -672,7 +807,31 @@ impl NearestPoint {
         };
         let gv = [0, 1, 2].map(|k| (d11 * e0[k] - d01 * e1[k]) / denom);
         let gw = [0, 1, 2].map(|k| (d00 * e1[k] - d01 * e0[k]) / denom);
-        NearestPoint { bary_v: affine(gv), bary_w: affine(gw), plane: affine(n.map(|x| x / len)) }
+        let ranged = denom > 0.0 && d00 * d11 <= MAX_SLIVER * denom;
+        NearestPoint { bary_v: affine(gv), bary_w: affine(gw), plane: affine(n.map(|x| x / len)), ranged }
+    }
+
+    /// The ranges, within `0..=1`, of the barycentric coordinates `v` and `w` of the triangle's
+    /// nearest point to any point of the box `lo..=hi`: the affine maps' ranges over the box
+    /// (where a point's projection falls inside, its coordinates are the maps'; elsewhere the
+    /// nearest point lies in the box too, given a box that holds every point within reach, and on
+    /// the triangle's plane the maps give its coordinates), widened by their rounding and
+    /// [`BARY_SLACK`]. `None` for a degenerate triangle or a sliver ([`MAX_SLIVER`]).
+    fn bary_ranges(&self, lo: [f64; 3], hi: [f64; 3]) -> Option<([f64; 2], [f64; 2])> {
+        if !self.ranged {
+            return None;
+        }
+        let range = |g: &[f64; 4]| {
+            let mid = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
+            let half = [0, 1, 2].map(|k| 0.5 * (hi[k] - lo[k]));
+            let at = g[0] * mid[0] + g[1] * mid[1] + g[2] * mid[2] + g[3];
+            let spread: f64 = (0..3).map(|k| g[k].abs() * half[k]).sum();
+            // The terms' size bounds the rounding of the maps at any point of the box.
+            let size: f64 = (0..3).map(|k| g[k].abs() * (mid[k].abs() + half[k])).sum::<f64>() + g[3].abs();
+            let slack = BARY_SLACK + size * 1e-14;
+            [(at - spread - slack).max(0.0), (at + spread + slack).min(1.0)]
+        };
+        Some((range(&self.bary_v), range(&self.bary_w)))
     }
 
     /// [`closest_point`] of triangle `v` (the one this was made from) to `p`: the projection where
@@ -1209,6 +1368,86 @@ pub fn voxelize_reference(mesh: &Mesh, frame: &GridFrame, depth: Depth) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::NoProgress;
+
+    /// An attribute asked point by point: `constant_over` never answers.
+    struct PointByPoint<A>(A);
+
+    /// An attribute that counts the times `constant_over` answers.
+    struct Counted<'c, A>(A, &'c std::sync::atomic::AtomicUsize);
+
+    impl<A: PointAttribute> PointAttribute for Counted<'_, A> {
+        type Value = A::Value;
+        fn at(&self, bary: [f64; 3]) -> A::Value {
+            self.0.at(bary)
+        }
+        fn constant_over(&self, v: [f64; 2], w: [f64; 2]) -> Option<A::Value> {
+            let c = self.0.constant_over(v, w);
+            self.1.fetch_add(usize::from(c.is_some()), std::sync::atomic::Ordering::Relaxed);
+            c
+        }
+    }
+
+    impl<A: PointAttribute> PointAttribute for PointByPoint<A> {
+        type Value = A::Value;
+        fn at(&self, bary: [f64; 3]) -> A::Value {
+            self.0.at(bary)
+        }
+        fn constant_over(&self, _: [f64; 2], _: [f64; 2]) -> Option<A::Value> {
+            None
+        }
+    }
+
+    /// The colours told a brick at a time, where `constant_over` answers, equal those asked point
+    /// by point, to the bit: on the bundled Spot as it is, tinted (a base colour that is not
+    /// white), with its texture replaced by blocks of 24 × 24 texels (about three bricks wide),
+    /// clamped and mirrored with coordinates beyond `0..1`, and with an untextured material.
+    #[test]
+    fn colours_told_a_brick_at_a_time_equal_those_asked_point_by_point() {
+        use crate::mesh::Wrap;
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models/spot.obj");
+        let spot = Mesh::load(&path).unwrap();
+        let mut tinted = spot.clone();
+        let a = tinted.appearance.as_mut().unwrap();
+        a.materials[0].base = [0.5, 0.8, 1.0, 1.0];
+        let mut blocks = spot.clone();
+        let a = blocks.appearance.as_mut().unwrap();
+        let t = &mut a.textures[0];
+        let (w, h) = (t.width as usize, t.height as usize);
+        t.texels = (0..w * h).map(|i| [((i % w) / 24 * 40) as u8, ((i / w) / 24 * 70) as u8, 9, 255]).collect();
+        let mut wrapped = blocks.clone();
+        let a = wrapped.appearance.as_mut().unwrap();
+        a.textures[0].wrap = [Wrap::ClampToEdge, Wrap::MirroredRepeat];
+        a.corner_uvs.iter_mut().for_each(|uv| *uv = uv.map(|c| 3.0 * c - 1.0));
+        let mut untextured = spot.clone();
+        let a = untextured.appearance.as_mut().unwrap();
+        a.materials.push(crate::mesh::Material { base: [0.2, 0.4, 0.6, 1.0], texture: None });
+        a.triangle_materials.iter_mut().step_by(3).for_each(|m| *m = 1);
+        // With the coordinates tripled most footprints wrap, which the shortcut leaves alone.
+        let cases = [("spot", &spot, true), ("tinted", &tinted, true), ("blocks", &blocks, true)];
+        for (name, mesh, mostly) in
+            cases.into_iter().chain([("wrapped", &wrapped, false), ("untextured", &untextured, true)])
+        {
+            let frame = GridFrame::enclosing(&mesh.bounds());
+            let depth = Depth::new(8).unwrap();
+            let binned = Binned::new(mesh, &frame, depth);
+            let colours = SurfaceColours::new(mesh);
+            let cells = 0..binned.cell_count();
+            let told = std::sync::atomic::AtomicUsize::new(0);
+            let (bricks, fast) = binned
+                .rasterize_attributed(cells.clone(), &NoProgress, |t| Counted(colours.triangle(t), &told))
+                .unwrap();
+            let (same, slow) =
+                binned.rasterize_attributed(cells, &NoProgress, |t| PointByPoint(colours.triangle(t))).unwrap();
+            assert_eq!(bricks, same, "{name}");
+            let differ = fast.iter().zip(&slow).filter(|(a, b)| a != b).count();
+            assert_eq!(differ, 0, "{name}: {differ} of {} voxels", fast.len());
+            // The shortcut is taken (a brick's triangle at a time), else this tests nothing.
+            let told = told.into_inner();
+            let enough = if mostly { bricks.iter().map(Vec::len).sum::<usize>() / 2 } else { 10 };
+            assert!(told > enough, "{name}: {told} answers");
+        }
+    }
 
     /// The projection shortcut finds the point `closest_point`'s case analysis finds, on random
     /// triangles (slivers and degenerate ones among them) and points on both sides of the plane.

@@ -130,6 +130,13 @@ impl Appearance {
     /// What [`Appearance::colour`] reads of triangle `tri`, gathered once for the many points a
     /// voxelization takes on it.
     pub(crate) fn triangle(&self, tri: usize) -> TriangleColour<'_> {
+        self.triangle_with_runs(tri, &[])
+    }
+
+    /// [`Appearance::triangle`] with the [runs](Texture::runs) of its textures (`runs[t]` of
+    /// texture `t`), which [`TriangleColour::constant_over`] needs to tell a texture's uniform
+    /// stretches; without them (an empty slice) it tells only untextured triangles.
+    pub(crate) fn triangle_with_runs<'a>(&'a self, tri: usize, runs: &'a [Vec<u16>]) -> TriangleColour<'a> {
         let material = &self.materials[self.triangle_materials[tri] as usize];
         let corners = |k: &[[f32; 2]]| [0, 1, 2].map(|c| k[c].map(f64::from));
         TriangleColour {
@@ -139,6 +146,7 @@ impl Appearance {
                 let uvs = if self.corner_uvs.is_empty() { [[0.0; 2]; 3] } else { corners(&self.corner_uvs[3 * tri..]) };
                 (&self.textures[t], uvs)
             }),
+            runs: material.texture.and_then(|t| runs.get(t)).map_or(&[], Vec::as_slice),
             corner_colours: (!self.corner_colours.is_empty())
                 .then(|| [0, 1, 2].map(|c| self.corner_colours[3 * tri + c].map(f64::from))),
         }
@@ -153,6 +161,8 @@ pub(crate) struct TriangleColour<'a> {
     plain: bool,
     base: [f32; 4],
     texture: Option<(&'a Texture, [[f64; 2]; 3])>,
+    /// The texture's [runs](Texture::runs), or empty.
+    runs: &'a [u16],
     corner_colours: Option<[[f64; 4]; 3]>,
 }
 
@@ -184,7 +194,70 @@ impl TriangleColour<'_> {
         }
         [encode_srgb(c[0]), encode_srgb(c[1]), encode_srgb(c[2])]
     }
+
+    /// The colour [`TriangleColour::colour`] gives at every barycentric point `[1 − v − w, v, w]`
+    /// of the triangle with `v` in `v_range` and `w` in `w_range`, when that is one colour and
+    /// can be told cheaply; `None` otherwise (the caller then asks point by point).
+    ///
+    /// It is one colour, exactly, when the triangle has no vertex colours and either no texture
+    /// (the base colour) or a texture whose texels are all of one RGB over every bilinear
+    /// footprint those points can reach: the blend of four equal values is that value (`a + (a −
+    /// a)·f = a` in floating point), so the colour is the texel's whatever the weights. The
+    /// footprints are bounded by interval arithmetic on the texture coordinates with a margin of
+    /// [`FOOTPRINT_MARGIN`] texels for the rounding of the point-by-point path, and must lie inside
+    /// the texture (no wrap); the texels are checked a row at a time with the
+    /// [runs](Texture::runs).
+    pub(crate) fn constant_over(&self, v_range: [f64; 2], w_range: [f64; 2]) -> Option<[u8; 3]> {
+        if self.corner_colours.is_some() {
+            return None;
+        }
+        let Some((texture, uvs)) = &self.texture else {
+            let c = self.base;
+            return Some([encode_srgb(c[0]), encode_srgb(c[1]), encode_srgb(c[2])]);
+        };
+        if self.runs.is_empty() {
+            return None;
+        }
+        // Each texture coordinate as `k0 + (k1 − k0)·v + (k2 − k0)·w` over the ranges, within the
+        // corners' hull (the points are convex combinations of the corners).
+        let span = |a: usize, size: u32| -> Option<[i64; 2]> {
+            let k = [uvs[0][a], uvs[1][a], uvs[2][a]];
+            let term = |d: f64, r: [f64; 2]| {
+                let (x, y) = (d * r[0], d * r[1]);
+                (x.min(y), x.max(y))
+            };
+            let (tv, tw) = (term(k[1] - k[0], v_range), term(k[2] - k[0], w_range));
+            let lo = (k[0] + tv.0 + tw.0).max(k[0].min(k[1]).min(k[2]));
+            let hi = (k[0] + tv.1 + tw.1).min(k[0].max(k[1]).max(k[2]));
+            let n = f64::from(size);
+            let (x_lo, x_hi) = (lo * n - 0.5 - FOOTPRINT_MARGIN, hi * n - 0.5 + FOOTPRINT_MARGIN);
+            // The footprints' left (or top) texels from `floor(x_lo)` to `floor(x_hi)`, and their
+            // right neighbours: all inside the texture, a few texels wide at most.
+            if !(x_lo >= 0.0 && x_hi + 1.0 < n && x_hi - x_lo < MAX_FOOTPRINT_TEXELS) {
+                return None;
+            }
+            Some([x_lo as i64, x_hi as i64 + 1])
+        };
+        let (x, y) = (span(0, texture.width)?, span(1, texture.height)?);
+        let texel = texture.uniform_rgb(self.runs, x, y)?;
+        // What `colour` computes from four equal texels.
+        if self.plain {
+            return Some([texel[0], texel[1], texel[2]]);
+        }
+        let t = bilinear_rgb([texel; 4], [0.0; 2]);
+        let c = self.base;
+        Some([encode_srgb(c[0] * t[0]), encode_srgb(c[1] * t[1]), encode_srgb(c[2] * t[2])])
+    }
 }
+
+/// How far, in texels, [`TriangleColour::constant_over`] widens the footprints it bounds: far more
+/// than the rounding of the texture coordinates point by point (a few units in the last place of
+/// coordinates below 2^16 in a texture below 2^16 texels a side).
+const FOOTPRINT_MARGIN: f64 = 1.0 / 256.0;
+
+/// The widest stretch of texels, along either axis, that [`TriangleColour::constant_over`] checks
+/// (beyond it the colour most likely varies, and the check would cost more than it saves).
+const MAX_FOOTPRINT_TEXELS: f64 = 32.0;
 
 impl Texture {
     /// Decodes PNG `bytes` (any bit depth and colour type; 16-bit samples keep their high byte)
@@ -222,6 +295,37 @@ impl Texture {
             return Err(fail(ResourceProblem::Decode("fewer texels than the header announces".into())));
         }
         Ok(Texture { width, height, texels, wrap: [Wrap::Repeat; 2] })
+    }
+
+    /// For each texel, how many texels from it rightwards along its row (itself included, at most
+    /// `u16::MAX`) have its RGB: what tells a rectangle of texels of one colour a row at a time.
+    pub(crate) fn runs(&self) -> Vec<u16> {
+        let mut runs = vec![1u16; self.texels.len()];
+        let rgb = |t: [u8; 4]| [t[0], t[1], t[2]];
+        for (row, texels) in
+            runs.chunks_exact_mut(self.width as usize).zip(self.texels.chunks_exact(self.width as usize))
+        {
+            for x in (0..texels.len().saturating_sub(1)).rev() {
+                if rgb(texels[x]) == rgb(texels[x + 1]) {
+                    row[x] = row[x + 1].saturating_add(1);
+                }
+            }
+        }
+        runs
+    }
+
+    /// The texel of the rectangle of columns `x[0]..=x[1]` and rows `y[0]..=y[1]` (inside the
+    /// texture) when all its texels have its RGB, from the texture's [runs](Texture::runs).
+    fn uniform_rgb(&self, runs: &[u16], x: [i64; 2], y: [i64; 2]) -> Option<[u8; 4]> {
+        let w = self.width as usize;
+        let (x0, columns) = (x[0] as usize, (x[1] - x[0] + 1) as usize);
+        let first = self.texels[y[0] as usize * w + x0];
+        (y[0] as usize..=y[1] as usize)
+            .all(|row| {
+                let i = row * w + x0;
+                usize::from(runs[i]) >= columns && self.texels[i][..3] == first[..3]
+            })
+            .then_some(first)
     }
 
     /// The linear RGBA colour at `uv` (`v` down the image), bilinear between texel centres; a

@@ -10,6 +10,7 @@ use crate::budget::{Limit, MemoryBudget};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
+pub(crate) use appearance::TriangleColour;
 pub use appearance::{Appearance, Material, Texture, Wrap, decode_srgb, encode_srgb};
 
 /// A triangle soup: positions and index triples, and optionally their surface colours.
