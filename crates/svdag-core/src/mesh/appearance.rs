@@ -232,8 +232,9 @@ impl TriangleColour<'_> {
             let n = f64::from(size);
             let (x_lo, x_hi) = (lo * n - 0.5 - FOOTPRINT_MARGIN, hi * n - 0.5 + FOOTPRINT_MARGIN);
             // The footprints' left (or top) texels from `floor(x_lo)` to `floor(x_hi)`, and their
-            // right neighbours: all inside the texture, a few texels wide at most.
-            if !(x_lo >= 0.0 && x_hi + 1.0 < n && x_hi - x_lo < MAX_FOOTPRINT_TEXELS) {
+            // right neighbours: all inside the texture, a few texels wide at most (and a range
+            // that rounding turned over tells nothing).
+            if !(x_lo >= 0.0 && x_lo <= x_hi && x_hi + 1.0 < n && x_hi - x_lo < MAX_FOOTPRINT_TEXELS) {
                 return None;
             }
             Some([x_lo as i64, x_hi as i64 + 1])
