@@ -189,6 +189,9 @@ pub struct Estimate {
     pub in_memory_bytes: u64,
     /// Peak bytes of the streaming path (binned triangles, DAG tables, one region).
     pub streaming_bytes: u64,
+    /// Texels of the mesh's textures, whose table of equal-texel runs a coloured build makes (2
+    /// bytes a texel).
+    pub texture_texels: u64,
 }
 
 /// Bytes a voxel's colour takes while a build makes it: the raw colour (3), its encoded form (up
@@ -199,12 +202,17 @@ pub const COLOUR_BYTES_PER_VOXEL: u64 = 8;
 /// (up to 2), and the codec's working set.
 pub const NORMAL_BYTES_PER_VOXEL: u64 = 6;
 
+/// Bytes a texel's entry takes in the table of equal-texel runs that a coloured voxelization
+/// reads to colour a brick's voxels at once.
+pub(crate) const TEXEL_RUN_BYTES: u64 = 2;
+
 impl Estimate {
     /// The estimate of a build that also makes colours and/or normals: both paths hold them for
-    /// every voxel until they are encoded.
+    /// every voxel until they are encoded (and colours the textures' runs).
     pub fn with_attributes(self, colours: bool, normals: bool) -> Estimate {
         let per_voxel = u64::from(colours) * COLOUR_BYTES_PER_VOXEL + u64::from(normals) * NORMAL_BYTES_PER_VOXEL;
-        let extra = self.voxels.saturating_mul(per_voxel);
+        let runs = u64::from(colours) * self.texture_texels.saturating_mul(TEXEL_RUN_BYTES);
+        let extra = self.voxels.saturating_mul(per_voxel).saturating_add(runs);
         Estimate {
             in_memory_bytes: self.in_memory_bytes.saturating_add(extra),
             streaming_bytes: self.streaming_bytes.saturating_add(extra),
@@ -249,7 +257,13 @@ pub fn estimate(mesh: &Mesh, frame: &GridFrame, depth: Depth, region_bits: u32) 
     let regions_per_axis = (depth.grid() >> region_bits.min(depth.get())).max(1) as f64;
     let region_voxels = (voxels / regions_per_axis.powi(2)).min(voxels) * 2.0;
     let streaming = voxels * 1.5 + region_voxels * 16.0 + triangles;
-    Estimate { voxels: voxels as u64, in_memory_bytes: in_memory as u64, streaming_bytes: streaming as u64 }
+    let texture_texels = mesh.appearance.as_ref().map_or(0, |a| a.textures.iter().map(|t| t.texels.len() as u64).sum());
+    Estimate {
+        voxels: voxels as u64,
+        in_memory_bytes: in_memory as u64,
+        streaming_bytes: streaming as u64,
+        texture_texels,
+    }
 }
 
 /// Which path a build takes and what it is expected to need.
@@ -337,7 +351,7 @@ mod tests {
             Err(Error::OverBudget { needed_bytes: 2000, budget_bytes: 1000, .. })
         ));
         assert!(MemoryBudget::UNLIMITED.check(BudgetedWork::Expansion, "x", u64::MAX).is_ok());
-        let e = Estimate { voxels: 10, in_memory_bytes: 5000, streaming_bytes: 500 };
+        let e = Estimate { voxels: 10, in_memory_bytes: 5000, streaming_bytes: 500, texture_texels: 0 };
         let d = Depth::new(8).unwrap();
         let plan = plan_build("m", e, d, BuildPath::Auto, &small, false).unwrap();
         assert!(plan.streaming, "too big in memory: streams");

@@ -300,7 +300,9 @@ impl Texture {
 
     /// For each texel, how many texels from it rightwards along its row (itself included, at most
     /// `u16::MAX`) have its RGB: what tells a rectangle of texels of one colour a row at a time.
+    /// (The build's memory estimate counts `TEXEL_RUN_BYTES` a texel for it.)
     pub(crate) fn runs(&self) -> Vec<u16> {
+        const _: () = assert!(std::mem::size_of::<u16>() as u64 == crate::budget::TEXEL_RUN_BYTES);
         let mut runs = vec![1u16; self.texels.len()];
         let rgb = |t: [u8; 4]| [t[0], t[1], t[2]];
         for (row, texels) in
