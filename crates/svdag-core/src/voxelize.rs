@@ -638,9 +638,10 @@ pub(crate) fn expand_bricks(parts: &[Vec<(u64, u64)>]) -> Vec<u64> {
 
 impl Binned {
     /// [`Binned::rasterize_bricks`] with an attribute of each voxel, in voxel order:
-    /// `prepare(triangle)` gives the function of barycentric coordinates that the attribute is of
-    /// the surface point closest to the voxel's centre (the rule of [`voxelize_coloured`]); it is
-    /// called once a triangle and cell.
+    /// `prepare(triangle)` gives the triangle's [`PointAttribute`], whose value at the surface
+    /// point closest to the voxel's centre the voxel takes (the rule of [`voxelize_coloured`]),
+    /// told once for a brick's voxels where it is one value over them; it is called once a
+    /// triangle and cell.
     pub(crate) fn rasterize_attributed<A: PointAttribute>(
         &self,
         cells: std::ops::Range<usize>,
