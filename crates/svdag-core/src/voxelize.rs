@@ -691,7 +691,7 @@ impl Binned {
                         contested.sort_unstable();
                         let first = sub << (local_bits - 6);
                         // The bricks first, so that the values are written into a vector of
-                        // their exact length (grown by pushes, its copies cost a tenth).
+                        // their exact length (grown by pushes, it was copied at each doubling).
                         let mut bricks = Vec::new();
                         bitmap.drain(|wi, word| bricks.push((first | wi as u64, word)));
                         let mut values = Vec::with_capacity(bricks.iter().map(|&(_, w)| w.count_ones() as usize).sum());
@@ -822,9 +822,9 @@ impl NearestPoint {
         if !self.ranged {
             return None;
         }
+        let mid = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
+        let half = [0, 1, 2].map(|k| 0.5 * (hi[k] - lo[k]));
         let range = |g: &[f64; 4]| {
-            let mid = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
-            let half = [0, 1, 2].map(|k| 0.5 * (hi[k] - lo[k]));
             let at = g[0] * mid[0] + g[1] * mid[1] + g[2] * mid[2] + g[3];
             let spread: f64 = (0..3).map(|k| g[k].abs() * half[k]).sum();
             // The terms' size bounds the rounding of the maps at any point of the box.

@@ -192,7 +192,7 @@ impl TriangleColour<'_> {
                 *ca *= blend([k[0][a], k[1][a], k[2][a]]) as f32;
             }
         }
-        [encode_srgb(c[0]), encode_srgb(c[1]), encode_srgb(c[2])]
+        encode_rgb([c[0], c[1], c[2]])
     }
 
     /// The colour [`TriangleColour::colour`] gives at every barycentric point `[1 − v − w, v, w]`
@@ -213,7 +213,7 @@ impl TriangleColour<'_> {
         }
         let Some((texture, uvs)) = &self.texture else {
             let c = self.base;
-            return Some([encode_srgb(c[0]), encode_srgb(c[1]), encode_srgb(c[2])]);
+            return Some(encode_rgb([c[0], c[1], c[2]]));
         };
         if self.runs.is_empty() {
             return None;
@@ -247,7 +247,7 @@ impl TriangleColour<'_> {
         }
         let t = bilinear_rgb([texel; 4], [0.0; 2]);
         let c = self.base;
-        Some([encode_srgb(c[0] * t[0]), encode_srgb(c[1] * t[1]), encode_srgb(c[2] * t[2])])
+        Some(encode_rgb([c[0] * t[0], c[1] * t[1], c[2] * t[2]]))
     }
 }
 
@@ -408,6 +408,12 @@ fn wrapped(mode: Wrap, i: i64, n: i64) -> i64 {
             if k < n { k } else { 2 * n - 1 - k }
         }
     }
+}
+
+/// Linear RGB as 8-bit sRGB, channel by channel ([`encode_srgb`]).
+#[inline(always)]
+fn encode_rgb(c: [f32; 3]) -> [u8; 3] {
+    c.map(encode_srgb)
 }
 
 /// An 8-bit sRGB value as linear light (the sRGB transfer function; a table of the 256 values).
