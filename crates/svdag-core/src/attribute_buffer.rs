@@ -258,13 +258,26 @@ fn counts_of(structure: &WordBuffer) -> Vec<u32> {
 }
 
 /// Bytes of `structure`'s voxel counts, as [`AttributeBuffer::count_bytes`] of a buffer with
-/// `colours` would give them, without building the buffer (no copy of the colours); `None` where
+/// `colours` would give them, without building the buffer (no copy of the colours, and for an SVO
+/// or a DAG no packing of the fields: their widths give their length); `None` where
 /// [`AttributeBuffer::new`] would refuse it ([`Error::TooLargeForAttributes`]).
 pub(crate) fn count_bytes_of(structure: &WordBuffer, colours: &EncodedColours) -> Option<u64> {
-    if structure.voxel_count() > u64::from(u32::MAX) {
-        return None;
-    }
-    let counts = counts_of(structure).len() as u64;
+    let counts = match structure.kind() {
+        StructureKind::Tdag => {
+            if structure.voxel_count() > u64::from(u32::MAX) {
+                return None;
+            }
+            tdag_counts(structure).len() as u64
+        }
+        _ => {
+            let fields = PointerFields::of(structure);
+            if fields.voxels(structure) > u64::from(u32::MAX) {
+                return None;
+            }
+            let bits: u64 = fields.levels.iter().map(|(range, w)| range.len() as u64 * u64::from(*w)).sum();
+            2 * fields.levels.len() as u64 + bits.div_ceil(32)
+        }
+    };
     let total = u64::from(ATTRIBUTE_HEADER_WORDS) + counts + colours.words.len() as u64;
     (total <= ATTRIBUTE_BUFFER_MAX_WORDS).then_some(4 * counts)
 }
@@ -277,47 +290,74 @@ fn width_for(max: u32) -> u32 {
 /// An SVO's or a DAG's counts: per interior level a table entry (the bit position of the level's
 /// fields less its first word times the width, wrapping, and the width), then per word of the
 /// level a field: at a pointer the voxels of the node's children before it, at a header zero.
-/// Levels are laid out root first and pointers lead forward, so one backward pass over the
-/// nodes counts every node after its children.
 fn pointer_counts(structure: &WordBuffer) -> Vec<u32> {
-    let layout = structure.layout();
-    let words = structure.words();
-    let bl = structure.depth().brick_level() as usize;
-    let level_end =
-        |l: usize| layout.node_starts.get(l + 1).and_then(|b| b.first()).map_or(words.len(), |&b| b as usize);
-    let interior_words = if bl == 0 { 0 } else { level_end(bl - 1) };
-    let mut before = vec![0u32; interior_words];
-    // Voxels of every node by its word, bricks included.
-    let mut voxels = vec![0u32; words.len()];
-    for &b in layout.node_starts.get(bl).into_iter().flatten() {
-        voxels[b as usize] = words[b as usize].count_ones() + words[b as usize + 1].count_ones();
-    }
-    for level in layout.node_starts[..bl].iter().rev() {
-        for &n in level.iter().rev() {
-            let n = n as usize;
-            let mut sum = 0u32;
-            for k in 0..(words[n] & crate::HEADER_MASK_BITS).count_ones() as usize {
-                before[n + 1 + k] = sum;
-                sum += voxels[words[n + 1 + k] as usize];
-            }
-            voxels[n] = sum;
+    let fields = PointerFields::of(structure);
+    let mut table = Vec::with_capacity(2 * fields.levels.len());
+    let mut packed = Bits::new();
+    let table_bits = 64 * fields.levels.len() as u64;
+    for (range, w) in &fields.levels {
+        let base = (table_bits + packed.len) as u32;
+        table.push(base.wrapping_sub((range.start as u32).wrapping_mul(*w)));
+        table.push(*w);
+        for &c in &fields.before[range.clone()] {
+            packed.push(c, *w);
         }
     }
-    let mut table = Vec::with_capacity(2 * bl);
-    let mut fields = Bits::new();
-    let table_bits = 64 * bl as u64;
-    for l in 0..bl {
-        let (first, end) = (layout.node_starts[l][0] as usize, level_end(l));
-        let w = width_for(before[first..end].iter().copied().max().unwrap_or(0));
-        let base = (table_bits + fields.len) as u32;
-        table.push(base.wrapping_sub((first as u32).wrapping_mul(w)));
-        table.push(w);
-        for &c in &before[first..end] {
-            fields.push(c, w);
-        }
-    }
-    table.extend(fields.words);
+    table.extend(packed.words);
     table
+}
+
+/// What [`pointer_counts`] packs: per word of an SVO's or a DAG's interior levels the voxels
+/// before it among its node's children (zero at a header), and per level its words and their
+/// field width; with the root's voxels as far as 32 bits count them.
+struct PointerFields {
+    before: Vec<u32>,
+    levels: Vec<(std::ops::Range<usize>, u32)>,
+    /// The root's voxels, saturated at `u32::MAX` as every node's sum is (only a structure of
+    /// fewer voxels gets counts).
+    root_voxels: u32,
+}
+
+impl PointerFields {
+    /// Levels are laid out root first and pointers lead forward, so one backward pass over the
+    /// nodes counts every node after its children.
+    fn of(structure: &WordBuffer) -> PointerFields {
+        let layout = structure.layout();
+        let words = structure.words();
+        let bl = structure.depth().brick_level() as usize;
+        let level_end =
+            |l: usize| layout.node_starts.get(l + 1).and_then(|b| b.first()).map_or(words.len(), |&b| b as usize);
+        let interior_words = if bl == 0 { 0 } else { level_end(bl - 1) };
+        let mut before = vec![0u32; interior_words];
+        // Voxels of every node by its word, bricks included.
+        let mut voxels = vec![0u32; words.len()];
+        for &b in layout.node_starts.get(bl).into_iter().flatten() {
+            voxels[b as usize] = words[b as usize].count_ones() + words[b as usize + 1].count_ones();
+        }
+        for level in layout.node_starts[..bl].iter().rev() {
+            for &n in level.iter().rev() {
+                let n = n as usize;
+                let mut sum = 0u32;
+                for k in 0..(words[n] & crate::HEADER_MASK_BITS).count_ones() as usize {
+                    before[n + 1 + k] = sum;
+                    sum = sum.saturating_add(voxels[words[n + 1 + k] as usize]);
+                }
+                voxels[n] = sum;
+            }
+        }
+        let levels = (0..bl)
+            .map(|l| {
+                let range = layout.node_starts[l][0] as usize..level_end(l);
+                (range.clone(), width_for(before[range].iter().copied().max().unwrap_or(0)))
+            })
+            .collect();
+        PointerFields { before, levels, root_voxels: voxels.first().copied().unwrap_or(0) }
+    }
+
+    /// The structure's voxel count where 32 bits hold it; counted again (in 64 bits) where not.
+    fn voxels(&self, structure: &WordBuffer) -> u64 {
+        if self.root_voxels < u32::MAX { u64::from(self.root_voxels) } else { structure.voxel_count() }
+    }
 }
 
 /// A TDAG's counts: per interior level a table entry (the level's field width, then the bit

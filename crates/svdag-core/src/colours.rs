@@ -220,6 +220,13 @@ fn encode_palette(colours: &[[u8; 3]], palette: &Palette) -> EncodedColours {
     EncodedColours { codec: ColourCodec::Palette, voxels: colours.len() as u64, words, regions: [0; 3] }
 }
 
+/// Whether the colours of `block` (not empty) are all one: each colour's bytes equal the next's.
+#[inline]
+fn one_colour(block: &[[u8; 3]]) -> bool {
+    let bytes = block.as_flattened();
+    bytes[3..] == bytes[..bytes.len() - 3]
+}
+
 /// The palette: the distinct colours as a bitmap over the 2^24 colours (2 MiB) with its ranks
 /// ([`RankedBits`](crate::rank::RankedBits)), so that a colour's index is a read and a popcount
 /// (no hash).
@@ -236,9 +243,17 @@ impl Palette {
             .par_chunks(part)
             .map(|chunk| {
                 let mut bitmap = vec![0u64; WORDS];
-                for &c in chunk {
+                let mut set = |c: [u8; 3]| {
                     let c = pack(c);
                     bitmap[(c >> 6) as usize] |= 1 << (c & 63);
+                };
+                // Most blocks are one colour (told by one comparison of their bytes).
+                for block in chunk.chunks(BLOCK_VOXELS) {
+                    if one_colour(block) {
+                        set(block[0]);
+                    } else {
+                        block.iter().for_each(|&c| set(c));
+                    }
                 }
                 bitmap
             })
@@ -296,12 +311,22 @@ fn block_palette(colours: &[[u8; 3]], palette: &Palette) -> BlockParts {
             let (mut records, mut local, mut indices) = (Vec::new(), Bits::new(), Bits::new());
             let mut index = [0u32; BLOCK_VOXELS];
             let mut distinct: Vec<u32> = Vec::with_capacity(BLOCK_VOXELS);
+            let mut run = (u32::MAX, 0); // the last colour and its index: most voxels repeat it
             for block in part.chunks(BLOCK_VOXELS) {
+                // Most blocks are one colour: one index of the palette, no index bits.
+                if one_colour(block) {
+                    let c = pack(block[0]);
+                    if c != run.0 {
+                        run = (c, palette.index(c));
+                    }
+                    records.extend([local.len as u32, indices.len as u32, 1]);
+                    local.push(run.1, pbits);
+                    continue;
+                }
                 // The block's colours as palette indices, and its distinct ones ascending (a
                 // block holds few, mostly in runs: the last one is checked first).
                 distinct.clear();
                 let mut last = u32::MAX;
-                let mut run = (u32::MAX, 0); // the last colour and its index: most voxels repeat it
                 for (i, &c) in block.iter().enumerate() {
                     let c = pack(c);
                     if c != run.0 {

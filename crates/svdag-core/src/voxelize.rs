@@ -289,7 +289,7 @@ impl SurfaceVoxels {
 /// the voxel's centre ([`Binned::rasterize_attributed`]), for one triangle.
 pub(crate) trait PointAttribute {
     /// The attribute.
-    type Value: Copy + PartialEq + Send + Sync;
+    type Value: Copy + Default + PartialEq + Send + Sync;
     /// The attribute at barycentric coordinates `bary`.
     fn at(&self, bary: [f64; 3]) -> Self::Value;
     /// What [`PointAttribute::at`] gives at every point `[1 − v − w, v, w]` with `v` in `v_range`
@@ -579,20 +579,6 @@ impl CellBitmap {
     }
 }
 
-/// One sub-cube's bricks and its voxels' attributes, in order.
-type CellPart<T> = (Vec<(u64, u64)>, Vec<T>);
-
-/// The sub-cubes' bricks and attributes in order, or the first error (a cancellation).
-fn concat<T: Copy + Send + Sync>(parts: Vec<Result<CellPart<T>>>) -> Result<(BrickParts, Vec<T>)> {
-    let mut pairs = Vec::with_capacity(parts.len());
-    for p in parts {
-        pairs.push(p?);
-    }
-    let (bricks, values): (BrickParts, Vec<Vec<T>>) = pairs.into_iter().unzip();
-    let zero = values.iter().find_map(|v| v.first().copied());
-    Ok((bricks, zero.map_or_else(Vec::new, |z| par_concat(&values, z))))
-}
-
 /// The parts one after the other, copied on all cores (a single-threaded copy of a 2048³ build's
 /// codes, with the page faults of the new vector, took as long as a tenth of its rasterization).
 /// `zero` fills the vector first: for a zero integer that is a zeroed allocation, whose pages are
@@ -642,122 +628,251 @@ impl Binned {
     /// point closest to the voxel's centre the voxel takes (the rule of [`voxelize_coloured`]),
     /// told once for a brick's voxels where it is one value over them; it is called once a
     /// triangle and cell.
+    ///
+    /// Two passes. The first rasterises each cell as [`Binned::rasterize_bricks`] does and lists,
+    /// for each of its bricks, the cell's triangles that touch it ([`TouchedCell`]: a table of
+    /// the sub-cube's bricks, where a table of its voxels' triangles missed the caches). The
+    /// second writes each cell's values straight into their place in the result (no parts to
+    /// concatenate): a brick over which every one of its triangles is one and the same value
+    /// takes it without asking which triangle each voxel is nearest to (nine voxels in ten of the
+    /// bundled Spot at 2048³); a brick of one triangle asks it voxel by voxel; only in the others
+    /// is each voxel tested against the brick's triangles, by the voxelization's own test, to
+    /// find its nearest.
     pub(crate) fn rasterize_attributed<A: PointAttribute>(
         &self,
         cells: std::ops::Range<usize>,
         progress: &dyn Progress,
         prepare: impl Fn(usize) -> A + Sync,
     ) -> Result<(BrickParts, Vec<A::Value>)> {
-        let local_bits = 3 * self.cell_bits;
-        thread_local! {
-            // Per cell of a sub-cube, the first of its triangles to touch it (its position in the
-            // cell's): 8 MiB at 128³, allocated once a thread (a slot counts once its voxel's bit
-            // is set).
-            static BEST: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
-        }
-        let parts: Vec<Result<CellPart<A::Value>>> = self.groups[cells]
+        let touched: Vec<Result<TouchedCell>> = self.groups[cells.clone()]
             .par_iter()
             .map_init(
-                || (CellBitmap::new(self.cell_bits), Vec::new(), Vec::new(), Vec::new()),
-                |(bitmap, nearest, contested, groups), range| {
-                    BEST.with_borrow_mut(|best| {
-                        if best.len() != 1usize << local_bits {
-                            *best = vec![0; 1usize << local_bits];
-                        }
-                        if progress.cancelled() {
-                            return Err(Error::Cancelled);
-                        }
-                        let (sub, origin, last) = self.subcube(range.start);
-                        // The cell's triangles ascend, so their positions in the cell break
-                        // ties as their indices do; a slot holds the position.
-                        let cell = &self.pairs[range.clone()];
-                        nearest.clear();
-                        nearest.extend(cell.iter().map(|&(_, t)| NearestPoint::new(&self.tris[t as usize])));
-                        let attributes: Vec<A> = cell.iter().map(|&(_, t)| prepare(t as usize)).collect();
-                        // A voxel's first triangle takes its slot (slots are only read once their
-                        // voxel's bit is set, so they are never cleared); every further one is
-                        // listed with the voxel, to be settled once all are known: most such
-                        // voxels get one value from each of their triangles, and need no distance.
-                        contested.clear();
-                        for (i, &(_, t)) in cell.iter().enumerate() {
-                            rasterize(&self.tris[t as usize], self.grid_max, origin, last, |code, _| {
-                                if bitmap.set(code) {
-                                    best[code as usize] = i as u32;
-                                } else {
-                                    contested.push((code as u32, i as u32));
-                                }
-                            });
-                        }
-                        contested.sort_unstable();
-                        let first = sub << (local_bits - 6);
-                        // The bricks first, so that the values are written into a vector of
-                        // their exact length (grown by pushes, it was copied at each doubling).
-                        let mut bricks = Vec::new();
-                        bitmap.drain(|wi, word| bricks.push((first | wi as u64, word)));
-                        let mut values = Vec::with_capacity(bricks.iter().map(|&(_, w)| w.count_ones() as usize).sum());
-                        let mut next_contested = 0;
-                        for &(code, word) in &bricks {
-                            let wi = code & ((1u64 << (local_bits - 6)) - 1);
-                            // The brick's first cell, then each voxel's offset in it by table.
-                            let corner = morton::decode(wi).map(|x| x << 2);
-                            let corner = [0, 1, 2].map(|k| f64::from(origin[k] + corner[k]) + 0.5);
-                            // A triangle's value is mostly one value (one texel's colour) over all
-                            // the brick's voxels it touches: told once a brick and triangle by
-                            // `constant_over` over the box their nearest points lie in (each is
-                            // within `NEAREST_REACH` of its voxel's centre), and asked point by
-                            // point where it is not one value.
-                            let (near_lo, near_hi) =
-                                (corner.map(|x| x - NEAREST_REACH), corner.map(|x| x + 3.0 + NEAREST_REACH));
-                            groups.clear();
-                            let mut value_of = |j: usize| -> Option<A::Value> {
-                                if let Some(&(_, v)) = groups.iter().find(|g: &&(usize, _)| g.0 == j) {
-                                    return v;
-                                }
-                                let ranges = nearest[j].bary_ranges(near_lo, near_hi);
-                                let v = ranges.and_then(|(v, w)| attributes[j].constant_over(v, w));
-                                groups.push((j, v));
-                                v
-                            };
-                            let mut m = word;
-                            while m != 0 {
-                                let bit = m.trailing_zeros();
-                                m &= m - 1;
-                                let local = wi << 6 | u64::from(bit);
-                                let centre = || {
-                                    let offset = BRICK_OFFSETS[bit as usize];
-                                    [0, 1, 2].map(|k| corner[k] + f64::from(offset[k]))
-                                };
-                                let mut j = best[local as usize] as usize;
-                                let mut value = value_of(j);
-                                let others = contested[next_contested..].iter().take_while(|c| u64::from(c.0) == local);
-                                let others = &contested[next_contested..next_contested + others.count()];
-                                next_contested += others.len();
-                                if !others.is_empty()
-                                    && (value.is_none() || others.iter().any(|&(_, i)| value_of(i as usize) != value))
-                                {
-                                    // The nearest of the voxel's triangles, ties in distance
-                                    // (rounded to `f32`) to the lowest position.
-                                    let p = centre();
-                                    let key = |j: usize| {
-                                        let (d2, _) = nearest[j].closest(&self.tris[cell[j].1 as usize], p);
-                                        ((d2 as f32).to_bits(), j)
-                                    };
-                                    j = others.iter().map(|&(_, i)| key(i as usize)).fold(key(j), std::cmp::min).1;
-                                    value = value_of(j);
-                                }
-                                values.push(value.unwrap_or_else(|| {
-                                    let (_, bary) = nearest[j].closest(&self.tris[cell[j].1 as usize], centre());
-                                    attributes[j].at(bary)
-                                }));
+                || (CellBitmap::new(self.cell_bits), BrickTouches::new(self.cell_bits)),
+                |(bitmap, touches), range| {
+                    if progress.cancelled() {
+                        return Err(Error::Cancelled);
+                    }
+                    let (sub, origin, last) = self.subcube(range.start);
+                    for (i, &(_, t)) in self.pairs[range.clone()].iter().enumerate() {
+                        let mark = i as u32 + 1;
+                        // A column's cells are mostly in one brick: the table is read where the
+                        // brick changes.
+                        let mut brick = usize::MAX;
+                        rasterize(&self.tris[t as usize], self.grid_max, origin, last, |code, _| {
+                            bitmap.set(code);
+                            if (code >> 6) as usize != brick {
+                                brick = (code >> 6) as usize;
+                                touches.touch(brick, mark);
                             }
-                        }
-                        progress.advance(1);
-                        Ok((bricks, values))
-                    })
+                        });
+                    }
+                    let cell = touches.drain(bitmap, sub << (3 * self.cell_bits - 6));
+                    progress.advance(1);
+                    Ok(cell)
                 },
             )
             .collect();
-        concat(parts)
+        let touched = touched.into_iter().collect::<Result<Vec<TouchedCell>>>()?;
+        let mut values = vec![A::Value::default(); touched.iter().map(|c| c.voxels).sum()];
+        split_by_lengths(&mut values, touched.iter().map(|c| c.voxels))
+            .into_par_iter()
+            .zip(&touched)
+            .zip(&self.groups[cells])
+            .try_for_each_init(
+                || (Vec::new(), Vec::new()),
+                |(told, candidates), ((out, cell), range)| {
+                    if progress.cancelled() {
+                        return Err(Error::Cancelled);
+                    }
+                    let (_, origin, _) = self.subcube(range.start);
+                    let pairs = &self.pairs[range.clone()];
+                    let triangles: Vec<CellTriangle<'_, A>> = pairs
+                        .iter()
+                        .map(|&(_, t)| {
+                            let v = &self.tris[t as usize];
+                            CellTriangle {
+                                v,
+                                cells: cell_bounds(v, self.grid_max),
+                                overlap: Overlap::new(v),
+                                nearest: NearestPoint::new(v),
+                                attribute: prepare(t as usize),
+                            }
+                        })
+                        .collect();
+                    let mut written = 0;
+                    for (k, &(code, word)) in cell.bricks.iter().enumerate() {
+                        let listed = cell.listed(k);
+                        let wi = code & ((1u64 << (3 * self.cell_bits - 6)) - 1);
+                        let corner = morton::decode(wi).map(|x| x << 2);
+                        let corner = [0, 1, 2].map(|a| origin[a] + corner[a]);
+                        let n = word.count_ones() as usize;
+                        let out = &mut out[written..written + n];
+                        written += n;
+                        self.brick_values(&triangles, listed, corner, word, (told, candidates), out);
+                    }
+                    debug_assert_eq!(written, out.len());
+                    Ok(())
+                },
+            )?;
+        Ok((touched.into_iter().map(|c| c.bricks).collect(), values))
+    }
+
+    /// The values of the voxels of one brick (first cell `corner`, voxels `word`) whose
+    /// triangles (positions in `triangles`, ascending) are `listed`, in order, into `out`.
+    /// `told` is scratch: each listed triangle's value over the whole brick, where it is one.
+    fn brick_values<A: PointAttribute>(
+        &self,
+        triangles: &[CellTriangle<'_, A>],
+        listed: &[u32],
+        corner: [u32; 3],
+        word: u64,
+        (told, candidates): (&mut Vec<Option<A::Value>>, &mut Vec<u32>),
+        out: &mut [A::Value],
+    ) {
+        let centre_of = |bit: u32| {
+            let offset = BRICK_OFFSETS[bit as usize];
+            [0, 1, 2].map(|k| f64::from(corner[k] + u32::from(offset[k])) + 0.5)
+        };
+        // A triangle's value is mostly one value (one texel's colour) over all the brick's voxels
+        // it touches: told once over the box their nearest points lie in (each within
+        // `NEAREST_REACH` of its voxel's centre).
+        let low = corner.map(|c| f64::from(c) + 0.5);
+        let (near_lo, near_hi) = (low.map(|x| x - NEAREST_REACH), low.map(|x| x + 3.0 + NEAREST_REACH));
+        told.clear();
+        told.extend(listed.iter().map(|&j| {
+            let t = &triangles[j as usize];
+            t.nearest.bary_ranges(near_lo, near_hi).and_then(|(v, w)| t.attribute.constant_over(v, w))
+        }));
+        if let Some(value) = told[0].filter(|v| told[1..].iter().all(|u| *u == Some(*v))) {
+            // Whichever of them a voxel is nearest to, it gives this value.
+            out.fill(value);
+            return;
+        }
+        let at = |li: usize, p: [f64; 3]| {
+            let t = &triangles[listed[li] as usize];
+            let (_, bary) = t.nearest.closest(t.v, p);
+            t.attribute.at(bary)
+        };
+        let mut bits = (0..64).filter(|&bit| word >> bit & 1 != 0);
+        if listed.len() == 1 {
+            out.iter_mut().zip(bits).for_each(|(o, bit)| *o = at(0, centre_of(bit)));
+            return;
+        }
+        // Each voxel's triangles, by the voxelization's own test (`voxelize_reference`'s: a
+        // candidate cell of the triangle that `Overlap` passes, which the rasterizer's runs
+        // equal), ascending; the first of them where all give one value, else the nearest.
+        for (o, bit) in out.iter_mut().zip(&mut bits) {
+            let offset = BRICK_OFFSETS[bit as usize];
+            let cell = [0, 1, 2].map(|k| corner[k] + u32::from(offset[k]));
+            let p = cell.map(f64::from);
+            candidates.clear();
+            candidates.extend((0..listed.len() as u32).filter(|&li| {
+                let t = &triangles[listed[li as usize] as usize];
+                (0..3).all(|k| t.cells.0[k] <= cell[k] && cell[k] <= t.cells.1[k]) && t.overlap.overlaps(p)
+            }));
+            debug_assert!(!candidates.is_empty(), "a voxel of the brick is touched by one of its triangles");
+            let mut li = candidates[0] as usize;
+            let mut value = told[li];
+            if candidates.len() > 1 && (value.is_none() || candidates[1..].iter().any(|&i| told[i as usize] != value)) {
+                // The nearest of the voxel's triangles, ties in distance (rounded to `f32`) to the
+                // lowest position.
+                let p = centre_of(bit);
+                let key = |li: usize| {
+                    let t = &triangles[listed[li] as usize];
+                    let (d2, _) = t.nearest.closest(t.v, p);
+                    ((d2 as f32).to_bits(), li)
+                };
+                li = candidates[1..].iter().map(|&i| key(i as usize)).fold(key(li), std::cmp::min).1;
+                value = told[li];
+            }
+            *o = value.unwrap_or_else(|| at(li, centre_of(bit)));
+        }
+    }
+}
+
+/// One of a cell's triangles with what its voxels' attributes are computed from.
+struct CellTriangle<'a, A> {
+    v: &'a [[f64; 3]; 3],
+    /// Its candidate cells ([`cell_bounds`]) and overlap test: which voxels it touches.
+    cells: ([u32; 3], [u32; 3]),
+    overlap: Overlap,
+    nearest: NearestPoint,
+    attribute: A,
+}
+
+/// One rasterised cell of [`Binned::rasterize_attributed`]'s first pass: its bricks, and for each
+/// the positions (in the cell's triangles, ascending) of the triangles that touch it.
+struct TouchedCell {
+    bricks: Vec<(u64, u64)>,
+    /// Brick `k`'s triangles are `triangles[ends[k - 1]..ends[k]]` (from 0 for the first).
+    ends: Vec<u32>,
+    triangles: Vec<u32>,
+    /// The voxels of all the bricks.
+    voxels: usize,
+}
+
+impl TouchedCell {
+    /// The triangles of brick `k`.
+    fn listed(&self, k: usize) -> &[u32] {
+        let start = if k == 0 { 0 } else { self.ends[k - 1] };
+        &self.triangles[start as usize..self.ends[k] as usize]
+    }
+}
+
+/// Which triangles touch which brick of a sub-cube, as it is rasterised one triangle after the
+/// other: a table of the bricks (4³ bricks of a 128³ sub-cube: 128 KiB a table, cache-resident,
+/// where a table of the voxels was 8 MiB) holding the last triangle that touched each, and the
+/// list of each first touch.
+struct BrickTouches {
+    /// Per brick, 1 + the position of the last triangle that touched it; 0 for none.
+    last: Vec<u32>,
+    /// Per brick, how many triangles touched it.
+    count: Vec<u32>,
+    /// `(brick, 1 + position)` of each first touch, in the triangles' order.
+    touches: Vec<(u32, u32)>,
+}
+
+impl BrickTouches {
+    fn new(cell_bits: u32) -> BrickTouches {
+        let bricks = 1usize << (3 * cell_bits).saturating_sub(6);
+        BrickTouches { last: vec![0; bricks], count: vec![0; bricks], touches: Vec::new() }
+    }
+
+    /// Triangle `mark` (1 + its position) touches brick `brick`.
+    #[inline]
+    fn touch(&mut self, brick: usize, mark: u32) {
+        if self.last[brick] != mark {
+            self.last[brick] = mark;
+            self.count[brick] += 1;
+            self.touches.push((brick as u32, mark));
+        }
+    }
+
+    /// The cell of `bitmap` (whose first brick's code is `first`) with its bricks' triangles;
+    /// clears the bitmap and the tables for the next cell.
+    fn drain(&mut self, bitmap: &mut CellBitmap, first: u64) -> TouchedCell {
+        let mut cell = TouchedCell { bricks: Vec::new(), ends: Vec::new(), triangles: Vec::new(), voxels: 0 };
+        let mut end = 0u32;
+        bitmap.drain(|wi, word| {
+            cell.bricks.push((first | wi as u64, word));
+            cell.voxels += word.count_ones() as usize;
+            // From here on `last` holds where the brick's list is filled to.
+            self.last[wi] = end;
+            end += std::mem::take(&mut self.count[wi]);
+            cell.ends.push(end);
+        });
+        // Every touched brick has a voxel, so the tables are cleared of every brick touched.
+        cell.triangles = vec![0; end as usize];
+        for &(brick, mark) in &self.touches {
+            let at = &mut self.last[brick as usize];
+            cell.triangles[*at as usize] = mark - 1;
+            *at += 1;
+        }
+        self.touches.clear();
+        for &(code, _) in &cell.bricks {
+            self.last[(code ^ first) as usize] = 0;
+        }
+        cell
     }
 }
 
@@ -1370,6 +1485,7 @@ pub fn voxelize_reference(mesh: &Mesh, frame: &GridFrame, depth: Depth) -> Resul
 mod tests {
     use super::*;
     use crate::NoProgress;
+    use crate::mesh::Material;
 
     /// An attribute asked point by point: `constant_over` never answers.
     struct PointByPoint<A>(A);
@@ -1397,6 +1513,82 @@ mod tests {
         fn constant_over(&self, _: [f64; 2], _: [f64; 2]) -> Option<A::Value> {
             None
         }
+    }
+
+    /// The rule of [`voxelize_coloured`] the plain way: every triangle rasterised over every
+    /// sub-cube it is binned in, each voxel keeping the nearest of the triangles that touch it (by
+    /// its distance rounded to `f32`, ties to the lower index) and the value there; in voxel
+    /// order. None of the two passes' shortcuts (brick lists, one value a brick, overlap tests
+    /// voxel by voxel) is used.
+    fn attributes_by_nearest_triangle<A: PointAttribute>(
+        binned: &Binned,
+        prepare: impl Fn(usize) -> A,
+    ) -> Vec<(u64, A::Value)> {
+        let mut nearest: std::collections::HashMap<u64, ((u32, u32), A::Value)> = Default::default();
+        for group in &binned.groups {
+            let (_, origin, last) = binned.subcube(group.start);
+            for &(_, t) in &binned.pairs[group.clone()] {
+                let v = &binned.tris[t as usize];
+                let (projection, attribute) = (NearestPoint::new(v), prepare(t as usize));
+                rasterize(v, binned.grid_max, origin, last, |_, c| {
+                    let (d2, bary) = projection.closest(v, c.map(|x| f64::from(x) + 0.5));
+                    let key = ((d2 as f32).to_bits(), t);
+                    let entry = nearest.entry(morton::encode(c[0], c[1], c[2])).or_insert((key, attribute.at(bary)));
+                    if key < entry.0 {
+                        *entry = (key, attribute.at(bary));
+                    }
+                });
+            }
+        }
+        let mut voxels: Vec<(u64, A::Value)> = nearest.into_iter().map(|(code, (_, value))| (code, value)).collect();
+        voxels.sort_unstable_by_key(|&(code, _)| code);
+        voxels
+    }
+
+    /// Both passes give every voxel the value of its nearest triangle, as the plain rule does: on
+    /// Spot's colours (textured: most bricks one texel's colour, some of several triangles whose
+    /// colours differ), on its smooth normals (never one value over a brick, so every voxel of a
+    /// brick of several triangles is settled by the overlap tests), and on a mesh of triangles
+    /// that cross and overlap each other in one brick, coloured apart.
+    #[test]
+    fn attributed_voxels_take_their_nearest_triangles_value() {
+        fn check<A: PointAttribute>(name: &str, binned: &Binned, prepare: impl Fn(usize) -> A + Sync)
+        where
+            A::Value: std::fmt::Debug,
+        {
+            let cells = 0..binned.cell_count();
+            let (bricks, values) = binned.rasterize_attributed(cells, &NoProgress, &prepare).unwrap();
+            let expected = attributes_by_nearest_triangle(binned, &prepare);
+            let codes = expand_bricks(&bricks);
+            assert_eq!(codes.len(), expected.len(), "{name}: voxels");
+            for (i, (&code, &value)) in codes.iter().zip(&values).enumerate() {
+                assert_eq!((code, value), expected[i], "{name}: voxel {i}");
+            }
+        }
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models/spot.obj");
+        let spot = Mesh::load(&path).unwrap();
+        let frame = GridFrame::enclosing(&spot.bounds());
+        let binned = Binned::new(&spot, &frame, Depth::new(8).unwrap());
+        let colours = SurfaceColours::new(&spot);
+        check("spot colours", &binned, |t| colours.triangle(t));
+        let smooth = SmoothNormals::new(&spot);
+        check("spot normals", &binned, |t| smooth.triangle(t));
+        // A fan of crossing triangles through one brick, each its own colour.
+        let mut fan = Mesh::from_parts(
+            "fan",
+            vec![[0.0, 0.0, 0.0], [8.0, 8.0, 8.0], [8.0, 0.0, 3.0], [0.0, 8.0, 5.0], [3.0, 3.0, 0.0], [5.0, 5.0, 8.0]],
+            vec![[0, 1, 2], [0, 1, 3], [2, 3, 4], [2, 3, 5], [4, 5, 0], [4, 5, 1]],
+        )
+        .unwrap();
+        fan.appearance = Some(Appearance {
+            materials: (0..6).map(|m| Material { base: [0.1 * m as f32, 0.5, 1.0, 1.0], texture: None }).collect(),
+            triangle_materials: (0..6).collect(),
+            ..Default::default()
+        });
+        let frame = GridFrame::enclosing(&fan.bounds());
+        let binned = Binned::new(&fan, &frame, Depth::new(3).unwrap());
+        let colours = SurfaceColours::new(&fan);
+        check("fan", &binned, |t| colours.triangle(t));
     }
 
     /// The colours told a brick at a time, where `constant_over` answers, equal those asked point
