@@ -568,6 +568,21 @@ impl CellBitmap {
         new
     }
 
+    /// [`CellBitmap::drain`] of the words whose bits are set in `which` (a bit a word), which
+    /// must be every word that is not zero; clears `which` too.
+    #[inline]
+    fn drain_words(&mut self, which: &mut [u64], mut f: impl FnMut(usize, u64)) {
+        for (i, bits) in which.iter_mut().enumerate() {
+            let mut m = std::mem::take(bits);
+            while m != 0 {
+                let w = 64 * i + m.trailing_zeros() as usize;
+                m &= m - 1;
+                f(w, std::mem::take(&mut self.words[w]));
+            }
+        }
+        debug_assert!(self.words.iter().all(|&w| w == 0), "every word that is not zero was named");
+    }
+
     /// Calls `f(index, word)` for every word that is not zero, in order, and clears the bitmap.
     #[inline]
     fn drain(&mut self, mut f: impl FnMut(usize, u64)) {
@@ -679,8 +694,8 @@ impl Binned {
             .zip(&touched)
             .zip(&self.groups[cells])
             .try_for_each_init(
-                || (Vec::new(), Vec::new()),
-                |(told, candidates), ((out, cell), range)| {
+                || (Vec::new(), Vec::new(), Vec::new()),
+                |(told, candidates, group_tris), ((out, cell), range)| {
                     if progress.cancelled() {
                         return Err(Error::Cancelled);
                     }
@@ -699,16 +714,24 @@ impl Binned {
                             }
                         })
                         .collect();
+                    let cell = CellValues {
+                        cell,
+                        triangles: &triangles,
+                        origin,
+                        local_mask: (1u64 << (3 * self.cell_bits - 6)) - 1,
+                    };
                     let mut written = 0;
-                    for (k, &(code, word)) in cell.bricks.iter().enumerate() {
-                        let listed = cell.listed(k);
-                        let wi = code & ((1u64 << (3 * self.cell_bits - 6)) - 1);
-                        let corner = morton::decode(wi).map(|x| x << 2);
-                        let corner = [0, 1, 2].map(|a| origin[a] + corner[a]);
-                        let n = word.count_ones() as usize;
-                        let out = &mut out[written..written + n];
+                    let mut k = 0;
+                    while k < cell.cell.bricks.len() {
+                        let (end, n) = cell.block(k, MAX_BLOCK_LEVEL);
+                        cell.block_values(
+                            MAX_BLOCK_LEVEL,
+                            k..end,
+                            (told, candidates, group_tris),
+                            &mut out[written..written + n],
+                        );
                         written += n;
-                        self.brick_values(&triangles, listed, corner, word, (told, candidates), out);
+                        k = end;
                     }
                     debug_assert_eq!(written, out.len());
                     Ok(())
@@ -716,13 +739,90 @@ impl Binned {
             )?;
         Ok((touched.into_iter().map(|c| c.bricks).collect(), values))
     }
+}
+
+/// One cell of [`Binned::rasterize_attributed`]'s second pass: its bricks and their triangles,
+/// with what its voxels' values are computed from.
+struct CellValues<'c, 't, A> {
+    cell: &'c TouchedCell,
+    triangles: &'c [CellTriangle<'t, A>],
+    /// The sub-cube's first cell.
+    origin: [u32; 3],
+    /// The bits of a brick's code within its sub-cube.
+    local_mask: u64,
+}
+
+/// The largest block of bricks told at once: 4^3 bricks (a 16³ block of voxels); most of Spot's
+/// bricks at 2048³ are coloured in blocks of 8³ or 16³.
+const MAX_BLOCK_LEVEL: u32 = 2;
+
+/// The scratch of [`CellValues::block_values`]: each triangle's value over a brick, a voxel's
+/// triangles, a block's triangles.
+type BlockScratch<'s, V> = (&'s mut Vec<Option<V>>, &'s mut Vec<u32>, &'s mut Vec<u32>);
+
+impl<A: PointAttribute> CellValues<'_, '_, A> {
+    /// The end of the block of `8^level` bricks that brick `k` begins (the bricks sharing its
+    /// code above the lowest `3 × level` bits), and the block's voxels.
+    fn block(&self, k: usize, level: u32) -> (usize, usize) {
+        let bricks = &self.cell.bricks;
+        let block = bricks[k].0 >> (3 * level);
+        let end = k + bricks[k..].iter().take_while(|b| b.0 >> (3 * level) == block).count();
+        (end, bricks[k..end].iter().map(|b| b.1.count_ones() as usize).sum())
+    }
+
+    /// The first cell of brick `code`'s block of `8^level` bricks.
+    fn corner(&self, code: u64, level: u32) -> [u32; 3] {
+        let corner = morton::decode((code & self.local_mask) >> (3 * level)).map(|x| x << (2 + level));
+        [0, 1, 2].map(|a| self.origin[a] + corner[a])
+    }
+
+    /// The values of the voxels of the bricks `bricks`, one block of `8^level` bricks, in
+    /// order, into `out`: all at once where every one of their triangles is one and the same
+    /// value over the whole block (told over the box the block's voxels' nearest points lie
+    /// in), else block by block one level down, to single bricks.
+    fn block_values(
+        &self,
+        level: u32,
+        bricks: std::ops::Range<usize>,
+        (told, candidates, block_tris): BlockScratch<'_, A::Value>,
+        out: &mut [A::Value],
+    ) {
+        if level == 0 {
+            let (code, word) = self.cell.bricks[bricks.start];
+            self.brick_values(self.cell.listed(bricks.start), self.corner(code, 0), word, (told, candidates), out);
+            return;
+        }
+        if bricks.len() > 1 {
+            block_tris.clear();
+            bricks.clone().for_each(|b| block_tris.extend_from_slice(self.cell.listed(b)));
+            block_tris.sort_unstable();
+            block_tris.dedup();
+            let low = self.corner(self.cell.bricks[bricks.start].0, level).map(|c| f64::from(c) + 0.5);
+            let side = f64::from((4u32 << level) - 1);
+            let (lo, hi) = (low.map(|x| x - NEAREST_REACH), low.map(|x| x + side + NEAREST_REACH));
+            let tell = |j: u32| {
+                let t = &self.triangles[j as usize];
+                t.nearest.bary_ranges(lo, hi).and_then(|(v, w)| t.attribute.constant_over(v, w))
+            };
+            if let Some(v) = tell(block_tris[0]).filter(|&v| block_tris[1..].iter().all(|&j| tell(j) == Some(v))) {
+                out.fill(v);
+                return;
+            }
+        }
+        let (mut k, mut written) = (bricks.start, 0);
+        while k < bricks.end {
+            let (end, n) = self.block(k, level - 1);
+            self.block_values(level - 1, k..end, (told, candidates, block_tris), &mut out[written..written + n]);
+            written += n;
+            k = end;
+        }
+    }
 
     /// The values of the voxels of one brick (first cell `corner`, voxels `word`) whose
     /// triangles (positions in `triangles`, ascending) are `listed`, in order, into `out`.
     /// `told` is scratch: each listed triangle's value over the whole brick, where it is one.
-    fn brick_values<A: PointAttribute>(
+    fn brick_values(
         &self,
-        triangles: &[CellTriangle<'_, A>],
         listed: &[u32],
         corner: [u32; 3],
         word: u64,
@@ -740,7 +840,7 @@ impl Binned {
         let (near_lo, near_hi) = (low.map(|x| x - NEAREST_REACH), low.map(|x| x + 3.0 + NEAREST_REACH));
         told.clear();
         told.extend(listed.iter().map(|&j| {
-            let t = &triangles[j as usize];
+            let t = &self.triangles[j as usize];
             t.nearest.bary_ranges(near_lo, near_hi).and_then(|(v, w)| t.attribute.constant_over(v, w))
         }));
         if let Some(value) = told[0].filter(|v| told[1..].iter().all(|u| *u == Some(*v))) {
@@ -749,7 +849,7 @@ impl Binned {
             return;
         }
         let at = |li: usize, p: [f64; 3]| {
-            let t = &triangles[listed[li] as usize];
+            let t = &self.triangles[listed[li] as usize];
             let (_, bary) = t.nearest.closest(t.v, p);
             t.attribute.at(bary)
         };
@@ -767,7 +867,7 @@ impl Binned {
             let p = cell.map(f64::from);
             candidates.clear();
             candidates.extend((0..listed.len() as u32).filter(|&li| {
-                let t = &triangles[listed[li as usize] as usize];
+                let t = &self.triangles[listed[li as usize] as usize];
                 (0..3).all(|k| t.cells.0[k] <= cell[k] && cell[k] <= t.cells.1[k]) && t.overlap.overlaps(p)
             }));
             debug_assert!(!candidates.is_empty(), "a voxel of the brick is touched by one of its triangles");
@@ -778,7 +878,7 @@ impl Binned {
                 // lowest position.
                 let p = centre_of(bit);
                 let key = |li: usize| {
-                    let t = &triangles[listed[li] as usize];
+                    let t = &self.triangles[listed[li] as usize];
                     let (d2, _) = t.nearest.closest(t.v, p);
                     ((d2 as f32).to_bits(), li)
                 };
@@ -826,6 +926,9 @@ impl TouchedCell {
 struct BrickTouches {
     /// Per brick, 1 + the position of the last triangle that touched it; 0 for none.
     last: Vec<u32>,
+    /// A bit a brick, set where it was touched: the bricks to read out of the bitmap, without
+    /// scanning all of it.
+    touched: Vec<u64>,
     /// Per brick, how many triangles touched it.
     count: Vec<u32>,
     /// `(brick, 1 + position)` of each first touch, in the triangles' order.
@@ -835,7 +938,12 @@ struct BrickTouches {
 impl BrickTouches {
     fn new(cell_bits: u32) -> BrickTouches {
         let bricks = 1usize << (3 * cell_bits).saturating_sub(6);
-        BrickTouches { last: vec![0; bricks], count: vec![0; bricks], touches: Vec::new() }
+        BrickTouches {
+            last: vec![0; bricks],
+            touched: vec![0; bricks.div_ceil(64)],
+            count: vec![0; bricks],
+            touches: Vec::new(),
+        }
     }
 
     /// Triangle `mark` (1 + its position) touches brick `brick`.
@@ -843,6 +951,7 @@ impl BrickTouches {
     fn touch(&mut self, brick: usize, mark: u32) {
         if self.last[brick] != mark {
             self.last[brick] = mark;
+            self.touched[brick / 64] |= 1 << (brick % 64);
             self.count[brick] += 1;
             self.touches.push((brick as u32, mark));
         }
@@ -853,7 +962,7 @@ impl BrickTouches {
     fn drain(&mut self, bitmap: &mut CellBitmap, first: u64) -> TouchedCell {
         let mut cell = TouchedCell { bricks: Vec::new(), ends: Vec::new(), triangles: Vec::new(), voxels: 0 };
         let mut end = 0u32;
-        bitmap.drain(|wi, word| {
+        bitmap.drain_words(&mut self.touched, |wi, word| {
             cell.bricks.push((first | wi as u64, word));
             cell.voxels += word.count_ones() as usize;
             // From here on `last` holds where the brick's list is filled to.
