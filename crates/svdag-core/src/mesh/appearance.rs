@@ -301,19 +301,20 @@ impl Texture {
     /// For each texel, how many texels from it rightwards along its row (itself included, at most
     /// `u16::MAX`) have its RGB: what tells a rectangle of texels of one colour a row at a time.
     /// (The build's memory estimate counts `TEXEL_RUN_BYTES` a texel for it.)
+    /// Rows on all cores.
     pub(crate) fn runs(&self) -> Vec<u16> {
+        use rayon::prelude::*;
         const _: () = assert!(std::mem::size_of::<u16>() as u64 == crate::budget::TEXEL_RUN_BYTES);
         let mut runs = vec![1u16; self.texels.len()];
         let rgb = |t: [u8; 4]| [t[0], t[1], t[2]];
-        for (row, texels) in
-            runs.chunks_exact_mut(self.width as usize).zip(self.texels.chunks_exact(self.width as usize))
-        {
+        let width = (self.width as usize).max(1);
+        runs.par_chunks_exact_mut(width).zip(self.texels.par_chunks_exact(width)).for_each(|(row, texels)| {
             for x in (0..texels.len().saturating_sub(1)).rev() {
                 if rgb(texels[x]) == rgb(texels[x + 1]) {
                     row[x] = row[x + 1].saturating_add(1);
                 }
             }
-        }
+        });
         runs
     }
 
