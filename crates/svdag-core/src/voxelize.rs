@@ -559,13 +559,10 @@ impl CellBitmap {
         CellBitmap { words: vec![0; 1usize << (3 * cell_bits - 6)] }
     }
 
-    /// Sets voxel `code`; whether it was not set before.
+    /// Sets voxel `code`.
     #[inline]
-    fn set(&mut self, code: u64) -> bool {
-        let (word, bit) = (&mut self.words[(code >> 6) as usize], 1u64 << (code & 63));
-        let new = *word & bit == 0;
-        *word |= bit;
-        new
+    fn set(&mut self, code: u64) {
+        self.words[(code >> 6) as usize] |= 1u64 << (code & 63);
     }
 
     /// [`CellBitmap::drain`] of the words whose bits are set in `which` (a bit a word), which
@@ -641,18 +638,18 @@ impl Binned {
     /// [`Binned::rasterize_bricks`] with an attribute of each voxel, in voxel order:
     /// `prepare(triangle)` gives the triangle's [`PointAttribute`], whose value at the surface
     /// point closest to the voxel's centre the voxel takes (the rule of [`voxelize_coloured`]),
-    /// told once for a brick's voxels where it is one value over them; it is called once a
+    /// told once for a block of voxels where it is one value over them; it is called once a
     /// triangle and cell.
     ///
     /// Two passes. The first rasterises each cell as [`Binned::rasterize_bricks`] does and lists,
     /// for each of its bricks, the cell's triangles that touch it ([`TouchedCell`]: a table of
     /// the sub-cube's bricks, where a table of its voxels' triangles missed the caches). The
     /// second writes each cell's values straight into their place in the result (no parts to
-    /// concatenate): a brick over which every one of its triangles is one and the same value
-    /// takes it without asking which triangle each voxel is nearest to (nine voxels in ten of the
-    /// bundled Spot at 2048³); a brick of one triangle asks it voxel by voxel; only in the others
-    /// is each voxel tested against the brick's triangles, by the voxelization's own test, to
-    /// find its nearest.
+    /// concatenate): a block of bricks (up to 4³ of them, [`CellValues::block_values`]) over
+    /// which every one of its triangles is one and the same value takes it without asking which
+    /// triangle each voxel is nearest to (nine voxels in ten of the bundled Spot at 2048³); a
+    /// brick of one triangle asks it voxel by voxel; only in the others is each voxel tested
+    /// against the brick's triangles, by the voxelization's own test, to find its nearest.
     pub(crate) fn rasterize_attributed<A: PointAttribute>(
         &self,
         cells: std::ops::Range<usize>,
@@ -695,7 +692,7 @@ impl Binned {
             .zip(&self.groups[cells])
             .try_for_each_init(
                 || (Vec::new(), Vec::new(), Vec::new()),
-                |(told, candidates, group_tris), ((out, cell), range)| {
+                |(told, candidates, block_tris), ((out, cell), range)| {
                     if progress.cancelled() {
                         return Err(Error::Cancelled);
                     }
@@ -727,7 +724,7 @@ impl Binned {
                         cell.block_values(
                             MAX_BLOCK_LEVEL,
                             k..end,
-                            (told, candidates, group_tris),
+                            (told, candidates, block_tris),
                             &mut out[written..written + n],
                         );
                         written += n;
