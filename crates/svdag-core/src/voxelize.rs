@@ -868,6 +868,11 @@ impl<A: PointAttribute> CellValues<'_, '_, A> {
                 (0..3).all(|k| t.cells.0[k] <= cell[k] && cell[k] <= t.cells.1[k]) && t.overlap.overlaps(p)
             }));
             debug_assert!(!candidates.is_empty(), "a voxel of the brick is touched by one of its triangles");
+            if candidates.is_empty() {
+                // Never, as the rasterizer's runs are its test's (checked in debug builds); a
+                // release build would take the nearest of all the brick's triangles.
+                candidates.extend(0..listed.len() as u32);
+            }
             let mut li = candidates[0] as usize;
             let mut value = told[li];
             if candidates.len() > 1 && (value.is_none() || candidates[1..].iter().any(|&i| told[i as usize] != value)) {
