@@ -310,6 +310,9 @@ fn block_palette(colours: &[[u8; 3]], palette: &Palette) -> BlockParts {
         .map(|part| {
             let (mut records, mut local, mut indices) = (Vec::new(), Bits::new(), Bits::new());
             let mut index = [0u32; BLOCK_VOXELS];
+            // A key is a 24-bit colour and a voxel's 6-bit position in its block.
+            const _: () = assert!(BLOCK_VOXELS == 64);
+            let mut keys = [0u32; BLOCK_VOXELS];
             let mut distinct: Vec<u32> = Vec::with_capacity(BLOCK_VOXELS);
             let mut run = (u32::MAX, 0); // the last colour and its index: most voxels repeat it
             for block in part.chunks(BLOCK_VOXELS) {
@@ -323,23 +326,23 @@ fn block_palette(colours: &[[u8; 3]], palette: &Palette) -> BlockParts {
                     local.push(run.1, pbits);
                     continue;
                 }
-                // The block's colours as palette indices, and its distinct ones ascending (a
-                // block holds few, mostly in runs: the last one is checked first).
+                // The block's colours sorted with their voxels (`colour << 6 | voxel`): the
+                // distinct ones come out ascending, as their palette indices do, each ranked in the
+                // palette once, and each voxel's index into them follows (a sort of 64 keys
+                // measured cheaper than a search of the block's colours at every change of colour).
+                for (key, (i, &c)) in keys.iter_mut().zip(block.iter().enumerate()) {
+                    *key = pack(c) << 6 | i as u32;
+                }
+                let keys = &mut keys[..block.len()];
+                keys.sort_unstable();
                 distinct.clear();
                 let mut last = u32::MAX;
-                for (i, &c) in block.iter().enumerate() {
-                    let c = pack(c);
-                    if c != run.0 {
-                        run = (c, palette.index(c));
+                for &key in keys.iter() {
+                    if key >> 6 != last {
+                        last = key >> 6;
+                        distinct.push(palette.index(last));
                     }
-                    let p = run.1;
-                    index[i] = p;
-                    if p != last {
-                        last = p;
-                        if let Err(at) = distinct.binary_search(&p) {
-                            distinct.insert(at, p);
-                        }
-                    }
+                    index[(key & 63) as usize] = distinct.len() as u32 - 1;
                 }
                 let k = distinct.len() as u32;
                 records.extend([local.len as u32, indices.len as u32, k]);
@@ -347,12 +350,8 @@ fn block_palette(colours: &[[u8; 3]], palette: &Palette) -> BlockParts {
                     local.push(p, pbits);
                 }
                 let kbits = bits_for(u64::from(k));
-                let mut last = (u32::MAX, 0);
-                for &p in &index[..block.len()] {
-                    if p != last.0 {
-                        last = (p, distinct.binary_search(&p).expect("in the block") as u32);
-                    }
-                    indices.push(last.1, kbits);
+                for &i in &index[..block.len()] {
+                    indices.push(i, kbits);
                 }
             }
             (records, local, indices)
