@@ -645,7 +645,7 @@ impl Binned {
     /// for each of its bricks, the cell's triangles that touch it ([`TouchedCell`]: a table of
     /// the sub-cube's bricks, where a table of its voxels' triangles missed the caches). The
     /// second writes each cell's values straight into their place in the result (no parts to
-    /// concatenate): a block of bricks (up to 4³ of them, [`CellValues::block_values`]) over
+    /// concatenate): a block of bricks (up to 8³ of them, [`CellValues::block_values`]) over
     /// which every one of its triangles is one and the same value takes it without asking which
     /// triangle each voxel is nearest to (nine voxels in ten of the bundled Spot at 2048³); a
     /// brick of one triangle asks it voxel by voxel; only in the others is each voxel tested
@@ -749,9 +749,10 @@ struct CellValues<'c, 't, A> {
     local_mask: u64,
 }
 
-/// The largest block of bricks told at once: 4^3 bricks (a 16³ block of voxels); most of Spot's
-/// bricks at 2048³ are coloured in blocks of 8³ or 16³.
-const MAX_BLOCK_LEVEL: u32 = 2;
+/// The largest block of bricks told at once: 8³ bricks (a 32³ block of voxels, a 64th of a
+/// sub-cube); 85 % of Spot's voxels at 2048³ are coloured in blocks of 2³ bricks or more (a
+/// largest block of 4³ bricks measured a few per cent slower in the whole voxelization).
+const MAX_BLOCK_LEVEL: u32 = 3;
 
 /// The scratch of [`CellValues::block_values`]: each triangle's value over a brick, a voxel's
 /// triangles, a block's triangles.
