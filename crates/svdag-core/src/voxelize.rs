@@ -774,6 +774,19 @@ impl<A: PointAttribute> CellValues<'_, '_, A> {
         [0, 1, 2].map(|a| self.origin[a] + corner[a])
     }
 
+    /// Triangle `j`'s value over every voxel of the block of `8^level` bricks whose first cell is
+    /// `corner` that it touches, where that is one value: told over the box the voxels' nearest
+    /// points lie in (each within `NEAREST_REACH` of its voxel's centre).
+    fn told_over(&self, corner: [u32; 3], level: u32) -> impl Fn(u32) -> Option<A::Value> + '_ {
+        let low = corner.map(|c| f64::from(c) + 0.5);
+        let side = f64::from((4u32 << level) - 1);
+        let (lo, hi) = (low.map(|x| x - NEAREST_REACH), low.map(|x| x + side + NEAREST_REACH));
+        move |j| {
+            let t = &self.triangles[j as usize];
+            t.nearest.bary_ranges(lo, hi).and_then(|(v, w)| t.attribute.constant_over(v, w))
+        }
+    }
+
     /// The values of the voxels of the bricks `bricks`, one block of `8^level` bricks, in
     /// order, into `out`: all at once where every one of their triangles is one and the same
     /// value over the whole block (told over the box the block's voxels' nearest points lie
@@ -795,13 +808,7 @@ impl<A: PointAttribute> CellValues<'_, '_, A> {
             bricks.clone().for_each(|b| block_tris.extend_from_slice(self.cell.listed(b)));
             block_tris.sort_unstable();
             block_tris.dedup();
-            let low = self.corner(self.cell.bricks[bricks.start].0, level).map(|c| f64::from(c) + 0.5);
-            let side = f64::from((4u32 << level) - 1);
-            let (lo, hi) = (low.map(|x| x - NEAREST_REACH), low.map(|x| x + side + NEAREST_REACH));
-            let tell = |j: u32| {
-                let t = &self.triangles[j as usize];
-                t.nearest.bary_ranges(lo, hi).and_then(|(v, w)| t.attribute.constant_over(v, w))
-            };
+            let tell = self.told_over(self.corner(self.cell.bricks[bricks.start].0, level), level);
             if let Some(v) = tell(block_tris[0]).filter(|&v| block_tris[1..].iter().all(|&j| tell(j) == Some(v))) {
                 out.fill(v);
                 return;
@@ -832,15 +839,10 @@ impl<A: PointAttribute> CellValues<'_, '_, A> {
             [0, 1, 2].map(|k| f64::from(corner[k] + u32::from(offset[k])) + 0.5)
         };
         // A triangle's value is mostly one value (one texel's colour) over all the brick's voxels
-        // it touches: told once over the box their nearest points lie in (each within
-        // `NEAREST_REACH` of its voxel's centre).
-        let low = corner.map(|c| f64::from(c) + 0.5);
-        let (near_lo, near_hi) = (low.map(|x| x - NEAREST_REACH), low.map(|x| x + 3.0 + NEAREST_REACH));
+        // it touches: told once for the brick.
         told.clear();
-        told.extend(listed.iter().map(|&j| {
-            let t = &self.triangles[j as usize];
-            t.nearest.bary_ranges(near_lo, near_hi).and_then(|(v, w)| t.attribute.constant_over(v, w))
-        }));
+        let tell = self.told_over(corner, 0);
+        told.extend(listed.iter().map(|&j| tell(j)));
         if let Some(value) = told[0].filter(|v| told[1..].iter().all(|u| *u == Some(*v))) {
             // Whichever of them a voxel is nearest to, it gives this value.
             out.fill(value);
@@ -851,7 +853,7 @@ impl<A: PointAttribute> CellValues<'_, '_, A> {
             let (_, bary) = t.nearest.closest(t.v, p);
             t.attribute.at(bary)
         };
-        let mut bits = (0..64).filter(|&bit| word >> bit & 1 != 0);
+        let bits = (0..64).filter(|&bit| word >> bit & 1 != 0);
         if listed.len() == 1 {
             out.iter_mut().zip(bits).for_each(|(o, bit)| *o = at(0, centre_of(bit)));
             return;
@@ -859,7 +861,7 @@ impl<A: PointAttribute> CellValues<'_, '_, A> {
         // Each voxel's triangles, by the voxelization's own test (`voxelize_reference`'s: a
         // candidate cell of the triangle that `Overlap` passes, which the rasterizer's runs
         // equal), ascending; the first of them where all give one value, else the nearest.
-        for (o, bit) in out.iter_mut().zip(&mut bits) {
+        for (o, bit) in out.iter_mut().zip(bits) {
             let offset = BRICK_OFFSETS[bit as usize];
             let cell = [0, 1, 2].map(|k| corner[k] + u32::from(offset[k]));
             let p = cell.map(f64::from);
