@@ -257,27 +257,35 @@ fn counts_of(structure: &WordBuffer) -> Vec<u32> {
     }
 }
 
-/// Bytes of `structure`'s voxel counts, as [`AttributeBuffer::count_bytes`] of a buffer with
-/// `colours` would give them, without building the buffer (no copy of the colours, and for an SVO
-/// or a DAG no packing of the fields: their widths give their length); `None` where
-/// [`AttributeBuffer::new`] would refuse it ([`Error::TooLargeForAttributes`]).
-pub(crate) fn count_bytes_of(structure: &WordBuffer, colours: &EncodedColours) -> Option<u64> {
-    let counts = match structure.kind() {
+/// Words of `structure`'s voxel counts in an attribute buffer; `None` where its voxels do not
+/// fit 32 bits (which [`AttributeBuffer::new`] refuses). The colours do not change them, so a
+/// build computes them beside its colours ([`count_bytes_with`] then adds those).
+pub(crate) fn count_words_of(structure: &WordBuffer) -> Option<u64> {
+    match structure.kind() {
         StructureKind::Tdag => {
             if structure.voxel_count() > u64::from(u32::MAX) {
                 return None;
             }
-            tdag_counts(structure).len() as u64
+            Some(tdag_counts(structure).len() as u64)
         }
         _ => {
-            let fields = PointerFields::of(structure);
-            if fields.voxels(structure) > u64::from(u32::MAX) {
+            let widths = PointerFields::widths(structure);
+            if widths.voxels(structure) > u64::from(u32::MAX) {
                 return None;
             }
-            let bits: u64 = fields.levels.iter().map(|(range, w)| range.len() as u64 * u64::from(*w)).sum();
-            2 * fields.levels.len() as u64 + bits.div_ceil(32)
+            let bits: u64 = widths.levels.iter().map(|(range, w)| range.len() as u64 * u64::from(*w)).sum();
+            Some(2 * widths.levels.len() as u64 + bits.div_ceil(32))
         }
-    };
+    }
+}
+
+/// Bytes of a structure's voxel counts (its [`count_words_of`]), as
+/// [`AttributeBuffer::count_bytes`] of a buffer with `colours` would give them, without building
+/// the buffer (no copy of the colours, and for an SVO or a DAG no packing of the fields: their
+/// widths give their length); `None` where [`AttributeBuffer::new`] would refuse it
+/// ([`Error::TooLargeForAttributes`]).
+pub(crate) fn count_bytes_with(count_words: Option<u64>, colours: &EncodedColours) -> Option<u64> {
+    let counts = count_words?;
     let total = u64::from(ATTRIBUTE_HEADER_WORDS) + counts + colours.words.len() as u64;
     (total <= ATTRIBUTE_BUFFER_MAX_WORDS).then_some(4 * counts)
 }
@@ -311,6 +319,7 @@ fn pointer_counts(structure: &WordBuffer) -> Vec<u32> {
 /// before it among its node's children (zero at a header), and per level its words and their
 /// field width; with the root's voxels as far as 32 bits count them.
 struct PointerFields {
+    /// Per interior word; empty when made by [`PointerFields::widths`].
     before: Vec<u32>,
     levels: Vec<(std::ops::Range<usize>, u32)>,
     /// The root's voxels, saturated at `u32::MAX` as every node's sum is (only a structure of
@@ -319,38 +328,49 @@ struct PointerFields {
 }
 
 impl PointerFields {
-    /// Levels are laid out root first and pointers lead forward, so one backward pass over the
-    /// nodes counts every node after its children.
+    /// The fields of `structure`.
     fn of(structure: &WordBuffer) -> PointerFields {
+        Self::walk(structure, true)
+    }
+
+    /// The levels and their widths only (`before` left empty): what the fields' length needs.
+    fn widths(structure: &WordBuffer) -> PointerFields {
+        Self::walk(structure, false)
+    }
+
+    /// Levels are laid out root first and pointers lead forward, so one backward pass over the
+    /// nodes counts every node after its children; `before` is kept where `keep_before` asks.
+    fn walk(structure: &WordBuffer, keep_before: bool) -> PointerFields {
         let layout = structure.layout();
         let words = structure.words();
         let bl = structure.depth().brick_level() as usize;
         let level_end =
             |l: usize| layout.node_starts.get(l + 1).and_then(|b| b.first()).map_or(words.len(), |&b| b as usize);
         let interior_words = if bl == 0 { 0 } else { level_end(bl - 1) };
-        let mut before = vec![0u32; interior_words];
+        let mut before = vec![0u32; if keep_before { interior_words } else { 0 }];
         // Voxels of every node by its word, bricks included.
         let mut voxels = vec![0u32; words.len()];
         for &b in layout.node_starts.get(bl).into_iter().flatten() {
             voxels[b as usize] = words[b as usize].count_ones() + words[b as usize + 1].count_ones();
         }
-        for level in layout.node_starts[..bl].iter().rev() {
+        let mut widest = vec![0u32; bl];
+        for (l, level) in layout.node_starts[..bl].iter().enumerate().rev() {
+            let mut most = 0u32;
             for &n in level.iter().rev() {
                 let n = n as usize;
                 let mut sum = 0u32;
                 for k in 0..(words[n] & crate::HEADER_MASK_BITS).count_ones() as usize {
-                    before[n + 1 + k] = sum;
+                    if keep_before {
+                        before[n + 1 + k] = sum;
+                    }
+                    most = most.max(sum);
                     sum = sum.saturating_add(voxels[words[n + 1 + k] as usize]);
                 }
                 voxels[n] = sum;
             }
+            widest[l] = most;
         }
-        let levels = (0..bl)
-            .map(|l| {
-                let range = layout.node_starts[l][0] as usize..level_end(l);
-                (range.clone(), width_for(before[range].iter().copied().max().unwrap_or(0)))
-            })
-            .collect();
+        let levels = (0..bl).map(|l| (layout.node_starts[l][0] as usize..level_end(l), width_for(widest[l]))).collect();
         PointerFields { before, levels, root_voxels: voxels.first().copied().unwrap_or(0) }
     }
 
@@ -522,7 +542,7 @@ mod tests {
         let colours = colours_for(voxels.len());
         for s in [WordBuffer::from_dag(&dag).unwrap(), WordBuffer::from_tdag(&Tdag::from_dag(&dag)).unwrap()] {
             let buffer = AttributeBuffer::new(&s, Some(&colours), None).unwrap();
-            assert_eq!(count_bytes_of(&s, &colours), Some(buffer.count_bytes()), "{:?}", s.kind());
+            assert_eq!(count_bytes_with(count_words_of(&s), &colours), Some(buffer.count_bytes()), "{:?}", s.kind());
         }
     }
 

@@ -195,7 +195,11 @@ pub struct Estimate {
 }
 
 /// Bytes a voxel's colour takes while a build makes it: the raw colour (3), its encoded form (up
-/// to 3), and the codec's working set (the palette, each block's colours) on top.
+/// to 3), and on top the codec's working set (the palette, each block's colours). The lists of
+/// each 4³ brick's triangles that the values are made from, held while the SVO is built and
+/// reduced, are 4 bytes a brick and 4 a triangle listed: 0.6 bytes a voxel for Spot at 2048³
+/// (0.72 M bricks, 0.91 M listed), 1.6 for the finer dragon (0.67 M, 3.7 M) — within the
+/// estimate's 21 bytes a voxel for the geometry, of which the in-memory path holds about 6.
 pub const COLOUR_BYTES_PER_VOXEL: u64 = 8;
 
 /// Bytes a voxel's normal takes while a build makes it: the raw 16-bit code (2), its encoded form

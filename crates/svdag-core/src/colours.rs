@@ -374,22 +374,32 @@ impl BlockParts {
     /// The parts as one encoding of `voxels` voxels: records offset by the parts before, regions
     /// appended. Only for parts whose [`BlockParts::words`] is `Some` (their regions' offsets fit).
     fn into_encoded(self, voxels: usize) -> EncodedColours {
-        let BlockParts { header: mut words, parts } = self;
-        let (mut records, mut local, mut indices) = (Vec::new(), Bits::new(), Bits::new());
+        let BlockParts { header, parts } = self;
+        // One vector, at its final length at once, the regions written straight into it: grown
+        // by doubling and copied region by region, the copies and their new pages cost as much
+        // as the rest of this serial join.
+        let (records_len, local_bits, index_bits) =
+            parts.iter().fold((0, 0, 0), |(r, l, i), (pr, pl, pi)| (r + pr.len(), l + pl.len, i + pi.len));
+        let words_of = |bits: u64| bits.div_ceil(32) as usize;
+        let mut words = header;
+        words.reserve_exact(records_len + words_of(local_bits) + words_of(index_bits));
+        let start = words.len();
+        let (mut at, mut idx) = (0u64, 0u64);
         for (part_records, part_local, part_indices) in &parts {
             // Every record's offset lies below the part's end, so the ends bound them all.
-            let (at, idx) = (local.len as u32, indices.len as u32);
-            u32::try_from(local.len + part_local.len).expect("colour region under 2^32 bits (words() checked)");
-            u32::try_from(indices.len + part_indices.len).expect("index region under 2^32 bits (words() checked)");
-            records.extend(part_records.chunks_exact(3).flat_map(|r| [at + r[0], idx + r[1], r[2]]));
-            local.append(part_local);
-            indices.append(part_indices);
+            let (a, i) = (at as u32, idx as u32);
+            u32::try_from(at + part_local.len).expect("colour region under 2^32 bits (words() checked)");
+            u32::try_from(idx + part_indices.len).expect("index region under 2^32 bits (words() checked)");
+            words.extend(part_records.chunks_exact(3).flat_map(|r| [a + r[0], i + r[1], r[2]]));
+            (at, idx) = (at + part_local.len, idx + part_indices.len);
         }
-        let start = words.len();
-        let regions = [start, start + records.len(), start + records.len() + local.words.len()];
-        words.extend(records);
-        words.extend(local.words);
-        words.extend(indices.words);
+        let local_start = words.len();
+        let mut out = Bits { len: 32 * words.len() as u64, words };
+        parts.iter().for_each(|(_, local, _)| out.append(local));
+        let index_start = out.words.len();
+        out.len = 32 * index_start as u64;
+        parts.iter().for_each(|(_, _, indices)| out.append(indices));
+        let (words, regions) = (out.words, [start, local_start, index_start]);
         EncodedColours { codec: ColourCodec::BlockPalette, voxels: voxels as u64, words, regions }
     }
 }

@@ -261,7 +261,7 @@ impl SvdagFile {
             crc.update(&bytes);
         }
         header[72..76].copy_from_slice(&crc.finalize().to_le_bytes());
-        let sections: Vec<Vec<u32>> = [
+        let sections: Vec<Section<'_>> = [
             self.colours.as_ref().map(|c| section(&COLOUR_SECTION, c.codec.id(), c.voxels, &c.words)),
             self.normals.as_ref().map(|n| section(&NORMAL_SECTION, n.codec_id(), n.voxels(), n.words())),
             self.part.as_ref().map(|p| section(&PART_SECTION, PART_FORMAT, self.voxels, p)),
@@ -275,7 +275,7 @@ impl SvdagFile {
                 le_bytes(chunk, &mut bytes);
                 w.write_all(&bytes)?;
             }
-            for chunk in sections.iter().flat_map(|s| s.chunks(CHUNK_WORDS)) {
+            for chunk in sections.iter().flat_map(Section::chunks) {
                 le_bytes(chunk, &mut bytes);
                 w.write_all(&bytes)?;
             }
@@ -490,18 +490,35 @@ fn parse_header(h: &[u8; HEADER_BYTES], got: usize, len: u64) -> std::result::Re
     Ok(Header { kind, depth, frame: GridFrame { origin, side }, flags, voxels, words })
 }
 
-/// An attribute section's words: magic, codec, voxels, word count, the data, and the CRC-32 of
-/// the section's bytes before it.
-fn section(kind: &SectionKind, codec: u32, voxels: u64, words: &[u32]) -> Vec<u32> {
+/// An attribute section as it is written: its first words (magic, codec, voxels, word count),
+/// its data, and the CRC-32 of the section's bytes before it.
+struct Section<'a> {
+    head: [u32; 6],
+    data: &'a [u32],
+    crc: u32,
+}
+
+/// The section of `words`, its CRC taken chunk by chunk (no copy of the data: a whole copy and
+/// its bytes cost as many new pages as the data).
+fn section<'a>(kind: &SectionKind, codec: u32, voxels: u64, words: &'a [u32]) -> Section<'a> {
     let (v, w) = (voxels, words.len() as u64);
-    let mut out = vec![kind.magic, codec, v as u32, (v >> 32) as u32, w as u32, (w >> 32) as u32];
-    out.extend_from_slice(words);
+    let head = [kind.magic, codec, v as u32, (v >> 32) as u32, w as u32, (w >> 32) as u32];
     let mut crc = crc32fast::Hasher::new();
-    let mut bytes = Vec::new();
-    le_bytes(&out, &mut bytes);
-    crc.update(&bytes);
-    out.push(crc.finalize());
-    out
+    let mut bytes = Vec::with_capacity(4 * CHUNK_WORDS.min(words.len()));
+    for chunk in std::iter::once(&head[..]).chain(words.chunks(CHUNK_WORDS)) {
+        le_bytes(chunk, &mut bytes);
+        crc.update(&bytes);
+    }
+    Section { head, data: words, crc: crc.finalize() }
+}
+
+impl Section<'_> {
+    /// Its words in order, in chunks of at most [`CHUNK_WORDS`].
+    fn chunks(&self) -> impl Iterator<Item = &[u32]> {
+        std::iter::once(&self.head[..])
+            .chain(self.data.chunks(CHUNK_WORDS))
+            .chain(std::iter::once(std::slice::from_ref(&self.crc)))
+    }
 }
 
 /// Why an attribute section cannot be read.
@@ -576,8 +593,13 @@ fn read_section(
 }
 
 fn le_bytes(words: &[u32], out: &mut Vec<u8>) {
+    // Sized first, then filled four bytes a word (a loop the compiler turns into copies; an
+    // extend from a flattened iterator went byte by byte).
     out.clear();
-    out.extend(words.iter().flat_map(|w| w.to_le_bytes()));
+    out.resize(4 * words.len(), 0);
+    for (bytes, w) in out.chunks_exact_mut(4).zip(words) {
+        bytes.copy_from_slice(&w.to_le_bytes());
+    }
 }
 
 fn read_up_to(f: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {

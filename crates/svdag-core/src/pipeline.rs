@@ -218,9 +218,20 @@ impl Model {
         mut timings: Timings,
         (budget, progress): (&MemoryBudget, &dyn Progress),
     ) -> Result<Model> {
-        let buffer = timed(progress, Stage::Encode, &mut timings.encode, || {
-            WordBuffer::encode(dag.levels(), StructureKind::Dag, progress)
-        })?;
+        let buffer = encode_dag(&dag, &mut timings, progress)?;
+        Model::with_buffer(name, kind, frame, (voxels, svo), (dag, buffer), timings, budget)
+    }
+
+    /// [`Model::new`] with the DAG's words already encoded ([`encode_dag`]).
+    fn with_buffer(
+        name: String,
+        kind: InputKind,
+        frame: GridFrame,
+        (voxels, svo): (Option<VoxelSet>, Option<Svo>),
+        (dag, buffer): (Dag, WordBuffer),
+        timings: Timings,
+        budget: &MemoryBudget,
+    ) -> Result<Model> {
         // The TDAG is made later, when asked for, but whether it fits is known now: a DAG read
         // from a file may be far larger than what made it.
         let dag_nodes = dag.levels().interior_levels().iter().map(|l| l.len() as u64).sum::<u64>()
@@ -446,9 +457,17 @@ impl Model {
 
     /// Gives the model its colours and their figures (`psnr_db`: of lossy colours just made).
     pub(crate) fn set_colours(&mut self, colours: Option<EncodedColours>, psnr_db: Option<f64>) {
+        let count_words = colours.as_ref().and_then(|_| crate::attribute_buffer::count_words_of(&self.dag));
+        self.set_counted_colours(colours, psnr_db, count_words);
+    }
+
+    /// [`Model::set_colours`] with the [`count_words_of`] the model's DAG known.
+    ///
+    /// [`count_words_of`]: crate::attribute_buffer::count_words_of
+    fn set_counted_colours(&mut self, colours: Option<EncodedColours>, psnr_db: Option<f64>, count_words: Option<u64>) {
         let figures = colours
             .as_ref()
-            .map(|c| crate::stats::ColourStats { psnr_db, ..crate::stats::ColourStats::of(c, &self.dag) });
+            .map(|c| crate::stats::ColourStats { psnr_db, ..crate::stats::ColourStats::counted(c, count_words) });
         self.update_stats(|s| s.colours = figures.clone());
         self.colours = colours;
     }
@@ -502,6 +521,11 @@ pub(crate) fn encode_attribute_colours(
     };
     t.colours = start.elapsed().as_secs_f64() * 1e3;
     (Some(encoded), psnr)
+}
+
+/// The words of `dag`, timed as the [`Stage::Encode`] stage.
+fn encode_dag(dag: &Dag, t: &mut Timings, progress: &dyn Progress) -> Result<WordBuffer> {
+    timed(progress, Stage::Encode, &mut t.encode, || WordBuffer::encode(dag.levels(), StructureKind::Dag, progress))
 }
 
 /// [`Error::NoAttributes`] when `options` require colours or normals that the input (a file
@@ -788,10 +812,11 @@ pub fn build_mesh(
         model.colour_note = note;
         return Ok(model);
     }
-    // With colours or normals, the voxelization gives each voxel's too (its time includes them).
-    // Geometry alone also hands over its bricks, which the SVO is built from.
+    // Geometry alone hands over its bricks, which the SVO is built from; with colours or normals
+    // the bricks' triangles too, from which the voxels' attributes are computed while the SVO is
+    // built and reduced (each side is parallel, and each fills the other's serial stretches).
     let surface = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
-        crate::voxelize::voxelize_surface(&mesh, &frame, depth, (coloured, normals), progress)
+        crate::voxelize::RasterizedSurface::new(&mesh, &frame, depth, (coloured, normals), progress)
     })?;
     // The voxel set (8 bytes a voxel) is made for a solid fill only; the SVO is built from the
     // bricks, and a later export expands the DAG.
@@ -803,31 +828,38 @@ pub fn build_mesh(
     } else {
         None
     };
-    let crate::voxelize::SurfaceVoxels { bricks, colours, normals, .. } = surface;
-    drop(mesh);
-    // The attributes are encoded while the SVO is built and reduced: each side is parallel, and
-    // each fills the other's serial stretches.
-    let mut colour_timings = Timings::default();
-    let ((colours, psnr, normals), structures) = rayon::join(
-        || {
-            let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut colour_timings);
-            (colours, psnr, normals.map(|n| EncodedNormals::new(&n)))
+    let (attributes, structures) = rayon::join(
+        || -> Result<_> {
+            let start = Instant::now();
+            let (colours, normals) = surface.attributes(progress)?;
+            // The colours' timing holds the values' computation and the encoding (which
+            // `encode_attribute_colours` times alone).
+            let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut Timings::default());
+            let normals = normals.map(|n| EncodedNormals::new(&n));
+            Ok((colours, psnr, normals, start.elapsed().as_secs_f64() * 1e3))
         },
-        || -> Result<(Svo, Dag)> {
+        || -> Result<_> {
             // A solid fill's SVO is of the filled set; a surface's, of its bricks.
             let svo = timed(progress, Stage::BuildSvo, &mut t.build_svo, || match &voxels {
                 Some(filled) => Svo::build_cancellable(filled, progress),
-                None => Svo::from_brick_parts(depth, &bricks, progress),
+                None => Svo::from_brick_parts(depth, &surface.bricks, progress),
             })?;
             let dag =
                 timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
-            Ok((svo, dag))
+            // The words, and what the colours' counts will take of them, while the colours are
+            // still being computed.
+            let buffer = encode_dag(&dag, &mut t, progress)?;
+            let count_words = coloured.then(|| crate::attribute_buffer::count_words_of(&buffer)).flatten();
+            Ok((svo, (dag, buffer), count_words))
         },
     );
-    let (svo, dag) = structures?;
-    t.colours = colour_timings.colours;
-    let mut model = Model::new(name, InputKind::Mesh, frame, (voxels, Some(svo)), dag, t, (&options.budget, progress))?;
-    model.set_colours(colours, psnr);
+    drop(surface);
+    drop(mesh);
+    let (colours, psnr, normals, colours_ms) = attributes?;
+    let (svo, dag, count_words) = structures?;
+    t.colours = colours_ms;
+    let mut model = Model::with_buffer(name, InputKind::Mesh, frame, (voxels, Some(svo)), dag, t, &options.budget)?;
+    model.set_counted_colours(colours, psnr, count_words);
     model.set_normals(normals);
     model.colour_note = note;
     Ok(model)

@@ -38,7 +38,9 @@ pub struct StructureStats {
 pub struct Timings {
     /// Reading and parsing the input.
     pub load: f64,
-    /// Voxelization (on the streaming path: the whole region loop, reduction included).
+    /// Voxelization (on the streaming path: the whole region loop, reduction included). A mesh
+    /// built in memory with colours or normals finds here which triangles touch each brick; its
+    /// voxels' values are in `colours`.
     pub voxelize: f64,
     /// SVO build.
     pub build_svo: f64,
@@ -48,9 +50,10 @@ pub struct Timings {
     pub encode: f64,
     /// Merging the DAG under the cube's symmetries (the TDAG).
     pub tdag: f64,
-    /// Encoding the voxel colours (their voxelization is in `voxelize`); 0 without colours. A mesh
-    /// built in memory encodes them while it builds and reduces the SVO, so this overlaps
-    /// `build_svo` and `reduce`.
+    /// Encoding the voxel colours; 0 without colours. A mesh built in memory computes its voxels'
+    /// colours and normals from the bricks' triangles, and encodes the colours, while it builds,
+    /// reduces and encodes the DAG, so this holds those too and overlaps `build_svo`, `reduce`
+    /// and `encode` (on the streaming path the values are in `voxelize`).
     pub colours: f64,
 }
 
@@ -75,12 +78,19 @@ pub struct ColourStats {
 impl ColourStats {
     /// The figures of encoded colours of `dag`'s voxels.
     pub fn of(colours: &crate::EncodedColours, dag: &crate::WordBuffer) -> ColourStats {
+        Self::counted(colours, crate::attribute_buffer::count_words_of(dag))
+    }
+
+    /// [`ColourStats::of`] with the DAG's count words known ([`count_words_of`] of its words).
+    ///
+    /// [`count_words_of`]: crate::attribute_buffer::count_words_of
+    pub(crate) fn counted(colours: &crate::EncodedColours, dag_count_words: Option<u64>) -> ColourStats {
         ColourStats {
             codec: colours.codec.name(),
             bytes: colours.bytes(),
             bits_per_voxel: colours.bits_per_voxel(),
             psnr_db: None,
-            dag_count_bytes: crate::attribute_buffer::count_bytes_of(dag, colours),
+            dag_count_bytes: crate::attribute_buffer::count_bytes_with(dag_count_words, colours),
         }
     }
 }

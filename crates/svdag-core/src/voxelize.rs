@@ -165,12 +165,19 @@ pub(crate) fn cell_bits(depth: Depth) -> u32 {
 /// # Ok::<(), svdag_core::Error>(())
 /// ```
 pub fn voxelize(mesh: &Mesh, frame: &GridFrame, depth: Depth, progress: &dyn Progress) -> Result<VoxelSet> {
-    voxelize_surface(mesh, frame, depth, (false, false), progress).map(|s| s.voxel_set())
+    voxelize_surface(mesh, frame, depth, (false, false), progress).map(|(voxels, _)| voxels)
 }
 
 /// Voxels as their filled 4³ bricks in Morton order, `(code >> 6, mask)` with bit `code & 63` set
 /// for each voxel, in parts (one a sub-cube) that follow each other.
-pub(crate) type BrickParts = Vec<Vec<(u64, u64)>>;
+pub(crate) type BrickParts = Vec<CellBricks>;
+
+/// One sub-cube's part of [`BrickParts`].
+pub(crate) type CellBricks = Vec<(u64, u64)>;
+
+/// The attributes of a voxelization's voxels that were asked for, in voxel order: each voxel's
+/// colour, each voxel's normal (a 16-bit octahedral code).
+pub(crate) type VoxelAttributeValues = (Option<Vec<[u8; 3]>>, Option<Vec<u16>>);
 
 /// [`voxelize`] with each voxel's colour (issue 11), in the voxel set's order (ascending Morton
 /// code, the order a DAG's voxels are counted in): the 8-bit sRGB colour of the mesh's surface at
@@ -200,8 +207,8 @@ pub fn voxelize_coloured(
     depth: Depth,
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<[u8; 3]>)> {
-    let s = voxelize_surface(mesh, frame, depth, (true, false), progress)?;
-    Ok((s.voxel_set(), s.colours.expect("asked for")))
+    let (voxels, (colours, _)) = voxelize_surface(mesh, frame, depth, (true, false), progress)?;
+    Ok((voxels, colours.expect("asked for")))
 }
 
 /// [`voxelize_coloured`] with each voxel's normal too: the mesh's smooth normal at the same
@@ -214,8 +221,8 @@ pub fn voxelize_with_normals(
     depth: Depth,
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<[u8; 3]>, Vec<u16>)> {
-    let s = voxelize_surface(mesh, frame, depth, (true, true), progress)?;
-    Ok((s.voxel_set(), s.colours.expect("asked for"), s.normals.expect("asked for")))
+    let (voxels, (colours, normals)) = voxelize_surface(mesh, frame, depth, (true, true), progress)?;
+    Ok((voxels, colours.expect("asked for"), normals.expect("asked for")))
 }
 
 /// [`voxelize_with_normals`] without the colours: each voxel's smooth normal as a 16-bit
@@ -226,62 +233,93 @@ pub fn voxelize_normals(
     depth: Depth,
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, Vec<u16>)> {
-    let s = voxelize_surface(mesh, frame, depth, (false, true), progress)?;
-    Ok((s.voxel_set(), s.normals.expect("asked for")))
-}
-
-/// A voxelization as its [bricks](BrickParts) (which the SVO is built from), with the attributes
-/// asked for.
-pub(crate) struct SurfaceVoxels {
-    pub(crate) depth: Depth,
-    pub(crate) bricks: BrickParts,
-    pub(crate) colours: Option<Vec<[u8; 3]>>,
-    pub(crate) normals: Option<Vec<u16>>,
+    let (voxels, (_, normals)) = voxelize_surface(mesh, frame, depth, (false, true), progress)?;
+    Ok((voxels, normals.expect("asked for")))
 }
 
 /// The voxels of `mesh` with, as `(colours, normals)` asks, each voxel's colour
 /// ([`voxelize_coloured`]'s rule) and smooth normal ([`voxelize_with_normals`]'), in voxel order.
-pub(crate) fn voxelize_surface(
+fn voxelize_surface(
     mesh: &Mesh,
     frame: &GridFrame,
     depth: Depth,
-    (colours, normals): (bool, bool),
+    attributes: (bool, bool),
     progress: &dyn Progress,
-) -> Result<SurfaceVoxels> {
-    let binned = Binned::new(mesh, frame, depth);
-    progress.begin(Stage::Voxelize, binned.cell_count() as u64);
-    let cells = 0..binned.cell_count();
-    // Made only where asked for: the normals of every vertex, a white material for a plain mesh.
-    let appearance = colours.then(|| SurfaceColours::new(mesh));
-    let smooth = normals.then(|| SmoothNormals::new(mesh));
-    let (appearance, smooth) = (appearance.as_ref(), smooth.as_ref());
-    let (bricks, colours, normals) = match (colours, normals) {
-        (false, false) => (binned.rasterize_bricks(cells, progress)?, None, None),
-        (true, false) => {
-            let (b, c) =
-                binned.rasterize_attributed(cells, progress, |t| appearance.expect("made for colours").triangle(t))?;
-            (b, Some(c), None)
-        }
-        (false, true) => {
-            let (b, n) =
-                binned.rasterize_attributed(cells, progress, |t| smooth.expect("made for normals").triangle(t))?;
-            (b, None, Some(n))
-        }
-        (true, true) => {
-            let (b, both) =
-                binned.rasterize_attributed(cells, progress, |t| VoxelAttributes::of(appearance, smooth, t))?;
-            let (c, n) = both.into_iter().unzip();
-            (b, Some(c), Some(n))
-        }
-    };
-    progress.finish(Stage::Voxelize);
-    Ok(SurfaceVoxels { depth, bricks, colours, normals })
+) -> Result<(VoxelSet, VoxelAttributeValues)> {
+    let surface = RasterizedSurface::new(mesh, frame, depth, attributes, progress)?;
+    let values = surface.attributes(progress)?;
+    Ok((surface.voxel_set(), values))
 }
 
-impl SurfaceVoxels {
+/// A mesh's surface rasterised: its voxels as [bricks](BrickParts) and, where attributes are
+/// asked for, which of its triangles touch each brick (the first pass of
+/// [`Binned::rasterize_attributed`]), from which [`RasterizedSurface::attributes`] gives the
+/// voxels' attributes (the second). The passes are apart so that a build can compute the
+/// attributes while it builds the SVO from the bricks (each fills the other's serial stretches).
+pub(crate) struct RasterizedSurface<'m> {
+    mesh: &'m Mesh,
+    depth: Depth,
+    binned: Binned,
+    pub(crate) bricks: BrickParts,
+    /// Each sub-cube's bricks' triangles; empty without attributes.
+    touched: Vec<BrickTriangles>,
+    /// Which attributes were asked for: `(colours, normals)`.
+    asked: (bool, bool),
+}
+
+impl<'m> RasterizedSurface<'m> {
+    /// Rasterises `mesh` (the [`Stage::Voxelize`] stage), keeping each brick's triangles where
+    /// `(colours, normals)` asks for either.
+    pub(crate) fn new(
+        mesh: &'m Mesh,
+        frame: &GridFrame,
+        depth: Depth,
+        asked: (bool, bool),
+        progress: &dyn Progress,
+    ) -> Result<RasterizedSurface<'m>> {
+        let binned = Binned::new(mesh, frame, depth);
+        progress.begin(Stage::Voxelize, binned.cell_count() as u64);
+        let cells = 0..binned.cell_count();
+        let (bricks, touched) = if asked.0 || asked.1 {
+            binned.touch_bricks(cells, progress)?
+        } else {
+            (binned.rasterize_bricks(cells, progress)?, Vec::new())
+        };
+        progress.finish(Stage::Voxelize);
+        Ok(RasterizedSurface { mesh, depth, binned, bricks, touched, asked })
+    }
+
     /// The voxels as a set of codes (8 bytes a voxel: made only where asked for).
     pub(crate) fn voxel_set(&self) -> VoxelSet {
         VoxelSet::from_sorted_trusted(self.depth, expand_bricks(&self.bricks))
+    }
+
+    /// The voxels' attributes asked for, `(colours, normals)`, in voxel order (the second pass
+    /// of [`Binned::rasterize_attributed`]).
+    pub(crate) fn attributes(&self, progress: &dyn Progress) -> Result<VoxelAttributeValues> {
+        let mesh = self.mesh;
+        // Made only where asked for: the normals of every vertex, a white material for a plain mesh.
+        let appearance = self.asked.0.then(|| SurfaceColours::new(mesh));
+        let smooth = self.asked.1.then(|| SmoothNormals::new(mesh));
+        let (appearance, smooth) = (appearance.as_ref(), smooth.as_ref());
+        let (b, cells) = (&self.binned, 0..self.binned.cell_count());
+        let touched = (&self.bricks[..], &self.touched[..]);
+        Ok(match self.asked {
+            (false, false) => (None, None),
+            (true, false) => {
+                let colour = |t| appearance.expect("made for colours").triangle(t);
+                (Some(b.attribute_values(cells, touched, progress, colour)?), None)
+            }
+            (false, true) => {
+                let normal = |t| smooth.expect("made for normals").triangle(t);
+                (None, Some(b.attribute_values(cells, touched, progress, normal)?))
+            }
+            (true, true) => {
+                let both = |t| VoxelAttributes::of(appearance, smooth, t);
+                let (c, n) = b.attribute_values(cells, touched, progress, both)?.into_iter().unzip();
+                (Some(c), Some(n))
+            }
+        })
     }
 }
 
@@ -641,10 +679,11 @@ impl Binned {
     /// told once for a block of voxels where it is one value over them; it is called once a
     /// triangle and cell.
     ///
-    /// Two passes. The first rasterises each cell as [`Binned::rasterize_bricks`] does and lists,
-    /// for each of its bricks, the cell's triangles that touch it ([`TouchedCell`]: a table of
+    /// Two passes. The first ([`Binned::touch_bricks`]) rasterises each cell as
+    /// [`Binned::rasterize_bricks`] does and lists,
+    /// for each of its bricks, the cell's triangles that touch it ([`BrickTriangles`]: a table of
     /// the sub-cube's bricks, where a table of its voxels' triangles missed the caches). The
-    /// second writes each cell's values straight into their place in the result (no parts to
+    /// second ([`Binned::attribute_values`]) writes each cell's values straight into their place in the result (no parts to
     /// concatenate): a block of bricks (up to 8³ of them, [`CellValues::block_values`]) over
     /// which every one of its triangles is one and the same value takes it without asking which
     /// triangle each voxel is nearest to (nine voxels in ten of the bundled Spot at 2048³); a
@@ -656,7 +695,19 @@ impl Binned {
         progress: &dyn Progress,
         prepare: impl Fn(usize) -> A + Sync,
     ) -> Result<(BrickParts, Vec<A::Value>)> {
-        let touched: Vec<Result<TouchedCell>> = self.groups[cells.clone()]
+        let (bricks, touched) = self.touch_bricks(cells.clone(), progress)?;
+        let values = self.attribute_values(cells, (&bricks, &touched), progress, prepare)?;
+        Ok((bricks, values))
+    }
+
+    /// The first pass of [`Binned::rasterize_attributed`]: the cells' bricks, and for each cell
+    /// which of its triangles touch each of its bricks.
+    pub(crate) fn touch_bricks(
+        &self,
+        cells: std::ops::Range<usize>,
+        progress: &dyn Progress,
+    ) -> Result<(BrickParts, Vec<BrickTriangles>)> {
+        let touched: Vec<Result<(CellBricks, BrickTriangles)>> = self.groups[cells]
             .par_iter()
             .map_init(
                 || (CellBitmap::new(self.cell_bits), BrickTouches::new(self.cell_bits)),
@@ -684,15 +735,27 @@ impl Binned {
                 },
             )
             .collect();
-        let touched = touched.into_iter().collect::<Result<Vec<TouchedCell>>>()?;
+        touched.into_iter().collect::<Result<Vec<_>>>().map(|cells| cells.into_iter().unzip())
+    }
+
+    /// The second pass of [`Binned::rasterize_attributed`]: the values of the voxels of the
+    /// cells `cells`, whose bricks and their triangles [`Binned::touch_bricks`] gave, in order.
+    pub(crate) fn attribute_values<A: PointAttribute>(
+        &self,
+        cells: std::ops::Range<usize>,
+        (bricks, touched): (&[CellBricks], &[BrickTriangles]),
+        progress: &dyn Progress,
+        prepare: impl Fn(usize) -> A + Sync,
+    ) -> Result<Vec<A::Value>> {
         let mut values = vec![A::Value::default(); touched.iter().map(|c| c.voxels).sum()];
         split_by_lengths(&mut values, touched.iter().map(|c| c.voxels))
             .into_par_iter()
-            .zip(&touched)
+            .zip(bricks)
+            .zip(touched)
             .zip(&self.groups[cells])
             .try_for_each_init(
                 || (Vec::new(), Vec::new(), Vec::new()),
-                |(told, candidates, block_tris), ((out, cell), range)| {
+                |(told, candidates, block_tris), (((out, bricks), touched), range)| {
                     if progress.cancelled() {
                         return Err(Error::Cancelled);
                     }
@@ -712,14 +775,15 @@ impl Binned {
                         })
                         .collect();
                     let cell = CellValues {
-                        cell,
+                        bricks,
+                        touched,
                         triangles: &triangles,
                         origin,
                         local_mask: (1u64 << (3 * self.cell_bits - 6)) - 1,
                     };
                     let mut written = 0;
                     let mut k = 0;
-                    while k < cell.cell.bricks.len() {
+                    while k < cell.bricks.len() {
                         let (end, n) = cell.block(k, MAX_BLOCK_LEVEL);
                         cell.block_values(
                             MAX_BLOCK_LEVEL,
@@ -734,14 +798,15 @@ impl Binned {
                     Ok(())
                 },
             )?;
-        Ok((touched.into_iter().map(|c| c.bricks).collect(), values))
+        Ok(values)
     }
 }
 
 /// One cell of [`Binned::rasterize_attributed`]'s second pass: its bricks and their triangles,
 /// with what its voxels' values are computed from.
 struct CellValues<'c, 't, A> {
-    cell: &'c TouchedCell,
+    bricks: &'c [(u64, u64)],
+    touched: &'c BrickTriangles,
     triangles: &'c [CellTriangle<'t, A>],
     /// The sub-cube's first cell.
     origin: [u32; 3],
@@ -762,7 +827,7 @@ impl<A: PointAttribute> CellValues<'_, '_, A> {
     /// The end of the block of `8^level` bricks that brick `k` begins (the bricks sharing its
     /// code above the lowest `3 × level` bits), and the block's voxels.
     fn block(&self, k: usize, level: u32) -> (usize, usize) {
-        let bricks = &self.cell.bricks;
+        let bricks = self.bricks;
         let block = bricks[k].0 >> (3 * level);
         let end = k + bricks[k..].iter().take_while(|b| b.0 >> (3 * level) == block).count();
         (end, bricks[k..end].iter().map(|b| b.1.count_ones() as usize).sum())
@@ -799,16 +864,16 @@ impl<A: PointAttribute> CellValues<'_, '_, A> {
         out: &mut [A::Value],
     ) {
         if level == 0 {
-            let (code, word) = self.cell.bricks[bricks.start];
-            self.brick_values(self.cell.listed(bricks.start), self.corner(code, 0), word, (told, candidates), out);
+            let (code, word) = self.bricks[bricks.start];
+            self.brick_values(self.touched.listed(bricks.start), self.corner(code, 0), word, (told, candidates), out);
             return;
         }
         if bricks.len() > 1 {
             block_tris.clear();
-            bricks.clone().for_each(|b| block_tris.extend_from_slice(self.cell.listed(b)));
+            bricks.clone().for_each(|b| block_tris.extend_from_slice(self.touched.listed(b)));
             block_tris.sort_unstable();
             block_tris.dedup();
-            let tell = self.told_over(self.corner(self.cell.bricks[bricks.start].0, level), level);
+            let tell = self.told_over(self.corner(self.bricks[bricks.start].0, level), level);
             if let Some(v) = tell(block_tris[0]).filter(|&v| block_tris[1..].iter().all(|&j| tell(j) == Some(v))) {
                 out.fill(v);
                 return;
@@ -905,10 +970,9 @@ struct CellTriangle<'a, A> {
     attribute: A,
 }
 
-/// One rasterised cell of [`Binned::rasterize_attributed`]'s first pass: its bricks, and for each
-/// the positions (in the cell's triangles, ascending) of the triangles that touch it.
-struct TouchedCell {
-    bricks: Vec<(u64, u64)>,
+/// For each brick of one rasterised cell of [`Binned::touch_bricks`], the positions (in the
+/// cell's triangles, ascending) of the triangles that touch it.
+pub(crate) struct BrickTriangles {
     /// Brick `k`'s triangles are `triangles[ends[k - 1]..ends[k]]` (from 0 for the first).
     ends: Vec<u32>,
     triangles: Vec<u32>,
@@ -916,7 +980,7 @@ struct TouchedCell {
     voxels: usize,
 }
 
-impl TouchedCell {
+impl BrickTriangles {
     /// The triangles of brick `k`.
     fn listed(&self, k: usize) -> &[u32] {
         let start = if k == 0 { 0 } else { self.ends[k - 1] };
@@ -962,13 +1026,14 @@ impl BrickTouches {
         }
     }
 
-    /// The cell of `bitmap` (whose first brick's code is `first`) with its bricks' triangles;
+    /// The bricks of `bitmap` (whose first brick's code is `first`) with their triangles;
     /// clears the bitmap and the tables for the next cell.
-    fn drain(&mut self, bitmap: &mut CellBitmap, first: u64) -> TouchedCell {
-        let mut cell = TouchedCell { bricks: Vec::new(), ends: Vec::new(), triangles: Vec::new(), voxels: 0 };
+    fn drain(&mut self, bitmap: &mut CellBitmap, first: u64) -> (CellBricks, BrickTriangles) {
+        let mut bricks = Vec::new();
+        let mut cell = BrickTriangles { ends: Vec::new(), triangles: Vec::new(), voxels: 0 };
         let mut end = 0u32;
         bitmap.drain_words(&mut self.touched, |wi, word| {
-            cell.bricks.push((first | wi as u64, word));
+            bricks.push((first | wi as u64, word));
             cell.voxels += word.count_ones() as usize;
             // From here on `last` holds where the brick's list is filled to.
             self.last[wi] = end;
@@ -983,10 +1048,10 @@ impl BrickTouches {
             *at += 1;
         }
         self.touches.clear();
-        for &(code, _) in &cell.bricks {
+        for &(code, _) in &bricks {
             self.last[(code ^ first) as usize] = 0;
         }
-        cell
+        (bricks, cell)
     }
 }
 
