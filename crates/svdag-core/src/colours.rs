@@ -163,12 +163,15 @@ fn read(words: &[u32], pos: u64, w: u32) -> u32 {
 /// colour and index regions address at most 2^32 bits each (about two billion voxels of a few
 /// colours a block), which [`encode_colours`] then leaves for another codec.
 pub fn encode_colours_with(colours: &[[u8; 3]], codec: ColourCodec) -> Option<EncodedColours> {
-    let palette = (codec != ColourCodec::Rgb8).then(|| Palette::of(colours));
+    if codec == ColourCodec::Rgb8 {
+        return Some(encode_rgb8(colours));
+    }
+    let blocks = BlockColours::of(colours);
+    let palette = blocks.palette();
     Some(match codec {
-        ColourCodec::Rgb8 => encode_rgb8(colours),
-        ColourCodec::Palette => encode_palette(colours, &palette.expect("made for the palette codec")),
-        ColourCodec::BlockPalette => {
-            let blocks = block_palette(colours, &palette.expect("made for the block palette"));
+        ColourCodec::Palette => encode_palette(colours, &palette),
+        _ => {
+            let blocks = blocks.with_palette(&palette);
             blocks.words()?;
             blocks.into_encoded(colours.len())
         }
@@ -233,35 +236,12 @@ fn one_colour(block: &[[u8; 3]]) -> bool {
 struct Palette(crate::rank::RankedBits);
 
 impl Palette {
-    /// The palette of `colours`, on all cores.
-    fn of(colours: &[[u8; 3]]) -> Palette {
-        use rayon::prelude::*;
-        const WORDS: usize = 1 << 18;
-        // One 2 MiB bitmap a part: at most 16 parts (32 MiB), however many cores.
-        let part = colours.len().div_ceil(rayon::current_num_threads().min(16)).max(PART_VOXELS);
-        let bitmap = colours
-            .par_chunks(part)
-            .map(|chunk| {
-                let mut bitmap = vec![0u64; WORDS];
-                let mut set = |c: [u8; 3]| {
-                    let c = pack(c);
-                    bitmap[(c >> 6) as usize] |= 1 << (c & 63);
-                };
-                // Most blocks are one colour (told by one comparison of their bytes).
-                for block in chunk.chunks(BLOCK_VOXELS) {
-                    if one_colour(block) {
-                        set(block[0]);
-                    } else {
-                        block.iter().for_each(|&c| set(c));
-                    }
-                }
-                bitmap
-            })
-            .reduce_with(|mut a, b| {
-                a.iter_mut().zip(&b).for_each(|(x, y)| *x |= y);
-                a
-            })
-            .unwrap_or_else(|| vec![0u64; WORDS]);
+    /// The palette of the packed colours `colours` (each block's distinct ones, [`BlockColours`]).
+    fn of_packed<'c>(colours: impl Iterator<Item = &'c u32>) -> Palette {
+        let mut bitmap = vec![0u64; 1 << 18];
+        for &c in colours {
+            bitmap[(c >> 6) as usize] |= 1 << (c & 63);
+        }
         Palette(crate::rank::RankedBits::new(bitmap))
     }
 
@@ -301,63 +281,98 @@ struct BlockParts {
     parts: Vec<(Vec<u32>, Bits, Bits)>,
 }
 
-/// Every block's colours and indices, part by part on all cores.
-fn block_palette(colours: &[[u8; 3]], palette: &Palette) -> BlockParts {
-    use rayon::prelude::*;
-    let pbits = palette.bits();
-    let parts = colours
-        .par_chunks(PART_VOXELS)
-        .map(|part| {
-            let (mut records, mut local, mut indices) = (Vec::new(), Bits::new(), Bits::new());
-            let mut index = [0u32; BLOCK_VOXELS];
-            // A key is a 24-bit colour and a voxel's 6-bit position in its block.
-            const _: () = assert!(BLOCK_VOXELS == 64);
-            let mut keys = [0u32; BLOCK_VOXELS];
-            let mut distinct: Vec<u32> = Vec::with_capacity(BLOCK_VOXELS);
-            let mut run = (u32::MAX, 0); // the last colour and its index: most voxels repeat it
-            for block in part.chunks(BLOCK_VOXELS) {
-                // Most blocks are one colour: one index of the palette, no index bits.
-                if one_colour(block) {
-                    let c = pack(block[0]);
-                    if c != run.0 {
-                        run = (c, palette.index(c));
+/// The block palette's first pass, on all cores part by part: each 64-voxel block's distinct
+/// colours (packed, ascending), its record but for the colour offset, and the index region (each
+/// voxel's index into its block's colours), in one read of the colours; the palette follows from
+/// the distinct colours alone ([`BlockColours::palette`]), and the colour region from them and the
+/// palette ([`BlockColours::with_palette`]).
+struct BlockColours {
+    /// Each part's distinct colours, block after block; its records (three words a block: 0 for
+    /// the colour offset, the index offset, the colours); its index region.
+    parts: Vec<(Vec<u32>, Vec<u32>, Bits)>,
+}
+
+impl BlockColours {
+    fn of(colours: &[[u8; 3]]) -> BlockColours {
+        use rayon::prelude::*;
+        let parts = colours
+            .par_chunks(PART_VOXELS)
+            .map(|part| {
+                let (mut distinct, mut records, mut indices) = (Vec::new(), Vec::new(), Bits::new());
+                let mut index = [0u32; BLOCK_VOXELS];
+                // A key is a 24-bit colour and a voxel's 6-bit position in its block.
+                const _: () = assert!(BLOCK_VOXELS == 64);
+                let mut keys = [0u32; BLOCK_VOXELS];
+                for block in part.chunks(BLOCK_VOXELS) {
+                    // Most blocks are one colour (told by one comparison of their bytes): one
+                    // colour, no index bits.
+                    if one_colour(block) {
+                        distinct.push(pack(block[0]));
+                        records.extend([0, indices.len as u32, 1]);
+                        continue;
                     }
-                    records.extend([local.len as u32, indices.len as u32, 1]);
-                    local.push(run.1, pbits);
-                    continue;
-                }
-                // The block's colours sorted with their voxels (`colour << 6 | voxel`): the
-                // distinct ones come out ascending, as their palette indices do, each ranked in the
-                // palette once, and each voxel's index into them follows (a sort of 64 keys
-                // measured cheaper than a search of the block's colours at every change of colour).
-                for (key, (i, &c)) in keys.iter_mut().zip(block.iter().enumerate()) {
-                    *key = pack(c) << 6 | i as u32;
-                }
-                let keys = &mut keys[..block.len()];
-                keys.sort_unstable();
-                distinct.clear();
-                let mut last = u32::MAX;
-                for &key in keys.iter() {
-                    if key >> 6 != last {
-                        last = key >> 6;
-                        distinct.push(palette.index(last));
+                    // The block's colours sorted with their voxels (`colour << 6 | voxel`): the
+                    // distinct ones come out ascending, as their palette indices will, and each
+                    // voxel's index into them follows (a sort of 64 keys measured cheaper than a
+                    // search of the block's colours at every change of colour).
+                    for (key, (i, &c)) in keys.iter_mut().zip(block.iter().enumerate()) {
+                        *key = pack(c) << 6 | i as u32;
                     }
-                    index[(key & 63) as usize] = distinct.len() as u32 - 1;
+                    let keys = &mut keys[..block.len()];
+                    keys.sort_unstable();
+                    let first = distinct.len();
+                    let mut last = u32::MAX;
+                    for &key in keys.iter() {
+                        if key >> 6 != last {
+                            last = key >> 6;
+                            distinct.push(last);
+                        }
+                        index[(key & 63) as usize] = (distinct.len() - first) as u32 - 1;
+                    }
+                    let k = (distinct.len() - first) as u32;
+                    records.extend([0, indices.len as u32, k]);
+                    let kbits = bits_for(u64::from(k));
+                    for &i in &index[..block.len()] {
+                        indices.push(i, kbits);
+                    }
                 }
-                let k = distinct.len() as u32;
-                records.extend([local.len as u32, indices.len as u32, k]);
-                for &p in &distinct {
-                    local.push(p, pbits);
+                (distinct, records, indices)
+            })
+            .collect();
+        BlockColours { parts }
+    }
+
+    /// The palette: every block's colours.
+    fn palette(&self) -> Palette {
+        Palette::of_packed(self.parts.iter().flat_map(|(distinct, _, _)| distinct))
+    }
+
+    /// The block palette's words of the blocks, made on all cores part by part: each block's
+    /// colours as their indices in `palette` (the colour region) and their offsets in the records.
+    fn with_palette(self, palette: &Palette) -> BlockParts {
+        use rayon::prelude::*;
+        let pbits = palette.bits();
+        let parts = self
+            .parts
+            .into_par_iter()
+            .map(|(distinct, mut records, indices)| {
+                let mut local = Bits::new();
+                let mut colours = distinct.iter();
+                let mut run = (u32::MAX, 0); // the last colour and its index: most blocks repeat it
+                for record in records.chunks_exact_mut(3) {
+                    record[0] = local.len as u32;
+                    for &c in colours.by_ref().take(record[2] as usize) {
+                        if c != run.0 {
+                            run = (c, palette.index(c));
+                        }
+                        local.push(run.1, pbits);
+                    }
                 }
-                let kbits = bits_for(u64::from(k));
-                for &i in &index[..block.len()] {
-                    indices.push(i, kbits);
-                }
-            }
-            (records, local, indices)
-        })
-        .collect();
-    BlockParts { header: palette.header(), parts }
+                (records, local, indices)
+            })
+            .collect();
+        BlockParts { header: palette.header(), parts }
+    }
 }
 
 impl BlockParts {
@@ -448,13 +463,15 @@ pub fn colour_psnr(exact: &[[u8; 3]], approx: &[[u8; 3]]) -> f64 {
     10.0 * (255.0f64 * 255.0 / mse).log10()
 }
 
-/// Encodes `colours` losslessly by whichever codec takes the fewest words: the palette and the
-/// block palette are made (on all cores, in one pass over the blocks), the other two codecs' sizes
-/// follow from the palette's, and only a smaller one than the block palette is then encoded.
+/// Encodes `colours` losslessly by whichever codec takes the fewest words: each block's distinct
+/// colours and indices are found in one pass over the blocks (on all cores), the palette from
+/// those colours, then the block palette's colour region; the other two codecs' sizes follow from
+/// the palette's, and only a smaller one than the block palette is then encoded.
 pub fn encode_colours(colours: &[[u8; 3]]) -> EncodedColours {
     let n = colours.len() as u64;
-    let palette = Palette::of(colours);
-    let blocks = block_palette(colours, &palette);
+    let blocks = BlockColours::of(colours);
+    let palette = blocks.palette();
+    let blocks = blocks.with_palette(&palette);
     // A block palette past its regions' 2^32 bits is never chosen (`u64::MAX` words).
     let sizes = [
         (24 * n).div_ceil(32),

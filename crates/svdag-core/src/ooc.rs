@@ -476,16 +476,10 @@ fn read_payload(
     check_len(&paths.data, bytes.len() as u64, header.n_data, DATA_RECORD_BYTES)?;
     let f = |b: &[u8], i: usize| f32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes"));
     let mut out = Vec::with_capacity(data_ix.len());
-    let codes = bricks.iter().flatten().flat_map(|&(prefix, mask)| {
-        let mut m = mask;
-        std::iter::from_fn(move || {
-            (m != 0).then(|| {
-                let code = prefix << 6 | u64::from(m.trailing_zeros());
-                m &= m - 1;
-                code
-            })
-        })
-    });
+    let codes = bricks
+        .iter()
+        .flatten()
+        .flat_map(|&(prefix, mask)| crate::Brick(mask).voxel_bits().map(move |bit| prefix << 6 | u64::from(bit)));
     for (code, &d) in codes.zip(data_ix) {
         let r = &bytes[(d * DATA_RECORD_BYTES) as usize..((d + 1) * DATA_RECORD_BYTES) as usize];
         let found = u64::from_le_bytes(r[0..8].try_into().expect("8 bytes"));

@@ -461,7 +461,8 @@ impl Model {
         self.set_counted_colours(colours, psnr_db, count_words);
     }
 
-    /// [`Model::set_colours`] with the [`count_words_of`] the model's DAG known.
+    /// [`Model::set_colours`] with the words of the DAG's voxel counts already known
+    /// ([`count_words_of`] of the model's DAG).
     ///
     /// [`count_words_of`]: crate::attribute_buffer::count_words_of
     fn set_counted_colours(&mut self, colours: Option<EncodedColours>, psnr_db: Option<f64>, count_words: Option<u64>) {

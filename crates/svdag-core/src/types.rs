@@ -182,6 +182,19 @@ impl Brick {
         self.0.count_ones()
     }
 
+    /// The bits of the brick's voxels (the low 6 bits of their Morton codes), ascending: one step
+    /// a voxel (a test of each of the 64 bits mispredicted at every other one).
+    pub(crate) fn voxel_bits(self) -> impl Iterator<Item = u32> {
+        let mut rest = self.0;
+        std::iter::from_fn(move || {
+            (rest != 0).then(|| {
+                let bit = rest.trailing_zeros();
+                rest &= rest - 1;
+                bit
+            })
+        })
+    }
+
     /// The child mask of the level `D − 1` node in slot `slot` (its 8 voxels).
     pub fn octant(self, slot: Octant) -> ChildMask {
         ChildMask((self.0 >> (8 * u32::from(slot.0))) as u8)

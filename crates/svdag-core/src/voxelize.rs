@@ -23,7 +23,7 @@
 
 use crate::mesh::{Appearance, Bounds, Mesh, Texture, TriangleColour};
 use crate::progress::{Progress, Stage};
-use crate::{Depth, Error, Result, VoxelSet, morton};
+use crate::{Brick, Depth, Error, Result, VoxelSet, morton};
 use rayon::prelude::*;
 
 /// The world-space cube the voxel grid spans: `origin` is the corner of cell `(0, 0, 0)`, `side`
@@ -918,9 +918,10 @@ impl<A: PointAttribute> CellValues<'_, '_, A> {
             let (_, bary) = t.nearest.closest(t.v, p);
             t.attribute.at(bary)
         };
-        let bits = (0..64).filter(|&bit| word >> bit & 1 != 0);
-        if listed.len() == 1 {
-            out.iter_mut().zip(bits).for_each(|(o, bit)| *o = at(0, centre_of(bit)));
+        let bits = Brick(word).voxel_bits();
+        if let [only] = listed {
+            let t = &self.triangles[*only as usize];
+            out.iter_mut().zip(bits).for_each(|(o, bit)| *o = t.attribute.at(t.nearest.closest(t.v, centre_of(bit)).1));
             return;
         }
         // Each voxel's triangles, by the voxelization's own test (`voxelize_reference`'s: a
