@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# The coloured build against the geometry-only one (issue 11's target: at most 1.5 ×): whole
+# `svdag build` processes of the bundled textured Spot (or MESH) at DEPTH (11 = 2048³), a coloured
+# and a plain build back to back in each of ROUNDS rounds (so that both see the machine in the
+# same state: on a shared VM its speed drifts by ±15–30 % from minute to minute), then the median
+# of each and of the per-round ratios, with their quartiles.
+#   bash scripts/bench_colour_build.sh [ROUNDS] [MESH] [DEPTH]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+. scripts/common.sh
+rounds=${1:-15}
+mesh=${2:-assets/models/spot.obj}
+depth=${3:-11}
+cargo build -q --release -p svdag-viewer
+svdag="$(target_dir)/release/svdag"
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+echo "$(date -u '+%F %H:%M UTC'), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores; $mesh at depth $depth, $rounds rounds"
+# Seconds of one whole build (wall clock, from bash's own timer).
+seconds() {
+  local start end
+  start=$(date +%s.%N)
+  "$svdag" build "$mesh" -d "$depth" "$@" -o "$out/out.svdag" >/dev/null 2>&1
+  end=$(date +%s.%N)
+  awk -v a="$start" -v b="$end" 'BEGIN { printf "%.4f", b - a }'
+}
+for _ in $(seq "$rounds"); do
+  coloured=$(seconds)
+  plain=$(seconds --colours none)
+  echo "$coloured $plain"
+done | awk '
+  function sort(v, n,   i, j, t) { for (i = 2; i <= n; i++) { t = v[i]; for (j = i - 1; j > 0 && v[j] > t; j--) v[j + 1] = v[j]; v[j + 1] = t } }
+  function q(v, n, p) { return v[int(p * (n - 1)) + 1] }
+  { c[NR] = $1; g[NR] = $2; r[NR] = $1 / $2 }
+  END {
+    n = NR; sort(c, n); sort(g, n); sort(r, n)
+    printf "coloured   median %.3f s (%.3f–%.3f)\n", q(c, n, 0.5), c[1], c[n]
+    printf "geometry   median %.3f s (%.3f–%.3f)\n", q(g, n, 0.5), g[1], g[n]
+    printf "ratio of the medians %.3f; per-round ratio median %.3f (quartiles %.3f–%.3f)\n", q(c, n, 0.5) / q(g, n, 0.5), q(r, n, 0.5), q(r, n, 0.25), q(r, n, 0.75)
+  }'
