@@ -117,19 +117,35 @@ pub(crate) fn read_inside(
 /// Named temporaries on disk right now, for [`remove_pending_outputs`].
 static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-fn register(path: &Path) {
-    PENDING.lock().unwrap_or_else(|e| e.into_inner()).push(path.to_owned());
+/// Set by [`remove_pending_outputs`] (with [`PENDING`] held): no named temporary is made, and no
+/// output renamed into place, after it.
+static ENDING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Runs `step`, a change on disk that makes or takes away a named temporary, with the list of
+/// pending temporaries held, `step` itself updating it: a signal's [`remove_pending_outputs`]
+/// then finds the disk and the list agreeing. Refused once that has run (the program is ending):
+/// a temporary made or renamed between the handler's removal and the program's exit was left
+/// behind, or replaced the target of a program reported as interrupted.
+fn while_listed<T>(step: impl FnOnce(&mut Vec<PathBuf>) -> std::io::Result<T>) -> std::io::Result<T> {
+    let mut pending = PENDING.lock().unwrap_or_else(|e| e.into_inner());
+    if ENDING.load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(std::io::Error::new(std::io::ErrorKind::Interrupted, "the program is ending on a signal"));
+    }
+    step(&mut pending)
 }
 
 fn unregister(path: &Path) {
     PENDING.lock().unwrap_or_else(|e| e.into_inner()).retain(|p| p != path);
 }
 
-/// Deletes the temporary files of outputs being written right now. For a signal handler (SIGINT,
-/// SIGTERM) of a program about to exit: the targets keep their old content.
+/// Deletes the temporary files of outputs being written right now, and refuses every output
+/// after it (its temporary is not made, or not renamed into place: an I/O error). For a signal
+/// handler (SIGINT, SIGTERM) of a program about to exit: the targets keep their old content, and
+/// no temporary is left behind by a write that goes on until the program has exited.
 pub fn remove_pending_outputs() {
-    let pending = std::mem::take(&mut *PENDING.lock().unwrap_or_else(|e| e.into_inner()));
-    for p in pending {
+    let mut pending = PENDING.lock().unwrap_or_else(|e| e.into_inner());
+    ENDING.store(true, std::sync::atomic::Ordering::SeqCst);
+    for p in std::mem::take(&mut *pending) {
         let _ = std::fs::remove_file(p);
     }
 }
@@ -181,14 +197,17 @@ impl Temp {
                 use std::os::fd::AsRawFd;
                 let name = unique_name(dir, target);
                 let fd_path = format!("/proc/self/fd/{}", file.as_raw_fd());
-                rustix::fs::linkat(
-                    rustix::fs::CWD,
-                    fd_path.as_str(),
-                    rustix::fs::CWD,
-                    &name,
-                    rustix::fs::AtFlags::SYMLINK_FOLLOW,
-                )?;
-                register(&name);
+                while_listed(|pending| {
+                    rustix::fs::linkat(
+                        rustix::fs::CWD,
+                        fd_path.as_str(),
+                        rustix::fs::CWD,
+                        &name,
+                        rustix::fs::AtFlags::SYMLINK_FOLLOW,
+                    )?;
+                    pending.push(name.clone());
+                    Ok(())
+                })?;
                 *self = Temp::Named(name.clone());
                 Ok(name)
             }
@@ -291,20 +310,27 @@ impl AtomicFiles {
                 }
                 let backup = if several && p.permissions.is_some() {
                     let b = unique_name(&dir, &p.target);
-                    std::fs::hard_link(&p.target, &b)?;
-                    register(&b);
+                    while_listed(|pending| {
+                        std::fs::hard_link(&p.target, &b)?;
+                        pending.push(b.clone());
+                        Ok(())
+                    })?;
                     Some(b)
                 } else {
                     None
                 };
-                if let Err(e) = std::fs::rename(&name, &p.target) {
+                let renamed = while_listed(|pending| {
+                    std::fs::rename(&name, &p.target)?;
+                    pending.retain(|q| *q != name);
+                    Ok(())
+                });
+                if let Err(e) = renamed {
                     if let Some(b) = &backup {
                         let _ = std::fs::remove_file(b);
                         unregister(b);
                     }
                     return Err(e);
                 }
-                unregister(&name);
                 Ok(backup)
             })();
             match step {
@@ -364,8 +390,11 @@ fn create_temp(dir: &Path, target: &Path) -> std::io::Result<(File, Temp)> {
         }
     }
     let name = unique_name(dir, target);
-    let file = std::fs::OpenOptions::new().write(true).create_new(true).open(&name)?;
-    register(&name);
+    let file = while_listed(|pending| {
+        let file = std::fs::OpenOptions::new().write(true).create_new(true).open(&name)?;
+        pending.push(name.clone());
+        Ok(file)
+    })?;
     Ok((file, Temp::Named(name)))
 }
 

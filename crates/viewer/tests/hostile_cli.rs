@@ -128,8 +128,11 @@ fn signals_during_a_write_leave_the_old_file_and_nothing_else() {
         let now = listing(dir.path());
         let content = std::fs::read(&target).unwrap();
         if content != b"the old content" {
-            // The build finished before the signal: then the file is whole and valid.
-            assert!(status.success(), "{signal}: changed but failed");
+            // The file was renamed into place before the signal came (which may still have
+            // ended the program before it exited): then it is whole and valid.
+            use std::os::unix::process::ExitStatusExt;
+            let by_the_signal = status.code() == Some(130) || status.signal().is_some();
+            assert!(status.success() || by_the_signal, "{signal}: changed, and failed otherwise: {status:?}");
             svdag_core::SvdagFile::load(&target).expect("a finished file is whole");
             std::fs::write(&target, b"the old content").unwrap();
         } else {
