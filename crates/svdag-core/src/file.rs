@@ -275,9 +275,8 @@ impl SvdagFile {
                 le_bytes(chunk, &mut bytes);
                 w.write_all(&bytes)?;
             }
-            for chunk in sections.iter().flat_map(Section::chunks) {
-                le_bytes(chunk, &mut bytes);
-                w.write_all(&bytes)?;
+            for s in &sections {
+                s.write(w, &mut bytes)?;
             }
             Ok(())
         })
@@ -495,29 +494,25 @@ fn parse_header(h: &[u8; HEADER_BYTES], got: usize, len: u64) -> std::result::Re
 struct Section<'a> {
     head: [u32; 6],
     data: &'a [u32],
-    crc: u32,
 }
 
-/// The section of `words`, its CRC taken chunk by chunk (no copy of the data: a whole copy and
-/// its bytes cost as many new pages as the data).
+/// The section of `words` (borrowed: a copy of the data cost as many new pages as the data).
 fn section<'a>(kind: &SectionKind, codec: u32, voxels: u64, words: &'a [u32]) -> Section<'a> {
     let (v, w) = (voxels, words.len() as u64);
-    let head = [kind.magic, codec, v as u32, (v >> 32) as u32, w as u32, (w >> 32) as u32];
-    let mut crc = crc32fast::Hasher::new();
-    let mut bytes = Vec::with_capacity(4 * CHUNK_WORDS.min(words.len()));
-    for chunk in std::iter::once(&head[..]).chain(words.chunks(CHUNK_WORDS)) {
-        le_bytes(chunk, &mut bytes);
-        crc.update(&bytes);
-    }
-    Section { head, data: words, crc: crc.finalize() }
+    Section { head: [kind.magic, codec, v as u32, (v >> 32) as u32, w as u32, (w >> 32) as u32], data: words }
 }
 
 impl Section<'_> {
-    /// Its words in order, in chunks of at most [`CHUNK_WORDS`].
-    fn chunks(&self) -> impl Iterator<Item = &[u32]> {
-        std::iter::once(&self.head[..])
-            .chain(self.data.chunks(CHUNK_WORDS))
-            .chain(std::iter::once(std::slice::from_ref(&self.crc)))
+    /// Writes the section to `w` in chunks of at most [`CHUNK_WORDS`] (`bytes` their scratch),
+    /// its CRC taken from the bytes as they are written and written after them.
+    fn write(&self, w: &mut dyn std::io::Write, bytes: &mut Vec<u8>) -> std::io::Result<()> {
+        let mut crc = crc32fast::Hasher::new();
+        for chunk in std::iter::once(&self.head[..]).chain(self.data.chunks(CHUNK_WORDS)) {
+            le_bytes(chunk, bytes);
+            crc.update(bytes);
+            w.write_all(bytes)?;
+        }
+        w.write_all(&crc.finalize().to_le_bytes())
     }
 }
 

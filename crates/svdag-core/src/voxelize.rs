@@ -913,15 +913,14 @@ impl<A: PointAttribute> CellValues<'_, '_, A> {
             out.fill(value);
             return;
         }
-        let at = |li: usize, p: [f64; 3]| {
-            let t = &self.triangles[listed[li] as usize];
-            let (_, bary) = t.nearest.closest(t.v, p);
-            t.attribute.at(bary)
-        };
+        // A triangle's value at its point nearest to `p`.
+        let at = |t: &CellTriangle<'_, A>, p: [f64; 3]| t.attribute.at(t.nearest.closest(t.v, p).1);
         let bits = Brick(word).voxel_bits();
         if let [only] = listed {
+            // The triangle found once for the brick, not once a voxel (measured 3–6 % of the
+            // whole coloured voxelization).
             let t = &self.triangles[*only as usize];
-            out.iter_mut().zip(bits).for_each(|(o, bit)| *o = t.attribute.at(t.nearest.closest(t.v, centre_of(bit)).1));
+            out.iter_mut().zip(bits).for_each(|(o, bit)| *o = at(t, centre_of(bit)));
             return;
         }
         // Each voxel's triangles, by the voxelization's own test (`voxelize_reference`'s: a
@@ -956,7 +955,7 @@ impl<A: PointAttribute> CellValues<'_, '_, A> {
                 li = candidates[1..].iter().map(|&i| key(i as usize)).fold(key(li), std::cmp::min).1;
                 value = told[li];
             }
-            *o = value.unwrap_or_else(|| at(li, centre_of(bit)));
+            *o = value.unwrap_or_else(|| at(&self.triangles[listed[li] as usize], centre_of(bit)));
         }
     }
 }
