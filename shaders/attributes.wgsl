@@ -3,16 +3,21 @@
 // hit voxel's rank (its index in Morton order) found from the structure's voxel counts, then the
 // colour at that rank decoded from the codec's words. Only the coloured variant of the kernel
 // has this file and its binding; the others have attributes_none.wgsl.
-// - words 0..7: codec (0 rgb8, 1 palette, 2 block palette), voxel count, start of the counts,
-//   start of the colours, the codec's three region starts (relative to the colours), zero;
+// - words 0..13, the header: the voxel count, the start of the counts, the colours' and the
+//   normals' descriptors (codec: 0 rgb8, 1 palette, 2 block palette, 3 raw 16-bit; the start of
+//   its words; the codec's three region starts, relative to them), the rank table's start and
+//   level k;
 // - counts: bit fields of one width a level, through a table at their start (bit positions
-//   relative to the counts' first word);
+//   relative to the counts' first word; width 0 above level k, whose fields are never read);
 // - SVO/DAG counts: per interior level two table words (the level's bit position less its first
 //   word times the width, wrapping; the width), then per word of the level a field: at a
 //   pointer word the voxels of the node's children in lower slots (one field a level);
 // - TDAG counts: per interior level 23 table words (the width, each class's first bit), then per
 //   stored child reference its voxels; the walk adds those of the real slots below the voxel's
-//   through the slot map.
+//   through the slot map;
+// - the rank table: per cell of level k in Morton order, the voxels before it and the node the
+//   walk reaches there (SVO/DAG: its word; TDAG: its child code, or an oriented brick's word at
+//   the brick level, and the slot map), where a hit's walk starts.
 
 @group(0) @binding(15) var<storage, read> attribute_words: array<u32>;
 // The buffer's directory, the words read at the same place for every pixel, in a uniform copy
@@ -26,7 +31,7 @@ const TDAG_COUNT_ENTRY_WORDS: u32 = 23u;
 const ATTRIBUTE_COLOURS: u32 = 1u;
 const ATTRIBUTE_NORMALS: u32 = 2u;
 const COLOUR_BLOCK_VOXELS: u32 = 64u;
-const ATTRIBUTE_HEADER_WORDS: u32 = 12u;
+const ATTRIBUTE_HEADER_WORDS: u32 = 14u;
 
 // Word `i` of the attribute buffer.
 fn attribute_word(i: u32) -> u32 {
@@ -82,22 +87,45 @@ fn ones_below(lo: u32, hi: u32, b: u32) -> u32 {
     return countOneBits(lo) + countOneBits(hi & ((1u << (b - 32u)) - 1u));
 }
 
+// Header word of the rank table's first word; the next holds its level.
+const RANK_TABLE_HEADER: u32 = 12u;
+
+// The entry of the rank table (at the table's level `k`) of the cell that holds `cell`, a voxel
+// or the corner of a node at `level`: the cell's Morton code, from the voxel's slots above `k`
+// (only those above `level`, for a node above the table's level: its first cell).
+fn rank_table_cell(cell: vec3<u32>, level: u32, depth: u32, k: u32) -> u32 {
+    var code = 0u;
+    for (var l = 0u; l < k; l = l + 1u) {
+        let s = select(0u, slot_at(cell, depth, l), l < level);
+        code = (code << 3u) | s;
+    }
+    return code;
+}
+
 // The rank of the first voxel of the node at `level` whose corner is `cell` (the voxel itself at
-// level == depth): an SVO's or DAG's pointer counts, one field a level; a TDAG's (`symmetric`)
-// child counts, added over the real slots below the voxel's through the slot map.
+// level == depth): the rank table's entry of its cell at the table's level gives the voxels
+// before that cell and the node there, then an SVO's or DAG's pointer counts, one field a level;
+// a TDAG's (`symmetric`) child counts, added over the real slots below the voxel's through the
+// slot map.
 fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
     let brick_level = depth - 2u;
     let counts = attribute_header(1u);
-    var rank = 0u;
-    var node = 0u;
-    var imap = IDENTITY_MAP;
+    let k = attribute_header(RANK_TABLE_HEADER + 1u);
+    let entry = attribute_header(RANK_TABLE_HEADER) + (2u + symmetric) * rank_table_cell(cell, level, depth, k);
+    var rank = attribute_word(entry);
+    if (level <= k) {
+        return rank;
+    }
+    var node = attribute_word(entry + 1u);
     let top = min(level, brick_level);
     if (symmetric != 0u) {
-        if (brick_level > 0u) {
-            var n = tdag_root();
-            var node_class = 0u;
-            var in_class = 0u;
-            for (var l = 0u; l < top; l = l + 1u) {
+        var imap = attribute_word(entry + 2u);
+        if (k < brick_level) {
+            var code = node;
+            var n = tdag_node(k, code);
+            for (var l = k; l < top; l = l + 1u) {
+                let node_class = code & ((1u << TDAG_CLASS_BITS) - 1u);
+                let in_class = code >> TDAG_CLASS_BITS;
                 let s = slot_at(cell, depth, l);
                 let entry = l * TDAG_COUNT_ENTRY_WORDS;
                 let cw = count_table(entry);
@@ -111,17 +139,13 @@ fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
                 let child = tdag_child(n.z, n.x, child_rank(n.y, map_slot(imap, s)));
                 if (l + 1u < brick_level) {
                     imap = child_map(imap, child & 63u);
-                    let code = child >> TDAG_SYMMETRY_BITS;
-                    node_class = code & ((1u << TDAG_CLASS_BITS) - 1u);
-                    in_class = code >> TDAG_CLASS_BITS;
+                    code = child >> TDAG_SYMMETRY_BITS;
                     n = tdag_node(l + 1u, code);
                 } else {
                     // An oriented brick: stored as its parent sees it.
                     node = tdag_brick(brick_level, child);
                 }
             }
-        } else {
-            node = tdag_brick(0u, 0u);
         }
         if (level > brick_level) {
             let lo = word(node);
@@ -140,7 +164,7 @@ fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
         }
         return rank;
     }
-    for (var l = 0u; l < top; l = l + 1u) {
+    for (var l = k; l < top; l = l + 1u) {
         let i = node + 1u + child_rank(child_mask(word(node)), slot_at(cell, depth, l));
         let cw = count_table(2u * l + 1u);
         rank = rank + attribute_bits(counts, count_table(2u * l) + i * cw, cw);

@@ -15,7 +15,8 @@
 //!   and the codec's three region starts relative to them (`Palette`: the indices;
 //!   `BlockPalette`: block records, block colours, indices; see [`EncodedColours`]; the normals'
 //!   16-bit octahedral codes are stored by the same codecs or as they are, codec
-//!   [`NORMALS_RAW16`](crate::NORMALS_RAW16), [`EncodedNormals`]);
+//!   [`NORMALS_RAW16`](crate::NORMALS_RAW16), [`EncodedNormals`]); then the first word of the
+//!   rank table and its level;
 //! - the counts are bit fields of one width a level (the fewest bits that hold the level's
 //!   largest count: a level near the bricks counts few voxels), found through a table at their
 //!   start; bit positions are relative to the counts' first word;
@@ -30,19 +31,59 @@
 //!   which children come before a slot does: the walk maps each real slot below the voxel's to
 //!   its stored slot and adds that child's count (at most seven fields a level), and in the brick
 //!   counts the real octants and voxels below the voxel's through the same map;
+//! - the **rank table**: the walk's start at level `K` ([`rank_table_level`]: the brick level, at
+//!   most [`RANK_TABLE_MAX_LEVEL`], shallower for few voxels), one entry for each of the `8^K`
+//!   cells of that level in Morton order — the voxels before the cell (the rank of its first
+//!   voxel, for an empty cell too), then the node the walk would reach there (an SVO's or a DAG's
+//!   node word; a TDAG's child code, or oriented brick's word at the brick level, and slot map:
+//!   two words a cell, or three), so that a hit's walk starts at level `K` instead of the root.
+//!   The count fields of the levels above `K` are then never read and take no bits (width 0);
 //! - the colours' words ([`EncodedColours::words`]), then the normals'.
 
 use crate::colours::Bits;
 use crate::encode::WordBuffer;
 use crate::trace::kernel::{
-    DESC_CLASSES, TDAG_CLASS_WORDS, TDAG_COUNT_ENTRY_WORDS, tdag_brick, tdag_child, tdag_level, tdag_node, tdag_root,
+    DESC_CLASSES, IDENTITY_MAP, TDAG_CLASS_WORDS, TDAG_COUNT_ENTRY_WORDS, child_map, child_rank, has_child, map_slot,
+    tdag_brick, tdag_child, tdag_level, tdag_node, tdag_root,
 };
 use crate::{
     EncodedColours, EncodedNormals, Error, Result, StructureKind, TDAG_CLASS_BITS, TDAG_CLASSES, TDAG_SYMMETRY_BITS,
 };
 
 /// Words of the attribute buffer's header.
-pub const ATTRIBUTE_HEADER_WORDS: u32 = 12;
+pub const ATTRIBUTE_HEADER_WORDS: u32 = 14;
+
+/// The deepest level of an attribute buffer's rank table: `8^5` cells (256 KiB for a DAG, 384
+/// KiB for a TDAG), which spares a hit's walk five of its levels; a level deeper would take
+/// eight times the bytes (more than a 2048³ model's voxel counts) to spare one more.
+pub const RANK_TABLE_MAX_LEVEL: u32 = 5;
+
+/// The fewest voxels a rank table's cell stands for on average: a structure of few voxels gets a
+/// shallower table, so that its table stays within an eighth of a word a voxel.
+pub const RANK_TABLE_VOXELS_PER_CELL: u64 = 16;
+
+/// The level of the rank table of a structure of depth `depth` with `voxels` voxels: its brick
+/// level, at most [`RANK_TABLE_MAX_LEVEL`], and no deeper than gives each cell
+/// [`RANK_TABLE_VOXELS_PER_CELL`] voxels on average — but level 1 (eight cells) at least below
+/// a root that is not the brick (a TDAG's walk starts below the root, whose node is read apart).
+pub fn rank_table_level(depth: crate::Depth, voxels: u64) -> u32 {
+    let mut k = depth.brick_level().min(RANK_TABLE_MAX_LEVEL);
+    while k > 1 && RANK_TABLE_VOXELS_PER_CELL << (3 * k) > voxels {
+        k -= 1;
+    }
+    k
+}
+
+/// Words of a rank table's entry: the voxels before the cell and the node word for an SVO or a
+/// DAG; for a TDAG also the slot map.
+pub(crate) fn rank_table_entry_words(kind: StructureKind) -> u32 {
+    if kind == StructureKind::Tdag { 3 } else { 2 }
+}
+
+/// Words of a rank table of level `level` for a structure of `kind`.
+fn rank_table_words(kind: StructureKind, level: u32) -> u64 {
+    u64::from(rank_table_entry_words(kind)) << (3 * level)
+}
 
 /// Words of an attribute buffer's **directory**: the words that a hit's lookup reads at the same
 /// place for every pixel, which the GPU keeps in a uniform copy (`shaders/attributes.wgsl`; on
@@ -111,7 +152,7 @@ impl AttributeBuffer {
         if voxels > u64::from(u32::MAX) {
             return Err(too_large(0));
         }
-        let counts = counts_of(structure);
+        let Counts { fields: counts, table, table_level } = counts_of(structure);
         // Each attribute: its codec, regions and words.
         let parts: [Option<Part<'_>>; 2] = [
             colours.map(|c| (c.codec.id(), c.region_starts(), &c.words[..])),
@@ -119,13 +160,15 @@ impl AttributeBuffer {
         ];
         let total = u64::from(ATTRIBUTE_HEADER_WORDS)
             + counts.len() as u64
+            + table.len() as u64
             + parts.iter().flatten().map(|p| p.2.len() as u64).sum::<u64>();
         if total > ATTRIBUTE_BUFFER_MAX_WORDS {
             return Err(too_large(total));
         }
         let mut words = Vec::with_capacity(total as usize);
         words.extend([voxels as u32, ATTRIBUTE_HEADER_WORDS]);
-        let mut at = ATTRIBUTE_HEADER_WORDS + counts.len() as u32;
+        let table_start = ATTRIBUTE_HEADER_WORDS + counts.len() as u32;
+        let mut at = table_start + table.len() as u32;
         for part in &parts {
             match part {
                 Some((codec, regions, data)) => {
@@ -136,7 +179,9 @@ impl AttributeBuffer {
                 None => words.extend([NO_ATTRIBUTE, 0, 0, 0, 0]),
             }
         }
+        words.extend([table_start, table_level]);
         words.extend_from_slice(&counts);
+        words.extend_from_slice(&table);
         for (_, _, data) in parts.iter().flatten() {
             words.extend_from_slice(data);
         }
@@ -145,7 +190,7 @@ impl AttributeBuffer {
             kind: structure.kind(),
             depth: structure.depth(),
             structure_words: structure.words().len() as u64,
-            counts_words: counts.len() as u64,
+            counts_words: (counts.len() + table.len()) as u64,
             has_colours: colours.is_some(),
             has_normals: normals.is_some(),
         })
@@ -211,7 +256,8 @@ impl AttributeBuffer {
         4 * self.words.len() as u64
     }
 
-    /// Bytes of the voxel counts (what finding a hit's rank costs on top of the colours).
+    /// Bytes of the voxel counts and the rank table (what finding a hit's rank costs on top of
+    /// the colours).
     pub fn count_bytes(&self) -> u64 {
         4 * self.counts_words
     }
@@ -249,24 +295,36 @@ impl AttributeBuffer {
     }
 }
 
-/// The voxel counts of `structure` (its kind's layout, in the module docs).
-fn counts_of(structure: &WordBuffer) -> Vec<u32> {
+/// A structure's voxel counts and rank table (its kind's layout, in the module docs).
+struct Counts {
+    fields: Vec<u32>,
+    table: Vec<u32>,
+    table_level: u32,
+}
+
+/// The voxel counts of `structure` and its rank table.
+fn counts_of(structure: &WordBuffer) -> Counts {
     match structure.kind() {
         StructureKind::Tdag => tdag_counts(structure),
-        _ => pointer_counts(structure),
+        _ => {
+            let fields = PointerFields::of(structure);
+            let fill = pointer_rank_table(structure, &fields);
+            Counts { fields: pointer_counts(&fields), table: fill.table, table_level: fill.level }
+        }
     }
 }
 
-/// Words of `structure`'s voxel counts in an attribute buffer; `None` where its voxels do not
-/// fit 32 bits (which [`AttributeBuffer::new`] refuses). The colours do not change them, so a
-/// build computes them beside its colours ([`count_bytes_with`] then adds those).
+/// Words of `structure`'s voxel counts and rank table in an attribute buffer; `None` where its
+/// voxels do not fit 32 bits (which [`AttributeBuffer::new`] refuses). The colours do not change
+/// them, so a build computes them beside its colours ([`count_bytes_with`] then adds those).
 pub(crate) fn count_words_of(structure: &WordBuffer) -> Option<u64> {
     match structure.kind() {
         StructureKind::Tdag => {
             if structure.voxel_count() > u64::from(u32::MAX) {
                 return None;
             }
-            Some(tdag_counts(structure).len() as u64)
+            let counts = tdag_counts(structure);
+            Some((counts.fields.len() + counts.table.len()) as u64)
         }
         _ => {
             let widths = PointerFields::widths(structure);
@@ -274,7 +332,8 @@ pub(crate) fn count_words_of(structure: &WordBuffer) -> Option<u64> {
                 return None;
             }
             let bits: u64 = widths.levels.iter().map(|(range, w)| range.len() as u64 * u64::from(*w)).sum();
-            Some(2 * widths.levels.len() as u64 + bits.div_ceil(32))
+            let table = rank_table_words(structure.kind(), widths.table_level);
+            Some(2 * widths.levels.len() as u64 + bits.div_ceil(32) + table)
         }
     }
 }
@@ -298,8 +357,7 @@ fn width_for(max: u32) -> u32 {
 /// An SVO's or a DAG's counts: per interior level a table entry (the bit position of the level's
 /// fields less its first word times the width, wrapping, and the width), then per word of the
 /// level a field: at a pointer the voxels of the node's children before it, at a header zero.
-fn pointer_counts(structure: &WordBuffer) -> Vec<u32> {
-    let fields = PointerFields::of(structure);
+fn pointer_counts(fields: &PointerFields) -> Vec<u32> {
     let mut table = Vec::with_capacity(2 * fields.levels.len());
     let mut packed = Bits::new();
     let table_bits = 64 * fields.levels.len() as u64;
@@ -315,12 +373,81 @@ fn pointer_counts(structure: &WordBuffer) -> Vec<u32> {
     table
 }
 
+/// The rank table of an SVO or a DAG of `fields` (its nodes' voxels): for each cell of its
+/// level, in Morton order, the voxels before it and its node's word (0 where empty).
+fn pointer_rank_table(structure: &WordBuffer, fields: &PointerFields) -> RankTableFill {
+    fn visit(words: &[u32], voxels: &[u32], fill: &mut RankTableFill, node: u32, level: u32, code: usize) {
+        if level == fill.level {
+            fill.cell(code, &[node], voxels[node as usize]);
+            return;
+        }
+        let mask = words[node as usize] & crate::HEADER_MASK_BITS;
+        for slot in 0..8 {
+            let child = code << 3 | slot as usize;
+            if mask & 1 << slot != 0 {
+                let pointer = node + 1 + (mask & ((1 << slot) - 1)).count_ones();
+                visit(words, voxels, fill, words[pointer as usize], level + 1, child);
+            } else {
+                fill.empty(level + 1, child);
+            }
+        }
+    }
+    let mut fill = RankTableFill::new(structure.kind(), fields.table_level);
+    visit(structure.words(), &fields.voxels, &mut fill, 0, 0, 0);
+    fill
+}
+
+/// A rank table filled cell by cell in Morton order (the layout in the module docs).
+struct RankTableFill {
+    table: Vec<u32>,
+    entry: usize,
+    /// The table's level.
+    level: u32,
+    /// The voxels of the cells filled so far.
+    before: u32,
+}
+
+impl RankTableFill {
+    fn new(kind: StructureKind, level: u32) -> RankTableFill {
+        RankTableFill {
+            table: vec![0; rank_table_words(kind, level) as usize],
+            entry: rank_table_entry_words(kind) as usize,
+            level,
+            before: 0,
+        }
+    }
+
+    /// Cell `code` of the table's level is the node `node` (the entry's words after the rank),
+    /// of `voxels` voxels.
+    fn cell(&mut self, code: usize, node: &[u32], voxels: u32) {
+        let at = self.entry * code;
+        self.table[at] = self.before;
+        self.table[at + 1..at + 1 + node.len()].copy_from_slice(node);
+        self.before = self.before.saturating_add(voxels);
+    }
+
+    /// The cell `code` of level `level` (at most the table's) is empty: so are its cells at the
+    /// table's level, each with the voxels before it and no node.
+    fn empty(&mut self, level: u32, code: usize) {
+        let span = 1usize << (3 * (self.level - level));
+        for c in code * span..(code + 1) * span {
+            self.table[self.entry * c] = self.before;
+        }
+    }
+}
+
 /// What [`pointer_counts`] packs: per word of an SVO's or a DAG's interior levels the voxels
 /// before it among its node's children (zero at a header), and per level its words and their
-/// field width; with the root's voxels as far as 32 bits count them.
+/// field width (0 above the rank table's level, whose fields are never read); with the root's
+/// voxels as far as 32 bits count them.
 struct PointerFields {
     /// Per interior word; empty when made by [`PointerFields::widths`].
     before: Vec<u32>,
+    /// Per node, by its first word, its voxels (bricks included); empty when made by
+    /// [`PointerFields::widths`].
+    voxels: Vec<u32>,
+    /// The rank table's level ([`rank_table_level`]).
+    table_level: u32,
     levels: Vec<(std::ops::Range<usize>, u32)>,
     /// The root's voxels, saturated at `u32::MAX` as every node's sum is (only a structure of
     /// fewer voxels gets counts).
@@ -339,15 +466,15 @@ impl PointerFields {
     }
 
     /// Levels are laid out root first and pointers lead forward, so one backward pass over the
-    /// nodes counts every node after its children; `before` is kept where `keep_before` asks.
-    fn walk(structure: &WordBuffer, keep_before: bool) -> PointerFields {
+    /// nodes counts every node after its children; `before` and `voxels` are kept where `keep` asks.
+    fn walk(structure: &WordBuffer, keep: bool) -> PointerFields {
         let layout = structure.layout();
         let words = structure.words();
         let bl = structure.depth().brick_level() as usize;
         let level_end =
             |l: usize| layout.node_starts.get(l + 1).and_then(|b| b.first()).map_or(words.len(), |&b| b as usize);
         let interior_words = if bl == 0 { 0 } else { level_end(bl - 1) };
-        let mut before = vec![0u32; if keep_before { interior_words } else { 0 }];
+        let mut before = vec![0u32; if keep { interior_words } else { 0 }];
         // Voxels of every node by its word, bricks included.
         let mut voxels = vec![0u32; words.len()];
         for &b in layout.node_starts.get(bl).into_iter().flatten() {
@@ -360,7 +487,7 @@ impl PointerFields {
                 let n = n as usize;
                 let mut sum = 0u32;
                 for k in 0..(words[n] & crate::HEADER_MASK_BITS).count_ones() as usize {
-                    if keep_before {
+                    if keep {
                         before[n + 1 + k] = sum;
                     }
                     most = most.max(sum);
@@ -370,8 +497,11 @@ impl PointerFields {
             }
             widest[l] = most;
         }
-        let levels = (0..bl).map(|l| (layout.node_starts[l][0] as usize..level_end(l), width_for(widest[l]))).collect();
-        PointerFields { before, levels, root_voxels: voxels.first().copied().unwrap_or(0) }
+        let root_voxels = voxels.first().copied().unwrap_or(0);
+        let table_level = rank_table_level(structure.depth(), u64::from(root_voxels));
+        let width = |l: usize| if l < table_level as usize { 0 } else { width_for(widest[l]) };
+        let levels = (0..bl).map(|l| (layout.node_starts[l][0] as usize..level_end(l), width(l))).collect();
+        PointerFields { before, voxels: if keep { voxels } else { Vec::new() }, table_level, levels, root_voxels }
     }
 
     /// The structure's voxel count where 32 bits hold it; counted again (in 64 bits) where not.
@@ -380,26 +510,30 @@ impl PointerFields {
     }
 }
 
-/// A TDAG's counts: per interior level a table entry (the level's field width, then the bit
-/// position of each class's fields), then, class by class, node by node, each stored child
-/// reference's voxels, counted bottom-up from the bricks.
-fn tdag_counts(structure: &WordBuffer) -> Vec<u32> {
+/// A TDAG's counts and rank table. The counts: per interior level a table entry (the level's
+/// field width, 0 above the rank table's level, then the bit position of each class's fields),
+/// then, class by class, node by node, each stored child reference's voxels, counted bottom-up
+/// from the bricks.
+fn tdag_counts(structure: &WordBuffer) -> Counts {
     let words = structure.words();
     let bl = structure.depth().brick_level();
     if bl == 0 {
-        return Vec::new(); // the root is the brick: no reference to count
+        // The root is the brick: no reference to count, one cell.
+        let mut fill = RankTableFill::new(StructureKind::Tdag, 0);
+        fill.cell(0, &[tdag_brick(0, 0), IDENTITY_MAP], 0);
+        return Counts { fields: Vec::new(), table: fill.table, table_level: 0 };
     }
     let classes = TDAG_CLASSES as usize;
     let brick_voxels = |i: u32| {
         let b = tdag_brick(bl, i) as usize;
         words[b].count_ones() + words[b + 1].count_ones()
     };
-    // Per level, per class: each reference's voxels.
-    let mut below: Vec<Vec<u32>> = Vec::new(); // the node voxels of level l + 1, per class
+    // Per level, per class: each reference's voxels, and each node's.
     let mut per_level: Vec<Vec<Vec<u32>>> = vec![Vec::new(); bl as usize];
+    let mut node_voxels: Vec<Vec<Vec<u32>>> = vec![Vec::new(); bl as usize];
     for l in (0..bl).rev() {
         let d = tdag_level(l);
-        let mut node_voxels = vec![Vec::new(); classes];
+        let mut nodes = vec![Vec::new(); classes];
         let mut refs = vec![Vec::new(); classes];
         for c in 0..classes as u32 {
             let n = words[(d + DESC_CLASSES + TDAG_CLASS_WORDS * c + 1) as usize];
@@ -413,23 +547,27 @@ fn tdag_counts(structure: &WordBuffer) -> Vec<u32> {
                         brick_voxels(child)
                     } else {
                         let code = child >> TDAG_SYMMETRY_BITS;
-                        below[(code & ((1 << TDAG_CLASS_BITS) - 1)) as usize][(code >> TDAG_CLASS_BITS) as usize]
+                        node_voxels[l as usize + 1][(code & ((1 << TDAG_CLASS_BITS) - 1)) as usize]
+                            [(code >> TDAG_CLASS_BITS) as usize]
                     };
                     refs[c as usize].push(v);
                     total += v;
                 }
-                node_voxels[c as usize].push(total);
+                nodes[c as usize].push(total);
             }
         }
-        below = node_voxels;
+        node_voxels[l as usize] = nodes;
         per_level[l as usize] = refs;
     }
+    // The root's voxels (a 32-bit sum: a structure of more gets no buffer).
+    let voxels = node_voxels[0].iter().flatten().fold(0u32, |a, &v| a.saturating_add(v));
+    let mut fill = RankTableFill::new(StructureKind::Tdag, rank_table_level(structure.depth(), u64::from(voxels)));
     let entry = TDAG_COUNT_ENTRY_WORDS as usize;
     let mut table = vec![0u32; bl as usize * entry];
     let mut fields = Bits::new();
     let table_bits = 32 * table.len() as u64;
     for (l, refs) in per_level.iter().enumerate() {
-        let w = width_for(refs.iter().flatten().copied().max().unwrap_or(0));
+        let w = if (l as u32) < fill.level { 0 } else { width_for(refs.iter().flatten().copied().max().unwrap_or(0)) };
         table[l * entry] = w;
         for (c, r) in refs.iter().enumerate() {
             table[l * entry + 1 + c] = (table_bits + fields.len) as u32;
@@ -439,7 +577,52 @@ fn tdag_counts(structure: &WordBuffer) -> Vec<u32> {
         }
     }
     table.extend(fields.words);
-    table
+    tdag_rank_cells(words, bl, &node_voxels, &mut fill, tdag_root(words), IDENTITY_MAP, 0, 0);
+    Counts { fields: table, table: fill.table, table_level: fill.level }
+}
+
+/// Fills `fill` with the cells below the TDAG node `node` (its first reference's bit, mask and
+/// reference width) at `level`, reached with slot map `map`, whose cell is `code`: real slots in
+/// order, each through the map to its stored child; at the table's level the child's code (or,
+/// at the brick level, its oriented brick's word) and slot map, as the kernel's walk holds them
+/// there.
+#[allow(clippy::too_many_arguments)] // the walk's state, as the kernel's loop keeps it
+fn tdag_rank_cells(
+    words: &[u32],
+    bl: u32,
+    node_voxels: &[Vec<Vec<u32>>],
+    fill: &mut RankTableFill,
+    [pos, mask, w]: [u32; 3],
+    map: u32,
+    level: u32,
+    code: usize,
+) {
+    for slot in 0..8 {
+        let cell = code << 3 | slot as usize;
+        let stored = map_slot(map, slot);
+        if !has_child(mask, stored) {
+            fill.empty(level + 1, cell);
+            continue;
+        }
+        let child = tdag_child(words, w, pos, child_rank(mask, stored));
+        if level + 1 == bl {
+            // An oriented brick, stored as its parent sees it: the parent's map.
+            let b = tdag_brick(bl, child);
+            let voxels = words[b as usize].count_ones() + words[b as usize + 1].count_ones();
+            fill.cell(cell, &[b, map], voxels);
+            continue;
+        }
+        let child_map = child_map(map, child & 63);
+        let child_code = child >> TDAG_SYMMETRY_BITS;
+        if level + 1 == fill.level {
+            let voxels = node_voxels[level as usize + 1][(child_code & ((1 << TDAG_CLASS_BITS) - 1)) as usize]
+                [(child_code >> TDAG_CLASS_BITS) as usize];
+            fill.cell(cell, &[child_code, child_map], voxels);
+        } else {
+            let node = tdag_node(words, level + 1, child_code);
+            tdag_rank_cells(words, bl, node_voxels, fill, node, child_map, level + 1, cell);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -508,6 +691,62 @@ mod tests {
         let buffer = AttributeBuffer::new(&words, Some(&colours_for(voxels.len())), None).unwrap();
         for (i, &code) in voxels.codes().iter().enumerate() {
             assert_eq!(buffer.rank(&words, morton::decode(code)), Some(i as u32));
+        }
+    }
+
+    /// A node's rank, at every level above, at and below the rank table's, is its first voxel's
+    /// index in Morton order — the rank table's levels from 1 to its deepest.
+    #[test]
+    fn node_ranks_are_their_first_voxels_at_every_level() {
+        use crate::trace::kernel::voxel_rank;
+        // (depth, voxels drawn, seed, every how many voxels checked, the table's level, whether
+        // the table's cells are left empty in thirds: a node above the table's level whose first
+        // cell there is empty has the voxels before that cell as its rank)
+        let cases = [
+            (2, 20, 5, 1, 0, false),
+            (3, 40, 6, 1, 1, false),
+            (5, 3000, 7, 1, 2, false),
+            (7, 20_000, 8, 7, 3, false),
+            (8, 60_000, 10, 3, 3, true),
+            (8, 700_000, 9, 997, 5, false),
+        ];
+        for (depth, n, seed, every, want_k, sparse) in cases {
+            let mut voxels = random_voxels(depth, n, seed);
+            if sparse {
+                let shift = 3 * (depth - want_k);
+                let kept = voxels.codes().iter().copied().filter(|&c| (c >> shift) % 3 != 0).collect();
+                voxels = VoxelSet::from_unsorted(Depth::new(depth).unwrap(), kept).unwrap();
+            }
+            let svo = Svo::build(&voxels);
+            let dag = svo.reduce(Reducer::Hash);
+            let structures = [
+                WordBuffer::from_svo(&svo).unwrap(),
+                WordBuffer::from_dag(&dag).unwrap(),
+                WordBuffer::from_tdag(&Tdag::from_dag(&dag)).unwrap(),
+            ];
+            let k = rank_table_level(Depth::new(depth).unwrap(), voxels.len() as u64);
+            assert_eq!(k, want_k, "depth {depth}, {} voxels", voxels.len());
+            let codes = voxels.codes();
+            for s in &structures {
+                let buffer = AttributeBuffer::new(s, Some(&colours_for(voxels.len())), None).unwrap();
+                assert_eq!(buffer.words()[13], k, "{:?} depth {depth}: the table's level", s.kind());
+                for &code in codes.iter().step_by(every) {
+                    for level in 0..=depth {
+                        let shift = 3 * (depth - level);
+                        let first = code >> shift << shift;
+                        let want = codes.partition_point(|&c| c < first) as u32;
+                        let got = voxel_rank(
+                            s.words(),
+                            buffer.words(),
+                            morton::decode(first),
+                            level,
+                            depth,
+                            buffer.symmetric(),
+                        );
+                        assert_eq!(got, want, "{:?} depth {depth} level {level} (table at {k})", s.kind());
+                    }
+                }
+            }
         }
     }
 

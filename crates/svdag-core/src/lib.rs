@@ -83,6 +83,7 @@ mod voxelize;
 mod voxels;
 pub use attribute_buffer::{
     ATTRIBUTE_BUFFER_MAX_WORDS, ATTRIBUTE_DIRECTORY_WORDS, ATTRIBUTE_HEADER_WORDS, AttributeBuffer,
+    RANK_TABLE_MAX_LEVEL, RANK_TABLE_VOXELS_PER_CELL, rank_table_level,
 };
 pub use binvox::{BINVOX_MAX_DEPTH, export_binvox};
 pub use budget::{

@@ -6,8 +6,8 @@
 use super::encoding::{brick_octant_mask, child_mask, child_rank, has_child};
 use super::params::Params;
 use super::shade::ALBEDO;
-use super::symmetry::{IDENTITY_MAP, child_map, map_slot};
-use super::tdag::{TDAG_CLASS_BITS, TDAG_SYMMETRY_BITS, tdag_brick, tdag_child, tdag_node, tdag_root};
+use super::symmetry::{child_map, map_slot};
+use super::tdag::{TDAG_CLASS_BITS, TDAG_SYMMETRY_BITS, tdag_brick, tdag_child, tdag_node};
 use super::words::word;
 use super::{Hit, MISS, dot, scale};
 
@@ -82,22 +82,46 @@ pub fn ones_below(lo: u32, hi: u32, b: u32) -> u32 {
     lo.count_ones() + (hi & ((1 << (b - 32)) - 1)).count_ones()
 }
 
+/// Header word of the rank table's first word; the next holds its level.
+pub const RANK_TABLE_HEADER: u32 = 12;
+
+/// The entry of the rank table (at the table's level `k`) of the cell that holds `cell`, a voxel
+/// or the corner of a node at `level`: the cell's Morton code, from the voxel's slots above `k`
+/// (only those above `level`, for a node above the table's level: its first cell).
+pub fn rank_table_cell(cell: [u32; 3], level: u32, depth: u32, k: u32) -> u32 {
+    let mut code = 0u32;
+    for l in 0..k {
+        let s = if l < level { slot_at(cell, depth, l) } else { 0 };
+        code = code << 3 | s;
+    }
+    code
+}
+
 /// The rank of the first voxel of the node at `level` whose corner is `cell` (the voxel itself
-/// at `level == depth`): an SVO's or DAG's pointer counts, one field a level; a TDAG's (with
-/// `symmetric`) child counts, added over the real slots below the voxel's through the slot map.
+/// at `level == depth`): the rank table's entry of its cell at the table's level gives the
+/// voxels before that cell and the node there, then an SVO's or DAG's pointer counts, one field
+/// a level; a TDAG's (with `symmetric`) child counts, added over the real slots below the voxel's
+/// through the slot map.
 pub fn voxel_rank(words: &[u32], attributes: &[u32], cell: [u32; 3], level: u32, depth: u32, symmetric: u32) -> u32 {
     let brick_level = depth - 2;
     let counts = attribute_header(attributes, 1);
-    let mut rank = 0u32;
-    let mut node = 0u32;
-    let mut imap = IDENTITY_MAP;
+    let k = attribute_header(attributes, RANK_TABLE_HEADER + 1);
+    let entry =
+        attribute_header(attributes, RANK_TABLE_HEADER) + (2 + symmetric) * rank_table_cell(cell, level, depth, k);
+    let mut rank = attribute_word(attributes, entry);
+    if level <= k {
+        return rank;
+    }
+    let mut node = attribute_word(attributes, entry + 1);
     let top = level.min(brick_level);
     if symmetric != 0 {
-        if brick_level > 0 {
-            let [mut pos, mut mask, mut w] = tdag_root(words);
-            let mut class = 0u32;
-            let mut local = 0u32;
-            for l in 0..top {
+        let mut imap = attribute_word(attributes, entry + 2);
+        if k < brick_level {
+            let mut code = node;
+            let [mut pos, mut mask, mut w] = tdag_node(words, k, code);
+            for l in k..top {
+                let class = code & ((1 << TDAG_CLASS_BITS) - 1);
+                let local = code >> TDAG_CLASS_BITS;
                 let s = slot_at(cell, depth, l);
                 let entry = l * TDAG_COUNT_ENTRY_WORDS;
                 let cw = count_table(attributes, entry);
@@ -111,17 +135,13 @@ pub fn voxel_rank(words: &[u32], attributes: &[u32], cell: [u32; 3], level: u32,
                 let child = tdag_child(words, w, pos, child_rank(mask, map_slot(imap, s)));
                 if l + 1 < brick_level {
                     imap = child_map(imap, child & 63);
-                    let code = child >> TDAG_SYMMETRY_BITS;
-                    class = code & ((1 << TDAG_CLASS_BITS) - 1);
-                    local = code >> TDAG_CLASS_BITS;
+                    code = child >> TDAG_SYMMETRY_BITS;
                     [pos, mask, w] = tdag_node(words, l + 1, code);
                 } else {
                     // An oriented brick: stored as its parent sees it.
                     node = tdag_brick(brick_level, child);
                 }
             }
-        } else {
-            node = tdag_brick(0, 0);
         }
         if level > brick_level {
             let (lo, hi) = (word(words, node), word(words, node + 1));
@@ -138,7 +158,7 @@ pub fn voxel_rank(words: &[u32], attributes: &[u32], cell: [u32; 3], level: u32,
         }
         return rank;
     }
-    for l in 0..top {
+    for l in k..top {
         let i = node + 1 + child_rank(child_mask(word(words, node)), slot_at(cell, depth, l));
         let cw = count_table(attributes, 2 * l + 1);
         rank += attribute_bits(attributes, counts, count_table(attributes, 2 * l).wrapping_add(i.wrapping_mul(cw)), cw);
