@@ -59,8 +59,10 @@ pub const ATTRIBUTE_HEADER_WORDS: u32 = 14;
 pub const RANK_TABLE_MAX_LEVEL: u32 = 5;
 
 /// The fewest voxels a rank table's cell stands for on average: a structure of few voxels gets a
-/// shallower table, so that its table stays within an eighth of a word a voxel.
-pub const RANK_TABLE_VOXELS_PER_CELL: u64 = 16;
+/// shallower table, so that its table takes at most a word for every 128 voxels (a TDAG's, 85),
+/// under a third of a bit a voxel — nothing beside its colours (a small model is traced fast
+/// without it).
+pub const RANK_TABLE_VOXELS_PER_CELL: u64 = 256;
 
 /// The level of the rank table of a structure of depth `depth` with `voxels` voxels: its brick
 /// level, at most [`RANK_TABLE_MAX_LEVEL`], and no deeper than gives each cell
@@ -142,6 +144,18 @@ impl AttributeBuffer {
         colours: Option<&EncodedColours>,
         normals: Option<&EncodedNormals>,
     ) -> Result<AttributeBuffer> {
+        Self::with_table_level(structure, colours, normals, None)
+    }
+
+    /// [`new`](Self::new) with the rank table at `table_level` (at most the brick level and
+    /// [`RANK_TABLE_MAX_LEVEL`], at least 1 below a root that is not the brick) instead of
+    /// [`rank_table_level`]'s, for tests of every level.
+    fn with_table_level(
+        structure: &WordBuffer,
+        colours: Option<&EncodedColours>,
+        normals: Option<&EncodedNormals>,
+        table_level: Option<u32>,
+    ) -> Result<AttributeBuffer> {
         let voxels = structure.voxel_count();
         for given in [colours.map(|c| c.voxels), normals.map(|n| n.voxels())].into_iter().flatten() {
             if given != voxels {
@@ -152,7 +166,7 @@ impl AttributeBuffer {
         if voxels > u64::from(u32::MAX) {
             return Err(too_large(0));
         }
-        let Counts { fields: counts, table, table_level } = counts_of(structure);
+        let Counts { fields: counts, table, table_level } = counts_of(structure, table_level);
         // Each attribute: its codec, regions and words.
         let parts: [Option<Part<'_>>; 2] = [
             colours.map(|c| (c.codec.id(), c.region_starts(), &c.words[..])),
@@ -302,12 +316,13 @@ struct Counts {
     table_level: u32,
 }
 
-/// The voxel counts of `structure` and its rank table.
-fn counts_of(structure: &WordBuffer) -> Counts {
+/// The voxel counts of `structure` and its rank table, at `table_level` where given, else at
+/// [`rank_table_level`]'s.
+fn counts_of(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
     match structure.kind() {
-        StructureKind::Tdag => tdag_counts(structure),
+        StructureKind::Tdag => tdag_counts(structure, table_level),
         _ => {
-            let fields = PointerFields::of(structure);
+            let fields = PointerFields::of(structure, table_level);
             let fill = pointer_rank_table(structure, &fields);
             Counts { fields: pointer_counts(&fields), table: fill.table, table_level: fill.level }
         }
@@ -323,7 +338,7 @@ pub(crate) fn count_words_of(structure: &WordBuffer) -> Option<u64> {
             if structure.voxel_count() > u64::from(u32::MAX) {
                 return None;
             }
-            let counts = tdag_counts(structure);
+            let counts = tdag_counts(structure, None);
             Some((counts.fields.len() + counts.table.len()) as u64)
         }
         _ => {
@@ -456,18 +471,18 @@ struct PointerFields {
 
 impl PointerFields {
     /// The fields of `structure`.
-    fn of(structure: &WordBuffer) -> PointerFields {
-        Self::walk(structure, true)
+    fn of(structure: &WordBuffer, table_level: Option<u32>) -> PointerFields {
+        Self::walk(structure, true, table_level)
     }
 
     /// The levels and their widths only (`before` left empty): what the fields' length needs.
     fn widths(structure: &WordBuffer) -> PointerFields {
-        Self::walk(structure, false)
+        Self::walk(structure, false, None)
     }
 
     /// Levels are laid out root first and pointers lead forward, so one backward pass over the
     /// nodes counts every node after its children; `before` and `voxels` are kept where `keep` asks.
-    fn walk(structure: &WordBuffer, keep: bool) -> PointerFields {
+    fn walk(structure: &WordBuffer, keep: bool, table_level: Option<u32>) -> PointerFields {
         let layout = structure.layout();
         let words = structure.words();
         let bl = structure.depth().brick_level() as usize;
@@ -498,7 +513,7 @@ impl PointerFields {
             widest[l] = most;
         }
         let root_voxels = voxels.first().copied().unwrap_or(0);
-        let table_level = rank_table_level(structure.depth(), u64::from(root_voxels));
+        let table_level = table_level.unwrap_or_else(|| rank_table_level(structure.depth(), u64::from(root_voxels)));
         let width = |l: usize| if l < table_level as usize { 0 } else { width_for(widest[l]) };
         let levels = (0..bl).map(|l| (layout.node_starts[l][0] as usize..level_end(l), width(l))).collect();
         PointerFields { before, voxels: if keep { voxels } else { Vec::new() }, table_level, levels, root_voxels }
@@ -514,7 +529,7 @@ impl PointerFields {
 /// field width, 0 above the rank table's level, then the bit position of each class's fields),
 /// then, class by class, node by node, each stored child reference's voxels, counted bottom-up
 /// from the bricks.
-fn tdag_counts(structure: &WordBuffer) -> Counts {
+fn tdag_counts(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
     let words = structure.words();
     let bl = structure.depth().brick_level();
     if bl == 0 {
@@ -561,7 +576,8 @@ fn tdag_counts(structure: &WordBuffer) -> Counts {
     }
     // The root's voxels (a 32-bit sum: a structure of more gets no buffer).
     let voxels = node_voxels[0].iter().flatten().fold(0u32, |a, &v| a.saturating_add(v));
-    let mut fill = RankTableFill::new(StructureKind::Tdag, rank_table_level(structure.depth(), u64::from(voxels)));
+    let level = table_level.unwrap_or_else(|| rank_table_level(structure.depth(), u64::from(voxels)));
+    let mut fill = RankTableFill::new(StructureKind::Tdag, level);
     let entry = TDAG_COUNT_ENTRY_WORDS as usize;
     let mut table = vec![0u32; bl as usize * entry];
     let mut fields = Bits::new();
@@ -695,25 +711,18 @@ mod tests {
     }
 
     /// A node's rank, at every level above, at and below the rank table's, is its first voxel's
-    /// index in Morton order — the rank table's levels from 1 to its deepest.
+    /// index in Morton order, with the table at every level it may take.
     #[test]
     fn node_ranks_are_their_first_voxels_at_every_level() {
         use crate::trace::kernel::voxel_rank;
-        // (depth, voxels drawn, seed, every how many voxels checked, the table's level, whether
-        // the table's cells are left empty in thirds: a node above the table's level whose first
-        // cell there is empty has the voxels before that cell as its rank)
-        let cases = [
-            (2, 20, 5, 1, 0, false),
-            (3, 40, 6, 1, 1, false),
-            (5, 3000, 7, 1, 2, false),
-            (7, 20_000, 8, 7, 3, false),
-            (8, 60_000, 10, 3, 3, true),
-            (8, 700_000, 9, 997, 5, false),
-        ];
-        for (depth, n, seed, every, want_k, sparse) in cases {
+        // (depth, voxels drawn, seed, every how many voxels checked, whether the cells of level 2
+        // are left empty in thirds: a node above the table's level whose first cell there is empty
+        // has the voxels before that cell as its rank)
+        let cases = [(2, 20, 5, 1, false), (3, 40, 6, 1, false), (5, 3000, 7, 1, true), (7, 20_000, 8, 7, true)];
+        for (depth, n, seed, every, sparse) in cases {
             let mut voxels = random_voxels(depth, n, seed);
             if sparse {
-                let shift = 3 * (depth - want_k);
+                let shift = 3 * (depth - 2);
                 let kept = voxels.codes().iter().copied().filter(|&c| (c >> shift) % 3 != 0).collect();
                 voxels = VoxelSet::from_unsorted(Depth::new(depth).unwrap(), kept).unwrap();
             }
@@ -724,30 +733,39 @@ mod tests {
                 WordBuffer::from_dag(&dag).unwrap(),
                 WordBuffer::from_tdag(&Tdag::from_dag(&dag)).unwrap(),
             ];
-            let k = rank_table_level(Depth::new(depth).unwrap(), voxels.len() as u64);
-            assert_eq!(k, want_k, "depth {depth}, {} voxels", voxels.len());
             let codes = voxels.codes();
-            for s in &structures {
-                let buffer = AttributeBuffer::new(s, Some(&colours_for(voxels.len())), None).unwrap();
-                assert_eq!(buffer.words()[13], k, "{:?} depth {depth}: the table's level", s.kind());
-                for &code in codes.iter().step_by(every) {
-                    for level in 0..=depth {
-                        let shift = 3 * (depth - level);
-                        let first = code >> shift << shift;
-                        let want = codes.partition_point(|&c| c < first) as u32;
-                        let got = voxel_rank(
-                            s.words(),
-                            buffer.words(),
-                            morton::decode(first),
-                            level,
-                            depth,
-                            buffer.symmetric(),
-                        );
-                        assert_eq!(got, want, "{:?} depth {depth} level {level} (table at {k})", s.kind());
+            let bl = depth - 2;
+            for k in bl.min(1)..=bl.min(RANK_TABLE_MAX_LEVEL) {
+                for s in &structures {
+                    let colours = colours_for(voxels.len());
+                    let buffer = AttributeBuffer::with_table_level(s, Some(&colours), None, Some(k)).unwrap();
+                    assert_eq!(buffer.words()[13], k);
+                    for &code in codes.iter().step_by(every) {
+                        for level in 0..=depth {
+                            let shift = 3 * (depth - level);
+                            let first = code >> shift << shift;
+                            let want = codes.partition_point(|&c| c < first) as u32;
+                            let (w, a) = (s.words(), buffer.words());
+                            let got = voxel_rank(w, a, morton::decode(first), level, depth, buffer.symmetric());
+                            assert_eq!(got, want, "{:?} depth {depth} level {level} (table at {k})", s.kind());
+                        }
                     }
                 }
             }
         }
+    }
+
+    /// The table's level: the brick level, at most five, shallower for fewer voxels, at least 1.
+    #[test]
+    fn the_rank_tables_level_follows_the_voxels() {
+        let level = |depth, voxels| rank_table_level(Depth::new(depth).unwrap(), voxels);
+        assert_eq!(level(2, 50), 0, "the root is the brick");
+        assert_eq!(level(3, 1), 1);
+        assert_eq!(level(11, 11_555_229), 5, "Spot at 2048³");
+        assert_eq!(level(11, 8 << 20), 5);
+        assert_eq!(level(11, (8 << 20) - 1), 4);
+        assert_eq!(level(6, 11_242), 1, "Spot at 64³");
+        assert_eq!(level(4, u64::MAX >> 8), 2, "the brick level");
     }
 
     /// The kernel's decoder reads every codec's colours as the codec's own reader does.
