@@ -659,6 +659,17 @@ mod tests {
         VoxelSet::from_unsorted(Depth::new(depth).unwrap(), codes).unwrap()
     }
 
+    /// The SVO, the DAG and the TDAG of `voxels`, as word buffers.
+    fn every_structure(voxels: &VoxelSet) -> [WordBuffer; 3] {
+        let svo = Svo::build(voxels);
+        let dag = svo.reduce(Reducer::Hash);
+        [
+            WordBuffer::from_svo(&svo).unwrap(),
+            WordBuffer::from_dag(&dag).unwrap(),
+            WordBuffer::from_tdag(&Tdag::from_dag(&dag)).unwrap(),
+        ]
+    }
+
     fn colours_for(n: usize) -> EncodedColours {
         encode_colours(&(0..n).map(|i| [i as u8, (i >> 8) as u8, 7]).collect::<Vec<_>>())
     }
@@ -668,13 +679,7 @@ mod tests {
     fn ranks_are_morton_order_in_every_structure() {
         for (depth, n, seed) in [(2, 20, 1), (3, 60, 2), (5, 900, 3), (6, 3000, 4), (7, 5000, 5)] {
             let voxels = random_voxels(depth, n, seed);
-            let svo = Svo::build(&voxels);
-            let dag = svo.reduce(Reducer::Hash);
-            let structures = [
-                WordBuffer::from_svo(&svo).unwrap(),
-                WordBuffer::from_dag(&dag).unwrap(),
-                WordBuffer::from_tdag(&Tdag::from_dag(&dag)).unwrap(),
-            ];
+            let structures = every_structure(&voxels);
             let colours = colours_for(voxels.len());
             for s in &structures {
                 let buffer = AttributeBuffer::new(s, Some(&colours), None).unwrap();
@@ -726,13 +731,7 @@ mod tests {
                 let kept = voxels.codes().iter().copied().filter(|&c| (c >> shift) % 3 != 0).collect();
                 voxels = VoxelSet::from_unsorted(Depth::new(depth).unwrap(), kept).unwrap();
             }
-            let svo = Svo::build(&voxels);
-            let dag = svo.reduce(Reducer::Hash);
-            let structures = [
-                WordBuffer::from_svo(&svo).unwrap(),
-                WordBuffer::from_dag(&dag).unwrap(),
-                WordBuffer::from_tdag(&Tdag::from_dag(&dag)).unwrap(),
-            ];
+            let structures = every_structure(&voxels);
             let codes = voxels.codes();
             let bl = depth - 2;
             for k in bl.min(1)..=bl.min(RANK_TABLE_MAX_LEVEL) {
@@ -810,15 +809,9 @@ mod tests {
         use crate::trace::kernel::{attribute_first, attribute_header, count_table};
         for depth in [2, 5, 7] {
             let voxels = random_voxels(depth, 1500, 31);
-            let svo = Svo::build(&voxels);
-            let dag = svo.reduce(Reducer::Hash);
             let colours = colours_for(voxels.len());
             let normals = crate::EncodedNormals::new(&(0..voxels.len()).map(|i| (i % 5) as u16).collect::<Vec<_>>());
-            for s in [
-                WordBuffer::from_svo(&svo).unwrap(),
-                WordBuffer::from_dag(&dag).unwrap(),
-                WordBuffer::from_tdag(&Tdag::from_dag(&dag)).unwrap(),
-            ] {
+            for s in every_structure(&voxels) {
                 for (c, n) in [(Some(&colours), None), (None, Some(&normals)), (Some(&colours), Some(&normals))] {
                     let buffer = AttributeBuffer::new(&s, c, n).unwrap();
                     let (w, d) = (buffer.words(), buffer.directory());
