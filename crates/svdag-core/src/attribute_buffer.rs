@@ -59,9 +59,9 @@ pub const ATTRIBUTE_HEADER_WORDS: u32 = 14;
 pub const RANK_TABLE_MAX_LEVEL: u32 = 5;
 
 /// The fewest voxels a rank table's cell stands for on average: a structure of few voxels gets a
-/// shallower table, so that its table takes at most a word for every 128 voxels (a TDAG's, 85),
-/// under a third of a bit a voxel — nothing beside its colours (a small model is traced fast
-/// without it).
+/// shallower table, so that its table takes at most a word for every 128 voxels (a TDAG's, 85):
+/// a quarter of a bit a voxel (three eighths), little beside its colours (a small model is
+/// traced fast without a deep table).
 pub const RANK_TABLE_VOXELS_PER_CELL: u64 = 256;
 
 /// The level of the rank table of a structure of depth `depth` with `voxels` voxels: its brick
