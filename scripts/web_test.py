@@ -127,16 +127,17 @@ class WebDriver:
     def canvas_png(self) -> np.ndarray:
         # chromedriver gives the renderer 10 s to answer a screenshot, which a loaded machine (the
         # page tracing frame after frame on SwiftShader) can miss: that error alone is retried,
-        # twice, after a pause; any other, or a third timeout, fails the test.
-        for attempt in range(3):
+        # four times, after a pause; any other, or a fifth timeout, fails the test.
+        attempts = 5
+        for attempt in range(attempts):
             try:
                 png = base64.b64decode(self.s("GET", f"/element/{self.element('#svdag-canvas')}/screenshot"))
                 break
             except RuntimeError as e:
-                if "Timed out receiving message from renderer" not in str(e) or attempt == 2:
+                if "Timed out receiving message from renderer" not in str(e) or attempt == attempts - 1:
                     raise
                 print(f"screenshot: the renderer did not answer in time ({attempt + 1}); again", file=sys.stderr)
-                time.sleep(2)
+                time.sleep(5)
         return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
 
     def quit(self):
