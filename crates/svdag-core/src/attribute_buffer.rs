@@ -399,8 +399,8 @@ fn pointer_rank_table(structure: &WordBuffer, fields: &PointerFields) -> RankTab
         let mask = words[node as usize] & crate::HEADER_MASK_BITS;
         for slot in 0..8 {
             let child = code << 3 | slot as usize;
-            if mask & 1 << slot != 0 {
-                let pointer = node + 1 + (mask & ((1 << slot) - 1)).count_ones();
+            if has_child(mask, slot) {
+                let pointer = node + 1 + child_rank(mask, slot);
                 visit(words, voxels, fill, words[pointer as usize], level + 1, child);
             } else {
                 fill.empty(level + 1, child);
@@ -493,7 +493,7 @@ impl PointerFields {
         // Voxels of every node by its word, bricks included.
         let mut voxels = vec![0u32; words.len()];
         for &b in layout.node_starts.get(bl).into_iter().flatten() {
-            voxels[b as usize] = words[b as usize].count_ones() + words[b as usize + 1].count_ones();
+            voxels[b as usize] = brick_voxels(words, b);
         }
         let mut widest = vec![0u32; bl];
         for (l, level) in layout.node_starts[..bl].iter().enumerate().rev() {
@@ -525,6 +525,17 @@ impl PointerFields {
     }
 }
 
+/// Voxels of the brick whose first word is `b` (the set bits of its two words).
+fn brick_voxels(words: &[u32], b: u32) -> u32 {
+    words[b as usize].count_ones() + words[b as usize + 1].count_ones()
+}
+
+/// The voxels of the TDAG node of code `code` (its class in the low bits, then its index in the
+/// class) at `level`, from `node_voxels` (per level, per class, per node).
+fn tdag_node_voxels(node_voxels: &[Vec<Vec<u32>>], level: u32, code: u32) -> u32 {
+    node_voxels[level as usize][(code & ((1 << TDAG_CLASS_BITS) - 1)) as usize][(code >> TDAG_CLASS_BITS) as usize]
+}
+
 /// A TDAG's counts and rank table. The counts: per interior level a table entry (the level's
 /// field width, 0 above the rank table's level, then the bit position of each class's fields),
 /// then, class by class, node by node, each stored child reference's voxels, counted bottom-up
@@ -539,10 +550,6 @@ fn tdag_counts(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
         return Counts { fields: Vec::new(), table: fill.table, table_level: 0 };
     }
     let classes = TDAG_CLASSES as usize;
-    let brick_voxels = |i: u32| {
-        let b = tdag_brick(bl, i) as usize;
-        words[b].count_ones() + words[b + 1].count_ones()
-    };
     // Per level, per class: each reference's voxels, and each node's.
     let mut per_level: Vec<Vec<Vec<u32>>> = vec![Vec::new(); bl as usize];
     let mut node_voxels: Vec<Vec<Vec<u32>>> = vec![Vec::new(); bl as usize];
@@ -559,11 +566,9 @@ fn tdag_counts(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
                 for rank in 0..mask.count_ones() {
                     let child = tdag_child(words, w, pos, rank);
                     let v = if l + 1 == bl {
-                        brick_voxels(child)
+                        brick_voxels(words, tdag_brick(bl, child))
                     } else {
-                        let code = child >> TDAG_SYMMETRY_BITS;
-                        node_voxels[l as usize + 1][(code & ((1 << TDAG_CLASS_BITS) - 1)) as usize]
-                            [(code >> TDAG_CLASS_BITS) as usize]
+                        tdag_node_voxels(&node_voxels, l + 1, child >> TDAG_SYMMETRY_BITS)
                     };
                     refs[c as usize].push(v);
                     total += v;
@@ -624,15 +629,13 @@ fn tdag_rank_cells(
         if level + 1 == bl {
             // An oriented brick, stored as its parent sees it: the parent's map.
             let b = tdag_brick(bl, child);
-            let voxels = words[b as usize].count_ones() + words[b as usize + 1].count_ones();
-            fill.cell(cell, &[b, map], voxels);
+            fill.cell(cell, &[b, map], brick_voxels(words, b));
             continue;
         }
         let child_map = child_map(map, child & 63);
         let child_code = child >> TDAG_SYMMETRY_BITS;
         if level + 1 == fill.level {
-            let voxels = node_voxels[level as usize + 1][(child_code & ((1 << TDAG_CLASS_BITS) - 1)) as usize]
-                [(child_code >> TDAG_CLASS_BITS) as usize];
+            let voxels = tdag_node_voxels(node_voxels, level + 1, child_code);
             fill.cell(cell, &[child_code, child_map], voxels);
         } else {
             let node = tdag_node(words, level + 1, child_code);
