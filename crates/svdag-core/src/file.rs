@@ -174,6 +174,13 @@ impl SvdagFile {
     /// A file of `buffer` placed in `frame`; its voxel count is counted from the buffer.
     pub fn new(frame: GridFrame, buffer: WordBuffer) -> SvdagFile {
         let voxels = buffer.voxel_count();
+        SvdagFile::counted(frame, buffer, voxels)
+    }
+
+    /// [`SvdagFile::new`] of a buffer known to hold `voxels` voxels (a model's count: counting
+    /// them again took a few per cent of a build).
+    pub(crate) fn counted(frame: GridFrame, buffer: WordBuffer, voxels: u64) -> SvdagFile {
+        debug_assert_eq!(buffer.voxel_count(), voxels, "the buffer holds the voxels it is said to");
         SvdagFile { frame, voxels, buffer, colours: None, normals: None, part: None }
     }
 

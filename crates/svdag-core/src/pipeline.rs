@@ -232,14 +232,32 @@ impl Model {
         timings: Timings,
         budget: &MemoryBudget,
     ) -> Result<Model> {
+        let stats = Model::dag_stats(name, &frame, &dag, timings, budget)?;
+        Ok(Model::with_stats(kind, frame, (voxels, svo), buffer, stats))
+    }
+
+    /// The statistics of a model of `dag` in `frame` (without the TDAG's figures), once its TDAG
+    /// is known to fit `budget`.
+    fn dag_stats(name: String, frame: &GridFrame, dag: &Dag, timings: Timings, budget: &MemoryBudget) -> Result<Stats> {
         // The TDAG is made later, when asked for, but whether it fits is known now: a DAG read
         // from a file may be far larger than what made it.
         let dag_nodes = dag.levels().interior_levels().iter().map(|l| l.len() as u64).sum::<u64>()
             + dag.levels().bricks().len() as u64;
         budget.check(BudgetedWork::Tdag, &name, budget::tdag_bytes(dag_nodes))?;
-        let mut stats = Stats::without_tdag(name, &dag, timings);
-        stats.frame = crate::stats::FrameStats::of(&frame, dag.depth());
-        Ok(Model {
+        let mut stats = Stats::without_tdag(name, dag, timings);
+        stats.frame = crate::stats::FrameStats::of(frame, dag.depth());
+        Ok(stats)
+    }
+
+    /// The model of the DAG words `buffer`, whose statistics ([`Model::dag_stats`]) are `stats`.
+    fn with_stats(
+        kind: InputKind,
+        frame: GridFrame,
+        (voxels, svo): (Option<VoxelSet>, Option<Svo>),
+        buffer: WordBuffer,
+        stats: Stats,
+    ) -> Model {
+        Model {
             kind,
             frame,
             voxels,
@@ -250,7 +268,7 @@ impl Model {
             colours: None,
             normals: None,
             colour_note: None,
-        })
+        }
     }
 
     /// The input's name, as given (the path, or the name a mesh was built under).
@@ -444,7 +462,7 @@ impl Model {
 
     /// The structure of `kind` as an `.svdag` file in the model's frame.
     pub fn to_file(&self, kind: StructureKind, budget: &MemoryBudget) -> Result<SvdagFile> {
-        SvdagFile::new(self.frame, self.structure_buffer(kind, budget)?)
+        SvdagFile::counted(self.frame, self.structure_buffer(kind, budget)?, self.stats.voxels)
             .with_attributes(self.colours.clone(), self.normals.clone())
     }
 
@@ -847,19 +865,21 @@ pub fn build_mesh(
             })?;
             let dag =
                 timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
-            // The words, and what the colours' counts will take of them, while the colours are
-            // still being computed.
+            // The words, what the colours' counts will take of them and the statistics, while
+            // the colours are still being computed (the timings are filled in after).
             let buffer = encode_dag(&dag, &mut t, progress)?;
             let count_words = coloured.then(|| crate::attribute_buffer::count_words_of(&buffer)).flatten();
-            Ok((svo, (dag, buffer), count_words))
+            let stats = Model::dag_stats(name.clone(), &frame, &dag, Timings::default(), &options.budget)?;
+            Ok((svo, buffer, stats, count_words))
         },
     );
     drop(surface);
     drop(mesh);
     let (colours, psnr, normals, colours_ms) = attributes?;
-    let (svo, dag, count_words) = structures?;
+    let (svo, buffer, mut stats, count_words) = structures?;
     t.colours = colours_ms;
-    let mut model = Model::with_buffer(name, InputKind::Mesh, frame, (voxels, Some(svo)), dag, t, &options.budget)?;
+    stats.timings_ms = t;
+    let mut model = Model::with_stats(InputKind::Mesh, frame, (voxels, Some(svo)), buffer, stats);
     model.set_counted_colours(colours, psnr, count_words);
     model.set_normals(normals);
     model.colour_note = note;
