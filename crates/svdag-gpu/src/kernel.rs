@@ -401,14 +401,38 @@ impl Variant {
     }
 }
 
+/// The kernel's shader module, compiled without the loop bounds that wgpu would add to it: a
+/// counter and a test in every iteration of every loop (so that a driver cannot take an endless
+/// loop for unreachable code), which on lavapipe cost 7 % of every frame, grey or coloured
+/// (BENCHMARKS.md, issue 11). Every other check stays, the buffers' bounds checks among them.
+fn kernel_module(device: &wgpu::Device, source: String) -> wgpu::ShaderModule {
+    let desc = wgpu::ShaderModuleDescriptor {
+        label: Some("svdag traversal"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    };
+    let checks = wgpu::ShaderRuntimeChecks { force_loop_bounding: false, ..wgpu::ShaderRuntimeChecks::checked() };
+    // SAFETY: `create_shader_module_trusted` asks, of a shader compiled without loop bounding,
+    // that none of its loops be endless (with the other checks on, that is all it asks). The
+    // kernel's loops, which the test `the_kernels_loops_are_the_bounded_ones` (tests/wgsl.rs)
+    // counts, function by function, so that a new one fails it until its bound is named here:
+    // - `trace`'s walk: `steps` grows by one an iteration, and the test at its top, which every
+    //   iteration passes through (`continue` included), leaves it once `steps > MAX_STEPS`;
+    // - `trace`'s climb (the advance to the next child): an iteration that does not leave goes
+    //   one level up, and it leaves at level 0;
+    // - the `for` loops of `rank_table_cell`, `voxel_rank` (attributes.wgsl) and `shade`'s
+    //   ambient occlusion: a `u32` counter that grows by one an iteration, and nothing else,
+    //   against a bound fixed before the loop (at most 2^32 iterations).
+    #[allow(unsafe_code)]
+    unsafe {
+        device.create_shader_module_trusted(desc, checks)
+    }
+}
+
 impl Kernel {
     fn new(device: &wgpu::Device, variant: Variant) -> Kernel {
         let Variant { split, symmetric, attribute_kinds } = variant;
         let word_bindings = if split { MAX_WORD_BINDINGS as u32 } else { 1 };
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("svdag traversal"),
-            source: wgpu::ShaderSource::Wgsl(crate::kernel_wgsl(split, symmetric, attribute_kinds).into()),
-        });
+        let module = kernel_module(device, crate::kernel_wgsl(split, symmetric, attribute_kinds));
         let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,

@@ -10,7 +10,7 @@
 //! function by function, so GPU and CPU results can be compared pixel for pixel. wgpu's
 //! validation and out-of-memory errors come back as [`GpuError`]s, not panics.
 #![deny(missing_docs)]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)] // One use, with its reason: `kernel::kernel_module`.
 
 mod compositor;
 mod context;

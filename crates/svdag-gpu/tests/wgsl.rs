@@ -135,3 +135,45 @@ fn params_layout_matches_naga() {
         .params(svdag_core::Depth::new(5).unwrap());
     assert_eq!(p.to_bytes().len(), *span as usize);
 }
+
+/// The loops (WGSL `loop` and `for`) in `block` and the blocks inside it.
+fn loops_in(block: &naga::Block) -> usize {
+    block
+        .iter()
+        .map(|statement| match statement {
+            naga::Statement::Loop { body, continuing, .. } => 1 + loops_in(body) + loops_in(continuing),
+            naga::Statement::Block(b) => loops_in(b),
+            naga::Statement::If { accept, reject, .. } => loops_in(accept) + loops_in(reject),
+            naga::Statement::Switch { cases, .. } => cases.iter().map(|c| loops_in(&c.body)).sum(),
+            _ => 0,
+        })
+        .sum()
+}
+
+/// The kernel is compiled without wgpu's loop bounds (`kernel_module` in src/kernel.rs), whose
+/// safety rests on every loop of it ending: its comment names each loop's bound. These are the
+/// loops it names, function by function, in every variant; a loop added anywhere fails this
+/// until its bound is checked and named there.
+#[test]
+fn the_kernels_loops_are_the_bounded_ones() {
+    let named: &[(&str, usize)] = &[("trace", 2), ("rank_table_cell", 1), ("voxel_rank", 5), ("shade", 1)];
+    for split in [false, true] {
+        for symmetric in [false, true] {
+            for attributes in 0..4 {
+                let source = svdag_gpu::kernel_wgsl(split, symmetric, attributes);
+                let module = naga::front::wgsl::parse_str(&source).expect("the kernel parses");
+                let functions = module.functions.iter().map(|(_, f)| (f.name.as_deref().unwrap_or("?"), &f.body));
+                let entries = module.entry_points.iter().map(|e| (e.name.as_str(), &e.function.body));
+                for (name, body) in functions.chain(entries) {
+                    let loops = loops_in(body);
+                    let expected = named.iter().find(|(n, _)| *n == name).map_or(0, |&(_, n)| n);
+                    assert_eq!(
+                        loops, expected,
+                        "`{name}` has {loops} loops where kernel_module's reason names {expected} (split {split}, \
+                         symmetric {symmetric}, attributes {attributes}): check that a new loop ends, and name its bound there"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -6,6 +6,7 @@
 //! wheel needs no NumPy at build time and one abi3 build serves every CPython from 3.9 on. Every
 //! core error becomes `svdag.SvdagError` carrying the core's message; arguments the core never
 //! sees (an unknown mode name, a ragged array) raise `ValueError`.
+#![forbid(unsafe_code)]
 
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};

@@ -2,6 +2,7 @@
 //! progress bars ([`progress`]), PNG output ([`png`]), the egui viewer ([`viewer`]) and the
 //! bundled default model ([`default_model`]). In the browser build (`wasm32`) only the viewer,
 //! the model and the page's side (the `web` and `web_worker` modules) are compiled.
+#![forbid(unsafe_code)]
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;

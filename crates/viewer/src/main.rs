@@ -1,4 +1,5 @@
 //! The `svdag` command.
+#![forbid(unsafe_code)]
 
 #[cfg(not(target_arch = "wasm32"))]
 use std::process::ExitCode;
