@@ -403,7 +403,7 @@ impl Variant {
 
 /// The kernel's shader module, compiled without the loop bounds that wgpu would add to it: a
 /// counter and a test in every iteration of every loop (so that a driver cannot take an endless
-/// loop for unreachable code), which on lavapipe cost 7 % of every frame, grey or coloured
+/// loop for unreachable code), which on lavapipe cost 5–9 % of every frame, grey or coloured
 /// (BENCHMARKS.md, issue 11). Every other check stays, the buffers' bounds checks among them.
 fn kernel_module(device: &wgpu::Device, source: String) -> wgpu::ShaderModule {
     let desc = wgpu::ShaderModuleDescriptor {
