@@ -31,6 +31,8 @@ const TDAG_COUNT_ENTRY_WORDS: u32 = 23u;
 const ATTRIBUTE_COLOURS: u32 = 1u;
 const ATTRIBUTE_NORMALS: u32 = 2u;
 const COLOUR_BLOCK_VOXELS: u32 = 64u;
+const BLOCK_RECORD_SHIFT: u32 = 3u;
+const BLOCK_RECORD_WIDTH_MASK: u32 = 7u;
 const ATTRIBUTE_HEADER_WORDS: u32 = 14u;
 
 // Word `i` of the attribute buffer.
@@ -184,8 +186,9 @@ const COLOUR_DESCRIPTOR: u32 = 2u;
 const NORMAL_DESCRIPTOR: u32 = 7u;
 
 // The 24-bit value at rank `rank` of the values described at header word `desc` (codec 0 rgb8,
-// 1 palette, 2 block palette, 3 raw 16-bit normal codes; the start of the words; the three
-// region starts).
+// 1 palette, 2 block palette in the tracer's block layout, 3 raw 16-bit normal codes; the start
+// of the words; the region starts): a block palette's record holds a block of one colour's
+// value, else where the block's indices and values are and the indices' width.
 fn attribute_value(desc: u32, rank: u32) -> u32 {
     let codec = attribute_header(desc);
     let at = attribute_header(desc + 1u);
@@ -195,17 +198,19 @@ fn attribute_value(desc: u32, rank: u32) -> u32 {
     if (codec == 3u) {
         return attribute_bits(at, rank * 16u, 16u);
     }
-    let pbits = bits_for(attribute_first(desc));
-    var p = 0u;
     if (codec == 1u) {
-        p = attribute_bits(at + attribute_header(desc + 2u), rank * pbits, pbits);
-    } else {
-        let record = at + attribute_header(desc + 2u) + 3u * (rank / COLOUR_BLOCK_VOXELS);
-        let kbits = bits_for(attribute_word(record + 2u));
-        let j = attribute_bits(at + attribute_header(desc + 4u), attribute_word(record + 1u) + (rank % COLOUR_BLOCK_VOXELS) * kbits, kbits);
-        p = attribute_bits(at + attribute_header(desc + 3u), attribute_word(record) + j * pbits, pbits);
+        let pbits = bits_for(attribute_first(desc));
+        let p = attribute_bits(at + attribute_header(desc + 2u), rank * pbits, pbits);
+        return attribute_word(at + 1u + p);
     }
-    return attribute_word(at + 1u + p);
+    let record = attribute_word(at + attribute_header(desc + 2u) + rank / COLOUR_BLOCK_VOXELS);
+    let kbits = record & BLOCK_RECORD_WIDTH_MASK;
+    if (kbits == 0u) {
+        return record >> BLOCK_RECORD_SHIFT;
+    }
+    let block = at + attribute_header(desc + 3u) + (record >> BLOCK_RECORD_SHIFT);
+    let j = attribute_bits(block, (rank % COLOUR_BLOCK_VOXELS) * kbits, kbits);
+    return attribute_word(block + 2u * kbits + j);
 }
 
 // The colour at rank `rank`, as [0, 1] sRGB values.

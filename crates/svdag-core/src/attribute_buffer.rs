@@ -13,7 +13,9 @@
 //!   ([`ATTRIBUTE_HEADER_WORDS`]), then two five-word descriptors, the colours' (words 2–6) and the
 //!   normals' (words 7–11): the codec's id ([`NO_ATTRIBUTE`] for none), the start of its words,
 //!   and the codec's three region starts relative to them (`Palette`: the indices;
-//!   `BlockPalette`: block records, block colours, indices; see [`EncodedColours`]; the normals'
+//!   `BlockPalette`: block records, block data, in the tracer's block layout, which the buffer
+//!   makes from the stored one: a block of one colour's record holds the colour, any other's
+//!   where its indices and colours are; see [`EncodedColours`]; the normals'
 //!   16-bit octahedral codes are stored by the same codecs or as they are, codec
 //!   [`NORMALS_RAW16`](crate::NORMALS_RAW16), [`EncodedNormals`]); then the first word of the
 //!   rank table and its level;
@@ -38,7 +40,8 @@
 //!   node word; a TDAG's child code, or oriented brick's word at the brick level, and slot map:
 //!   two words a cell, or three), so that a hit's walk starts at level `K` instead of the root.
 //!   The count fields of the levels above `K` are then never read and take no bits (width 0);
-//! - the colours' words ([`EncodedColours::words`]), then the normals'.
+//! - the colours' words ([`EncodedColours::words`], a block palette's in the tracer's block
+//!   layout), then the normals'.
 
 use crate::colours::Bits;
 use crate::encode::WordBuffer;
@@ -98,7 +101,7 @@ pub const ATTRIBUTE_DIRECTORY_WORDS: u32 =
     ATTRIBUTE_HEADER_WORDS + 2 + TDAG_COUNT_ENTRY_WORDS * (crate::Depth::MAX - 2);
 
 /// An attribute's codec id, region starts and words, as the buffer lays them out.
-type Part<'a> = (u32, [usize; 3], &'a [u32]);
+type Part<'a> = (u32, [usize; 3], std::borrow::Cow<'a, [u32]>);
 
 /// The most words an attribute buffer may have: its bit positions stay below `2^32`, as the
 /// kernel computes them in `u32`.
@@ -167,18 +170,19 @@ impl AttributeBuffer {
             return Err(too_large(0));
         }
         let Counts { fields: counts, table, table_level } = counts_of(structure, table_level);
-        // Each attribute: its codec, regions and words.
-        let parts: [Option<Part<'_>>; 2] = [
-            colours.map(|c| (c.codec.id(), c.region_starts(), &c.words[..])),
-            normals.map(|n| (n.codec_id(), n.region_starts(), n.words())),
-        ];
         let total = u64::from(ATTRIBUTE_HEADER_WORDS)
             + counts.len() as u64
             + table.len() as u64
-            + parts.iter().flatten().map(|p| p.2.len() as u64).sum::<u64>();
+            + colours.map_or(0, EncodedColours::tracer_len)
+            + normals.map_or(0, EncodedNormals::tracer_len);
         if total > ATTRIBUTE_BUFFER_MAX_WORDS {
             return Err(too_large(total));
         }
+        // Each attribute: its codec, regions and words as the tracer reads them.
+        let parts: [Option<Part<'_>>; 2] = [
+            colours.map(|c| (c.codec.id(), c.region_starts(), c.tracer_words())),
+            normals.map(|n| (n.codec_id(), n.region_starts(), n.tracer_words())),
+        ];
         let mut words = Vec::with_capacity(total as usize);
         words.extend([voxels as u32, ATTRIBUTE_HEADER_WORDS]);
         let table_start = ATTRIBUTE_HEADER_WORDS + counts.len() as u32;
@@ -360,7 +364,7 @@ pub(crate) fn count_words_of(structure: &WordBuffer) -> Option<u64> {
 /// ([`Error::TooLargeForAttributes`]).
 pub(crate) fn count_bytes_with(count_words: Option<u64>, colours: &EncodedColours) -> Option<u64> {
     let counts = count_words?;
-    let total = u64::from(ATTRIBUTE_HEADER_WORDS) + counts + colours.words.len() as u64;
+    let total = u64::from(ATTRIBUTE_HEADER_WORDS) + counts + colours.tracer_len();
     (total <= ATTRIBUTE_BUFFER_MAX_WORDS).then_some(4 * counts)
 }
 
@@ -647,7 +651,9 @@ fn tdag_rank_cells(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{ColourCodec, Depth, Reducer, Svo, Tdag, VoxelSet, encode_colours, encode_colours_with, morton};
+    use crate::{
+        BLOCK_VOXELS, ColourCodec, Depth, Reducer, Svo, Tdag, VoxelSet, encode_colours, encode_colours_with, morton,
+    };
 
     fn random_voxels(depth: u32, n: usize, seed: u64) -> VoxelSet {
         let mut x = seed;
@@ -770,26 +776,74 @@ mod tests {
         assert_eq!(level(4, u64::MAX >> 8), 2, "the brick level");
     }
 
-    /// The kernel's decoder reads every codec's colours as the codec's own reader does.
+    /// The kernel's decoder reads every codec's colours as the codec's own reader does: blocks
+    /// of many colours, of every index width, and of one colour (which the tracer's block layout
+    /// keeps in the record), a last block cut short.
     #[test]
     fn the_kernel_decodes_every_codec() {
         let voxels = random_voxels(6, 2000, 21);
+        assert_ne!(voxels.len() % BLOCK_VOXELS, 0, "a last block cut short");
         let dag = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash)).unwrap();
         let mut x = 5u32;
-        let colours: Vec<[u8; 3]> = (0..voxels.len())
+        let mut random = || {
+            x = x.wrapping_mul(1103515245).wrapping_add(12345);
+            [(x >> 24) as u8, (x >> 16) as u8, (x >> 8) as u8]
+        };
+        // Runs of a few colours, as a texture gives.
+        let mixed: Vec<[u8; 3]> = (0..voxels.len()).map(|i| if i % 7 < 4 { random() } else { [10, 20, 30] }).collect();
+        // Block b of 64 voxels draws from 2^(b % 8) colours (one colour, then widths 1 to 7).
+        let widths: Vec<[u8; 3]> = (0..voxels.len())
             .map(|i| {
-                x = x.wrapping_mul(1103515245).wrapping_add(12345);
-                // Runs of a few colours, as a texture gives.
-                if i % 7 < 4 { [(x >> 24) as u8, (x >> 16) as u8, (x >> 8) as u8] } else { [10, 20, 30] }
+                let kinds = 1u32 << ((i / BLOCK_VOXELS) % 8);
+                let c = (i as u32).wrapping_mul(2654435761) % kinds;
+                [c as u8, (i / BLOCK_VOXELS) as u8, 0xff]
             })
             .collect();
-        for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
-            let encoded = encode_colours_with(&colours, codec).unwrap();
-            let buffer = AttributeBuffer::new(&dag, Some(&encoded), None).unwrap();
-            for (i, c) in colours.iter().enumerate() {
-                let got = crate::trace::kernel::voxel_colour(buffer.words(), i as u32);
-                assert_eq!(got, c.map(|v| v as f32 * (1.0 / 255.0)), "{codec:?} voxel {i}");
+        for colours in [&mixed, &widths] {
+            for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
+                let encoded = encode_colours_with(colours, codec).unwrap();
+                let buffer = AttributeBuffer::new(&dag, Some(&encoded), None).unwrap();
+                assert_eq!(
+                    buffer.words().len() as u64,
+                    u64::from(buffer.words()[3]) + encoded.tracer_len(),
+                    "the colours' words come last, as long as reckoned"
+                );
+                for (i, c) in colours.iter().enumerate() {
+                    let got = crate::trace::kernel::voxel_colour(buffer.words(), i as u32);
+                    assert_eq!(got, c.map(|v| v as f32 * (1.0 / 255.0)), "{codec:?} voxel {i}");
+                }
             }
+        }
+    }
+
+    /// Normals stored by the block palette read back through the tracer's block layout as the
+    /// codes they are, beside colours stored by it too.
+    #[test]
+    fn the_kernel_decodes_block_palette_normals() {
+        let voxels = random_voxels(6, 2000, 22);
+        let dag = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash)).unwrap();
+        // Blocks of one code and blocks of three, from many codes.
+        let codes: Vec<u16> = (0..voxels.len())
+            .map(|i| {
+                let b = (i / BLOCK_VOXELS) as u16;
+                if b.is_multiple_of(2) { b.wrapping_mul(1000) } else { b.wrapping_mul(1000) + (i % 3) as u16 }
+            })
+            .collect();
+        let normals = crate::EncodedNormals::new(&codes);
+        assert_eq!(normals.codec_name(), "block_palette");
+        let colours = encode_colours_with(&colours_for(voxels.len()).decode(), ColourCodec::BlockPalette).unwrap();
+        let buffer = AttributeBuffer::new(&dag, Some(&colours), Some(&normals)).unwrap();
+        for (i, &code) in codes.iter().enumerate() {
+            let got = crate::trace::kernel::attribute_value(
+                buffer.words(),
+                crate::trace::kernel::NORMAL_DESCRIPTOR,
+                i as u32,
+            );
+            assert_eq!(got, u32::from(code), "voxel {i}");
+            assert_eq!(
+                crate::trace::kernel::voxel_colour(buffer.words(), i as u32),
+                colours.get(i as u64).unwrap().map(|v| v as f32 * (1.0 / 255.0))
+            );
         }
     }
 

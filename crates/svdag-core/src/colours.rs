@@ -18,6 +18,10 @@
 /// Voxels of a block of [`ColourCodec::BlockPalette`].
 pub const BLOCK_VOXELS: usize = 64;
 
+/// Low bits of a record of the tracer's block layout ([`EncodedColours::tracer_words`]) that
+/// hold the block's index width (0 for a block of one colour, which the record holds above them).
+pub(crate) const TRACER_RECORD_SHIFT: u32 = 3;
+
 /// How an array of colours is stored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -619,15 +623,111 @@ impl EncodedColours {
         }
     }
 
-    /// Where the codec's regions start in the words, as the kernel finds them: `Palette` the
-    /// indices; `BlockPalette` the block records, the blocks' colours and the indices; zero for
-    /// the rest.
+    /// Where the codec's regions start in the tracer's words ([`tracer_words`](Self::tracer_words)),
+    /// as the kernel finds them: `Palette` the indices; `BlockPalette` the block records and the
+    /// blocks' data; zero for the rest.
     pub(crate) fn region_starts(&self) -> [usize; 3] {
         match self.codec {
             ColourCodec::Rgb8 => [0; 3],
             ColourCodec::Palette => [1 + self.words.first().copied().unwrap_or(0) as usize, 0, 0],
-            ColourCodec::BlockPalette => self.regions,
+            ColourCodec::BlockPalette => [0, self.blocks(), 0],
         }
+    }
+
+    /// Words of the colours as the tracer reads them ([`tracer_words`](Self::tracer_words)),
+    /// without making them.
+    pub(crate) fn tracer_len(&self) -> u64 {
+        if self.codec != ColourCodec::BlockPalette {
+            return self.words.len() as u64;
+        }
+        let records = &self.words[self.regions[0]..];
+        let data: u64 = (0..self.blocks())
+            .map(|b| match u64::from(records[3 * b + 2]) {
+                1 => 0,
+                k => 2 * u64::from(bits_for(k)) + k,
+            })
+            .sum();
+        self.blocks() as u64 + data
+    }
+
+    /// Blocks of the block palette (of any codec's voxels).
+    fn blocks(&self) -> usize {
+        self.voxels.div_ceil(BLOCK_VOXELS as u64) as usize
+    }
+
+    /// The colours' words as the tracer reads them (the attribute buffer's, `docs/formats.md`):
+    /// as they are stored, but the block palette's in the **tracer's block layout**, where a
+    /// voxel's value takes one read in a block of one colour (most blocks of a textured model)
+    /// and three in any other, instead of six or seven through the palette. The layout: one
+    /// record a block, then the data region. A block of one colour holds the colour in its
+    /// record (`value << TRACER_RECORD_SHIFT`); any other holds the word offset of its data in
+    /// the data region and its index width `⌈log2 k⌉` (1 to 6: `offset << TRACER_RECORD_SHIFT |
+    /// width`), and its data is its 64 indices of that width (`2 × width` words, the last block's
+    /// padded with zeros), then its `k` values, one word each. The words are the stored ones'
+    /// values, so the file keeps the smaller palette layout and the buffer costs about as much
+    /// (Spot at 2048³: colours 4.07 MB stored, 3.4 MB for the tracer).
+    ///
+    /// The offsets fit their 29 bits as long as the whole buffer keeps below
+    /// [`ATTRIBUTE_BUFFER_MAX_WORDS`](crate::ATTRIBUTE_BUFFER_MAX_WORDS), which the buffer checks
+    /// (by [`tracer_len`](Self::tracer_len)) before it makes them.
+    pub(crate) fn tracer_words(&self) -> std::borrow::Cow<'_, [u32]> {
+        use rayon::prelude::*;
+        /// Blocks laid out by one task: their records, then their data.
+        const RUN: usize = 4096;
+        if self.codec != ColourCodec::BlockPalette {
+            return std::borrow::Cow::Borrowed(&self.words);
+        }
+        let blocks = self.blocks();
+        let runs: Vec<(Vec<u32>, Vec<u32>)> = (0..blocks.div_ceil(RUN))
+            .into_par_iter()
+            .map(|r| self.tracer_run(r * RUN..blocks.min(r * RUN + RUN)))
+            .collect();
+        let mut out = Vec::with_capacity(self.tracer_len() as usize);
+        // The runs' records, their data offsets moved past the runs' data before them.
+        let mut before = 0u32;
+        for (records, data) in &runs {
+            out.extend(records.iter().map(|&r| {
+                if r & ((1 << TRACER_RECORD_SHIFT) - 1) == 0 { r } else { r + (before << TRACER_RECORD_SHIFT) }
+            }));
+            before += data.len() as u32;
+        }
+        for (_, data) in &runs {
+            out.extend_from_slice(data);
+        }
+        debug_assert_eq!(out.len() as u64, self.tracer_len());
+        debug_assert!(u64::from(before) < 1 << (32 - TRACER_RECORD_SHIFT), "the offsets fit their bits");
+        std::borrow::Cow::Owned(out)
+    }
+
+    /// The records and data of `blocks` in the tracer's block layout, the data offsets counted
+    /// from the first block's data.
+    fn tracer_run(&self, blocks: std::ops::Range<usize>) -> (Vec<u32>, Vec<u32>) {
+        let [records, local, indices] = self.regions;
+        let w = &self.words;
+        let pbits = u64::from(bits_for(u64::from(w[0])));
+        let mut out = Vec::with_capacity(blocks.len());
+        let mut data = Vec::new();
+        for b in blocks {
+            let (at, idx, k) =
+                (u64::from(w[records + 3 * b]), u64::from(w[records + 3 * b + 1]), w[records + 3 * b + 2]);
+            let value = |j: u64| w[1 + read(&w[local..], at + j * pbits, pbits as u32) as usize];
+            if k == 1 {
+                debug_assert!(value(0) >> (32 - TRACER_RECORD_SHIFT) == 0, "values are 24 bits at most");
+                out.push(value(0) << TRACER_RECORD_SHIFT);
+                continue;
+            }
+            let kbits = bits_for(u64::from(k));
+            out.push((data.len() as u32) << TRACER_RECORD_SHIFT | kbits);
+            let len = (self.voxels - (b * BLOCK_VOXELS) as u64).min(BLOCK_VOXELS as u64);
+            // The block's indices are one run of bits in the index region: copied a word at a time.
+            let bits = len * u64::from(kbits);
+            data.extend((0..2 * u64::from(kbits)).map(|o| {
+                let n = bits.saturating_sub(32 * o).min(32) as u32;
+                read(&w[indices..], idx + 32 * o, n)
+            }));
+            data.extend((0..u64::from(k)).map(value));
+        }
+        (out, data)
     }
 
     /// Every colour, in voxel order.

@@ -160,11 +160,28 @@ impl EncodedNormals {
         }
     }
 
-    /// Where the codec's regions start in the words, as the kernel finds them (zero for raw codes).
+    /// Where the codec's regions start in the tracer's words, as the kernel finds them (zero for
+    /// raw codes).
     pub(crate) fn region_starts(&self) -> [usize; 3] {
         match &self.0 {
             Stored::Raw16 { .. } => [0; 3],
             Stored::Coded(c) => c.region_starts(),
+        }
+    }
+
+    /// The words as the tracer reads them ([`EncodedColours::tracer_words`]).
+    pub(crate) fn tracer_words(&self) -> std::borrow::Cow<'_, [u32]> {
+        match &self.0 {
+            Stored::Raw16 { words, .. } => std::borrow::Cow::Borrowed(words),
+            Stored::Coded(c) => c.tracer_words(),
+        }
+    }
+
+    /// Words of [`tracer_words`](Self::tracer_words), without making them.
+    pub(crate) fn tracer_len(&self) -> u64 {
+        match &self.0 {
+            Stored::Raw16 { words, .. } => words.len() as u64,
+            Stored::Coded(c) => c.tracer_len(),
         }
     }
 

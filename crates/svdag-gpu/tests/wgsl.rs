@@ -90,6 +90,8 @@ fn wgsl_constants_match_rust() {
     assert_eq!(constant(&m, "NORMAL_DESCRIPTOR"), U32(kernel::NORMAL_DESCRIPTOR));
     assert_eq!(constant(&m, "ATTRIBUTE_NORMALS"), U32(kernel::ATTRIBUTE_NORMALS));
     assert_eq!(constant(&m, "COLOUR_BLOCK_VOXELS"), U32(kernel::COLOUR_BLOCK_VOXELS));
+    assert_eq!(constant(&m, "BLOCK_RECORD_SHIFT"), U32(kernel::BLOCK_RECORD_SHIFT));
+    assert_eq!(constant(&m, "BLOCK_RECORD_WIDTH_MASK"), U32(kernel::BLOCK_RECORD_WIDTH_MASK));
     assert_eq!(constant(&m, "ATTRIBUTE_HEADER_WORDS"), U32(svdag_core::ATTRIBUTE_HEADER_WORDS));
     assert_eq!(constant(&m, "ATTRIBUTE_DIRECTORY_WORDS"), U32(svdag_core::ATTRIBUTE_DIRECTORY_WORDS));
     for mode in svdag_core::ShadeMode::ALL {

@@ -16,6 +16,10 @@ use super::{Hit, MISS, dot, scale};
 pub const TDAG_COUNT_ENTRY_WORDS: u32 = 1 + crate::TDAG_CLASSES;
 /// Voxels of a block of the block-palette codec.
 pub const COLOUR_BLOCK_VOXELS: u32 = crate::BLOCK_VOXELS as u32;
+/// Low bits of a block record (the tracer's block layout) that hold the block's index width.
+pub const BLOCK_RECORD_SHIFT: u32 = crate::colours::TRACER_RECORD_SHIFT;
+/// The mask of those bits.
+pub const BLOCK_RECORD_WIDTH_MASK: u32 = (1 << BLOCK_RECORD_SHIFT) - 1;
 
 /// `Params::attributes` bit: shade with the colours.
 pub const ATTRIBUTE_COLOURS: u32 = 1;
@@ -180,8 +184,9 @@ pub const COLOUR_DESCRIPTOR: u32 = 2;
 pub const NORMAL_DESCRIPTOR: u32 = 7;
 
 /// The 24-bit value at rank `rank` of the values described at header word `desc` (codec 0
-/// `Rgb8`, 1 `Palette`, 2 `BlockPalette`, 3 raw 16-bit normal codes; the start of the words; the
-/// three region starts).
+/// `Rgb8`, 1 `Palette`, 2 `BlockPalette` in the tracer's block layout, 3 raw 16-bit normal
+/// codes; the start of the words; the region starts): a block palette's record holds a block of
+/// one colour's value, else where the block's indices and values are and the indices' width.
 pub fn attribute_value(attributes: &[u32], desc: u32, rank: u32) -> u32 {
     let codec = attribute_header(attributes, desc);
     let at = attribute_header(attributes, desc + 1);
@@ -191,26 +196,19 @@ pub fn attribute_value(attributes: &[u32], desc: u32, rank: u32) -> u32 {
     if codec == 3 {
         return attribute_bits(attributes, at, rank * 16, 16);
     }
-    let pbits = bits_for(attribute_first(attributes, desc));
-    let p = if codec == 1 {
-        attribute_bits(attributes, at + attribute_header(attributes, desc + 2), rank * pbits, pbits)
-    } else {
-        let record = at + attribute_header(attributes, desc + 2) + 3 * (rank / COLOUR_BLOCK_VOXELS);
-        let kbits = bits_for(attribute_word(attributes, record + 2));
-        let j = attribute_bits(
-            attributes,
-            at + attribute_header(attributes, desc + 4),
-            attribute_word(attributes, record + 1) + (rank % COLOUR_BLOCK_VOXELS) * kbits,
-            kbits,
-        );
-        attribute_bits(
-            attributes,
-            at + attribute_header(attributes, desc + 3),
-            attribute_word(attributes, record) + j * pbits,
-            pbits,
-        )
-    };
-    attribute_word(attributes, at + 1 + p)
+    if codec == 1 {
+        let pbits = bits_for(attribute_first(attributes, desc));
+        let p = attribute_bits(attributes, at + attribute_header(attributes, desc + 2), rank * pbits, pbits);
+        return attribute_word(attributes, at + 1 + p);
+    }
+    let record = attribute_word(attributes, at + attribute_header(attributes, desc + 2) + rank / COLOUR_BLOCK_VOXELS);
+    let kbits = record & BLOCK_RECORD_WIDTH_MASK;
+    if kbits == 0 {
+        return record >> BLOCK_RECORD_SHIFT;
+    }
+    let block = at + attribute_header(attributes, desc + 3) + (record >> BLOCK_RECORD_SHIFT);
+    let j = attribute_bits(attributes, block, (rank % COLOUR_BLOCK_VOXELS) * kbits, kbits);
+    attribute_word(attributes, block + 2 * kbits + j)
 }
 
 /// The colour at rank `rank`, as `[0, 1]` sRGB values.
