@@ -21,6 +21,54 @@ fn png(w: u32, h: u32, texels: &[[u8; 3]]) -> Vec<u8> {
     out
 }
 
+/// Every PNG colour type decodes to the texels it holds: grey spread to RGB, a missing alpha
+/// opaque, 16-bit samples by their high byte, a palette expanded.
+#[test]
+fn every_png_colour_type_decodes_to_its_texels() {
+    use png::{BitDepth, ColorType};
+    let encode = |colour: ColorType, depth: BitDepth, data: &[u8], palette: Option<&[u8]>| {
+        let mut out = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut out, 2, 1);
+            enc.set_color(colour);
+            enc.set_depth(depth);
+            if let Some(p) = palette {
+                enc.set_palette(p.to_vec());
+            }
+            let mut writer = enc.write_header().unwrap();
+            writer.write_image_data(data).unwrap();
+        }
+        out
+    };
+    // (colour type, bit depth, the two pixels' samples, the palette, the texels wanted)
+    type Case<'a> = (ColorType, BitDepth, &'a [u8], Option<&'a [u8]>, [[u8; 4]; 2]);
+    let cases: [Case<'_>; 6] = [
+        (ColorType::Grayscale, BitDepth::Eight, &[7, 200], None, [[7, 7, 7, 255], [200, 200, 200, 255]]),
+        (ColorType::GrayscaleAlpha, BitDepth::Eight, &[7, 1, 200, 2], None, [[7, 7, 7, 1], [200, 200, 200, 2]]),
+        (ColorType::Rgb, BitDepth::Eight, &[1, 2, 3, 4, 5, 6], None, [[1, 2, 3, 255], [4, 5, 6, 255]]),
+        (ColorType::Rgba, BitDepth::Eight, &[1, 2, 3, 9, 4, 5, 6, 8], None, [[1, 2, 3, 9], [4, 5, 6, 8]]),
+        (
+            ColorType::Rgb,
+            BitDepth::Sixteen,
+            &[1, 0, 2, 0, 3, 0, 4, 0, 5, 0, 6, 0],
+            None,
+            [[1, 2, 3, 255], [4, 5, 6, 255]],
+        ),
+        (
+            ColorType::Indexed,
+            BitDepth::Eight,
+            &[1, 0],
+            Some(&[10, 20, 30, 40, 50, 60]),
+            [[40, 50, 60, 255], [10, 20, 30, 255]],
+        ),
+    ];
+    for (colour, depth, data, palette, want) in cases {
+        let bytes = encode(colour, depth, data, palette);
+        let t = Texture::from_png(Path::new("t"), "t.png", &bytes, &MemoryBudget::UNLIMITED).unwrap();
+        assert_eq!(t.texels, want, "{colour:?} {depth:?}");
+    }
+}
+
 #[test]
 fn srgb_round_trips_every_byte() {
     for v in 0..=255u8 {

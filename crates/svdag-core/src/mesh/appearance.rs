@@ -282,16 +282,15 @@ impl Texture {
             reader.output_buffer_size().ok_or_else(|| fail(ResourceProblem::Decode("image too large".into())))?;
         let mut buf = vec![0u8; size];
         let frame = reader.next_frame(&mut buf).map_err(decode)?;
-        let channels = frame.color_type.samples();
-        let texels = buf[..frame.buffer_size()]
-            .chunks_exact(channels)
-            .map(|p| match channels {
-                1 => [p[0], p[0], p[0], 255],
-                2 => [p[0], p[0], p[0], p[1]],
-                3 => [p[0], p[1], p[2], 255],
-                _ => [p[0], p[1], p[2], p[3]],
-            })
-            .collect::<Vec<_>>();
+        let samples = &buf[..frame.buffer_size()];
+        // One loop a colour type: with the match inside one loop, Spot's 1024² texture took
+        // 8.7–9.7 ms to decode, 5.8–7.0 ms so (BENCHMARKS.md, issue 11).
+        let texels: Vec<[u8; 4]> = match frame.color_type.samples() {
+            1 => samples.iter().map(|&l| [l, l, l, 255]).collect(),
+            2 => samples.chunks_exact(2).map(|p| [p[0], p[0], p[0], p[1]]).collect(),
+            3 => samples.chunks_exact(3).map(|p| [p[0], p[1], p[2], 255]).collect(),
+            _ => samples.chunks_exact(4).map(|p| [p[0], p[1], p[2], p[3]]).collect(),
+        };
         if texels.len() as u64 != u64::from(width) * u64::from(height) {
             return Err(fail(ResourceProblem::Decode("fewer texels than the header announces".into())));
         }
