@@ -21,6 +21,8 @@ pub const BLOCK_VOXELS: usize = 64;
 /// Low bits of a record of the tracer's block layout ([`EncodedColours::tracer_words`]) that
 /// hold the block's index width (0 for a block of one colour, which the record holds above them).
 pub(crate) const TRACER_RECORD_SHIFT: u32 = 3;
+/// The mask of those bits.
+pub(crate) const TRACER_RECORD_WIDTH_MASK: u32 = (1 << TRACER_RECORD_SHIFT) - 1;
 
 /// How an array of colours is stored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -682,13 +684,16 @@ impl EncodedColours {
             .into_par_iter()
             .map(|r| self.tracer_run(r * RUN..blocks.min(r * RUN + RUN)))
             .collect();
-        let mut out = Vec::with_capacity(self.tracer_len() as usize);
+        let data_words: usize = runs.iter().map(|(_, data)| data.len()).sum();
+        let mut out = Vec::with_capacity(blocks + data_words);
         // The runs' records, their data offsets moved past the runs' data before them.
         let mut before = 0u32;
         for (records, data) in &runs {
-            out.extend(records.iter().map(|&r| {
-                if r & ((1 << TRACER_RECORD_SHIFT) - 1) == 0 { r } else { r + (before << TRACER_RECORD_SHIFT) }
-            }));
+            out.extend(
+                records
+                    .iter()
+                    .map(|&r| if r & TRACER_RECORD_WIDTH_MASK == 0 { r } else { r + (before << TRACER_RECORD_SHIFT) }),
+            );
             before += data.len() as u32;
         }
         for (_, data) in &runs {

@@ -19,7 +19,7 @@ pub const COLOUR_BLOCK_VOXELS: u32 = crate::BLOCK_VOXELS as u32;
 /// Low bits of a block record (the tracer's block layout) that hold the block's index width.
 pub const BLOCK_RECORD_SHIFT: u32 = crate::colours::TRACER_RECORD_SHIFT;
 /// The mask of those bits.
-pub const BLOCK_RECORD_WIDTH_MASK: u32 = (1 << BLOCK_RECORD_SHIFT) - 1;
+pub const BLOCK_RECORD_WIDTH_MASK: u32 = crate::colours::TRACER_RECORD_WIDTH_MASK;
 
 /// `Params::attributes` bit: shade with the colours.
 pub const ATTRIBUTE_COLOURS: u32 = 1;
