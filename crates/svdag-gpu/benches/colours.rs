@@ -3,7 +3,8 @@
 //! normals), alternating round by round; the figures are the medians of the per-round ratios to
 //! grey (and their quartiles), which share the machine's state, and the ratios of the fastest
 //! frames (on a noisy machine the steadier figure: noise only adds). Also the bytes: structure,
-//! colours, normals, voxel counts.
+//! colours and normals (as stored in an `.svdag` file, and as laid out for the tracer in the
+//! attribute buffer: a block palette's layouts differ), voxel counts.
 //!
 //! `cargo bench -p svdag-gpu --bench colours` — env: `SVDAG_BENCH_DEPTH` (11), `SVDAG_BENCH_ROUNDS`
 //! (9), `SVDAG_BENCH_SIZE` (512), `SVDAG_BENCH_QUICK` (set: primary rays alone, for comparing
@@ -50,7 +51,7 @@ fn main() {
     );
     println!();
     println!(
-        "| structure | rays | grey ms/frame | coloured ms/frame | coloured/grey (quartiles) | fastest coloured/grey | + normals ms/frame | + normals/grey (quartiles) | fastest + normals/grey | structure MB | colours MB | normals MB | voxel counts MB |"
+        "| structure | rays | grey ms/frame | coloured ms/frame | coloured/grey (quartiles) | fastest coloured/grey | + normals ms/frame | + normals/grey (quartiles) | fastest + normals/grey | structure MB | colours MB stored / in the buffer | normals MB stored / in the buffer | voxel counts MB |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let quick = std::env::var_os("SVDAG_BENCH_QUICK").is_some();
@@ -92,7 +93,7 @@ fn main() {
                 _ => format!("primary + AO ({} rays)", view.ao_samples),
             };
             println!(
-                "| {name} | {label} | {:.2} | {:.2} | {:.3} ({:.3}–{:.3}) | {:.3} | {:.2} | {:.3} ({:.3}–{:.3}) | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                "| {name} | {label} | {:.2} | {:.2} | {:.3} ({:.3}–{:.3}) | {:.3} | {:.2} | {:.3} ({:.3}–{:.3}) | {:.3} | {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} |",
                 g[n / 2],
                 c[n / 2],
                 ratios[n / 2],
@@ -106,7 +107,10 @@ fn main() {
                 fastest[2] / fastest[0],
                 words.bytes() as f64 / 1e6,
                 colours.bytes() as f64 / 1e6,
+                // The buffer's words beside its counts and rank table (and a 14-word header).
+                (buffer.bytes() - buffer.count_bytes()) as f64 / 1e6,
                 normals.bytes() as f64 / 1e6,
+                (both.bytes() - buffer.bytes()) as f64 / 1e6,
                 buffer.count_bytes() as f64 / 1e6,
             );
         }
