@@ -16,17 +16,9 @@ svdag="$(target_dir)/release/svdag"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 echo "$(date -u '+%F %H:%M UTC'), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores; $mesh at depth $depth, $rounds rounds"
-# Seconds of one whole build (wall clock, from bash's own timer).
-seconds() {
-  local start end
-  start=$(date +%s.%N)
-  "$svdag" build "$mesh" -d "$depth" "$@" -o "$out/out.svdag" >/dev/null 2>&1
-  end=$(date +%s.%N)
-  awk -v a="$start" -v b="$end" 'BEGIN { printf "%.4f", b - a }'
-}
 for _ in $(seq "$rounds"); do
-  coloured=$(seconds)
-  plain=$(seconds --colours none)
+  coloured=$(build_seconds "$svdag" "$mesh" "$depth" "$out/out.svdag")
+  plain=$(build_seconds "$svdag" "$mesh" "$depth" "$out/out.svdag" --colours none)
   echo "$coloured $plain"
 done | awk '
   function sort(v, n,   i, j, t) { for (i = 2; i <= n; i++) { t = v[i]; for (j = i - 1; j > 0 && v[j] > t; j--) v[j + 1] = v[j]; v[j + 1] = t } }

@@ -9,6 +9,7 @@
 #   bash scripts/bench_colour_build_ab.sh ROUNDS SVDAG_A SVDAG_B [MESH] [DEPTH]
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/common.sh
 if [ $# -lt 3 ]; then
   echo "usage: $0 ROUNDS SVDAG_A SVDAG_B [MESH] [DEPTH]" >&2
   exit 2
@@ -23,21 +24,12 @@ done
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 echo "$(date -u '+%F %H:%M UTC'), $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores; $mesh at depth $depth, $rounds rounds"
-# Seconds of one whole build (wall clock, from bash's own timer).
-seconds() {
-  local svdag=$1 start end
-  shift
-  start=$(date +%s.%N)
-  "$svdag" build "$mesh" -d "$depth" -q "$@" -o "$out/out.svdag" >/dev/null 2>&1
-  end=$(date +%s.%N)
-  awk -v a="$start" -v b="$end" 'BEGIN { printf "%.4f", b - a }'
-}
 for r in $(seq "$rounds"); do
   order=(0 1)
   [ $((r % 2)) = 0 ] && order=(1 0)
   for i in "${order[@]}"; do
-    coloured=$(seconds "${bins[$i]}")
-    plain=$(seconds "${bins[$i]}" --colours none)
+    coloured=$(build_seconds "${bins[$i]}" "$mesh" "$depth" "$out/out.svdag")
+    plain=$(build_seconds "${bins[$i]}" "$mesh" "$depth" "$out/out.svdag" --colours none)
     echo "$i $coloured $plain"
   done
 done | awk -v a="${bins[0]}" -v b="${bins[1]}" '

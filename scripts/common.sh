@@ -30,6 +30,17 @@ target_dir() {
   cargo metadata --format-version 1 --no-deps --locked | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])'
 }
 
+# Seconds of one whole `svdag build` (wall clock, from bash's own timer), its output thrown away:
+# `build_seconds SVDAG MESH DEPTH OUTPUT [ARG...]` (the colour build benchmarks).
+build_seconds() {
+  local svdag=$1 mesh=$2 depth=$3 output=$4 start end
+  shift 4
+  start=$(date +%s.%N)
+  "$svdag" build "$mesh" -d "$depth" "$@" -o "$output" >/dev/null 2>&1
+  end=$(date +%s.%N)
+  awk -v a="$start" -v b="$end" 'BEGIN { printf "%.4f", b - a }'
+}
+
 # wgpu's Vulkan loader warns without a runtime directory.
 ensure_runtime_dir() {
   if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
