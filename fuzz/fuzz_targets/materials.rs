@@ -1,5 +1,6 @@
-//! What colours a mesh (issue 11): the first byte picks an MTL material library (text) or a PNG
-//! texture (decoded within a budget, then sampled at a few points in every wrap mode).
+//! What colours a mesh (issue 11): the first byte picks an MTL material library (text) or a
+//! texture, PNG or JPEG as the loaders tell them by their bytes (decoded within a budget, then
+//! sampled at a few points in every wrap mode).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -12,7 +13,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     let budget = MemoryBudget::bytes(64 << 20);
-    if let Ok(mut t) = Texture::from_png(std::path::Path::new("fuzz.obj"), "fuzz.png", rest, &budget) {
+    if let Ok(mut t) = Texture::decode(std::path::Path::new("fuzz.obj"), "fuzz.texture", rest, &budget) {
         assert_eq!(t.texels.len() as u64, u64::from(t.width) * u64::from(t.height));
         for wrap in [Wrap::Repeat, Wrap::ClampToEdge, Wrap::MirroredRepeat] {
             t.wrap = [wrap; 2];

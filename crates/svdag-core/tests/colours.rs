@@ -1,4 +1,4 @@
-//! Colour sources (issue 11): OBJ materials and PNG textures, the sRGB conversions, texture
+//! Colour sources (issue 11): OBJ materials and PNG and JPEG textures, the sRGB conversions, texture
 //! sampling and its wrap modes, and the colour at a point of a triangle.
 
 use std::path::Path;
@@ -67,6 +67,97 @@ fn every_png_colour_type_decodes_to_its_texels() {
         let t = Texture::from_png(Path::new("t"), "t.png", &bytes, &MemoryBudget::UNLIMITED).unwrap();
         assert_eq!(t.texels, want, "{colour:?} {depth:?}");
     }
+}
+
+fn textures() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/textures")
+}
+
+/// `name` of `tests/fixtures/textures` decoded by the loaders' own entry (by its bytes).
+fn fixture_texture(name: &str) -> Texture {
+    let bytes = std::fs::read(textures().join(name)).unwrap();
+    Texture::decode(Path::new("m.obj"), name, &bytes, &MemoryBudget::UNLIMITED).unwrap()
+}
+
+/// JPEG textures decode as an independent decoder does: each fixture against libjpeg's decode of
+/// it (Pillow's, saved as the PNG beside it) — baseline 4:4:4, progressive, grey (spread to
+/// RGB) and Spot's texture at 256² with 4:2:0 chroma (whose upsampling decoders may do a little
+/// differently) — and the 4:4:4 blocks within a few levels of the colours they were made from.
+#[test]
+fn jpeg_textures_decode_as_libjpeg_does() {
+    // Measured: the same texels for the first three, Spot's at most 4 levels apart (0.07 on
+    // average); the bounds leave a level for another IDCT's rounding.
+    for (name, max_diff, max_mean) in [
+        ("blocks.jpg", 1, 0.05),
+        ("blocks-progressive.jpg", 1, 0.05),
+        ("grey.jpg", 1, 0.05),
+        ("spot_texture_256.jpg", 8, 0.2),
+    ] {
+        let t = fixture_texture(name);
+        let oracle = fixture_texture(&name.replace(".jpg", ".libjpeg.png"));
+        assert_eq!((t.width, t.height), (oracle.width, oracle.height), "{name}");
+        let diffs: Vec<u32> = t
+            .texels
+            .iter()
+            .zip(&oracle.texels)
+            .flat_map(|(a, b)| (0..4).map(move |k| u32::from(a[k].abs_diff(b[k]))))
+            .collect();
+        let max = diffs.iter().copied().max().unwrap();
+        let mean = f64::from(diffs.iter().sum::<u32>()) / diffs.len() as f64;
+        assert!(max <= max_diff && mean <= max_mean, "{name}: largest difference {max}, mean {mean}");
+    }
+    // The blocks: eight 8×8 squares of one colour each, quality 100, no chroma subsampling.
+    let colours = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 0], [0, 255, 255], [255, 0, 255], [255; 3], [40, 80, 120]];
+    let t = fixture_texture("blocks.jpg");
+    for (i, texel) in t.texels.iter().enumerate() {
+        let (x, y) = (i % 32, i / 32);
+        let want: [u8; 3] = colours[x / 8 + 4 * (y / 8)];
+        assert!((0..3).all(|k| texel[k].abs_diff(want[k]) <= 3) && texel[3] == 255, "({x}, {y}): {texel:?}");
+    }
+    assert_eq!(fixture_texture("blocks-progressive.jpg").texels, t.texels);
+}
+
+/// A texture's format is told by its bytes: a PNG named `.jpg` decodes as a PNG, anything else
+/// is refused by name.
+#[test]
+fn textures_are_told_by_their_bytes() {
+    let budget = MemoryBudget::UNLIMITED;
+    let bytes = png(2, 1, &[[1, 2, 3], [4, 5, 6]]);
+    let t = Texture::decode(Path::new("m.obj"), "really-a-png.jpg", &bytes, &budget).unwrap();
+    assert_eq!(t.texels, vec![[1, 2, 3, 255], [4, 5, 6, 255]]);
+    for bytes in [&b"GIF89a"[..], b"", b"\xff\xd8"] {
+        let err = Texture::decode(Path::new("m.obj"), "t.gif", bytes, &budget).unwrap_err().to_string();
+        assert!(err.contains("t.gif") && err.contains("only PNG and JPEG textures are read"), "{err}");
+    }
+    // A JPEG over the texel limit is refused from its header, before it is decoded.
+    let jpeg = std::fs::read(textures().join("blocks.jpg")).unwrap();
+    let small = MemoryBudget::bytes(4 * 32 * 16 - 4);
+    let err = Texture::decode(Path::new("m.obj"), "blocks.jpg", &jpeg, &small).unwrap_err();
+    assert!(matches!(err, svdag_core::Error::LimitExceeded { value: 512, .. }), "{err:?}");
+}
+
+/// An OBJ with a JPEG texture colours its voxels from the JPEG's texels: the same colours,
+/// voxel for voxel, as the same texels given as a PNG.
+#[test]
+fn an_obj_with_a_jpeg_texture_is_coloured_by_its_texels() {
+    use svdag_core::{BuildOptions, Depth, NoProgress, build};
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(spot(), dir.path().join("spot.obj")).unwrap();
+    let jpeg = textures().join("spot_texture_256.jpg");
+    std::fs::copy(&jpeg, dir.path().join("spot_texture.jpg")).unwrap();
+    let t = fixture_texture("spot_texture_256.jpg");
+    let rgb: Vec<[u8; 3]> = t.texels.iter().map(|c| [c[0], c[1], c[2]]).collect();
+    std::fs::write(dir.path().join("spot_texture.png"), png(t.width, t.height, &rgb)).unwrap();
+    let options = BuildOptions { depth: Some(Depth::new(7).unwrap()), ..Default::default() };
+    let mut colours = Vec::new();
+    for texture in ["spot_texture.jpg", "spot_texture.png"] {
+        std::fs::write(dir.path().join("spot.mtl"), format!("newmtl spot\nmap_Kd {texture}\n")).unwrap();
+        let model = build(dir.path().join("spot.obj"), &options, &NoProgress).unwrap();
+        colours.push(model.colours().expect("coloured from the texture").decode());
+    }
+    assert_eq!(colours[0], colours[1]);
+    // Not one colour: the texture's patches show.
+    assert!(colours[0].iter().any(|c| *c != colours[0][0]));
 }
 
 #[test]
@@ -382,14 +473,23 @@ fn gltf_base_colour_texture_sampler_and_vertex_colours() {
     assert_eq!(a.colour(1, [1.0 / 3.0; 3]), want);
     // The first primitive has no material, coordinates or colours: white, its corners filled in.
     assert_eq!((a.corner_uvs.len(), a.corner_colours.len(), a.colour(0, [1.0 / 3.0; 3])), (6, 6, [255; 3]));
-    // The same file without colours; and a JPEG texture is refused with its name.
+    // The same file without colours.
     assert!(Mesh::load_geometry(&path).unwrap().appearance.is_none());
+    // A JPEG image (glTF's other core format) loads; one that is not really a JPEG is refused
+    // with its name; a GIF is not read; the geometry loads whatever the image.
     let mut jpeg = gltf.clone();
-    jpeg["images"][0]["uri"] = format!("data:image/jpeg;base64,{}", b64(b"\xff\xd8\xff\xe0 not really")).into();
+    let blocks = std::fs::read(textures().join("blocks.jpg")).unwrap();
+    jpeg["images"][0]["uri"] = format!("data:image/jpeg;base64,{}", b64(&blocks)).into();
     std::fs::write(&path, jpeg.to_string()).unwrap();
-    let err = Mesh::load(&path).unwrap_err().to_string();
-    assert!(err.contains("only PNG textures are read"), "{err}");
-    assert!(Mesh::load_geometry(&path).is_ok());
+    let a = Mesh::load(&path).unwrap().appearance.expect("coloured");
+    assert_eq!((a.textures[0].width, a.textures[0].height), (32, 16));
+    for (bytes, problem) in [(&b"\xff\xd8\xff\xe0 not really"[..], "Decode"), (b"GIF89a", "only PNG and JPEG textures")] {
+        jpeg["images"][0]["uri"] = format!("data:image/jpeg;base64,{}", b64(bytes)).into();
+        std::fs::write(&path, jpeg.to_string()).unwrap();
+        let err = format!("{:?}", Mesh::load(&path).unwrap_err());
+        assert!(err.contains(problem) && err.contains("data URI"), "{err}");
+        assert!(Mesh::load_geometry(&path).is_ok());
+    }
 }
 
 mod pipeline {
@@ -546,7 +646,7 @@ mod pipeline {
             Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/hostile/obj-texture-not-png.obj");
         let auto = build(&hostile, &options(ColourMode::Auto, BuildPath::Auto), &NoProgress).unwrap();
         assert!(auto.colours().is_none());
-        assert!(auto.colour_note().is_some_and(|n| n.contains("only PNG textures are read")));
+        assert!(auto.colour_note().is_some_and(|n| n.contains("only PNG and JPEG textures are read")));
         let lossless = build(&hostile, &options(ColourMode::Lossless, BuildPath::Auto), &NoProgress);
         assert!(lossless.as_ref().is_err_and(Error::is_colour_problem), "{lossless:?}");
     }

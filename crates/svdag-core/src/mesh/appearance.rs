@@ -260,7 +260,65 @@ const FOOTPRINT_MARGIN: f64 = 1.0 / 256.0;
 /// (beyond it the colour most likely varies, and the check would cost more than it saves).
 const MAX_FOOTPRINT_TEXELS: f64 = 32.0;
 
+/// The first bytes of every PNG file.
+const PNG_SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
+/// The first bytes of every JPEG file: a start-of-image marker, then another marker.
+const JPEG_SIGNATURE: &[u8] = b"\xff\xd8\xff";
+
 impl Texture {
+    /// Decodes a texture file's `bytes` by its format, PNG ([`Texture::from_png`]) or JPEG
+    /// ([`Texture::from_jpeg`]), told by its first bytes (a file's name can lie); any other
+    /// format is [`ResourceProblem::Unsupported`]. Errors name the mesh (`mesh`) and the texture
+    /// (`name`).
+    pub fn decode(mesh: &Path, name: &str, bytes: &[u8], budget: &MemoryBudget) -> Result<Texture> {
+        if bytes.starts_with(PNG_SIGNATURE) {
+            return Texture::from_png(mesh, name, bytes, budget);
+        }
+        if bytes.starts_with(JPEG_SIGNATURE) {
+            return Texture::from_jpeg(mesh, name, bytes, budget);
+        }
+        Err(Error::Mesh {
+            path: mesh.to_owned(),
+            problem: MeshProblem::Resource {
+                kind: "texture",
+                uri: name.to_owned(),
+                reason: ResourceProblem::Unsupported("only PNG and JPEG textures are read"),
+            },
+        })
+    }
+
+    /// Decodes JPEG `bytes` (baseline or progressive, Huffman-coded; grey, YCbCr, RGB, CMYK or
+    /// YCCK, chroma subsampled or not) into RGB texels, within `budget`'s texel limit, which the
+    /// frame header's size is checked against before anything is decoded. Strict: data that ends
+    /// early or breaks the format is an error, not an image patched with grey. Colour profiles
+    /// and EXIF orientation are not applied (glTF asks for them to be ignored).
+    pub fn from_jpeg(mesh: &Path, name: &str, bytes: &[u8], budget: &MemoryBudget) -> Result<Texture> {
+        use zune_jpeg::zune_core::{bytestream::ZCursor, colorspace::ColorSpace, options::DecoderOptions};
+        let fail = |reason| Error::Mesh {
+            path: mesh.to_owned(),
+            problem: MeshProblem::Resource { kind: "texture", uri: name.to_owned(), reason },
+        };
+        let decode = |e: zune_jpeg::errors::DecodeErrors| fail(ResourceProblem::Decode(e.to_string()));
+        // The format's own bound (16-bit sizes), so that the decoder's check never refuses
+        // what the texel limit below would allow.
+        let options = DecoderOptions::default()
+            .set_strict_mode(true)
+            .set_max_width(usize::from(u16::MAX))
+            .set_max_height(usize::from(u16::MAX))
+            .jpeg_set_out_colorspace(ColorSpace::RGB);
+        let mut decoder = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), options);
+        decoder.decode_headers().map_err(decode)?;
+        let (width, height) = decoder.dimensions().ok_or_else(|| fail(ResourceProblem::Decode("no frame header".into())))?;
+        let (width, height) = (width as u32, height as u32);
+        Limit::TextureTexels.check(u64::from(width) * u64::from(height), budget)?;
+        let samples = decoder.decode().map_err(decode)?;
+        let texels: Vec<[u8; 4]> = samples.chunks_exact(3).map(|p| [p[0], p[1], p[2], 255]).collect();
+        if width == 0 || height == 0 || texels.len() as u64 != u64::from(width) * u64::from(height) {
+            return Err(fail(ResourceProblem::Decode("fewer texels than the header announces".into())));
+        }
+        Ok(Texture { width, height, texels, wrap: [Wrap::Repeat; 2] })
+    }
+
     /// Decodes PNG `bytes` (any bit depth and colour type; 16-bit samples keep their high byte)
     /// within `budget`'s texel limit; errors name the mesh (`mesh`) and the texture (`name`).
     pub fn from_png(mesh: &Path, name: &str, bytes: &[u8], budget: &MemoryBudget) -> Result<Texture> {

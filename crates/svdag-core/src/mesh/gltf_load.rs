@@ -114,8 +114,9 @@ pub(super) fn from_slice(
 
 /// The colours of the primitives loaded so far (issue 11): each triangle's material (glTF
 /// `baseColorFactor` and `baseColorTexture`, the texture's `TEXCOORD_n` set and sampler wrap
-/// modes), its corners' texture coordinates and `COLOR_0` vertex colours. Textures are PNG
-/// images from data URIs, files inside the glTF's folder or buffer views, each decoded once.
+/// modes), its corners' texture coordinates and `COLOR_0` vertex colours. Textures are PNG or
+/// JPEG images (glTF's two core formats) from data URIs, files inside the glTF's folder or
+/// buffer views, each decoded once.
 struct Colours<'a> {
     path: &'a Path,
     base: &'a Path,
@@ -289,10 +290,8 @@ impl Colours<'_> {
             }
             (None, None) => return Err(bad("image source", image_index).into()),
         };
-        if !bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
-            return Err(fail(&uri, R::Unsupported("only PNG textures are read")).into());
-        }
-        let mut t = Texture::from_png(self.path, &uri, &bytes, self.budget)?;
+        // By the bytes, not the declared `mimeType` (`image/png` or `image/jpeg`), which can lie.
+        let mut t = Texture::decode(self.path, &uri, &bytes, self.budget)?;
         if let Some(sampler) = texture.sampler.and_then(|s| root.samplers.get(s.value())) {
             let mode = |w: &Checked<json::texture::WrappingMode>| match w {
                 Checked::Valid(json::texture::WrappingMode::ClampToEdge) => Wrap::ClampToEdge,

@@ -167,7 +167,7 @@ impl Mesh {
 
     /// Loads every object of a Wavefront OBJ file, triangulating polygons, with its colours: the
     /// `mtllib` libraries (relative to the file's folder, refused when they leave it), each face's
-    /// `usemtl` material (`Kd` and `map_Kd`, PNG textures relative to their library) and texture
+    /// `usemtl` material (`Kd` and `map_Kd`, PNG or JPEG textures relative to their library) and texture
     /// coordinates. A mesh without materials, or whose materials are all plain white, has no
     /// [`Appearance`].
     ///
@@ -363,7 +363,7 @@ fn obj_appearance(
     budget: &MemoryBudget,
     files: &dyn Fn(&str) -> std::result::Result<Vec<u8>, crate::error::ResourceProblem>,
 ) -> Result<Option<Appearance>> {
-    use crate::error::{MeshProblem, ResourceProblem};
+    use crate::error::MeshProblem;
     if m.names.is_empty() {
         return Ok(None);
     }
@@ -398,14 +398,7 @@ fn obj_appearance(
                     Some(i) => i,
                     None => {
                         let bytes = read("texture", &uri)?;
-                        if !bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
-                            return Err(fail(
-                                "texture",
-                                &uri,
-                                ResourceProblem::Unsupported("only PNG textures are read"),
-                            ));
-                        }
-                        appearance.textures.push(Texture::from_png(path, &uri, &bytes, budget)?);
+                        appearance.textures.push(Texture::decode(path, &uri, &bytes, budget)?);
                         texture_files.push(uri);
                         texture_files.len() - 1
                     }
