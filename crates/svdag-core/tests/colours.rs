@@ -107,7 +107,8 @@ fn jpeg_textures_decode_as_libjpeg_does() {
         assert!(max <= max_diff && mean <= max_mean, "{name}: largest difference {max}, mean {mean}");
     }
     // The blocks: eight 8×8 squares of one colour each, quality 100, no chroma subsampling.
-    let colours = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 0], [0, 255, 255], [255, 0, 255], [255; 3], [40, 80, 120]];
+    let colours =
+        [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 0], [0, 255, 255], [255, 0, 255], [255; 3], [40, 80, 120]];
     let t = fixture_texture("blocks.jpg");
     for (i, texel) in t.texels.iter().enumerate() {
         let (x, y) = (i % 32, i / 32);
@@ -483,7 +484,8 @@ fn gltf_base_colour_texture_sampler_and_vertex_colours() {
     std::fs::write(&path, jpeg.to_string()).unwrap();
     let a = Mesh::load(&path).unwrap().appearance.expect("coloured");
     assert_eq!((a.textures[0].width, a.textures[0].height), (32, 16));
-    for (bytes, problem) in [(&b"\xff\xd8\xff\xe0 not really"[..], "Decode"), (b"GIF89a", "only PNG and JPEG textures")] {
+    for (bytes, problem) in [(&b"\xff\xd8\xff\xe0 not really"[..], "Decode"), (b"GIF89a", "only PNG and JPEG textures")]
+    {
         jpeg["images"][0]["uri"] = format!("data:image/jpeg;base64,{}", b64(bytes)).into();
         std::fs::write(&path, jpeg.to_string()).unwrap();
         let err = format!("{:?}", Mesh::load(&path).unwrap_err());

@@ -61,7 +61,8 @@ fn every_recorded_input_gives_its_error() {
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| {
-            n != "expected.txt" && ![".octreenodes", ".octreedata", ".mtl", ".png", ".jpg"].iter().any(|x| n.ends_with(x))
+            n != "expected.txt"
+                && ![".octreenodes", ".octreedata", ".mtl", ".png", ".jpg"].iter().any(|x| n.ends_with(x))
         })
         .count();
     assert_eq!(seen, files, "every file in tests/fixtures/hostile is in expected.txt");

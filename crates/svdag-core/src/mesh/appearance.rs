@@ -308,7 +308,8 @@ impl Texture {
             .jpeg_set_out_colorspace(ColorSpace::RGB);
         let mut decoder = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), options);
         decoder.decode_headers().map_err(decode)?;
-        let (width, height) = decoder.dimensions().ok_or_else(|| fail(ResourceProblem::Decode("no frame header".into())))?;
+        let (width, height) =
+            decoder.dimensions().ok_or_else(|| fail(ResourceProblem::Decode("no frame header".into())))?;
         let (width, height) = (width as u32, height as u32);
         Limit::TextureTexels.check(u64::from(width) * u64::from(height), budget)?;
         let samples = decoder.decode().map_err(decode)?;
