@@ -90,7 +90,7 @@ for ct, ch, depth in [(0, 1, 8), (2, 3, 8), (4, 2, 8), (6, 4, 8), (6, 4, 16), (3
     png += chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
     open(f"{sys.argv[1]}/t{ct}-{depth}.png", "wb").write(b"\x01" + png)
 PY
-# JPEGs (odd too): baseline, progressive, grey, 4:2:0 — the texture fixtures.
+# JPEGs (odd too): baseline, progressive, grey, CMYK, 4:2:0 — the texture fixtures.
 for f in tests/fixtures/textures/*.jpg; do { printf '\1'; cat "$f"; } > "$c/materials/$(basename "$f")"; done
 for s in "1.8,1.4,2.0,0.5,0.5,0.5,0,1,0,45" "0,0,-3,0.5,0.5,0.5,0,1,0,90" "+z" "-y" "shaded" "ao" "hash" "lossy" "-1,-1,-1,1,1,1" "0,0,0,1e38,2,3"; do
   printf '%s' "$s" > "$c/options/$(printf '%s' "$s" | md5sum | cut -c1-8)"

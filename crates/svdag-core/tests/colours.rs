@@ -81,16 +81,17 @@ fn fixture_texture(name: &str) -> Texture {
 
 /// JPEG textures decode as an independent decoder does: each fixture against libjpeg's decode of
 /// it (Pillow's, saved as the PNG beside it) — baseline 4:4:4, progressive, grey (spread to
-/// RGB) and Spot's texture at 256² with 4:2:0 chroma (whose upsampling decoders may do a little
+/// RGB), CMYK (Adobe's, converted to RGB) and Spot's texture at 256² with 4:2:0 chroma (whose upsampling decoders may do a little
 /// differently) — and the 4:4:4 blocks within a few levels of the colours they were made from.
 #[test]
 fn jpeg_textures_decode_as_libjpeg_does() {
-    // Measured: the same texels for the first three, Spot's at most 4 levels apart (0.07 on
+    // Measured: the same texels for the first four, Spot's at most 4 levels apart (0.07 on
     // average); the bounds leave a level for another IDCT's rounding.
     for (name, max_diff, max_mean) in [
         ("blocks.jpg", 1, 0.05),
         ("blocks-progressive.jpg", 1, 0.05),
         ("grey.jpg", 1, 0.05),
+        ("cmyk.jpg", 1, 0.05),
         ("spot_texture_256.jpg", 8, 0.2),
     ] {
         let t = fixture_texture(name);

@@ -167,9 +167,9 @@ impl Mesh {
 
     /// Loads every object of a Wavefront OBJ file, triangulating polygons, with its colours: the
     /// `mtllib` libraries (relative to the file's folder, refused when they leave it), each face's
-    /// `usemtl` material (`Kd` and `map_Kd`, PNG or JPEG textures relative to their library) and texture
-    /// coordinates. A mesh without materials, or whose materials are all plain white, has no
-    /// [`Appearance`].
+    /// `usemtl` material (`Kd` and `map_Kd`, PNG or JPEG textures relative to their library) and
+    /// texture coordinates. A mesh without materials, or whose materials are all plain white, has
+    /// no [`Appearance`].
     ///
     /// ```
     /// let bunny = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/models/bunny.obj");
