@@ -1,5 +1,5 @@
-//! Colour sources (issue 11): OBJ materials and PNG and JPEG textures, the sRGB conversions, texture
-//! sampling and its wrap modes, and the colour at a point of a triangle.
+//! Colour sources (issue 11): OBJ materials and PNG and JPEG textures, the sRGB conversions,
+//! texture sampling and its wrap modes, and the colour at a point of a triangle.
 
 use std::path::Path;
 use svdag_core::{Appearance, Material, MemoryBudget, Mesh, Texture, Wrap, decode_srgb, encode_srgb};
@@ -81,8 +81,9 @@ fn fixture_texture(name: &str) -> Texture {
 
 /// JPEG textures decode as an independent decoder does: each fixture against libjpeg's decode of
 /// it (Pillow's, saved as the PNG beside it) — baseline 4:4:4, progressive, grey (spread to
-/// RGB), CMYK (Adobe's, converted to RGB) and Spot's texture at 256² with 4:2:0 chroma (whose upsampling decoders may do a little
-/// differently) — and the 4:4:4 blocks within a few levels of the colours they were made from.
+/// RGB), CMYK (Adobe's, converted to RGB) and Spot's texture at 256² with 4:2:0 chroma (whose
+/// upsampling decoders may do a little differently) — and the 4:4:4 blocks within a few levels
+/// of the colours they were made from.
 #[test]
 fn jpeg_textures_decode_as_libjpeg_does() {
     // Measured: the same texels for the first four, Spot's at most 4 levels apart (0.07 on
