@@ -20,9 +20,7 @@ for _ in $(seq "$rounds"); do
   coloured=$(build_seconds "$svdag" "$mesh" "$depth" "$out/out.svdag")
   plain=$(build_seconds "$svdag" "$mesh" "$depth" "$out/out.svdag" --colours none)
   echo "$coloured $plain"
-done | awk '
-  function sort(v, n,   i, j, t) { for (i = 2; i <= n; i++) { t = v[i]; for (j = i - 1; j > 0 && v[j] > t; j--) v[j + 1] = v[j]; v[j + 1] = t } }
-  function q(v, n, p) { return v[int(p * (n - 1)) + 1] }
+done | awk "$AWK_QUANTILES"'
   { c[NR] = $1; g[NR] = $2; r[NR] = $1 / $2 }
   END {
     n = NR; sort(c, n); sort(g, n); sort(r, n)

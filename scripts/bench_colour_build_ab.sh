@@ -32,9 +32,7 @@ for r in $(seq "$rounds"); do
     plain=$(build_seconds "${bins[$i]}" "$mesh" "$depth" "$out/out.svdag" --colours none)
     echo "$i $coloured $plain"
   done
-done | awk -v a="${bins[0]}" -v b="${bins[1]}" '
-  function sort(v, n,   i, j, t) { for (i = 2; i <= n; i++) { t = v[i]; for (j = i - 1; j > 0 && v[j] > t; j--) v[j + 1] = v[j]; v[j + 1] = t } }
-  function q(v, n, p) { return v[int(p * (n - 1)) + 1] }
+done | awk -v a="${bins[0]}" -v b="${bins[1]}" "$AWK_QUANTILES"'
   { k = ++n[$1]; c[$1, k] = $2; g[$1, k] = $3; r[$1, k] = $2 / $3 }
   END {
     name[0] = a; name[1] = b

@@ -30,6 +30,14 @@ target_dir() {
   cargo metadata --format-version 1 --no-deps --locked | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])'
 }
 
+# awk functions for the colour build benchmarks' figures (put before a program:
+# `awk "$AWK_QUANTILES"'...'`): `sort(v, n)` sorts v[1..n] in place, `q(v, n, p)` is the sorted
+# v's quantile p (0.5 the median).
+AWK_QUANTILES='
+  function sort(v, n,   i, j, t) { for (i = 2; i <= n; i++) { t = v[i]; for (j = i - 1; j > 0 && v[j] > t; j--) v[j + 1] = v[j]; v[j + 1] = t } }
+  function q(v, n, p) { return v[int(p * (n - 1)) + 1] }
+'
+
 # Seconds of one whole `svdag build` (wall clock, from bash's own timer), its output thrown away:
 # `build_seconds SVDAG MESH DEPTH OUTPUT [ARG...]` (the colour build benchmarks).
 build_seconds() {

@@ -260,6 +260,14 @@ const FOOTPRINT_MARGIN: f64 = 1.0 / 256.0;
 /// (beyond it the colour most likely varies, and the check would cost more than it saves).
 const MAX_FOOTPRINT_TEXELS: f64 = 32.0;
 
+/// The error of texture `name` of mesh `mesh`.
+fn texture_error(mesh: &Path, name: &str, reason: ResourceProblem) -> Error {
+    Error::Mesh {
+        path: mesh.to_owned(),
+        problem: MeshProblem::Resource { kind: "texture", uri: name.to_owned(), reason },
+    }
+}
+
 /// The first bytes of every PNG file.
 const PNG_SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
 /// The first bytes of every JPEG file: a start-of-image marker, then another marker.
@@ -277,14 +285,7 @@ impl Texture {
         if bytes.starts_with(JPEG_SIGNATURE) {
             return Texture::from_jpeg(mesh, name, bytes, budget);
         }
-        Err(Error::Mesh {
-            path: mesh.to_owned(),
-            problem: MeshProblem::Resource {
-                kind: "texture",
-                uri: name.to_owned(),
-                reason: ResourceProblem::Unsupported("only PNG and JPEG textures are read"),
-            },
-        })
+        Err(texture_error(mesh, name, ResourceProblem::Unsupported("only PNG and JPEG textures are read")))
     }
 
     /// Decodes JPEG `bytes` (baseline or progressive, Huffman-coded; grey, YCbCr, RGB, CMYK or
@@ -294,10 +295,7 @@ impl Texture {
     /// and EXIF orientation are not applied (glTF asks for them to be ignored).
     pub fn from_jpeg(mesh: &Path, name: &str, bytes: &[u8], budget: &MemoryBudget) -> Result<Texture> {
         use zune_jpeg::zune_core::{bytestream::ZCursor, colorspace::ColorSpace, options::DecoderOptions};
-        let fail = |reason| Error::Mesh {
-            path: mesh.to_owned(),
-            problem: MeshProblem::Resource { kind: "texture", uri: name.to_owned(), reason },
-        };
+        let fail = |reason| texture_error(mesh, name, reason);
         let decode = |e: zune_jpeg::errors::DecodeErrors| fail(ResourceProblem::Decode(e.to_string()));
         // The format's own bound (16-bit sizes), so that the decoder's check never refuses
         // what the texel limit below would allow.
@@ -323,10 +321,7 @@ impl Texture {
     /// Decodes PNG `bytes` (any bit depth and colour type; 16-bit samples keep their high byte)
     /// within `budget`'s texel limit; errors name the mesh (`mesh`) and the texture (`name`).
     pub fn from_png(mesh: &Path, name: &str, bytes: &[u8], budget: &MemoryBudget) -> Result<Texture> {
-        let fail = |reason| Error::Mesh {
-            path: mesh.to_owned(),
-            problem: MeshProblem::Resource { kind: "texture", uri: name.to_owned(), reason },
-        };
+        let fail = |reason| texture_error(mesh, name, reason);
         let decode = |e: png::DecodingError| fail(ResourceProblem::Decode(e.to_string()));
         let max_texels = Limit::TextureTexels.max(budget);
         let mut decoder = png::Decoder::new_with_limits(
