@@ -8,7 +8,7 @@ use crate::budget::{self, MemoryBudget};
 use crate::error::BudgetedWork;
 use crate::file::SvdagFile;
 use crate::mesh::{Mesh, extension};
-use crate::progress::{Progress, Stage};
+use crate::progress::{BackgroundStage, Progress, Stage};
 use crate::stats::{Stats, Timings};
 use crate::voxelize::GridFrame;
 use crate::{
@@ -460,10 +460,26 @@ impl Model {
         }
     }
 
-    /// The structure of `kind` as an `.svdag` file in the model's frame.
+    /// The structure of `kind` as an `.svdag` file in the model's frame (a copy of the model's
+    /// words and attributes: [`Model::into_file`] moves them).
     pub fn to_file(&self, kind: StructureKind, budget: &MemoryBudget) -> Result<SvdagFile> {
         SvdagFile::counted(self.frame, self.structure_buffer(kind, budget)?, self.stats.voxels)
             .with_attributes(self.colours.clone(), self.normals.clone())
+    }
+
+    /// [`Model::to_file`] by value: the DAG's or the TDAG's words and the attributes move into
+    /// the file rather than being copied, so that writing a large model does not hold them twice.
+    pub fn into_file(self, kind: StructureKind, budget: &MemoryBudget) -> Result<SvdagFile> {
+        let buffer = match kind {
+            StructureKind::Dag => self.dag,
+            StructureKind::Svo => self.svo_buffer(budget)?,
+            StructureKind::Tdag => {
+                self.tdag_buffer()?;
+                let part = self.tdag.into_inner().expect("made by tdag_buffer");
+                part.buffer.expect("checked by tdag_buffer")
+            }
+        };
+        SvdagFile::counted(self.frame, buffer, self.stats.voxels).with_attributes(self.colours, self.normals)
     }
 
     /// Gives the model its normals and their figures.
@@ -847,15 +863,20 @@ pub fn build_mesh(
     } else {
         None
     };
+    // The attributes' stage is shown (one stage at a time) only once the structures are done.
+    let background = BackgroundStage::new(progress, Stage::Attributes, surface.attribute_steps());
     let (attributes, structures) = rayon::join(
         || -> Result<_> {
             let start = Instant::now();
-            let (colours, normals) = surface.attributes(progress)?;
+            let values = surface.attributes(&background);
             // The colours' timing holds the values' computation and the encoding (which
             // `encode_attribute_colours` times alone).
-            let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut Timings::default());
-            let normals = normals.map(|n| EncodedNormals::new(&n));
-            Ok((colours, psnr, normals, start.elapsed().as_secs_f64() * 1e3))
+            let encoded = values.map(|(colours, normals)| {
+                let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut Timings::default());
+                (colours, psnr, normals.map(|n| EncodedNormals::new(&n)), start.elapsed().as_secs_f64() * 1e3)
+            });
+            background.done();
+            encoded
         },
         || -> Result<_> {
             // A solid fill's SVO is of the filled set; a surface's, of its bricks.
@@ -870,9 +891,11 @@ pub fn build_mesh(
             let buffer = encode_dag(&dag, &mut t, progress)?;
             let count_words = coloured.then(|| crate::attribute_buffer::count_words_of(&buffer)).flatten();
             let stats = Model::dag_stats(name.clone(), &frame, &dag, Timings::default(), &options.budget)?;
+            background.show();
             Ok((svo, buffer, stats, count_words))
         },
     );
+    background.finish();
     drop(surface);
     drop(mesh);
     let (colours, psnr, normals, colours_ms) = attributes?;

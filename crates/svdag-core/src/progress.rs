@@ -3,7 +3,11 @@
 //! The library knows nothing of terminals or windows: long operations take a `&dyn Progress`,
 //! announce each [`Stage`] with the amount of work in it, report steps as they finish (from any
 //! thread) and poll [`Progress::cancelled`], returning [`Error::Cancelled`](crate::Error::Cancelled)
-//! when it is true. The CLI draws bars from it; the viewer draws its own.
+//! when it is true. The CLI draws bars from it; the viewer draws its own. One stage is under way
+//! at a time as a [`Progress`] sees it: work that runs beside others (the voxels' attributes,
+//! computed while the SVO is built) is shown when the others are done and it is not.
+
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// A named step of the pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -11,8 +15,14 @@
 pub enum Stage {
     /// Reading and parsing the input.
     Load,
-    /// Turning triangles into voxels (units: sub-cubes).
+    /// Turning triangles into voxels (units: sub-cubes; on the streaming path, which computes
+    /// the attributes as it goes, two a sub-cube where they are asked for).
     Voxelize,
+    /// The voxels' colours and normals, and their encoding (units: sub-cubes). In a build it runs
+    /// beside [`BuildSvo`](Stage::BuildSvo), [`Reduce`](Stage::Reduce) and
+    /// [`Encode`](Stage::Encode), and begins, with the sub-cubes done so far, only if it outlasts
+    /// them.
+    Attributes,
     /// Building the SVO.
     BuildSvo,
     /// Reducing the SVO to the DAG.
@@ -25,8 +35,8 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in pipeline order.
-    pub const ALL: [Stage; 6] =
-        [Stage::Load, Stage::Voxelize, Stage::BuildSvo, Stage::Reduce, Stage::Encode, Stage::Write];
+    pub const ALL: [Stage; 7] =
+        [Stage::Load, Stage::Voxelize, Stage::Attributes, Stage::BuildSvo, Stage::Reduce, Stage::Encode, Stage::Write];
 
     /// The stage called `name` (as [`name`](Self::name) spells it), `None` for no stage.
     pub fn from_name(name: &str) -> Option<Stage> {
@@ -38,6 +48,7 @@ impl Stage {
         match self {
             Stage::Load => "load",
             Stage::Voxelize => "voxelize",
+            Stage::Attributes => "attributes",
             Stage::BuildSvo => "build_svo",
             Stage::Reduce => "reduce",
             Stage::Encode => "encode",
@@ -66,9 +77,133 @@ pub struct NoProgress;
 
 impl Progress for NoProgress {}
 
+/// A stage that runs beside others (the background) under one [`Progress`], which shows one
+/// stage at a time: the background's steps are counted, not passed on, while the foreground's
+/// stages are shown; [`BackgroundStage::show`], called when the foreground is done, begins the
+/// stage with the steps done so far, and the steps after are passed on as they come. Each step
+/// reaches the progress once: the count and the mark that the stage is shown are one atomic word,
+/// so a step is either in the count `show` passes on or sees the mark and passes itself on.
+pub(crate) struct BackgroundStage<'a> {
+    progress: &'a dyn Progress,
+    stage: Stage,
+    total: u64,
+    /// The steps done; [`SHOWN`](Self::SHOWN) and [`DONE`](Self::DONE) in the top bits.
+    state: AtomicU64,
+}
+
+impl<'a> BackgroundStage<'a> {
+    const SHOWN: u64 = 1 << 63;
+    const DONE: u64 = 1 << 62;
+    const STEPS: u64 = Self::DONE - 1;
+
+    /// The background stage `stage` of `total` steps, reported to `progress` once shown.
+    pub(crate) fn new(progress: &'a dyn Progress, stage: Stage, total: u64) -> Self {
+        BackgroundStage { progress, stage, total, state: AtomicU64::new(0) }
+    }
+
+    /// The background's work is over (called by the background).
+    pub(crate) fn done(&self) {
+        self.state.fetch_or(Self::DONE, Ordering::SeqCst);
+    }
+
+    /// The foreground is done: unless the background is too, its stage begins with the steps
+    /// done so far.
+    pub(crate) fn show(&self) {
+        if self.state.load(Ordering::SeqCst) & Self::DONE != 0 {
+            return;
+        }
+        self.progress.begin(self.stage, self.total);
+        let before = self.state.fetch_or(Self::SHOWN, Ordering::SeqCst);
+        self.progress.advance(before & Self::STEPS);
+    }
+
+    /// Both sides are done: the stage, if shown, finishes.
+    pub(crate) fn finish(&self) {
+        if self.state.load(Ordering::SeqCst) & Self::SHOWN != 0 {
+            self.progress.finish(self.stage);
+        }
+    }
+}
+
+/// The progress the background reports to: its steps, counted or passed on, and the foreground's
+/// cancellation. Stages it begins or finishes itself are not passed on.
+impl Progress for BackgroundStage<'_> {
+    fn advance(&self, units: u64) {
+        if self.state.fetch_add(units, Ordering::SeqCst) & Self::SHOWN != 0 {
+            self.progress.advance(units);
+        }
+    }
+    fn cancelled(&self) -> bool {
+        self.progress.cancelled()
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::Stage;
+    use super::{BackgroundStage, Progress, Stage};
+    use std::sync::Mutex;
+
+    /// Records what it is told: `(stage begun, total)`, then each advance, then `finish`.
+    #[derive(Default)]
+    struct Recorder(Mutex<Vec<(&'static str, u64)>>);
+
+    impl Progress for Recorder {
+        fn begin(&self, stage: Stage, total: u64) {
+            self.0.lock().unwrap().push((stage.name(), total));
+        }
+        fn advance(&self, units: u64) {
+            self.0.lock().unwrap().push(("advance", units));
+        }
+        fn finish(&self, stage: Stage) {
+            self.0.lock().unwrap().push(("finish", stage as u64));
+        }
+    }
+
+    #[test]
+    fn a_background_stage_is_shown_only_when_it_outlasts_the_foreground() {
+        // Done first: nothing reaches the progress.
+        let recorder = Recorder::default();
+        let background = BackgroundStage::new(&recorder, Stage::Attributes, 10);
+        background.advance(10);
+        background.done();
+        background.show();
+        background.finish();
+        assert!(recorder.0.lock().unwrap().is_empty());
+        // Still under way: begun with its total and the steps so far, then the rest as they come.
+        let recorder = Recorder::default();
+        let background = BackgroundStage::new(&recorder, Stage::Attributes, 10);
+        background.advance(3);
+        background.advance(4);
+        background.begin(Stage::Voxelize, 99); // not passed on
+        background.show();
+        background.advance(3);
+        background.done();
+        background.finish();
+        let expected = [("attributes", 10), ("advance", 7), ("advance", 3), ("finish", Stage::Attributes as u64)];
+        assert_eq!(*recorder.0.lock().unwrap(), expected);
+    }
+
+    #[test]
+    fn every_background_step_is_passed_on_once() {
+        for round in 0..50 {
+            let recorder = Recorder::default();
+            let background = BackgroundStage::new(&recorder, Stage::Attributes, 4000);
+            std::thread::scope(|s| {
+                for _ in 0..4 {
+                    s.spawn(|| (0..1000).for_each(|_| background.advance(1)));
+                }
+                // Shown at some point while the steps come.
+                std::thread::yield_now();
+                background.show();
+            });
+            background.done();
+            background.finish();
+            let events = recorder.0.lock().unwrap();
+            let passed: u64 = events.iter().filter(|e| e.0 == "advance").map(|e| e.1).sum();
+            assert_eq!(passed, 4000, "round {round}");
+            assert_eq!(events[0], ("attributes", 4000), "round {round}");
+        }
+    }
 
     #[test]
     fn every_stage_is_found_by_its_name() {

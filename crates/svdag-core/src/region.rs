@@ -390,7 +390,7 @@ impl MergedParts {
         let buffer = match kind {
             StructureKind::Dag => WordBuffer::from_dag(&self.dag)?,
             StructureKind::Tdag => WordBuffer::from_tdag(&crate::Tdag::from_dag(&self.dag))?,
-            StructureKind::Svo => return self.into_model(progress)?.to_file(kind, budget),
+            StructureKind::Svo => return self.into_model(progress)?.into_file(kind, budget),
         };
         drop(self.dag);
         let (colours, _) =

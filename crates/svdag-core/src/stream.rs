@@ -316,13 +316,14 @@ fn stream_cells(
             start = i;
         }
     }
-    progress.begin(Stage::Voxelize, cells.len() as u64);
+    let attributed = options.colours || options.normals;
+    // With attributes each cell is two steps: its voxels, then their values.
+    progress.begin(Stage::Voxelize, cells.len() as u64 * if attributed { 2 } else { 1 });
     let mut tables = Tables::new(depth);
     let mut roots: Vec<(u64, u32)> = Vec::new();
     let (mut voxels, mut largest) = (0u64, 0usize);
     let mut pending: Option<RegionVoxels> = None;
     let mut reduce_seconds = 0.0;
-    let attributed = options.colours || options.normals;
     let appearance = options.colours.then(|| crate::voxelize::SurfaceColours::new(mesh));
     let smooth = options.normals.then(|| crate::voxelize::SmoothNormals::new(mesh));
     let attribute = |t: usize| crate::voxelize::VoxelAttributes::of(appearance.as_ref(), smooth.as_ref(), t);

@@ -247,7 +247,9 @@ fn voxelize_surface(
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, VoxelAttributeValues)> {
     let surface = RasterizedSurface::new(mesh, frame, depth, attributes, progress)?;
+    progress.begin(Stage::Attributes, surface.attribute_steps());
     let values = surface.attributes(progress)?;
+    progress.finish(Stage::Attributes);
     Ok((surface.voxel_set(), values))
 }
 
@@ -294,8 +296,14 @@ impl<'m> RasterizedSurface<'m> {
         VoxelSet::from_sorted_trusted(self.depth, expand_bricks(&self.bricks))
     }
 
+    /// The [`Progress::advance`] steps of [`RasterizedSurface::attributes`]: one a sub-cube
+    /// where attributes are asked for.
+    pub(crate) fn attribute_steps(&self) -> u64 {
+        if self.asked.0 || self.asked.1 { self.binned.cell_count() as u64 } else { 0 }
+    }
+
     /// The voxels' attributes asked for, `(colours, normals)`, in voxel order (the second pass
-    /// of [`Binned::rasterize_attributed`]).
+    /// of [`Binned::rasterize_attributed`]), one [`Progress::advance`] a sub-cube.
     pub(crate) fn attributes(&self, progress: &dyn Progress) -> Result<VoxelAttributeValues> {
         let mesh = self.mesh;
         // Made only where asked for: the normals of every vertex, a white material for a plain mesh.
@@ -740,6 +748,7 @@ impl Binned {
 
     /// The second pass of [`Binned::rasterize_attributed`]: the values of the voxels of the
     /// cells `cells`, whose bricks and their triangles [`Binned::touch_bricks`] gave, in order.
+    /// On all cores; one [`Progress::advance`] per cell.
     pub(crate) fn attribute_values<A: PointAttribute>(
         &self,
         cells: std::ops::Range<usize>,
@@ -795,6 +804,7 @@ impl Binned {
                         k = end;
                     }
                     debug_assert_eq!(written, out.len());
+                    progress.advance(1);
                     Ok(())
                 },
             )?;

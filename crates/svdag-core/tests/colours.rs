@@ -681,12 +681,14 @@ mod files {
     };
 
     /// Saves the model's every structure as `path` and loads it back: the same file, attribute
-    /// sections included (the last one saved, the TDAG, stays there).
+    /// sections included (the last one saved, the TDAG, stays there); the file the model becomes
+    /// by value is the one it copies out.
     fn round_trip_every_structure(model: &svdag_core::Model, path: &Path) {
         for kind in [StructureKind::Dag, StructureKind::Svo, StructureKind::Tdag] {
             let file = model.to_file(kind, &MemoryBudget::UNLIMITED).unwrap();
             file.save(path).unwrap();
             assert_eq!(SvdagFile::load(path).unwrap(), file, "{kind:?}");
+            assert_eq!(model.clone().into_file(kind, &MemoryBudget::UNLIMITED).unwrap(), file, "{kind:?} by value");
         }
     }
 

@@ -11,6 +11,8 @@
 //! kernel variants), `SVDAG_BENCH_STRUCTURES` (`DAG,TDAG`: which structures).
 #![allow(missing_docs)]
 
+mod common;
+
 use std::path::PathBuf;
 use svdag_core::{AttributeBuffer, Camera, ShadeMode, View};
 use svdag_core::{EncodedNormals, GridFrame, Mesh, NoProgress, Reducer, Svo, WordBuffer, encode_colours};
@@ -39,7 +41,7 @@ fn main() {
     ];
     let gpu = Gpu::new().expect("a GPU adapter");
     let renderer = Renderer::new(&gpu).expect("the kernel compiles");
-    println!("adapter: {}; timestamps: {}", gpu.adapter_name(), gpu.has_timestamps());
+    common::announce_adapter(&gpu);
     println!(
         "spot.obj at {}³ ({} voxels, {} colours {} bytes, {} normals {} bytes), {size}×{size}, default camera, {rounds} alternating rounds of 3 frames",
         depth.grid(),

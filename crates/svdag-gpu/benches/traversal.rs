@@ -12,6 +12,8 @@
 //! variants).
 #![allow(missing_docs)]
 
+mod common;
+
 use std::path::PathBuf;
 use svdag_core::{Camera, ShadeMode, View};
 use svdag_core::{Depth, GridFrame, Mesh, NoProgress, Reducer, Svo, WordBuffer, voxelize};
@@ -43,7 +45,7 @@ fn main() {
     }
     let gpu = Gpu::new().expect("a GPU adapter");
     let renderer = Renderer::new(&gpu).expect("the kernel compiles");
-    println!("adapter: {}; timestamps: {}", gpu.adapter_name(), gpu.has_timestamps());
+    common::announce_adapter(&gpu);
     println!(
         "depth {depth} ({}³), {size}×{size}, default camera, {rounds} alternating rounds of 3 frames",
         depth.grid()

@@ -177,25 +177,26 @@ fn build(
     let model = load_path(input, path, bars)?;
     let budget = MemoryBudget::from_environment();
     let kind = structure.kind();
-    let file = model.to_file(kind, &budget)?;
-    bars.begin(Stage::Write, 0);
-    file.save(output)?;
-    bars.finish(Stage::Write);
-    // The statistics (and the TDAG they hold) only where they are printed.
-    if json {
-        print_json(model.stats(), single)?;
-    }
-    eprintln!(
-        "{}: {} voxels at {}³ → {}{} ({} nodes, {} bytes) written to {}",
+    let summary = format!(
+        "{}: {} voxels at {}³ → {}{} ({} nodes",
         model.name(),
         model.voxel_count(),
         model.depth().grid(),
         kind.to_string().to_uppercase(),
         if kind == StructureKind::Dag { " (minimal)" } else { "" },
         model.structure_nodes(kind),
-        file.buffer().bytes(),
-        output.display()
     );
+    // The statistics (and the TDAG they hold) only where they are printed; taken before the
+    // model's words move into the file.
+    let stats = json.then(|| model.stats().clone());
+    let file = model.into_file(kind, &budget)?;
+    bars.begin(Stage::Write, 0);
+    file.save(output)?;
+    bars.finish(Stage::Write);
+    if let Some(stats) = stats {
+        print_json(&stats, single)?;
+    }
+    eprintln!("{summary}, {} bytes) written to {}", file.buffer().bytes(), output.display());
     Ok(())
 }
 
@@ -251,7 +252,7 @@ fn merge(
     let file = if json {
         let model = merged.into_model(bars)?;
         print_json(model.stats(), true)?;
-        model.to_file(kind, &options.budget)?
+        model.into_file(kind, &options.budget)?
     } else {
         merged.into_file(kind, &options.budget, bars)?
     };
