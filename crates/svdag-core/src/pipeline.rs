@@ -537,14 +537,17 @@ impl TdagPart {
     }
 }
 
-/// Encodes voxel colours as `mode` asks (lossy: quantised first), timing it into `t.colours`;
-/// the PSNR of lossy colours against the exact ones (`None` when lossless or unchanged).
+/// Encodes voxel colours as `mode` asks (lossy: quantised first) as the [`Stage::Attributes`]
+/// stage, timing it into `t.colours`; the PSNR of lossy colours against the exact ones (`None`
+/// when lossless or unchanged).
 pub(crate) fn encode_attribute_colours(
     colours: Option<Vec<[u8; 3]>>,
     mode: ColourMode,
     t: &mut Timings,
+    progress: &dyn Progress,
 ) -> (Option<EncodedColours>, Option<f64>) {
     let Some(c) = colours else { return (None, None) };
+    progress.begin(Stage::Attributes, 0);
     let start = Instant::now();
     let (encoded, psnr) = match mode {
         ColourMode::Lossy { max_error } => {
@@ -555,6 +558,7 @@ pub(crate) fn encode_attribute_colours(
         _ => (crate::encode_colours(&c), None),
     };
     t.colours = start.elapsed().as_secs_f64() * 1e3;
+    progress.finish(Stage::Attributes);
     (Some(encoded), psnr)
 }
 
@@ -656,7 +660,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             drop(bricks);
             let dag =
                 timed(progress, Stage::Reduce, &mut t.reduce, || svo.reduce_cancellable(options.reducer, progress))?;
-            let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut t);
+            let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut t, progress);
             let mut model =
                 Model::new(name, kind, GridFrame::UNIT, (None, Some(svo)), dag, t, (&options.budget, progress))?;
             model.set_colours(colours, psnr);
@@ -840,7 +844,7 @@ pub fn build_mesh(
         })?;
         drop(mesh);
         t.reduce = s.reduce_seconds * 1e3;
-        let (colours, psnr) = encode_attribute_colours(s.colours, options.colours, &mut t);
+        let (colours, psnr) = encode_attribute_colours(s.colours, options.colours, &mut t, progress);
         let mut model = Model::new(name, InputKind::Mesh, frame, (None, None), s.dag, t, (&options.budget, progress))?;
         model.set_colours(colours, psnr);
         model.set_normals(s.normals.map(|n| EncodedNormals::new(&n)));
@@ -870,9 +874,11 @@ pub fn build_mesh(
             let start = Instant::now();
             let values = surface.attributes(&background);
             // The colours' timing holds the values' computation and the encoding (which
-            // `encode_attribute_colours` times alone).
+            // `encode_attribute_colours` times alone; its stage is the background's, whose own
+            // begin and finish are not passed on).
             let encoded = values.map(|(colours, normals)| {
-                let (colours, psnr) = encode_attribute_colours(colours, options.colours, &mut Timings::default());
+                let mode = options.colours;
+                let (colours, psnr) = encode_attribute_colours(colours, mode, &mut Timings::default(), &background);
                 (colours, psnr, normals.map(|n| EncodedNormals::new(&n)), start.elapsed().as_secs_f64() * 1e3)
             });
             background.done();

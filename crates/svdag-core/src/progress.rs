@@ -18,10 +18,11 @@ pub enum Stage {
     /// Turning triangles into voxels (units: sub-cubes; on the streaming path, which computes
     /// the attributes as it goes, two a sub-cube where they are asked for).
     Voxelize,
-    /// The voxels' colours and normals, and their encoding (units: sub-cubes). In a build it runs
-    /// beside [`BuildSvo`](Stage::BuildSvo), [`Reduce`](Stage::Reduce) and
+    /// The voxels' colours and normals, and the colours' encoding (units: sub-cubes). In a build
+    /// in memory it runs beside [`BuildSvo`](Stage::BuildSvo), [`Reduce`](Stage::Reduce) and
     /// [`Encode`](Stage::Encode), and begins, with the sub-cubes done so far, only if it outlasts
-    /// them.
+    /// them; on the streaming path (whose voxelization computes the values) and for colours read
+    /// from a file or merged from parts it is the encoding alone, of unknown length.
     Attributes,
     /// Building the SVO.
     BuildSvo,

@@ -375,7 +375,8 @@ impl MergedParts {
     /// The model, with its statistics (which build the TDAG) and its colours encoded.
     pub fn into_model(self, progress: &dyn Progress) -> Result<Model> {
         let mut t = Timings { reduce: self.merge_ms, ..Timings::default() };
-        let (colours, psnr) = crate::pipeline::encode_attribute_colours(self.colours, self.colour_mode, &mut t);
+        let (colours, psnr) =
+            crate::pipeline::encode_attribute_colours(self.colours, self.colour_mode, &mut t, progress);
         let mut model =
             Model::new(self.name, InputKind::Svdag, self.frame, (None, None), self.dag, t, (&self.budget, progress))?;
         model.set_colours(colours, psnr);
@@ -385,7 +386,7 @@ impl MergedParts {
 
     /// The `.svdag` file of `kind` with the colours and normals. A DAG's or a TDAG's is made
     /// without the statistics (so a DAG's costs no TDAG); an SVO's goes through the model
-    /// ([`MergedParts::into_model`], [`Model::to_file`] within `budget`), which rebuilds it.
+    /// ([`MergedParts::into_model`], [`Model::into_file`] within `budget`), which rebuilds it.
     pub fn into_file(self, kind: StructureKind, budget: &MemoryBudget, progress: &dyn Progress) -> Result<SvdagFile> {
         let buffer = match kind {
             StructureKind::Dag => WordBuffer::from_dag(&self.dag)?,
@@ -393,8 +394,12 @@ impl MergedParts {
             StructureKind::Svo => return self.into_model(progress)?.into_file(kind, budget),
         };
         drop(self.dag);
-        let (colours, _) =
-            crate::pipeline::encode_attribute_colours(self.colours, self.colour_mode, &mut Timings::default());
+        let (colours, _) = crate::pipeline::encode_attribute_colours(
+            self.colours,
+            self.colour_mode,
+            &mut Timings::default(),
+            progress,
+        );
         SvdagFile::new(self.frame, buffer).with_attributes(colours, self.normals.map(|n| EncodedNormals::new(&n)))
     }
 }

@@ -66,3 +66,19 @@ fn every_stage_stops_within_100_ms_of_cancel() {
         assert!(progress.polls.load(Ordering::SeqCst) > after, "{stage:?} was under way");
     }
 }
+
+/// The voxels' colours, computed after the voxelization as a stage of their own, stop as soon.
+#[test]
+fn the_attributes_stage_stops_within_100_ms_of_cancel() {
+    const SPOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/models/spot.obj");
+    let spot = Mesh::load(SPOT).unwrap();
+    let frame = svdag_core::GridFrame::enclosing(&spot.bounds());
+    let progress = CancelIn::new(Stage::Attributes, 20);
+    let result = svdag_core::voxelize_coloured(&spot, &frame, Depth::new(10).unwrap(), &progress);
+    let done = Instant::now();
+    assert!(matches!(result, Err(Error::Cancelled)), "{:?}", result.map(|(v, _)| v.len()));
+    let latency = done - progress.at.lock().unwrap().expect("the cancel was seen");
+    println!("attributes: stopped {:.2} ms after the cancel", latency.as_secs_f64() * 1e3);
+    assert!(latency < Duration::from_millis(100), "took {latency:?}");
+    assert!(progress.polls.load(Ordering::SeqCst) > 20, "the stage was under way");
+}

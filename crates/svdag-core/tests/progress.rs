@@ -153,10 +153,17 @@ fn every_build_path_meets_its_stages_totals() {
         let stages = recorder.stages();
         let names = names(&stages);
         assert_eq!(names[0], "voxelize", "{path:?} {colours:?}: {names:?}");
-        // The attributes come last, if they are shown at all, and only with colours.
-        let attributes = names.iter().position(|&n| n == "attributes");
-        if let Some(i) = attributes {
-            assert_eq!((i, path, colours), (names.len() - 1, BuildPath::InMemory, ColourMode::Lossless));
+        let attributes: Vec<_> = stages.iter().enumerate().filter(|(_, s)| s.0 == Stage::Attributes).collect();
+        match (path, colours) {
+            (_, ColourMode::None) => assert!(attributes.is_empty(), "{names:?}"),
+            // The values and their encoding beside the structures: shown last, if at all.
+            (BuildPath::InMemory, _) => assert!(attributes.iter().all(|a| a.0 == names.len() - 1), "{names:?}"),
+            // The values in the voxelization, then their encoding, of no known length.
+            _ => {
+                assert_eq!(attributes.len(), 1, "{names:?}");
+                assert_eq!(attributes[0].1.1, 0);
+                assert!(names[..attributes[0].0].contains(&"voxelize"), "{names:?}");
+            }
         }
         assert_totals_met(&stages);
     }
