@@ -867,8 +867,14 @@ pub fn build_mesh(
     } else {
         None
     };
-    // The attributes' stage is shown (one stage at a time) only once the structures are done.
+    // The attributes' stage is shown (one stage at a time) once the structures are done, if it
+    // is not. On one thread (in the browser) the join runs the attributes first, to their end, and
+    // then the structures: it is shown from the start.
     let background = BackgroundStage::new(progress, Stage::Attributes, surface.attribute_steps());
+    let attributed = coloured || normals;
+    if attributed && rayon::current_num_threads() == 1 {
+        background.show();
+    }
     let (attributes, structures) = rayon::join(
         || -> Result<_> {
             let start = Instant::now();
@@ -897,11 +903,12 @@ pub fn build_mesh(
             let buffer = encode_dag(&dag, &mut t, progress)?;
             let count_words = coloured.then(|| crate::attribute_buffer::count_words_of(&buffer)).flatten();
             let stats = Model::dag_stats(name.clone(), &frame, &dag, Timings::default(), &options.budget)?;
-            background.show();
+            if attributed {
+                background.show();
+            }
             Ok((svo, buffer, stats, count_words))
         },
     );
-    background.finish();
     drop(surface);
     drop(mesh);
     let (colours, psnr, normals, colours_ms) = attributes?;

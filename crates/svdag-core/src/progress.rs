@@ -80,10 +80,12 @@ impl Progress for NoProgress {}
 
 /// A stage that runs beside others (the background) under one [`Progress`], which shows one
 /// stage at a time: the background's steps are counted, not passed on, while the foreground's
-/// stages are shown; [`BackgroundStage::show`], called when the foreground is done, begins the
-/// stage with the steps done so far, and the steps after are passed on as they come. Each step
-/// reaches the progress once: the count and the mark that the stage is shown are one atomic word,
-/// so a step is either in the count `show` passes on or sees the mark and passes itself on.
+/// stages are shown; [`BackgroundStage::show`], called when the foreground is done (or, on one
+/// thread, before the background starts), begins the stage with the steps done so far, and the
+/// steps after are passed on as they come; the stage finishes when both sides are done. Each step
+/// reaches the progress once, and the stage finishes once: the count and the two marks (shown,
+/// done) are one atomic word, so a step is either in the count `show` passes on or sees the mark
+/// and passes itself on, and of `show` and [`BackgroundStage::done`] the later finishes the stage.
 pub(crate) struct BackgroundStage<'a> {
     progress: &'a dyn Progress,
     stage: Stage,
@@ -102,25 +104,27 @@ impl<'a> BackgroundStage<'a> {
         BackgroundStage { progress, stage, total, state: AtomicU64::new(0) }
     }
 
-    /// The background's work is over (called by the background).
+    /// The background's work is over (called by the background, after its last step): the
+    /// stage finishes if it is shown.
     pub(crate) fn done(&self) {
-        self.state.fetch_or(Self::DONE, Ordering::SeqCst);
+        if self.state.fetch_or(Self::DONE, Ordering::SeqCst) & Self::SHOWN != 0 {
+            self.progress.finish(self.stage);
+        }
     }
 
-    /// The foreground is done: unless the background is too, its stage begins with the steps
-    /// done so far.
+    /// The foreground is done (or has not started): unless the background is done too, its stage
+    /// begins with the steps done so far.
     pub(crate) fn show(&self) {
         if self.state.load(Ordering::SeqCst) & Self::DONE != 0 {
             return;
         }
         self.progress.begin(self.stage, self.total);
         let before = self.state.fetch_or(Self::SHOWN, Ordering::SeqCst);
-        self.progress.advance(before & Self::STEPS);
-    }
-
-    /// Both sides are done: the stage, if shown, finishes.
-    pub(crate) fn finish(&self) {
-        if self.state.load(Ordering::SeqCst) & Self::SHOWN != 0 {
+        if before & Self::STEPS > 0 {
+            self.progress.advance(before & Self::STEPS);
+        }
+        // Done between the test above and the mark: `done` saw no mark, so the stage ends here.
+        if before & Self::DONE != 0 {
             self.progress.finish(self.stage);
         }
     }
@@ -162,13 +166,13 @@ mod tests {
 
     #[test]
     fn a_background_stage_is_shown_only_when_it_outlasts_the_foreground() {
+        let finish = ("finish", Stage::Attributes as u64);
         // Done first: nothing reaches the progress.
         let recorder = Recorder::default();
         let background = BackgroundStage::new(&recorder, Stage::Attributes, 10);
         background.advance(10);
         background.done();
         background.show();
-        background.finish();
         assert!(recorder.0.lock().unwrap().is_empty());
         // Still under way: begun with its total and the steps so far, then the rest as they come.
         let recorder = Recorder::default();
@@ -179,31 +183,52 @@ mod tests {
         background.show();
         background.advance(3);
         background.done();
-        background.finish();
-        let expected = [("attributes", 10), ("advance", 7), ("advance", 3), ("finish", Stage::Attributes as u64)];
-        assert_eq!(*recorder.0.lock().unwrap(), expected);
+        assert_eq!(*recorder.0.lock().unwrap(), [("attributes", 10), ("advance", 7), ("advance", 3), finish]);
+        // Shown before it starts (one thread): every step passed on as it comes.
+        let recorder = Recorder::default();
+        let background = BackgroundStage::new(&recorder, Stage::Attributes, 2);
+        background.show();
+        background.advance(1);
+        background.advance(1);
+        background.done();
+        background.show(); // the foreground, after: nothing more
+        assert_eq!(*recorder.0.lock().unwrap(), [("attributes", 2), ("advance", 1), ("advance", 1), finish]);
     }
 
     #[test]
-    fn every_background_step_is_passed_on_once() {
-        for round in 0..50 {
+    fn every_background_step_is_passed_on_once_and_the_stage_finishes_once() {
+        use std::sync::atomic::{AtomicU32, Ordering};
+        let mut shown = 0;
+        for round in 0..200 {
             let recorder = Recorder::default();
             let background = BackgroundStage::new(&recorder, Stage::Attributes, 4000);
+            let running = AtomicU32::new(4);
             std::thread::scope(|s| {
                 for _ in 0..4 {
-                    s.spawn(|| (0..1000).for_each(|_| background.advance(1)));
+                    s.spawn(|| {
+                        (0..1000).for_each(|_| background.advance(1));
+                        // The last worker's end is the background's.
+                        if running.fetch_sub(1, Ordering::SeqCst) == 1 {
+                            background.done();
+                        }
+                    });
                 }
-                // Shown at some point while the steps come.
-                std::thread::yield_now();
+                // Shown at some point while the steps come, or after they are all done.
+                (0..round % 7).for_each(|_| std::thread::yield_now());
                 background.show();
             });
-            background.done();
-            background.finish();
             let events = recorder.0.lock().unwrap();
+            if events.is_empty() {
+                continue; // done before it was shown
+            }
+            shown += 1;
             let passed: u64 = events.iter().filter(|e| e.0 == "advance").map(|e| e.1).sum();
             assert_eq!(passed, 4000, "round {round}");
             assert_eq!(events[0], ("attributes", 4000), "round {round}");
+            assert_eq!(events.iter().filter(|e| e.0 == "finish").count(), 1, "round {round}");
+            assert_eq!(events.last().unwrap().0, "finish", "round {round}");
         }
+        assert!(shown > 0, "never shown in 200 rounds");
     }
 
     #[test]

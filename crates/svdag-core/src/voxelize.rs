@@ -247,6 +247,9 @@ fn voxelize_surface(
     progress: &dyn Progress,
 ) -> Result<(VoxelSet, VoxelAttributeValues)> {
     let surface = RasterizedSurface::new(mesh, frame, depth, attributes, progress)?;
+    if !(attributes.0 || attributes.1) {
+        return Ok((surface.voxel_set(), (None, None)));
+    }
     progress.begin(Stage::Attributes, surface.attribute_steps());
     let values = surface.attributes(progress)?;
     progress.finish(Stage::Attributes);

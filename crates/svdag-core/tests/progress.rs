@@ -82,6 +82,10 @@ fn coloured_voxelization_counts_its_attributes_as_a_stage() {
     assert!(stages[0].1 > 0);
     assert_eq!(stages[1].1, stages[0].1);
     assert_totals_met(&stages);
+    // Without colours, no attributes' stage.
+    let recorder = Recorder::default();
+    svdag_core::voxelize(&spot, &GridFrame::enclosing(&spot.bounds()), Depth::new(8).unwrap(), &recorder).unwrap();
+    assert_eq!(names(&recorder.stages()), ["voxelize"]);
 }
 
 /// A mesh whose voxels' colours are slow to find beside its structures: many crossing
@@ -135,6 +139,24 @@ fn a_build_shows_its_attributes_after_its_structures_when_they_outlast_them() {
     );
     // Shown late, with every sub-cube: those done before it was shown and those after.
     assert_eq!(stages[4].1, stages[0].1);
+    assert_totals_met(&stages);
+}
+
+#[test]
+fn on_one_thread_a_build_shows_its_attributes_first() {
+    // The join runs the attributes to their end, then the structures (as in the browser).
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let options = BuildOptions {
+        depth: Some(Depth::new(6).unwrap()),
+        path: BuildPath::InMemory,
+        colours: ColourMode::Lossless,
+        ..Default::default()
+    };
+    let recorder = Recorder::default();
+    pool.install(|| build_mesh("fan", crossing_fan(50), &options, &recorder)).unwrap();
+    let stages = recorder.stages();
+    assert_eq!(names(&stages), ["voxelize", "attributes", "build_svo", "reduce", "encode"]);
+    assert_eq!(stages[1].1, stages[0].1);
     assert_totals_met(&stages);
 }
 
