@@ -116,20 +116,26 @@ fn crossing_fan(triangles: u32) -> Mesh {
     mesh
 }
 
-#[test]
-fn a_build_shows_its_attributes_after_its_structures_when_they_outlast_them() {
-    // Enough threads that the structures' side runs at once beside the attributes'.
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(4).build().unwrap();
+/// The fan of `triangles` built in memory with lossless colours at `depth` on a pool of
+/// `threads`: the model and the stages the build's progress saw.
+fn build_fan(threads: usize, depth: u32, triangles: u32) -> (svdag_core::Model, Vec<(Stage, u64, u64)>) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let options = BuildOptions {
-        depth: Some(Depth::new(7).unwrap()),
+        depth: Some(Depth::new(depth).unwrap()),
         path: BuildPath::InMemory,
         colours: ColourMode::Lossless,
         ..Default::default()
     };
     let recorder = Recorder::default();
-    let model = pool.install(|| build_mesh("fan", crossing_fan(400), &options, &recorder)).unwrap();
+    let model = pool.install(|| build_mesh("fan", crossing_fan(triangles), &options, &recorder)).unwrap();
     assert!(model.colours().is_some());
-    let stages = recorder.stages();
+    (model, recorder.stages())
+}
+
+#[test]
+fn a_build_shows_its_attributes_after_its_structures_when_they_outlast_them() {
+    // Enough threads that the structures' side runs at once beside the attributes'.
+    let (model, stages) = build_fan(4, 7, 400);
     let t = &model.stats().timings_ms;
     let (attributes_ms, structures_ms) = (t.colours, t.build_svo + t.reduce + t.encode);
     assert_eq!(
@@ -145,16 +151,7 @@ fn a_build_shows_its_attributes_after_its_structures_when_they_outlast_them() {
 #[test]
 fn on_one_thread_a_build_shows_its_attributes_first() {
     // The join runs the attributes to their end, then the structures (as in the browser).
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let options = BuildOptions {
-        depth: Some(Depth::new(6).unwrap()),
-        path: BuildPath::InMemory,
-        colours: ColourMode::Lossless,
-        ..Default::default()
-    };
-    let recorder = Recorder::default();
-    pool.install(|| build_mesh("fan", crossing_fan(50), &options, &recorder)).unwrap();
-    let stages = recorder.stages();
+    let (_, stages) = build_fan(1, 6, 50);
     assert_eq!(names(&stages), ["voxelize", "attributes", "build_svo", "reduce", "encode"]);
     assert_eq!(stages[1].1, stages[0].1);
     assert_totals_met(&stages);
