@@ -299,6 +299,10 @@ def main() -> int:
         wd.wait_title("svdag ready", 120)
         opened = [json.loads(t) for t in wd.script("return document.getElementById('svdag-progress-log').textContent").split("\n") if t]
         print(f"web: the page opened at depth {DROP_DEPTH}; its progress bar showed {len(opened)} states: {', '.join(str(p['stage']) + ' ' + str(p['fraction']) for p in opened[:12])}")
+        # The textured Spot's colours take most of the build in the page (one thread: computed
+        # before the SVO); their stage shows while it is under way.
+        if not any(p["stage"] == "attributes" and p["fraction"] is not None and 0 < p["fraction"] < 1 for p in opened):
+            failures.append(f"the default model's build showed no attributes' stage under way: {opened}")
         wd.script(
             """
             window.__svdag = {progress: [], longest: 0, building: false, received: null, handover: null};
