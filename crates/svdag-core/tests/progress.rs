@@ -1,6 +1,7 @@
 //! Progress as a `Progress` sees it: one stage at a time, each announced total met exactly by
 //! its steps, and the voxels' attributes — computed beside the SVO in a build — shown as their
-//! own stage only after the structures' stages, with every one of their steps.
+//! own stage, with every one of their steps, after the structures' stages when they outlast them
+//! (on one thread, where they run first, before them).
 
 use std::sync::Mutex;
 use svdag_core::{
