@@ -871,8 +871,7 @@ pub fn build_mesh(
     // is not. On one thread (in the browser) the join runs the attributes first, to their end, and
     // then the structures: it is shown from the start.
     let background = BackgroundStage::new(progress, Stage::Attributes, surface.attribute_steps());
-    let attributed = coloured || normals;
-    if attributed && rayon::current_num_threads() == 1 {
+    if rayon::current_num_threads() == 1 {
         background.show();
     }
     let (attributes, structures) = rayon::join(
@@ -903,9 +902,7 @@ pub fn build_mesh(
             let buffer = encode_dag(&dag, &mut t, progress)?;
             let count_words = coloured.then(|| crate::attribute_buffer::count_words_of(&buffer)).flatten();
             let stats = Model::dag_stats(name.clone(), &frame, &dag, Timings::default(), &options.budget)?;
-            if attributed {
-                background.show();
-            }
+            background.show();
             Ok((svo, buffer, stats, count_words))
         },
     );

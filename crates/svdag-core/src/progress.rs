@@ -112,10 +112,10 @@ impl<'a> BackgroundStage<'a> {
         }
     }
 
-    /// The foreground is done (or has not started): unless the background is done too, its stage
-    /// begins with the steps done so far.
+    /// The foreground is done (or has not started): unless the background is done too, or has
+    /// no steps at all (no work asked of it), its stage begins with the steps done so far.
     pub(crate) fn show(&self) {
-        if self.state.load(Ordering::SeqCst) & Self::DONE != 0 {
+        if self.total == 0 || self.state.load(Ordering::SeqCst) & Self::DONE != 0 {
             return;
         }
         self.progress.begin(self.stage, self.total);
@@ -193,6 +193,12 @@ mod tests {
         background.done();
         background.show(); // the foreground, after: nothing more
         assert_eq!(*recorder.0.lock().unwrap(), [("attributes", 2), ("advance", 1), ("advance", 1), finish]);
+        // No work asked of it: never shown.
+        let recorder = Recorder::default();
+        let background = BackgroundStage::new(&recorder, Stage::Attributes, 0);
+        background.show();
+        background.done();
+        assert!(recorder.0.lock().unwrap().is_empty());
     }
 
     #[test]
