@@ -1,8 +1,10 @@
 // A hit's colour from the colour buffer (defined in Rust in svdag-core's `attribute_buffer` module,
-// layout in docs/formats.md; mirrored by svdag_core::trace::colours function by function): the
-// hit voxel's rank (its index in Morton order) found from the structure's voxel counts, then the
-// colour at that rank decoded from the codec's words. Only the coloured variant of the kernel
-// has this file and its binding; the others have attributes_none.wgsl.
+// layout in docs/formats.md; mirrored by svdag_core::trace::attributes function by function): the
+// hit voxel's rank (its index in the buffer's voxel order: Morton order for an SVO or a DAG; for a
+// TDAG the rank table's cells in Morton order, each cell's voxels in the TDAG's stored order)
+// found from the structure's voxel counts, then the colour at that rank decoded from the codec's
+// words. Only the coloured variant of the kernel has this file and its binding; the others have
+// attributes_none.wgsl.
 // - words 0..13, the header: the voxel count, the start of the counts, the colours' and the
 //   normals' descriptors (codec: 0 rgb8, 1 palette, 2 block palette, 3 raw 16-bit; the start of
 //   its words; the codec's three region starts, relative to them), the rank table's start and
@@ -13,8 +15,8 @@
 //   word times the width, wrapping; the width), then per word of the level a field: at a
 //   pointer word the voxels of the node's children in lower slots (one field a level);
 // - TDAG counts: per interior level 23 table words (the width, each class's first bit), then per
-//   stored child reference its voxels; the walk adds those of the real slots below the voxel's
-//   through the slot map;
+//   stored child reference the voxels of the references stored before it in its node (one field
+//   a level, at the reference the slot map leads to);
 // - the rank table: per cell of level k in Morton order, the voxels before it and the node the
 //   walk reaches there (SVO/DAG: its word; TDAG: its child code, or an oriented brick's word at
 //   the brick level, and the slot map), where a hit's walk starts.
@@ -105,10 +107,11 @@ fn rank_table_cell(cell: vec3<u32>, level: u32, depth: u32, k: u32) -> u32 {
 }
 
 // The rank of the first voxel of the node at `level` whose corner is `cell` (the voxel itself at
-// level == depth): the rank table's entry of its cell at the table's level gives the voxels
-// before that cell and the node there, then an SVO's or DAG's pointer counts, one field a level;
-// a TDAG's (`symmetric`) child counts, added over the real slots below the voxel's through the
-// slot map.
+// level == depth), in the buffer's voxel order: the rank table's entry of its cell at the
+// table's level gives the voxels before that cell and the node there, then one count field a
+// level — an SVO's or DAG's at the pointer taken, a TDAG's (`symmetric`) at the stored reference
+// its slot map leads to, whose voxels come in the stored order of the children — and in the
+// brick the set bits before the voxel's (stored bits, through the map, for a TDAG).
 fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
     let brick_level = depth - 2u;
     let counts = attribute_header(1u);
@@ -128,17 +131,12 @@ fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
             for (var l = k; l < top; l = l + 1u) {
                 let node_class = code & ((1u << TDAG_CLASS_BITS) - 1u);
                 let in_class = code >> TDAG_CLASS_BITS;
-                let s = slot_at(cell, depth, l);
+                let r = child_rank(n.y, map_slot(imap, slot_at(cell, depth, l)));
                 let entry = l * TDAG_COUNT_ENTRY_WORDS;
                 let cw = count_table(entry);
                 let first = count_table(entry + 1u + node_class) + in_class * countOneBits(n.y) * cw;
-                for (var r = 0u; r < s; r = r + 1u) {
-                    let stored = map_slot(imap, r);
-                    if (has_child(n.y, stored)) {
-                        rank = rank + attribute_bits(counts, first + child_rank(n.y, stored) * cw, cw);
-                    }
-                }
-                let child = tdag_child(n.z, n.x, child_rank(n.y, map_slot(imap, s)));
+                rank = rank + attribute_bits(counts, first + r * cw, cw);
+                let child = tdag_child(n.z, n.x, r);
                 if (l + 1u < brick_level) {
                     imap = child_map(imap, child & 63u);
                     code = child >> TDAG_SYMMETRY_BITS;
@@ -150,19 +148,12 @@ fn voxel_rank(cell: vec3<u32>, level: u32, depth: u32, symmetric: u32) -> u32 {
             }
         }
         if (level > brick_level) {
-            let lo = word(node);
-            let hi = word(node + 1u);
-            let upper = slot_at(cell, depth, brick_level);
-            for (var r = 0u; r < upper; r = r + 1u) {
-                rank = rank + countOneBits(brick_octant_mask(lo, hi, map_slot(imap, r)));
-            }
+            // The brick's voxels in stored bit order: its stored octants, each's stored voxels.
+            var b = map_slot(imap, slot_at(cell, depth, brick_level)) * 8u;
             if (level == depth) {
-                let m = brick_octant_mask(lo, hi, map_slot(imap, upper));
-                let lower = slot_at(cell, depth, brick_level + 1u);
-                for (var v = 0u; v < lower; v = v + 1u) {
-                    rank = rank + select(0u, 1u, has_child(m, map_slot(imap, v)));
-                }
+                b = b + map_slot(imap, slot_at(cell, depth, brick_level + 1u));
             }
+            rank = rank + ones_below(word(node), word(node + 1u), b);
         }
         return rank;
     }

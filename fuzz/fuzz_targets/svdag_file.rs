@@ -51,12 +51,14 @@ fuzz_target!(|data: &[u8]| {
         if let Some(n) = file.normals() {
             assert!((0..file.voxels()).all(|i| n.get(i).is_some()), "a normal a voxel");
         }
-        // What the tracer is given: the attribute buffer, and the rank of a few voxels.
+        // What the tracer is given: the attribute buffer, and the colours and normals of a few voxels.
         if (file.colours().is_some() || file.normals().is_some()) && file.voxels() <= 100_000 {
             let buffer = svdag_core::AttributeBuffer::new(file.buffer(), file.colours(), file.normals())
                 .expect("a loaded file's attributes fit the tracer");
             for (i, v) in file.buffer().voxels().take(64).enumerate() {
-                assert_eq!(buffer.rank(file.buffer(), svdag_core::morton_decode(v)), Some(i as u32), "ranks follow voxel order");
+                let v = svdag_core::morton_decode(v);
+                assert_eq!(buffer.colour(file.buffer(), v), file.colours().and_then(|c| c.get(i as u64)), "each voxel its own colour");
+                assert_eq!(buffer.normal_code(file.buffer(), v), file.normals().and_then(|n| n.get(i as u64)), "and normal");
             }
         }
     }

@@ -1,12 +1,23 @@
 //! The attribute buffer (issue 11): what the tracer reads to colour and shade a hit, one `u32`
 //! word buffer beside a structure's word buffer. The structure stays as it is; this buffer holds
-//! its **voxel counts**, with which a hit finds its voxel's **rank** (its index in ascending
-//! Morton order, the order the attributes are stored in), and the encoded colours and normals.
+//! its **voxel counts**, with which a hit finds its voxel's **rank** (its index in the buffer's
+//! voxel order, the order the attributes are stored in here), and the encoded colours and
+//! normals.
 //!
-//! A voxel's rank is the number of voxels before it in Morton order: walking from the root to the
-//! voxel, the voxels of every child passed over on the way (a child in a lower slot, in the real
-//! grid), plus, in the brick, the set bits below the voxel's. A node of a level of detail is
-//! coloured by its first voxel.
+//! The **buffer's voxel order** is the one its structure's walk counts in: the cells of the rank
+//! table's level (below) in Morton order, and within a cell each node's children in their stored
+//! slot order, each brick's voxels in their stored bit order. For an SVO or a DAG that is Morton
+//! order, the order of the colours everywhere else (the `.svdag` file, the build): a voxel's rank
+//! is the number of voxels before it, walking from the root, the voxels of every child passed
+//! over on the way (a child in a lower slot) plus, in the brick, the set bits below the voxel's.
+//! A TDAG reaches a node through a symmetry that reorders its slots, so Morton order would make
+//! its walk add, a level, the counts of the real slots below the voxel's through the slot map (up
+//! to seven fields); in its own order the walk reads one field a level, as a DAG's does, and the
+//! buffer holds the colours and normals moved there (one walk over the voxels when the buffer is
+//! made, `tdag_voxel_ranks`; encoded again by the same codecs). A node's voxels are one span of
+//! either order; a node of a level of detail is coloured by the first voxel of its span (for a
+//! TDAG, below the table's level, possibly another voxel of the node than its first in Morton
+//! order).
 //!
 //! Layout (`docs/formats.md`):
 //! - words 0–11, the header: the voxel count, the start of the counts
@@ -28,11 +39,10 @@
 //!   pointer word the voxels of the node's children in lower slots than that child's (one field a
 //!   level finds the rank), at a header word zero;
 //! - TDAG counts: per interior level 23 table words, the level's width and the bit position of
-//!   each class's fields; then, class by class and node by node, each stored child reference's
-//!   voxels, in stored slot order. A child's voxel count does not change under a symmetry, but
-//!   which children come before a slot does: the walk maps each real slot below the voxel's to
-//!   its stored slot and adds that child's count (at most seven fields a level), and in the brick
-//!   counts the real octants and voxels below the voxel's through the same map;
+//!   each class's fields; then, class by class and node by node, for each stored child reference
+//!   the voxels of the references stored before it in its node. The walk maps the voxel's real
+//!   slot to its stored slot (the slot map, as the traversal keeps it) and adds that reference's
+//!   field, one a level, and in the brick the stored bits below the voxel's stored bit;
 //! - the **rank table**: the walk's start at level `K` ([`rank_table_level`]: the brick level, at
 //!   most [`RANK_TABLE_MAX_LEVEL`], shallower for few voxels), one entry for each of the `8^K`
 //!   cells of that level in Morton order — the voxels before the cell (the rank of its first
@@ -124,6 +134,7 @@ pub const NO_ATTRIBUTE: u32 = 0xffff_ffff;
 /// let [x, y, z] = svdag_core::morton_decode(70);
 /// assert_eq!(buffer.rank(&dag, [x, y, z]), Some(1));
 /// assert_eq!(buffer.rank(&dag, [15, 15, 15]), None);
+/// assert_eq!(buffer.colour(&dag, [x, y, z]), Some([0, 255, 0]));
 /// # Ok::<(), svdag_core::Error>(())
 /// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -139,8 +150,9 @@ pub struct AttributeBuffer {
 
 impl AttributeBuffer {
     /// The attribute buffer of `structure`'s voxels with `colours` and/or `normals` (one a voxel
-    /// each, in voxel order). [`Error::ColourCount`] when a count differs from the structure's,
-    /// [`Error::TooLargeForAttributes`] past `2^32 − 1` voxels or
+    /// each, in Morton order, as a build and a file keep them; a TDAG's buffer holds them moved
+    /// to its own order, see the module docs). [`Error::ColourCount`] when a count differs from
+    /// the structure's, [`Error::TooLargeForAttributes`] past `2^32 − 1` voxels or
     /// [`ATTRIBUTE_BUFFER_MAX_WORDS`] words.
     pub fn new(
         structure: &WordBuffer,
@@ -169,7 +181,17 @@ impl AttributeBuffer {
         if voxels > u64::from(u32::MAX) {
             return Err(too_large(0));
         }
-        let Counts { fields: counts, table, table_level } = counts_of(structure, table_level);
+        let Counts { fields: counts, table, table_level, tdag_voxels } = counts_of(structure, table_level);
+        // A TDAG's attributes in its own voxel order (the module docs): the given ones, which are
+        // in Morton order, moved to their voxels' ranks and encoded again by the same codecs.
+        let reordered = tdag_voxels.filter(|_| colours.is_some() || normals.is_some()).map(|node_voxels| {
+            let ranks = tdag_voxel_ranks(structure, &node_voxels, table_level);
+            (colours.map(|c| c.permuted(&ranks)), normals.map(|n| n.permuted(&ranks)))
+        });
+        let (colours, normals) = match &reordered {
+            Some((c, n)) => (c.as_ref(), n.as_ref()),
+            None => (colours, normals),
+        };
         let total = u64::from(ATTRIBUTE_HEADER_WORDS)
             + counts.len() as u64
             + table.len() as u64
@@ -285,14 +307,32 @@ impl AttributeBuffer {
         self.kind
     }
 
-    /// The rank of voxel `voxel` (grid coordinates) of `structure` as the tracer finds it, `None`
-    /// when it is not one of its voxels or the buffer was made for another structure.
+    /// The rank of voxel `voxel` (grid coordinates) of `structure` as the tracer finds it — its
+    /// index in the buffer's voxel order: Morton order for an SVO or a DAG, the TDAG's own order
+    /// for a TDAG (the module docs) — `None` when it is not one of its voxels or the buffer was
+    /// made for another structure.
     pub fn rank(&self, structure: &WordBuffer, voxel: [u32; 3]) -> Option<u32> {
         if !self.is_for(structure) || !structure.contains(voxel) {
             return None;
         }
         let depth = self.depth.get();
         Some(crate::trace::kernel::voxel_rank(structure.words(), &self.words, voxel, depth, depth, self.symmetric()))
+    }
+
+    /// The colour the tracer shows for voxel `voxel` of `structure` (its colour as given, in
+    /// whatever order the buffer keeps it), `None` without colours or where
+    /// [`rank`](Self::rank) is `None`.
+    pub fn colour(&self, structure: &WordBuffer, voxel: [u32; 3]) -> Option<[u8; 3]> {
+        let rank = self.rank(structure, voxel).filter(|_| self.has_colours)?;
+        let c = crate::trace::kernel::attribute_value(&self.words, crate::trace::kernel::COLOUR_DESCRIPTOR, rank);
+        Some([(c >> 16) as u8, (c >> 8) as u8, c as u8])
+    }
+
+    /// The 16-bit octahedral normal code the tracer shades voxel `voxel` of `structure` with,
+    /// `None` without normals or where [`rank`](Self::rank) is `None`.
+    pub fn normal_code(&self, structure: &WordBuffer, voxel: [u32; 3]) -> Option<u16> {
+        let rank = self.rank(structure, voxel).filter(|_| self.has_normals)?;
+        Some(crate::trace::kernel::attribute_value(&self.words, crate::trace::kernel::NORMAL_DESCRIPTOR, rank) as u16)
     }
 
     /// 1 for a TDAG's counts, as the kernel's `SYMMETRIC`.
@@ -318,7 +358,13 @@ struct Counts {
     fields: Vec<u32>,
     table: Vec<u32>,
     table_level: u32,
+    /// A TDAG's nodes' voxels, per level, per class, per node (what its voxels' ranks are found
+    /// from); `None` for an SVO or a DAG.
+    tdag_voxels: Option<TdagNodeVoxels>,
 }
+
+/// A TDAG's nodes' voxels: per interior level, per class, per node.
+type TdagNodeVoxels = Vec<Vec<Vec<u32>>>;
 
 /// The voxel counts of `structure` and its rank table, at `table_level` where given, else at
 /// [`rank_table_level`]'s.
@@ -328,7 +374,7 @@ fn counts_of(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
         _ => {
             let fields = PointerFields::of(structure, table_level);
             let fill = pointer_rank_table(structure, &fields);
-            Counts { fields: pointer_counts(&fields), table: fill.table, table_level: fill.level }
+            Counts { fields: pointer_counts(&fields), table: fill.table, table_level: fill.level, tdag_voxels: None }
         }
     }
 }
@@ -551,7 +597,7 @@ fn tdag_counts(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
         // The root is the brick: no reference to count, one cell.
         let mut fill = RankTableFill::new(StructureKind::Tdag, 0);
         fill.cell(0, &[tdag_brick(0, 0), IDENTITY_MAP], 0);
-        return Counts { fields: Vec::new(), table: fill.table, table_level: 0 };
+        return Counts { fields: Vec::new(), table: fill.table, table_level: 0, tdag_voxels: Some(Vec::new()) };
     }
     let classes = TDAG_CLASSES as usize;
     // Per level, per class: each reference's voxels, and each node's.
@@ -574,7 +620,9 @@ fn tdag_counts(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
                     } else {
                         tdag_node_voxels(&node_voxels, l + 1, child >> TDAG_SYMMETRY_BITS)
                     };
-                    refs[c as usize].push(v);
+                    // The voxels of the references stored before this one: its children's
+                    // first rank within the node, in the TDAG's order.
+                    refs[c as usize].push(total);
                     total += v;
                 }
                 nodes[c as usize].push(total);
@@ -603,7 +651,146 @@ fn tdag_counts(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
     }
     table.extend(fields.words);
     tdag_rank_cells(words, bl, &node_voxels, &mut fill, tdag_root(words), IDENTITY_MAP, 0, 0);
-    Counts { fields: table, table: fill.table, table_level: fill.level }
+    Counts { fields: table, table: fill.table, table_level: fill.level, tdag_voxels: Some(node_voxels) }
+}
+
+/// The rank of each of a TDAG's voxels in its attribute buffer's order, by the voxel's index in
+/// Morton order: the cells of the rank table's level `table_level` in Morton order, and within a
+/// cell the order the walk counts in — each node's children in stored slot order, each brick's
+/// voxels in stored bit order (the module docs). A walk in Morton order: above the table's level
+/// a child's voxels follow its real siblings' before it, below it its stored siblings'; the
+/// subtrees of one level (each a run of Morton order) on all cores.
+fn tdag_voxel_ranks(structure: &WordBuffer, node_voxels: &[Vec<Vec<u32>>], table_level: u32) -> Vec<u32> {
+    use rayon::prelude::*;
+    /// The level whose subtrees are walked as tasks: up to 512 of them.
+    const TASK_LEVEL: u32 = 3;
+    let words = structure.words();
+    let bl = structure.depth().brick_level();
+    if bl == 0 {
+        let mut ranks = Vec::with_capacity(structure.voxel_count() as usize);
+        push_brick_ranks(words, tdag_brick(0, 0), IDENTITY_MAP, 0, &mut ranks);
+        return ranks;
+    }
+    let walk = TdagRankWalk { words, bl, node_voxels, table_level };
+    let mut tasks = Vec::new();
+    walk.subtrees(RankSubtree::Node(tdag_root(words), IDENTITY_MAP, 0, 0), TASK_LEVEL.min(bl), &mut tasks);
+    let parts: Vec<Vec<u32>> = tasks
+        .into_par_iter()
+        .map(|t| {
+            let mut ranks = Vec::new();
+            walk.ranks(t, &mut ranks);
+            ranks
+        })
+        .collect();
+    parts.concat()
+}
+
+/// A subtree of [`tdag_voxel_ranks`]' walk: a node (its first reference's bit, mask and
+/// reference width; its slot map; its level) or an oriented brick (its first word; its parent's
+/// map), with the rank of its first voxel in the buffer's order.
+#[derive(Clone, Copy)]
+enum RankSubtree {
+    Node([u32; 3], u32, u32, u32),
+    Brick(u32, u32, u32),
+}
+
+/// What [`tdag_voxel_ranks`]' walk reads.
+struct TdagRankWalk<'a> {
+    words: &'a [u32],
+    bl: u32,
+    node_voxels: &'a [Vec<Vec<u32>>],
+    table_level: u32,
+}
+
+impl TdagRankWalk<'_> {
+    /// The children of the node `[pos, mask, w]` at `level`, reached with slot map `map`, whose
+    /// first voxel has rank `first`, in Morton order (real slots through the map to the stored
+    /// children), each with the rank of its first voxel.
+    fn children(&self, [pos, mask, w]: [u32; 3], map: u32, level: u32, first: u32, mut f: impl FnMut(RankSubtree)) {
+        let words = self.words;
+        let brick = level + 1 == self.bl;
+        // Each stored child's reference, voxels and first rank among its stored siblings.
+        let mut stored = [(0u32, 0u32, 0u32); 8];
+        let mut sum = 0u32;
+        for (r, entry) in stored.iter_mut().enumerate().take(mask.count_ones() as usize) {
+            let child = tdag_child(words, w, pos, r as u32);
+            let voxels = if brick {
+                brick_voxels(words, tdag_brick(self.bl, child))
+            } else {
+                tdag_node_voxels(self.node_voxels, level + 1, child >> TDAG_SYMMETRY_BITS)
+            };
+            *entry = (child, voxels, sum);
+            sum += voxels;
+        }
+        let mut real_before = 0u32;
+        for slot in 0..8 {
+            let s = map_slot(map, slot);
+            if !has_child(mask, s) {
+                continue;
+            }
+            let (child, voxels, stored_before) = stored[child_rank(mask, s) as usize];
+            let child_first = first + if level < self.table_level { real_before } else { stored_before };
+            real_before += voxels;
+            f(if brick {
+                // An oriented brick, stored as its parent sees it: the parent's map.
+                RankSubtree::Brick(tdag_brick(self.bl, child), map, child_first)
+            } else {
+                let node = tdag_node(words, level + 1, child >> TDAG_SYMMETRY_BITS);
+                RankSubtree::Node(node, child_map(map, child & 63), level + 1, child_first)
+            });
+        }
+    }
+
+    /// The subtrees at level `split` (or bricks above it) below `t`, in Morton order.
+    fn subtrees(&self, t: RankSubtree, split: u32, out: &mut Vec<RankSubtree>) {
+        match t {
+            RankSubtree::Node(node, map, level, first) if level < split => {
+                self.children(node, map, level, first, |c| self.subtrees(c, split, out));
+            }
+            _ => out.push(t),
+        }
+    }
+
+    /// The ranks of the voxels of `t`, in Morton order.
+    fn ranks(&self, t: RankSubtree, out: &mut Vec<u32>) {
+        match t {
+            RankSubtree::Node(node, map, level, first) => {
+                self.children(node, map, level, first, |c| self.ranks(c, out))
+            }
+            RankSubtree::Brick(b, map, first) => push_brick_ranks(self.words, b, map, first, out),
+        }
+    }
+}
+
+/// The ranks of the voxels of the brick whose first word is `b`, seen through slot map `map`,
+/// whose first voxel has rank `first`, in Morton order: each voxel's rank is `first` and the
+/// stored bits below its stored bit (its real octant and voxel through the map).
+fn push_brick_ranks(words: &[u32], b: u32, map: u32, first: u32, ranks: &mut Vec<u32>) {
+    let stored = u64::from(words[b as usize]) | u64::from(words[b as usize + 1]) << 32;
+    if map == IDENTITY_MAP {
+        ranks.extend((0..stored.count_ones()).map(|k| first + k));
+        return;
+    }
+    let mut real_of = [0u32; 8];
+    for real in 0..8 {
+        real_of[map_slot(map, real) as usize] = real;
+    }
+    // The stored bits in order give the ranks; their real bits, the order they are pushed in.
+    let (mut rank_at, mut real) = ([0u32; 64], 0u64);
+    let mut m = stored;
+    let mut rank = first;
+    while m != 0 {
+        let s = m.trailing_zeros();
+        let r = real_of[(s / 8) as usize] * 8 + real_of[(s % 8) as usize];
+        rank_at[r as usize] = rank;
+        real |= 1 << r;
+        rank += 1;
+        m &= m - 1;
+    }
+    while real != 0 {
+        ranks.push(rank_at[real.trailing_zeros() as usize]);
+        real &= real - 1;
+    }
 }
 
 /// Fills `fill` with the cells below the TDAG node `node` (its first reference's bit, mask and
@@ -652,7 +839,8 @@ fn tdag_rank_cells(
 mod tests {
     use super::*;
     use crate::{
-        BLOCK_VOXELS, ColourCodec, Depth, Reducer, Svo, Tdag, VoxelSet, encode_colours, encode_colours_with, morton,
+        BLOCK_VOXELS, ColourCodec, Depth, EncodedNormals, Reducer, Svo, Tdag, VoxelSet, encode_colours,
+        encode_colours_with, morton,
     };
 
     fn random_voxels(depth: u32, n: usize, seed: u64) -> VoxelSet {
@@ -683,26 +871,45 @@ mod tests {
         encode_colours(&(0..n).map(|i| [i as u8, (i >> 8) as u8, 7]).collect::<Vec<_>>())
     }
 
-    /// Every voxel's rank, as each structure's counts find it, is its index in Morton order.
+    fn normals_for(n: usize) -> EncodedNormals {
+        EncodedNormals::new(&(0..n).map(|i| (i as u16).wrapping_mul(7919)).collect::<Vec<_>>())
+    }
+
+    /// Every voxel's colour and normal, as the tracer finds them through each structure's
+    /// counts, are its own (those given at its index in Morton order); its rank is that index in
+    /// an SVO or a DAG, and the ranks of a TDAG's voxels are each of `0..n` once.
     #[test]
-    fn ranks_are_morton_order_in_every_structure() {
+    fn every_voxel_gets_its_own_attributes_in_every_structure() {
         for (depth, n, seed) in [(2, 20, 1), (3, 60, 2), (5, 900, 3), (6, 3000, 4), (7, 5000, 5)] {
             let voxels = random_voxels(depth, n, seed);
             let structures = every_structure(&voxels);
-            let colours = colours_for(voxels.len());
+            let (colours, normals) = (colours_for(voxels.len()), normals_for(voxels.len()));
             for s in &structures {
-                let buffer = AttributeBuffer::new(s, Some(&colours), None).unwrap();
+                let buffer = AttributeBuffer::new(s, Some(&colours), Some(&normals)).unwrap();
+                let mut seen = vec![false; voxels.len()];
                 for (i, &code) in voxels.codes().iter().enumerate() {
-                    assert_eq!(buffer.rank(s, morton::decode(code)), Some(i as u32), "{:?} depth {depth}", s.kind());
+                    let v = morton::decode(code);
+                    let rank = buffer.rank(s, v).unwrap();
+                    if s.kind() != StructureKind::Tdag {
+                        assert_eq!(rank, i as u32, "{:?} depth {depth}: Morton order", s.kind());
+                    }
+                    assert!(!std::mem::replace(&mut seen[rank as usize], true), "{:?} rank {rank} twice", s.kind());
+                    assert_eq!(buffer.colour(s, v), colours.get(i as u64), "{:?} depth {depth} voxel {i}", s.kind());
+                    assert_eq!(
+                        buffer.normal_code(s, v),
+                        normals.get(i as u64),
+                        "{:?} depth {depth} voxel {i}",
+                        s.kind()
+                    );
                 }
             }
         }
     }
 
     /// A shape and its mirror image and rotation side by side: the TDAG stores one and reaches the
-    /// others through symmetries, which reorder slots; ranks still follow the real Morton order.
+    /// others through symmetries, which reorder slots; every voxel still gets its own colour.
     #[test]
-    fn ranks_are_right_through_symmetries() {
+    fn colours_are_right_through_symmetries() {
         let depth = 6;
         let half = 1u32 << (depth - 1);
         let base = random_voxels(depth - 1, 400, 11);
@@ -718,14 +925,23 @@ mod tests {
         let tdag = Tdag::from_dag(&dag);
         assert!(tdag.level_counts()[1] < dag.levels().level_len(1) as u64, "the halves merge");
         let words = WordBuffer::from_tdag(&tdag).unwrap();
-        let buffer = AttributeBuffer::new(&words, Some(&colours_for(voxels.len())), None).unwrap();
-        for (i, &code) in voxels.codes().iter().enumerate() {
-            assert_eq!(buffer.rank(&words, morton::decode(code)), Some(i as u32));
+        let colours = colours_for(voxels.len());
+        for table_level in 1..=depth - 2 {
+            let buffer = AttributeBuffer::with_table_level(&words, Some(&colours), None, Some(table_level)).unwrap();
+            let mut moved = 0;
+            for (i, &code) in voxels.codes().iter().enumerate() {
+                let v = morton::decode(code);
+                assert_eq!(buffer.colour(&words, v), colours.get(i as u64), "voxel {i}, table at {table_level}");
+                moved += usize::from(buffer.rank(&words, v) != Some(i as u32));
+            }
+            assert!(moved > 0, "the symmetries reorder some voxels (table at {table_level})");
         }
     }
 
-    /// A node's rank, at every level above, at and below the rank table's, is its first voxel's
-    /// index in Morton order, with the table at every level it may take.
+    /// A node's rank, at every level above, at and below the rank table's, with the table at
+    /// every level it may take: in an SVO or a DAG its first voxel's index in Morton order; in a
+    /// TDAG the least of its voxels' ranks, which take a run of consecutive ranks (a node's
+    /// voxels are one span of the buffer's order, so a level of detail shows one of its own).
     #[test]
     fn node_ranks_are_their_first_voxels_at_every_level() {
         use crate::trace::kernel::voxel_rank;
@@ -748,14 +964,26 @@ mod tests {
                     let colours = colours_for(voxels.len());
                     let buffer = AttributeBuffer::with_table_level(s, Some(&colours), None, Some(k)).unwrap();
                     assert_eq!(buffer.words()[13], k);
+                    let (w, a) = (s.words(), buffer.words());
+                    let symmetric = buffer.symmetric();
+                    let ranks: Vec<u32> =
+                        codes.iter().map(|&c| voxel_rank(w, a, morton::decode(c), depth, depth, symmetric)).collect();
                     for &code in codes.iter().step_by(every) {
                         for level in 0..=depth {
                             let shift = 3 * (depth - level);
                             let first = code >> shift << shift;
-                            let want = codes.partition_point(|&c| c < first) as u32;
-                            let (w, a) = (s.words(), buffer.words());
-                            let got = voxel_rank(w, a, morton::decode(first), level, depth, buffer.symmetric());
-                            assert_eq!(got, want, "{:?} depth {depth} level {level} (table at {k})", s.kind());
+                            let inside = codes.partition_point(|&c| c < first)
+                                ..codes.partition_point(|&c| c >> shift <= code >> shift);
+                            let got = voxel_rank(w, a, morton::decode(first), level, depth, symmetric);
+                            let what = format!("{:?} depth {depth} level {level} (table at {k})", s.kind());
+                            if s.kind() != StructureKind::Tdag {
+                                assert_eq!(got, inside.start as u32, "{what}");
+                                continue;
+                            }
+                            let own = &ranks[inside.clone()];
+                            let (least, most) = (*own.iter().min().unwrap(), *own.iter().max().unwrap());
+                            assert_eq!(got, least, "{what}");
+                            assert_eq!((most - least) as usize + 1, inside.len(), "{what}: one span");
                         }
                     }
                 }

@@ -735,14 +735,65 @@ impl EncodedColours {
         (out, data)
     }
 
-    /// Every colour, in voxel order.
+    /// Every colour, in voxel order (on all cores; a block palette block by block, each block's
+    /// colours read once).
     pub fn decode(&self) -> Vec<[u8; 3]> {
-        (0..self.voxels).map(|i| self.get(i).expect("an encoded voxel")).collect()
+        use rayon::prelude::*;
+        /// Voxels decoded by one task: whole blocks.
+        const PART: usize = 4096 * BLOCK_VOXELS;
+        let mut out = vec![[0u8; 3]; self.voxels as usize];
+        out.par_chunks_mut(PART).enumerate().for_each(|(p, part)| {
+            if self.codec == ColourCodec::BlockPalette {
+                self.decode_blocks(p * PART / BLOCK_VOXELS, part);
+            } else {
+                for (i, v) in (p * PART..).zip(part.iter_mut()) {
+                    *v = self.get(i as u64).expect("an encoded voxel");
+                }
+            }
+        });
+        out
+    }
+
+    /// The colours of a block palette's blocks from `first` on, into `out` (whole blocks; the
+    /// last one's voxels as far as they go).
+    fn decode_blocks(&self, first: usize, out: &mut [[u8; 3]]) {
+        let [records, local, indices] = self.regions;
+        let w = &self.words;
+        let pbits = bits_for(u64::from(w[0]));
+        let mut values = [[0u8; 3]; BLOCK_VOXELS];
+        for (b, part) in (first..).zip(out.chunks_mut(BLOCK_VOXELS)) {
+            let (at, idx, k) =
+                (u64::from(w[records + 3 * b]), u64::from(w[records + 3 * b + 1]), w[records + 3 * b + 2]);
+            for (j, v) in values.iter_mut().enumerate().take(k as usize) {
+                *v = unpack(w[1 + read(&w[local..], at + j as u64 * u64::from(pbits), pbits) as usize]);
+            }
+            let kbits = bits_for(u64::from(k));
+            for (i, v) in part.iter_mut().enumerate() {
+                *v = values[read(&w[indices..], idx + i as u64 * u64::from(kbits), kbits) as usize];
+            }
+        }
+    }
+
+    /// The colours with colour `i` moved to rank `ranks[i]` (a permutation of the voxels),
+    /// encoded again by the same codec (by the smallest where it cannot hold them).
+    pub(crate) fn permuted(&self, ranks: &[u32]) -> EncodedColours {
+        let values = permute(&self.decode(), ranks);
+        encode_colours_with(&values, self.codec).unwrap_or_else(|| encode_colours(&values))
     }
 }
 
+/// `values` with value `i` moved to `ranks[i]`, for a permutation `ranks` of their indices.
+pub(crate) fn permute<T: Copy + Default>(values: &[T], ranks: &[u32]) -> Vec<T> {
+    debug_assert_eq!(values.len(), ranks.len());
+    let mut out = vec![T::default(); values.len()];
+    for (&v, &r) in values.iter().zip(ranks) {
+        out[r as usize] = v;
+    }
+    out
+}
+
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn sample(n: usize, spread: u32) -> Vec<[u8; 3]> {
@@ -756,6 +807,34 @@ mod tests {
                 unpack(v & 0xff_ffff)
             })
             .collect()
+    }
+
+    /// A permutation of `0..n` (an affine map modulo `n`, with a multiplier prime to it).
+    pub(crate) fn shuffled(n: usize) -> Vec<u32> {
+        let a = (1..).map(|k| 7919 * k + 1).find(|a: &usize| gcd(*a, n.max(1)) == 1).unwrap();
+        (0..n).map(|i| ((i * a + 13) % n.max(1)) as u32).collect()
+    }
+
+    fn gcd(a: usize, b: usize) -> usize {
+        if b == 0 { a } else { gcd(b, a % b) }
+    }
+
+    /// The decoder of every colour (block by block on all cores for a block palette) gives what
+    /// reading each voxel gives, over several of its parts and a last block cut short; the
+    /// colours permuted read back at their new ranks, by the same codec.
+    #[test]
+    fn decode_and_permuted_read_what_get_reads() {
+        let colours = sample(3 * 4096 * BLOCK_VOXELS + 77, 5);
+        for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
+            let e = encode_colours_with(&colours, codec).unwrap();
+            assert_eq!(e.decode(), colours, "{codec:?}");
+            let ranks = shuffled(colours.len());
+            let p = e.permuted(&ranks);
+            assert_eq!(p.codec, codec);
+            for (i, &r) in ranks.iter().enumerate().step_by(97) {
+                assert_eq!(p.get(u64::from(r)), Some(colours[i]), "{codec:?} voxel {i}");
+            }
+        }
     }
 
     #[test]

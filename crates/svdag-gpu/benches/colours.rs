@@ -4,7 +4,8 @@
 //! grey (and their quartiles), which share the machine's state, and the ratios of the fastest
 //! frames (on a noisy machine the steadier figure: noise only adds). Also the bytes: structure,
 //! colours and normals (as stored in an `.svdag` file, and as laid out for the tracer in the
-//! attribute buffer: a block palette's layouts differ), voxel counts.
+//! attribute buffer: a block palette's layouts differ, and a TDAG's buffer holds them in its own
+//! order), voxel counts; and the time each attribute buffer takes to make.
 //!
 //! `cargo bench -p svdag-gpu --bench colours` — env: `SVDAG_BENCH_DEPTH` (11), `SVDAG_BENCH_ROUNDS`
 //! (9), `SVDAG_BENCH_SIZE` (512), `SVDAG_BENCH_QUICK` (set: primary rays alone, for comparing
@@ -58,9 +59,14 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let quick = std::env::var_os("SVDAG_BENCH_QUICK").is_some();
     let wanted = std::env::var("SVDAG_BENCH_STRUCTURES").unwrap_or_else(|_| "DAG,TDAG".into());
+    let mut made = Vec::new();
     for (name, words) in structures.iter().filter(|(name, _)| wanted.split(',').any(|w| w == *name)) {
+        let start = std::time::Instant::now();
         let buffer = AttributeBuffer::new(words, Some(&colours), None).expect("attribute buffer");
+        let colours_ms = start.elapsed().as_secs_f64() * 1e3;
+        let start = std::time::Instant::now();
         let both = AttributeBuffer::new(words, Some(&colours), Some(&normals)).expect("attribute buffer");
+        made.push((name, colours_ms, start.elapsed().as_secs_f64() * 1e3));
         let grey = GpuWords::upload(&gpu, words).expect("upload");
         let mut coloured = GpuWords::upload(&gpu, words).expect("upload");
         coloured.attach_attributes(&gpu, &buffer).expect("colours");
@@ -116,5 +122,11 @@ fn main() {
                 buffer.count_bytes() as f64 / 1e6,
             );
         }
+    }
+    println!();
+    for (name, colours_ms, both_ms) in made {
+        println!(
+            "{name}: attribute buffer made in {colours_ms:.0} ms (colours), {both_ms:.0} ms (colours and normals)"
+        );
     }
 }

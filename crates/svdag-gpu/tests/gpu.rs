@@ -191,8 +191,10 @@ fn a_single_voxel_is_found_from_every_side() {
 }
 
 /// Coloured frames (colours and smooth normals): the same on the GPU as on the CPU twin wherever
-/// a pixel hits the same voxel, the same for SVO, DAG and TDAG (the TDAG's counts follow the real
-/// voxel order through its symmetries), grey and face-lit again when the view turns both off.
+/// a pixel hits the same voxel, for the DAG and the TDAG; the same for SVO, DAG and TDAG (the
+/// TDAG's colours are kept in its own voxel order, its walk's), but for a level of detail, whose
+/// node shows its first voxel in the buffer's order (the TDAG's first is another voxel of the
+/// node); grey and face-lit again when the view turns both off.
 #[test]
 fn coloured_frames_match_the_cpu_tracer_in_every_structure() {
     let Some(gpu) = gpu("coloured_frames_match_the_cpu_tracer_in_every_structure") else { return };
@@ -216,23 +218,29 @@ fn coloured_frames_match_the_cpu_tracer_in_every_structure() {
             let frames: Vec<_> = uploads.iter().map(|g| renderer.render(&gpu, g, &view).unwrap().frame).collect();
             for (k, f) in frames.iter().enumerate().skip(1) {
                 let name = structures[k].0;
+                if name == "tdag" && max_level.is_some() {
+                    assert_eq!(f.hits, frames[0].hits, "{} seed {seed}: {name} and SVO hits differ", mode.name());
+                    continue;
+                }
                 assert_eq!(f.rgba, frames[0].rgba, "{} seed {seed}: {name} and SVO colours differ", mode.name());
             }
-            let (_, dag, dag_colours) = &structures[1];
-            let cpu = svdag_core::render_coloured(dag, Some(dag_colours), &view).unwrap();
-            for (i, (g, c)) in frames[1].hits.iter().zip(&cpu.hits).enumerate() {
-                if g != c {
-                    continue; // an adjacent voxel, as the grey parity test allows
+            for k in [1, 2] {
+                let (name, words, attributes) = &structures[k];
+                let cpu = svdag_core::render_coloured(words, Some(attributes), &view).unwrap();
+                for (i, (g, c)) in frames[k].hits.iter().zip(&cpu.hits).enumerate() {
+                    if g != c {
+                        continue; // an adjacent voxel, as the grey parity test allows
+                    }
+                    compared += 1;
+                    let (a, b) = (&frames[k].rgba[4 * i..4 * i + 4], &cpu.rgba[4 * i..4 * i + 4]);
+                    let worst = a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+                    assert!(worst <= 1, "{} seed {seed} {name} pixel {i}: GPU {a:?} vs CPU {b:?}", mode.name());
+                    off_by_one += usize::from(worst == 1);
                 }
-                compared += 1;
-                let (a, b) = (&frames[1].rgba[4 * i..4 * i + 4], &cpu.rgba[4 * i..4 * i + 4]);
-                let worst = a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
-                assert!(worst <= 1, "{} seed {seed} pixel {i}: GPU {a:?} vs CPU {b:?}", mode.name());
-                off_by_one += usize::from(worst == 1);
-            }
-            if mode == ShadeMode::Albedo {
-                let distinct: std::collections::HashSet<&[u8]> = cpu.rgba.chunks(4).collect();
-                assert!(distinct.len() > 20, "seed {seed}: the texture shows ({} colours)", distinct.len());
+                if mode == ShadeMode::Albedo {
+                    let distinct: std::collections::HashSet<&[u8]> = cpu.rgba.chunks(4).collect();
+                    assert!(distinct.len() > 20, "seed {seed} {name}: the texture shows ({} colours)", distinct.len());
+                }
             }
         }
     }

@@ -158,7 +158,7 @@ fn loops_in(block: &naga::Block) -> usize {
 /// until its bound is checked and named there.
 #[test]
 fn the_kernels_loops_are_the_bounded_ones() {
-    let named: &[(&str, usize)] = &[("trace", 2), ("rank_table_cell", 1), ("voxel_rank", 5), ("shade", 1)];
+    let named: &[(&str, usize)] = &[("trace", 2), ("rank_table_cell", 1), ("voxel_rank", 2), ("shade", 1)];
     for split in [false, true] {
         for symmetric in [false, true] {
             for attributes in 0..4 {

@@ -3,7 +3,7 @@
 //! found by the structure's voxel counts, then the colour and the normal at that rank decoded
 //! from their words.
 
-use super::encoding::{brick_octant_mask, child_mask, child_rank, has_child};
+use super::encoding::{child_mask, child_rank};
 use super::params::Params;
 use super::shade::ALBEDO;
 use super::symmetry::{child_map, map_slot};
@@ -102,10 +102,11 @@ pub fn rank_table_cell(cell: [u32; 3], level: u32, depth: u32, k: u32) -> u32 {
 }
 
 /// The rank of the first voxel of the node at `level` whose corner is `cell` (the voxel itself
-/// at `level == depth`): the rank table's entry of its cell at the table's level gives the
-/// voxels before that cell and the node there, then an SVO's or DAG's pointer counts, one field
-/// a level; a TDAG's (with `symmetric`) child counts, added over the real slots below the voxel's
-/// through the slot map.
+/// at `level == depth`), in the buffer's voxel order: the rank table's entry of its cell at the
+/// table's level gives the voxels before that cell and the node there, then one count field a
+/// level — an SVO's or DAG's at the pointer taken, a TDAG's (with `symmetric`) at the stored
+/// reference its slot map leads to, whose voxels come in the stored order of the children — and
+/// in the brick the set bits before the voxel's (stored bits, through the map, for a TDAG).
 pub fn voxel_rank(words: &[u32], attributes: &[u32], cell: [u32; 3], level: u32, depth: u32, symmetric: u32) -> u32 {
     let brick_level = depth - 2;
     let counts = attribute_header(attributes, 1);
@@ -126,17 +127,12 @@ pub fn voxel_rank(words: &[u32], attributes: &[u32], cell: [u32; 3], level: u32,
             for l in k..top {
                 let class = code & ((1 << TDAG_CLASS_BITS) - 1);
                 let local = code >> TDAG_CLASS_BITS;
-                let s = slot_at(cell, depth, l);
+                let r = child_rank(mask, map_slot(imap, slot_at(cell, depth, l)));
                 let entry = l * TDAG_COUNT_ENTRY_WORDS;
                 let cw = count_table(attributes, entry);
                 let first = count_table(attributes, entry + 1 + class) + local * mask.count_ones() * cw;
-                for r in 0..s {
-                    let stored = map_slot(imap, r);
-                    if has_child(mask, stored) {
-                        rank += attribute_bits(attributes, counts, first + child_rank(mask, stored) * cw, cw);
-                    }
-                }
-                let child = tdag_child(words, w, pos, child_rank(mask, map_slot(imap, s)));
+                rank += attribute_bits(attributes, counts, first + r * cw, cw);
+                let child = tdag_child(words, w, pos, r);
                 if l + 1 < brick_level {
                     imap = child_map(imap, child & 63);
                     code = child >> TDAG_SYMMETRY_BITS;
@@ -148,17 +144,12 @@ pub fn voxel_rank(words: &[u32], attributes: &[u32], cell: [u32; 3], level: u32,
             }
         }
         if level > brick_level {
-            let (lo, hi) = (word(words, node), word(words, node + 1));
-            let upper = slot_at(cell, depth, brick_level);
-            for r in 0..upper {
-                rank += brick_octant_mask(lo, hi, map_slot(imap, r)).count_ones();
-            }
+            // The brick's voxels in stored bit order: its stored octants, each's stored voxels.
+            let mut b = map_slot(imap, slot_at(cell, depth, brick_level)) * 8;
             if level == depth {
-                let m = brick_octant_mask(lo, hi, map_slot(imap, upper));
-                for v in 0..slot_at(cell, depth, brick_level + 1) {
-                    rank += u32::from(has_child(m, map_slot(imap, v)));
-                }
+                b += map_slot(imap, slot_at(cell, depth, brick_level + 1));
             }
+            rank += ones_below(word(words, node), word(words, node + 1), b);
         }
         return rank;
     }
