@@ -14,7 +14,7 @@
 //! its walk add, a level, the counts of the real slots below the voxel's through the slot map (up
 //! to seven fields); in its own order the walk reads one field a level, as a DAG's does, and the
 //! buffer holds the colours and normals moved there (one walk over the voxels when the buffer is
-//! made, `tdag_voxel_ranks`; encoded again by the same codecs). A node's voxels are one span of
+//! made, `tdag_reordered`; encoded again by the same codecs). A node's voxels are one span of
 //! either order; a node of a level of detail is coloured by the first voxel of its span (for a
 //! TDAG, below the table's level, possibly another voxel of the node than its first in Morton
 //! order).
@@ -184,10 +184,9 @@ impl AttributeBuffer {
         let Counts { fields: counts, table, table_level, tdag_voxels } = counts_of(structure, table_level);
         // A TDAG's attributes in its own voxel order (the module docs): the given ones, which are
         // in Morton order, moved to their voxels' ranks and encoded again by the same codecs.
-        let reordered = tdag_voxels.filter(|_| colours.is_some() || normals.is_some()).map(|node_voxels| {
-            let ranks = tdag_voxel_ranks(structure, &node_voxels, table_level);
-            (colours.map(|c| c.permuted(&ranks)), normals.map(|n| n.permuted(&ranks)))
-        });
+        let reordered = tdag_voxels
+            .filter(|_| colours.is_some() || normals.is_some())
+            .map(|node_voxels| tdag_reordered(structure, &node_voxels, table_level, colours, normals));
         let (colours, normals) = match &reordered {
             Some((c, n)) => (c.as_ref(), n.as_ref()),
             None => (colours, normals),
@@ -654,47 +653,60 @@ fn tdag_counts(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
     Counts { fields: table, table: fill.table, table_level: fill.level, tdag_voxels: Some(node_voxels) }
 }
 
-/// The rank of each of a TDAG's voxels in its attribute buffer's order, by the voxel's index in
-/// Morton order: the cells of the rank table's level `table_level` in Morton order, and within a
-/// cell the order the walk counts in — each node's children in stored slot order, each brick's
-/// voxels in stored bit order (the module docs). A walk in Morton order: above the table's level
-/// a child's voxels follow its real siblings' before it, below it its stored siblings'; the
-/// subtrees of one level (each a run of Morton order) on all cores.
-fn tdag_voxel_ranks(structure: &WordBuffer, node_voxels: &[Vec<Vec<u32>>], table_level: u32) -> Vec<u32> {
-    use rayon::prelude::*;
-    /// The level whose subtrees are walked as tasks: up to 512 of them.
+/// `colours` and `normals` (one a voxel each, in Morton order) moved into the TDAG `structure`'s
+/// own order (the module docs), encoded again as they were stored: the order of the cells of the
+/// rank table's level `table_level` in Morton order, and within a cell the order the walk counts
+/// in — each node's children in stored slot order, each brick's voxels in stored bit order.
+///
+/// One walk in Morton order, which gives each voxel its rank: above the table's level a child's
+/// voxels follow its real siblings' before it, below it its stored siblings'. The subtrees of one
+/// level (each a run of Morton order, and one span of the TDAG's) are its tasks, on all cores:
+/// each decodes its run of the given values and writes them into its own span of the output, so
+/// that nothing but the output (and one run a core) is held beside the given values.
+fn tdag_reordered(
+    structure: &WordBuffer,
+    node_voxels: &[Vec<Vec<u32>>],
+    table_level: u32,
+    colours: Option<&EncodedColours>,
+    normals: Option<&EncodedNormals>,
+) -> (Option<EncodedColours>, Option<EncodedNormals>) {
+    /// The level whose subtrees are the walk's tasks: up to 512 of them.
     const TASK_LEVEL: u32 = 3;
     let words = structure.words();
     let bl = structure.depth().brick_level();
-    if bl == 0 {
-        let mut ranks = Vec::with_capacity(structure.voxel_count() as usize);
-        push_brick_ranks(words, tdag_brick(0, 0), IDENTITY_MAP, 0, &mut ranks);
-        return ranks;
-    }
+    let voxels = structure.voxel_count() as u32;
     let walk = TdagRankWalk { words, bl, node_voxels, table_level };
+    let node = if bl == 0 { [tdag_brick(0, 0), 0, 0] } else { tdag_root(words) };
+    let root = RankSubtree { node, level: 0, map: IDENTITY_MAP, first: 0, voxels };
     let mut tasks = Vec::new();
-    walk.subtrees(RankSubtree::Node(tdag_root(words), IDENTITY_MAP, 0, 0), TASK_LEVEL.min(bl), &mut tasks);
-    let parts: Vec<Vec<u32>> = tasks
-        .into_par_iter()
-        .map(|t| {
-            let mut ranks = Vec::new();
-            walk.ranks(t, &mut ranks);
-            ranks
-        })
-        .collect();
-    parts.concat()
+    walk.subtrees(root, TASK_LEVEL.min(bl), &mut tasks);
+    let recoded = |c: &EncodedColours| {
+        let values = walk.scatter(&tasks, |start, len| c.decode_range(start, len));
+        crate::encode_colours_with(&values, c.codec).unwrap_or_else(|| crate::encode_colours(&values))
+    };
+    let normals = normals.map(|n| match n.coded() {
+        Some(c) => EncodedNormals::from_coded(recoded(c)),
+        None => EncodedNormals::from_raw(
+            &walk.scatter(&tasks, |start, len| (start..start + len).map(|i| n.get(i as u64).unwrap_or(0)).collect()),
+        ),
+    });
+    (colours.map(recoded), normals)
 }
 
-/// A subtree of [`tdag_voxel_ranks`]' walk: a node (its first reference's bit, mask and
-/// reference width; its slot map; its level) or an oriented brick (its first word; its parent's
-/// map), with the rank of its first voxel in the buffer's order.
+/// A subtree of [`tdag_reordered`]'s walk: a node (its first reference's bit, mask and reference
+/// width) at `level`, or at the brick level an oriented brick (`node[0]` its first word), reached
+/// with slot map `map` (a brick's: its parent's), with the rank of its first voxel in the TDAG's
+/// order and its voxels.
 #[derive(Clone, Copy)]
-enum RankSubtree {
-    Node([u32; 3], u32, u32, u32),
-    Brick(u32, u32, u32),
+struct RankSubtree {
+    node: [u32; 3],
+    level: u32,
+    map: u32,
+    first: u32,
+    voxels: u32,
 }
 
-/// What [`tdag_voxel_ranks`]' walk reads.
+/// What [`tdag_reordered`]' walk reads.
 struct TdagRankWalk<'a> {
     words: &'a [u32],
     bl: u32,
@@ -703,12 +715,12 @@ struct TdagRankWalk<'a> {
 }
 
 impl TdagRankWalk<'_> {
-    /// The children of the node `[pos, mask, w]` at `level`, reached with slot map `map`, whose
-    /// first voxel has rank `first`, in Morton order (real slots through the map to the stored
-    /// children), each with the rank of its first voxel.
-    fn children(&self, [pos, mask, w]: [u32; 3], map: u32, level: u32, first: u32, mut f: impl FnMut(RankSubtree)) {
+    /// The children of the node subtree `t`, in Morton order (real slots through the map to the
+    /// stored children), each with the rank of its first voxel.
+    fn children(&self, t: RankSubtree, mut f: impl FnMut(RankSubtree)) {
         let words = self.words;
-        let brick = level + 1 == self.bl;
+        let [pos, mask, w] = t.node;
+        let (level, brick) = (t.level + 1, t.level + 1 == self.bl);
         // Each stored child's reference, voxels and first rank among its stored siblings.
         let mut stored = [(0u32, 0u32, 0u32); 8];
         let mut sum = 0u32;
@@ -717,65 +729,104 @@ impl TdagRankWalk<'_> {
             let voxels = if brick {
                 brick_voxels(words, tdag_brick(self.bl, child))
             } else {
-                tdag_node_voxels(self.node_voxels, level + 1, child >> TDAG_SYMMETRY_BITS)
+                tdag_node_voxels(self.node_voxels, level, child >> TDAG_SYMMETRY_BITS)
             };
             *entry = (child, voxels, sum);
             sum += voxels;
         }
         let mut real_before = 0u32;
         for slot in 0..8 {
-            let s = map_slot(map, slot);
+            let s = map_slot(t.map, slot);
             if !has_child(mask, s) {
                 continue;
             }
             let (child, voxels, stored_before) = stored[child_rank(mask, s) as usize];
-            let child_first = first + if level < self.table_level { real_before } else { stored_before };
+            let first = t.first + if t.level < self.table_level { real_before } else { stored_before };
             real_before += voxels;
             f(if brick {
                 // An oriented brick, stored as its parent sees it: the parent's map.
-                RankSubtree::Brick(tdag_brick(self.bl, child), map, child_first)
+                RankSubtree { node: [tdag_brick(self.bl, child), 0, 0], level, map: t.map, first, voxels }
             } else {
-                let node = tdag_node(words, level + 1, child >> TDAG_SYMMETRY_BITS);
-                RankSubtree::Node(node, child_map(map, child & 63), level + 1, child_first)
+                let node = tdag_node(words, level, child >> TDAG_SYMMETRY_BITS);
+                RankSubtree { node, level, map: child_map(t.map, child & 63), first, voxels }
             });
         }
     }
 
     /// The subtrees at level `split` (or bricks above it) below `t`, in Morton order.
     fn subtrees(&self, t: RankSubtree, split: u32, out: &mut Vec<RankSubtree>) {
-        match t {
-            RankSubtree::Node(node, map, level, first) if level < split => {
-                self.children(node, map, level, first, |c| self.subtrees(c, split, out));
-            }
-            _ => out.push(t),
+        if t.level < split && t.level < self.bl {
+            self.children(t, |c| self.subtrees(c, split, out));
+        } else {
+            out.push(t);
         }
     }
 
-    /// The ranks of the voxels of `t`, in Morton order.
-    fn ranks(&self, t: RankSubtree, out: &mut Vec<u32>) {
-        match t {
-            RankSubtree::Node(node, map, level, first) => {
-                self.children(node, map, level, first, |c| self.ranks(c, out))
-            }
-            RankSubtree::Brick(b, map, first) => push_brick_ranks(self.words, b, map, first, out),
+    /// The rank of each voxel of `t`, in Morton order.
+    fn visit(&self, t: RankSubtree, f: &mut impl FnMut(u32)) {
+        if t.level == self.bl {
+            brick_ranks(self.words, t.node[0], t.map, t.first, f);
+        } else {
+            self.children(t, |c| self.visit(c, f));
         }
+    }
+
+    /// Values in Morton order (`values_of(start, len)` gives a run of them) moved to their
+    /// voxels' ranks, `tasks` (the subtrees that make up the structure, in Morton order) on all
+    /// cores, each into its own span of the output.
+    fn scatter<T: Copy + Default + Send>(
+        &self,
+        tasks: &[RankSubtree],
+        values_of: impl Fn(usize, usize) -> Vec<T> + Sync,
+    ) -> Vec<T> {
+        use rayon::prelude::*;
+        let total: usize = tasks.iter().map(|t| t.voxels as usize).sum();
+        let mut out = vec![T::default(); total];
+        // Each task's run of Morton order, then the tasks by their spans of the TDAG's order,
+        // which tile it: each gets its slice of the output.
+        let mut runs = Vec::with_capacity(tasks.len());
+        let mut start = 0usize;
+        for t in tasks {
+            runs.push((*t, start));
+            start += t.voxels as usize;
+        }
+        runs.sort_by_key(|(t, _)| t.first);
+        let mut parts = Vec::with_capacity(runs.len());
+        let mut rest = &mut out[..];
+        for (t, start) in runs {
+            debug_assert_eq!(t.first as usize, total - rest.len(), "the subtrees' spans tile the order");
+            let (span, tail) = rest.split_at_mut((t.voxels as usize).min(rest.len()));
+            parts.push((t, start, span));
+            rest = tail;
+        }
+        parts.into_par_iter().for_each(|(t, start, span)| {
+            let values = values_of(start, t.voxels as usize);
+            let mut next = values.iter();
+            self.visit(t, &mut |rank| {
+                // (Always inside the span for a TDAG that passed its checks.)
+                if let (Some(slot), Some(&v)) = (span.get_mut(rank.wrapping_sub(t.first) as usize), next.next()) {
+                    *slot = v;
+                }
+            });
+        });
+        out
     }
 }
 
 /// The ranks of the voxels of the brick whose first word is `b`, seen through slot map `map`,
-/// whose first voxel has rank `first`, in Morton order: each voxel's rank is `first` and the
-/// stored bits below its stored bit (its real octant and voxel through the map).
-fn push_brick_ranks(words: &[u32], b: u32, map: u32, first: u32, ranks: &mut Vec<u32>) {
+/// whose first voxel has rank `first`, given to `f` in Morton order: each voxel's rank is `first`
+/// and the stored bits below its stored bit (its real octant and voxel through the map).
+fn brick_ranks(words: &[u32], b: u32, map: u32, first: u32, f: &mut impl FnMut(u32)) {
     let stored = u64::from(words[b as usize]) | u64::from(words[b as usize + 1]) << 32;
     if map == IDENTITY_MAP {
-        ranks.extend((0..stored.count_ones()).map(|k| first + k));
+        (0..stored.count_ones()).for_each(|k| f(first + k));
         return;
     }
     let mut real_of = [0u32; 8];
     for real in 0..8 {
         real_of[map_slot(map, real) as usize] = real;
     }
-    // The stored bits in order give the ranks; their real bits, the order they are pushed in.
+    // The stored bits in order give the ranks; their real bits, the order they are given in.
     let (mut rank_at, mut real) = ([0u32; 64], 0u64);
     let mut m = stored;
     let mut rank = first;
@@ -788,7 +839,7 @@ fn push_brick_ranks(words: &[u32], b: u32, map: u32, first: u32, ranks: &mut Vec
         m &= m - 1;
     }
     while real != 0 {
-        ranks.push(rank_at[real.trailing_zeros() as usize]);
+        f(rank_at[real.trailing_zeros() as usize]);
         real &= real - 1;
     }
 }
@@ -871,8 +922,17 @@ mod tests {
         encode_colours(&(0..n).map(|i| [i as u8, (i >> 8) as u8, 7]).collect::<Vec<_>>())
     }
 
-    fn normals_for(n: usize) -> EncodedNormals {
-        EncodedNormals::new(&(0..n).map(|i| (i as u16).wrapping_mul(7919)).collect::<Vec<_>>())
+    /// Normals stored both ways: codes that change from voxel to voxel (raw codes) and in runs
+    /// (a block palette).
+    fn normals_for(n: usize) -> [EncodedNormals; 2] {
+        let normals = [
+            EncodedNormals::new(&(0..n).map(|i| (i as u16).wrapping_mul(7919)).collect::<Vec<_>>()),
+            EncodedNormals::new(&(0..n).map(|i| (i / 40) as u16).collect::<Vec<_>>()),
+        ];
+        if n >= 200 {
+            assert_eq!(normals.each_ref().map(EncodedNormals::codec_name), ["raw16", "block_palette"]);
+        }
+        normals
     }
 
     /// Every voxel's colour and normal, as the tracer finds them through each structure's
@@ -883,8 +943,8 @@ mod tests {
         for (depth, n, seed) in [(2, 20, 1), (3, 60, 2), (5, 900, 3), (6, 3000, 4), (7, 5000, 5)] {
             let voxels = random_voxels(depth, n, seed);
             let structures = every_structure(&voxels);
-            let (colours, normals) = (colours_for(voxels.len()), normals_for(voxels.len()));
-            for s in &structures {
+            let colours = colours_for(voxels.len());
+            for (s, normals) in structures.iter().flat_map(|s| normals_for(voxels.len()).map(|n| (s, n))) {
                 let buffer = AttributeBuffer::new(s, Some(&colours), Some(&normals)).unwrap();
                 let mut seen = vec![false; voxels.len()];
                 for (i, &code) in voxels.codes().iter().enumerate() {

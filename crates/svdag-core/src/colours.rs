@@ -774,26 +774,24 @@ impl EncodedColours {
         }
     }
 
-    /// The colours with colour `i` moved to rank `ranks[i]` (a permutation of the voxels),
-    /// encoded again by the same codec (by the smallest where it cannot hold them).
-    pub(crate) fn permuted(&self, ranks: &[u32]) -> EncodedColours {
-        let values = permute(&self.decode(), ranks);
-        encode_colours_with(&values, self.codec).unwrap_or_else(|| encode_colours(&values))
+    /// The colours of voxels `start..start + len` (block by block for a block palette).
+    pub(crate) fn decode_range(&self, start: usize, len: usize) -> Vec<[u8; 3]> {
+        if self.codec != ColourCodec::BlockPalette {
+            return (start..start + len).map(|i| self.get(i as u64).expect("an encoded voxel")).collect();
+        }
+        let first = start / BLOCK_VOXELS;
+        let end = (start + len).div_ceil(BLOCK_VOXELS) * BLOCK_VOXELS;
+        let mut blocks = vec![[0u8; 3]; end.min(self.voxels as usize) - first * BLOCK_VOXELS];
+        self.decode_blocks(first, &mut blocks);
+        let skip = start - first * BLOCK_VOXELS;
+        blocks.truncate(skip + len);
+        blocks.drain(..skip);
+        blocks
     }
-}
-
-/// `values` with value `i` moved to `ranks[i]`, for a permutation `ranks` of their indices.
-pub(crate) fn permute<T: Copy + Default>(values: &[T], ranks: &[u32]) -> Vec<T> {
-    debug_assert_eq!(values.len(), ranks.len());
-    let mut out = vec![T::default(); values.len()];
-    for (&v, &r) in values.iter().zip(ranks) {
-        out[r as usize] = v;
-    }
-    out
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
 
     fn sample(n: usize, spread: u32) -> Vec<[u8; 3]> {
@@ -809,30 +807,18 @@ pub(crate) mod tests {
             .collect()
     }
 
-    /// A permutation of `0..n` (an affine map modulo `n`, with a multiplier prime to it).
-    pub(crate) fn shuffled(n: usize) -> Vec<u32> {
-        let a = (1..).map(|k| 7919 * k + 1).find(|a: &usize| gcd(*a, n.max(1)) == 1).unwrap();
-        (0..n).map(|i| ((i * a + 13) % n.max(1)) as u32).collect()
-    }
-
-    fn gcd(a: usize, b: usize) -> usize {
-        if b == 0 { a } else { gcd(b, a % b) }
-    }
-
-    /// The decoder of every colour (block by block on all cores for a block palette) gives what
-    /// reading each voxel gives, over several of its parts and a last block cut short; the
-    /// colours permuted read back at their new ranks, by the same codec.
+    /// The decoder of every colour (block by block on all cores for a block palette), and of a
+    /// run of them from any voxel, gives what reading each voxel gives, over several of its parts
+    /// and a last block cut short.
     #[test]
-    fn decode_and_permuted_read_what_get_reads() {
+    fn decode_and_decode_range_read_what_get_reads() {
         let colours = sample(3 * 4096 * BLOCK_VOXELS + 77, 5);
         for codec in [ColourCodec::Rgb8, ColourCodec::Palette, ColourCodec::BlockPalette] {
             let e = encode_colours_with(&colours, codec).unwrap();
             assert_eq!(e.decode(), colours, "{codec:?}");
-            let ranks = shuffled(colours.len());
-            let p = e.permuted(&ranks);
-            assert_eq!(p.codec, codec);
-            for (i, &r) in ranks.iter().enumerate().step_by(97) {
-                assert_eq!(p.get(u64::from(r)), Some(colours[i]), "{codec:?} voxel {i}");
+            let n = colours.len();
+            for (start, len) in [(0, n), (0, 1), (63, 2), (64, 64), (1000, 5000), (n - 77, 77), (n - 3, 3), (n, 0)] {
+                assert_eq!(e.decode_range(start, len), colours[start..start + len], "{codec:?} {start}+{len}");
             }
         }
     }

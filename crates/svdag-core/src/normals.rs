@@ -97,7 +97,7 @@ impl EncodedNormals {
         if coded.words.len() < codes.len().div_ceil(2) {
             return EncodedNormals(Stored::Coded(coded));
         }
-        EncodedNormals(Stored::Raw16 { voxels: codes.len() as u64, words: raw16_words(codes) })
+        EncodedNormals::from_raw(codes)
     }
 
     /// Normals of `voxels` voxels as codec `codec` ([`NORMALS_RAW16`] or a colour codec's id)
@@ -132,17 +132,23 @@ impl EncodedNormals {
         codec == NORMALS_RAW16 || ColourCodec::from_id(codec).is_some()
     }
 
-    /// The normals with normal `i` moved to rank `ranks[i]` (a permutation of the voxels), stored
-    /// again as they were: raw codes as raw codes, coded ones by the same codec.
-    pub(crate) fn permuted(&self, ranks: &[u32]) -> EncodedNormals {
+    /// The colour codec's values, where a colour codec stores them (`None` for raw codes).
+    pub(crate) fn coded(&self) -> Option<&EncodedColours> {
         match &self.0 {
-            Stored::Raw16 { voxels, .. } => {
-                let codes: Vec<u16> = (0..*voxels).map(|i| self.get(i).expect("a normal a voxel")).collect();
-                let words = raw16_words(&crate::colours::permute(&codes, ranks));
-                EncodedNormals(Stored::Raw16 { voxels: *voxels, words })
-            }
-            Stored::Coded(c) => EncodedNormals(Stored::Coded(c.permuted(ranks))),
+            Stored::Raw16 { .. } => None,
+            Stored::Coded(c) => Some(c),
         }
+    }
+
+    /// Normals stored by a colour codec (each value a 16-bit code, as [`coded`](Self::coded)
+    /// gives them).
+    pub(crate) fn from_coded(values: EncodedColours) -> EncodedNormals {
+        EncodedNormals(Stored::Coded(values))
+    }
+
+    /// Normals stored as raw codes, two a word.
+    pub(crate) fn from_raw(codes: &[u16]) -> EncodedNormals {
+        EncodedNormals(Stored::Raw16 { voxels: codes.len() as u64, words: raw16_words(codes) })
     }
 
     /// Voxels.
@@ -226,26 +232,6 @@ impl EncodedNormals {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Normals permuted read back at their new ranks, raw codes as raw codes and coded ones by
-    /// their codec.
-    #[test]
-    fn permuted_normals_keep_their_codes_and_codec() {
-        let smooth: Vec<u16> = (0..5000).map(|i| (i / 100) as u16).collect();
-        let noisy: Vec<u16> = (0..5001u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 16) as u16).collect();
-        let mut codecs = Vec::new();
-        for codes in [smooth, noisy] {
-            let normals = EncodedNormals::new(&codes);
-            codecs.push(normals.codec_name());
-            let ranks = crate::colours::tests::shuffled(codes.len());
-            let p = normals.permuted(&ranks);
-            assert_eq!(p.codec_id(), normals.codec_id());
-            for (i, &r) in ranks.iter().enumerate() {
-                assert_eq!(p.get(u64::from(r)), Some(codes[i]), "voxel {i}");
-            }
-        }
-        assert_eq!(codecs, ["block_palette", "raw16"], "both ways of storing them");
-    }
 
     fn angle_deg(a: [f64; 3], b: [f32; 3]) -> f64 {
         let la = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
