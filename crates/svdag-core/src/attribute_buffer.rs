@@ -649,7 +649,9 @@ fn tdag_counts(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
         }
     }
     table.extend(fields.words);
-    tdag_rank_cells(words, bl, &node_voxels, &mut fill, tdag_root(words), IDENTITY_MAP, 0, 0);
+    let walk = TdagRankWalk { words, bl, node_voxels: &node_voxels, table_level: fill.level };
+    let root = RankSubtree { node: tdag_root(words), code: 0, level: 0, map: IDENTITY_MAP, first: 0, voxels };
+    walk.rank_cells(root, &mut fill, 0);
     Counts { fields: table, table: fill.table, table_level: fill.level, tdag_voxels: Some(node_voxels) }
 }
 
@@ -677,7 +679,7 @@ fn tdag_reordered(
     let voxels = structure.voxel_count() as u32;
     let walk = TdagRankWalk { words, bl, node_voxels, table_level };
     let node = if bl == 0 { [tdag_brick(0, 0), 0, 0] } else { tdag_root(words) };
-    let root = RankSubtree { node, level: 0, map: IDENTITY_MAP, first: 0, voxels };
+    let root = RankSubtree { node, code: 0, level: 0, map: IDENTITY_MAP, first: 0, voxels };
     let mut tasks = Vec::new();
     walk.subtrees(root, TASK_LEVEL.min(bl), &mut tasks);
     let recoded = |c: &EncodedColours| {
@@ -693,20 +695,22 @@ fn tdag_reordered(
     (colours.map(recoded), normals)
 }
 
-/// A subtree of [`tdag_reordered`]'s walk: a node (its first reference's bit, mask and reference
-/// width) at `level`, or at the brick level an oriented brick (`node[0]` its first word), reached
-/// with slot map `map` (a brick's: its parent's), with the rank of its first voxel in the TDAG's
-/// order and its voxels.
+/// A subtree of a TDAG's walk in Morton order ([`tdag_reordered`]'s, the rank table's): a node
+/// (its first reference's bit, mask and reference width; its code, class and index in the class)
+/// at `level`, or at the brick level an oriented brick (`node[0]` its first word), reached with
+/// slot map `map` (a brick's: its parent's), with the rank of its first voxel in the TDAG's order
+/// and its voxels.
 #[derive(Clone, Copy)]
 struct RankSubtree {
     node: [u32; 3],
+    code: u32,
     level: u32,
     map: u32,
     first: u32,
     voxels: u32,
 }
 
-/// What [`tdag_reordered`]' walk reads.
+/// What a TDAG's walk in Morton order reads.
 struct TdagRankWalk<'a> {
     words: &'a [u32],
     bl: u32,
@@ -715,9 +719,10 @@ struct TdagRankWalk<'a> {
 }
 
 impl TdagRankWalk<'_> {
-    /// The children of the node subtree `t`, in Morton order (real slots through the map to the
-    /// stored children), each with the rank of its first voxel.
-    fn children(&self, t: RankSubtree, mut f: impl FnMut(RankSubtree)) {
+    /// The children of the node subtree `t`, slot by slot in Morton order (real slots through the
+    /// map to the stored children; `None` for an empty slot), each with the rank of its first
+    /// voxel.
+    fn children(&self, t: RankSubtree, mut f: impl FnMut(u32, Option<RankSubtree>)) {
         let words = self.words;
         let [pos, mask, w] = t.node;
         let (level, brick) = (t.level + 1, t.level + 1 == self.bl);
@@ -738,25 +743,30 @@ impl TdagRankWalk<'_> {
         for slot in 0..8 {
             let s = map_slot(t.map, slot);
             if !has_child(mask, s) {
+                f(slot, None);
                 continue;
             }
             let (child, voxels, stored_before) = stored[child_rank(mask, s) as usize];
             let first = t.first + if t.level < self.table_level { real_before } else { stored_before };
             real_before += voxels;
-            f(if brick {
-                // An oriented brick, stored as its parent sees it: the parent's map.
-                RankSubtree { node: [tdag_brick(self.bl, child), 0, 0], level, map: t.map, first, voxels }
-            } else {
-                let node = tdag_node(words, level, child >> TDAG_SYMMETRY_BITS);
-                RankSubtree { node, level, map: child_map(t.map, child & 63), first, voxels }
-            });
+            f(
+                slot,
+                Some(if brick {
+                    // An oriented brick, stored as its parent sees it: the parent's map.
+                    RankSubtree { node: [tdag_brick(self.bl, child), 0, 0], code: 0, level, map: t.map, first, voxels }
+                } else {
+                    let code = child >> TDAG_SYMMETRY_BITS;
+                    let node = tdag_node(words, level, code);
+                    RankSubtree { node, code, level, map: child_map(t.map, child & 63), first, voxels }
+                }),
+            );
         }
     }
 
     /// The subtrees at level `split` (or bricks above it) below `t`, in Morton order.
     fn subtrees(&self, t: RankSubtree, split: u32, out: &mut Vec<RankSubtree>) {
         if t.level < split && t.level < self.bl {
-            self.children(t, |c| self.subtrees(c, split, out));
+            self.children(t, |_, c| c.into_iter().for_each(|c| self.subtrees(c, split, out)));
         } else {
             out.push(t);
         }
@@ -767,8 +777,23 @@ impl TdagRankWalk<'_> {
         if t.level == self.bl {
             brick_ranks(self.words, t.node[0], t.map, t.first, f);
         } else {
-            self.children(t, |c| self.visit(c, f));
+            self.children(t, |_, c| c.into_iter().for_each(|c| self.visit(c, f)));
         }
+    }
+
+    /// Fills `fill` with the cells below the node subtree `t`, whose cell is `code`, in Morton
+    /// order: at the table's level each child's code (or, at the brick level, its oriented
+    /// brick's word) and slot map, as the kernel's walk holds them there.
+    fn rank_cells(&self, t: RankSubtree, fill: &mut RankTableFill, code: usize) {
+        self.children(t, |slot, child| {
+            let cell = code << 3 | slot as usize;
+            match child {
+                None => fill.empty(t.level + 1, cell),
+                Some(c) if c.level == self.bl => fill.cell(cell, &[c.node[0], c.map], c.voxels),
+                Some(c) if c.level == fill.level => fill.cell(cell, &[c.code, c.map], c.voxels),
+                Some(c) => self.rank_cells(c, fill, cell),
+            }
+        });
     }
 
     /// Values in Morton order (`values_of(start, len)` gives a run of them) moved to their
@@ -841,48 +866,6 @@ fn brick_ranks(words: &[u32], b: u32, map: u32, first: u32, f: &mut impl FnMut(u
     while real != 0 {
         f(rank_at[real.trailing_zeros() as usize]);
         real &= real - 1;
-    }
-}
-
-/// Fills `fill` with the cells below the TDAG node `node` (its first reference's bit, mask and
-/// reference width) at `level`, reached with slot map `map`, whose cell is `code`: real slots in
-/// order, each through the map to its stored child; at the table's level the child's code (or,
-/// at the brick level, its oriented brick's word) and slot map, as the kernel's walk holds them
-/// there.
-#[allow(clippy::too_many_arguments)] // the walk's state, as the kernel's loop keeps it
-fn tdag_rank_cells(
-    words: &[u32],
-    bl: u32,
-    node_voxels: &[Vec<Vec<u32>>],
-    fill: &mut RankTableFill,
-    [pos, mask, w]: [u32; 3],
-    map: u32,
-    level: u32,
-    code: usize,
-) {
-    for slot in 0..8 {
-        let cell = code << 3 | slot as usize;
-        let stored = map_slot(map, slot);
-        if !has_child(mask, stored) {
-            fill.empty(level + 1, cell);
-            continue;
-        }
-        let child = tdag_child(words, w, pos, child_rank(mask, stored));
-        if level + 1 == bl {
-            // An oriented brick, stored as its parent sees it: the parent's map.
-            let b = tdag_brick(bl, child);
-            fill.cell(cell, &[b, map], brick_voxels(words, b));
-            continue;
-        }
-        let child_map = child_map(map, child & 63);
-        let child_code = child >> TDAG_SYMMETRY_BITS;
-        if level + 1 == fill.level {
-            let voxels = tdag_node_voxels(node_voxels, level + 1, child_code);
-            fill.cell(cell, &[child_code, child_map], voxels);
-        } else {
-            let node = tdag_node(words, level + 1, child_code);
-            tdag_rank_cells(words, bl, node_voxels, fill, node, child_map, level + 1, cell);
-        }
     }
 }
 
