@@ -487,6 +487,9 @@ pub(crate) struct Binned {
     pairs: Vec<(u64, u32)>,
     /// The runs of `pairs` of each non-empty cell, in Morton order.
     groups: Vec<std::ops::Range<usize>>,
+    /// [`Binned::touch_bricks`] finds the bricks of the triangles [`is_large`] by this area at
+    /// the bricks' scale ([`LARGE_TRIANGLE_AREA`]; the tests ask for every triangle or none).
+    large_triangle_area: f64,
 }
 
 impl Binned {
@@ -534,7 +537,7 @@ impl Binned {
                 start = i;
             }
         }
-        Binned { cell_bits: s, grid_max, tris, pairs, groups }
+        Binned { cell_bits: s, grid_max, tris, pairs, groups, large_triangle_area: LARGE_TRIANGLE_AREA }
     }
 
     /// Number of non-empty cells.
@@ -712,7 +715,11 @@ impl Binned {
     }
 
     /// The first pass of [`Binned::rasterize_attributed`]: the cells' bricks, and for each cell
-    /// which of its triangles touch each of its bricks.
+    /// which of its triangles touch each of its bricks — those that set one of its cells, and
+    /// perhaps (for a large triangle, [`touch_large`]) one that passes within a hair of it, which
+    /// the second pass's tests leave alone. A small triangle's bricks are told as its cells are
+    /// set; a large one's by a rasterisation at the bricks' scale (told cell by cell, Spot's at
+    /// 2048³ added a fifth to the first pass).
     pub(crate) fn touch_bricks(
         &self,
         cells: std::ops::Range<usize>,
@@ -729,10 +736,15 @@ impl Binned {
                     let (sub, origin, last) = self.subcube(range.start);
                     for (i, &(_, t)) in self.pairs[range.clone()].iter().enumerate() {
                         let mark = i as u32 + 1;
+                        let v = &self.tris[t as usize];
+                        if self.cell_bits >= 2 && is_large(v, self.cell_bits, self.large_triangle_area) {
+                            touch_large(v, self.grid_max, origin, last, bitmap, touches, mark);
+                            continue;
+                        }
                         // A column's cells are mostly in one brick: the table is read where the
                         // brick changes.
                         let mut brick = usize::MAX;
-                        rasterize(&self.tris[t as usize], self.grid_max, origin, last, |code, _| {
+                        rasterize(v, self.grid_max, origin, last, |code, _| {
                             bitmap.set(code);
                             if (code >> 6) as usize != brick {
                                 brick = (code >> 6) as usize;
@@ -1039,33 +1051,93 @@ impl BrickTouches {
         }
     }
 
-    /// The bricks of `bitmap` (whose first brick's code is `first`) with their triangles;
+    /// The bricks of `bitmap` (whose first brick's code is `first`) with their triangles,
+    /// leaving out the bricks touched with no cell set (only [`touch_large`] finds such);
     /// clears the bitmap and the tables for the next cell.
     fn drain(&mut self, bitmap: &mut CellBitmap, first: u64) -> (CellBricks, BrickTriangles) {
         let mut bricks = Vec::new();
         let mut cell = BrickTriangles { ends: Vec::new(), triangles: Vec::new(), voxels: 0 };
         let mut end = 0u32;
         bitmap.drain_words(&mut self.touched, |wi, word| {
+            let count = std::mem::take(&mut self.count[wi]);
+            if word == 0 {
+                // No list: its triangles are skipped below.
+                self.last[wi] = u32::MAX;
+                return;
+            }
             bricks.push((first | wi as u64, word));
             cell.voxels += word.count_ones() as usize;
             // From here on `last` holds where the brick's list is filled to.
             self.last[wi] = end;
-            end += std::mem::take(&mut self.count[wi]);
+            end += count;
             cell.ends.push(end);
         });
-        // Every touched brick has a voxel, so the tables are cleared of every brick touched.
         cell.triangles = vec![0; end as usize];
         for &(brick, mark) in &self.touches {
             let at = &mut self.last[brick as usize];
-            cell.triangles[*at as usize] = mark - 1;
-            *at += 1;
+            if *at != u32::MAX {
+                cell.triangles[*at as usize] = mark - 1;
+                *at += 1;
+            }
+        }
+        for &(brick, _) in &self.touches {
+            self.last[brick as usize] = 0;
         }
         self.touches.clear();
-        for &(code, _) in &bricks {
-            self.last[(code ^ first) as usize] = 0;
-        }
         (bricks, cell)
     }
+}
+
+/// Whether a triangle is large enough in a sub-cube of `2^cell_bits` cells a side for
+/// [`touch_large`]: the two longest sides of its bounds (each at most the sub-cube's side) span
+/// at least `area` cells. Its bricks are then found faster at the bricks' scale (a rasterisation
+/// of their own, set up at about the cost of telling a few dozen cells' bricks apart) than cell
+/// by cell.
+#[inline]
+fn is_large(v: &[[f64; 3]; 3], cell_bits: u32, area: f64) -> bool {
+    let side = f64::from(1u32 << cell_bits);
+    let [x, y, z] = [0, 1, 2].map(|k| {
+        let (lo, hi) = (v[0][k].min(v[1][k]).min(v[2][k]), v[0][k].max(v[1][k]).max(v[2][k]));
+        (hi - lo + 1.0).min(side)
+    });
+    (x * y).max(y * z).max(z * x) >= area
+}
+
+/// [`is_large`]'s area: at 256 cells Spot's and Lucy's first pass at 2048³ and 4096³ took 7–9 %
+/// less time, the dragon's, of small triangles, the same (BENCHMARKS.md, issue 11).
+const LARGE_TRIANGLE_AREA: f64 = 256.0;
+
+/// How far (in bricks) a brick is enlarged when [`touch_large`] finds the triangles that touch
+/// it: 2^-24 of a brick, 2^-22 of a cell, where the cells' own test is decided within about
+/// 2^-33 of a cell (the rounding of its predicates, [`Crossing`]), so that every triangle that
+/// sets one of a brick's cells is found.
+const BRICK_MARGIN: f64 = 1.0 / (1u64 << 24) as f64;
+
+/// A large triangle's cells set in `bitmap`, and `touches` told that triangle `mark` (1 + its
+/// position) touches every brick of the sub-cube `[origin, last]` that the rasterisation at the
+/// bricks' scale finds: the triangle scaled by ¼ (exactly, a power of two), its test with cells
+/// enlarged by [`BRICK_MARGIN`] (a brick holds a cell the triangle touches only if the triangle
+/// touches the brick: each predicate of the test is monotone in the box; the margin keeps
+/// rounding from losing one). It may find a brick none of whose cells the triangle sets (within
+/// the margin, or by the cells' own rounding): the attributes' pass tests each cell of a brick of
+/// several triangles, and [`BrickTouches::drain`] leaves out the bricks with no cell. Apart from
+/// [`Binned::touch_bricks`]' loop (and not inlined), so that the small triangles' code there is
+/// what it was without it.
+#[inline(never)]
+fn touch_large(
+    v: &[[f64; 3]; 3],
+    grid_max: u32,
+    origin: [u32; 3],
+    last: [u32; 3],
+    bitmap: &mut CellBitmap,
+    touches: &mut BrickTouches,
+    mark: u32,
+) {
+    rasterize(v, grid_max, origin, last, |code, _| bitmap.set(code));
+    let quarter = v.map(|p| p.map(|x| x * 0.25));
+    let test = Overlap::with_margin(&quarter, BRICK_MARGIN);
+    let (origin, last) = (origin.map(|c| c >> 2), last.map(|c| c >> 2));
+    rasterize_by(&test, &quarter, grid_max >> 2, origin, last, |brick, _| touches.touch(brick as usize, mark));
 }
 
 /// A triangle's orthogonal projection as affine maps of the point projected: its barycentric
@@ -1255,6 +1327,20 @@ impl Overlap {
         Overlap { n, d1, d2, edges }
     }
 
+    /// The test for cells enlarged by `margin` on every side: each predicate's constant moved
+    /// out by `margin` times its coefficients' absolute sum (the linear function's largest gain
+    /// over the enlargement).
+    fn with_margin(v: &[[f64; 3]; 3], margin: f64) -> Overlap {
+        let mut t = Overlap::new(v);
+        let grow = margin * (t.n[0].abs() + t.n[1].abs() + t.n[2].abs());
+        t.d1 += grow;
+        t.d2 -= grow;
+        for e in t.edges.iter_mut().flatten() {
+            e[2] += margin * (e[0].abs() + e[1].abs());
+        }
+        t
+    }
+
     #[inline]
     fn plane(&self, p: [f64; 3]) -> bool {
         let np = self.n[0] * p[0] + self.n[1] * p[1] + self.n[2] * p[2];
@@ -1313,7 +1399,14 @@ fn local_code(c: [u32; 3], origin: [u32; 3]) -> u64 {
 
 /// Calls `on_cell` with the local Morton code and the cell of every cell of the sub-cube
 /// `[origin, last]` that the triangle touches.
-fn rasterize(
+fn rasterize(v: &[[f64; 3]; 3], grid_max: u32, origin: [u32; 3], last: [u32; 3], on_cell: impl FnMut(u64, [u32; 3])) {
+    rasterize_by(&Overlap::new(v), v, grid_max, origin, last, on_cell);
+}
+
+/// [`rasterize`] by the test `t` of the triangle `v`.
+#[inline]
+fn rasterize_by(
+    t: &Overlap,
     v: &[[f64; 3]; 3],
     grid_max: u32,
     origin: [u32; 3],
@@ -1328,7 +1421,6 @@ fn rasterize(
             return;
         }
     }
-    let t = Overlap::new(v);
     let mut set = |c: [u32; 3]| on_cell(local_code(c, origin), c);
     // Walk columns along the normal's dominant axis `w`: the projection onto the plane across `w`
     // does not depend on the position along `w`, and the plane test bounds that position to a
@@ -1348,7 +1440,7 @@ fn rasterize(
         }
         return;
     }
-    columns(&t, w, lo, hi, &mut set);
+    columns(t, w, lo, hi, &mut set);
 }
 
 /// [`rasterize`]'s walk for a triangle whose normal's dominant axis is `w`: rows across `w`,
@@ -1741,30 +1833,35 @@ mod tests {
     /// Spot's colours (textured: most bricks one texel's colour, some of several triangles whose
     /// colours differ), on its smooth normals (never one value over a brick, so every voxel of a
     /// brick of several triangles is settled by the overlap tests), and on a mesh of triangles
-    /// that cross and overlap each other in one brick, coloured apart.
+    /// that cross and overlap each other in one brick, coloured apart — each with the bricks'
+    /// triangles found at the bricks' scale for every triangle, for none, and as a build finds
+    /// them.
     #[test]
     fn attributed_voxels_take_their_nearest_triangles_value() {
-        fn check<A: PointAttribute>(name: &str, binned: &Binned, prepare: impl Fn(usize) -> A + Sync)
+        fn check<A: PointAttribute>(name: &str, binned: &mut Binned, prepare: impl Fn(usize) -> A + Sync)
         where
             A::Value: std::fmt::Debug,
         {
-            let cells = 0..binned.cell_count();
-            let (bricks, values) = binned.rasterize_attributed(cells, &NoProgress, &prepare).unwrap();
             let expected = attributes_by_nearest_triangle(binned, &prepare);
-            let codes = expand_bricks(&bricks);
-            assert_eq!(codes.len(), expected.len(), "{name}: voxels");
-            for (i, (&code, &value)) in codes.iter().zip(&values).enumerate() {
-                assert_eq!((code, value), expected[i], "{name}: voxel {i}");
+            for area in [0.0, f64::INFINITY, LARGE_TRIANGLE_AREA] {
+                binned.large_triangle_area = area;
+                let cells = 0..binned.cell_count();
+                let (bricks, values) = binned.rasterize_attributed(cells, &NoProgress, &prepare).unwrap();
+                let codes = expand_bricks(&bricks);
+                assert_eq!(codes.len(), expected.len(), "{name} ({area}): voxels");
+                for (i, (&code, &value)) in codes.iter().zip(&values).enumerate() {
+                    assert_eq!((code, value), expected[i], "{name} ({area}): voxel {i}");
+                }
             }
         }
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models/spot.obj");
         let spot = Mesh::load(&path).unwrap();
         let frame = GridFrame::enclosing(&spot.bounds());
-        let binned = Binned::new(&spot, &frame, Depth::new(8).unwrap());
+        let mut binned = Binned::new(&spot, &frame, Depth::new(8).unwrap());
         let colours = SurfaceColours::new(&spot);
-        check("spot colours", &binned, |t| colours.triangle(t));
+        check("spot colours", &mut binned, |t| colours.triangle(t));
         let smooth = SmoothNormals::new(&spot);
-        check("spot normals", &binned, |t| smooth.triangle(t));
+        check("spot normals", &mut binned, |t| smooth.triangle(t));
         // A fan of crossing triangles through one brick, each its own colour.
         let mut fan = Mesh::from_parts(
             "fan",
@@ -1778,9 +1875,130 @@ mod tests {
             ..Default::default()
         });
         let frame = GridFrame::enclosing(&fan.bounds());
-        let binned = Binned::new(&fan, &frame, Depth::new(3).unwrap());
+        let mut binned = Binned::new(&fan, &frame, Depth::new(3).unwrap());
         let colours = SurfaceColours::new(&fan);
-        check("fan", &binned, |t| colours.triangle(t));
+        check("fan", &mut binned, |t| colours.triangle(t));
+        // Triangles on the bricks' boundaries and corners, crossing each other, coloured apart.
+        let lattice = lattice_triangles();
+        let mut binned = Binned::new(&lattice, &GridFrame::UNIT, Depth::new(5).unwrap());
+        let colours = SurfaceColours::new(&lattice);
+        check("lattice", &mut binned, |t| colours.triangle(t));
+    }
+
+    /// Triangles of the unit cube at 32³ whose corners lie on quarters of cells — many on the
+    /// corners, edges and faces of 4³ bricks, where a cell's test is decided by equality — with a
+    /// box whose faces lie on brick boundaries, random slivers and degenerate ones among them;
+    /// each its own colour.
+    fn lattice_triangles() -> Mesh {
+        let mut x = 11u64;
+        let mut next = |n: u64| {
+            x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (x >> 33) % n
+        };
+        let mut positions: Vec<[f32; 3]> = Vec::new();
+        let mut triangles = Vec::new();
+        let mut add = |positions: &mut Vec<[f32; 3]>, corners: [[f32; 3]; 3]| {
+            let first = positions.len() as u32;
+            positions.extend(corners);
+            triangles.push([first, first + 1, first + 2]);
+        };
+        // A box from brick corner (4, 8, 4) to (20, 24, 16), in cells: its faces on brick planes.
+        let (lo, hi) = ([4.0f32, 8.0, 4.0], [20.0f32, 24.0, 16.0]);
+        let corner = |i: usize| [0, 1, 2].map(|k| if i >> k & 1 == 1 { hi[k] } else { lo[k] } / 32.0);
+        for [a, b, c, d] in [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4], [1, 3, 7, 5]] {
+            add(&mut positions, [corner(a), corner(b), corner(c)]);
+            add(&mut positions, [corner(a), corner(c), corner(d)]);
+        }
+        for i in 0..300 {
+            // Corners on quarters of cells (most on brick lattice points when `step` is 16), large
+            // and small triangles, some with two corners equal (degenerate) or three in a line.
+            let step = [16, 4, 1][i % 3];
+            let point = |next: &mut dyn FnMut(u64) -> u64| [0; 3].map(|_| (next(128 / step + 1) * step) as f32 / 128.0);
+            let a = point(&mut next);
+            let b = if i % 17 == 0 { a } else { point(&mut next) };
+            let c = if i % 23 == 0 {
+                [0, 1, 2].map(|k| 2.0 * b[k] - a[k]).map(|v| v.clamp(0.0, 1.0))
+            } else {
+                point(&mut next)
+            };
+            add(&mut positions, [a, b, c]);
+        }
+        let count = triangles.len();
+        let mut mesh = Mesh::from_parts("lattice", positions, triangles).unwrap();
+        mesh.appearance = Some(Appearance {
+            materials: (0..count)
+                .map(|m| Material {
+                    base: [(m % 7) as f32 / 7.0, (m % 11) as f32 / 11.0, (m % 13) as f32 / 13.0, 1.0],
+                    texture: None,
+                })
+                .collect(),
+            triangle_materials: (0..count as u32).collect(),
+            ..Default::default()
+        });
+        mesh
+    }
+
+    /// The bricks' triangles found at the bricks' scale (here for every triangle) hold every
+    /// triangle found as the cells are set, and nothing else on the lattice's brick boundaries
+    /// (a triangle is listed more there only within the margin of a brick it does not touch).
+    #[test]
+    fn bricks_found_at_the_bricks_scale_hold_the_triangles_found_cell_by_cell() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models/spot.obj");
+        let spot = Mesh::load(&path).unwrap();
+        let spot_frame = GridFrame::enclosing(&spot.bounds());
+        let lattice = lattice_triangles();
+        for (name, mesh, frame, depth) in [("spot", &spot, spot_frame, 9), ("lattice", &lattice, GridFrame::UNIT, 5)] {
+            let mut binned = Binned::new(mesh, &frame, Depth::new(depth).unwrap());
+            let cells = 0..binned.cell_count();
+            binned.large_triangle_area = f64::INFINITY;
+            let (bricks, by_cells) = binned.touch_bricks(cells.clone(), &NoProgress).unwrap();
+            binned.large_triangle_area = 0.0;
+            let (same, by_bricks) = binned.touch_bricks(cells, &NoProgress).unwrap();
+            assert_eq!(bricks, same, "{name}: the bricks");
+            let (mut listed, mut more) = (0, 0);
+            for (c, (a, b)) in by_cells.iter().zip(&by_bricks).enumerate() {
+                assert_eq!(a.voxels, b.voxels, "{name}: cell {c}");
+                for k in 0..bricks[c].len() {
+                    let (a, b) = (a.listed(k), b.listed(k));
+                    assert!(
+                        b.is_sorted() && a.iter().all(|t| b.contains(t)),
+                        "{name}: cell {c} brick {k}: {a:?} ⊄ {b:?}"
+                    );
+                    (listed, more) = (listed + a.len(), more + b.len() - a.len());
+                }
+            }
+            assert!(listed > 1000, "{name}: {listed} listed");
+            assert_eq!(more, 0, "{name}: {more} more of {listed}");
+        }
+    }
+
+    /// A triangle that passes within the margin of bricks it does not touch (the plane x + y =
+    /// 16 + 2^-35, in cells, past the corner of the bricks at x, y < 8) lists itself in them at
+    /// the bricks' scale, with no cell set there: those bricks are left out, and the bricks and
+    /// their triangles are those found cell by cell.
+    #[test]
+    fn bricks_touched_only_within_the_margin_are_left_out() {
+        let mesh = Mesh::from_parts(
+            "past a corner",
+            vec![[4.0 / 32.0, 12.0 / 32.0, 0.0], [12.0 / 32.0, 4.0 / 32.0, 0.0], [4.0 / 32.0, 12.0 / 32.0, 0.5]],
+            vec![[0, 1, 2]],
+        )
+        .unwrap();
+        // Cells shifted by 2^-35 along x: no f32 corner could be so near the bricks' corner.
+        let frame = GridFrame { origin: [-(2f64.powi(-40)), 0.0, 0.0], side: 1.0 };
+        let mut binned = Binned::new(&mesh, &frame, Depth::new(5).unwrap());
+        assert_eq!(binned.tris[0][0][0], 4.0 + 2f64.powi(-35));
+        let cells = 0..binned.cell_count();
+        binned.large_triangle_area = f64::INFINITY;
+        let (bricks, by_cells) = binned.touch_bricks(cells.clone(), &NoProgress).unwrap();
+        binned.large_triangle_area = 0.0;
+        let (same, by_bricks) = binned.touch_bricks(cells, &NoProgress).unwrap();
+        assert_eq!(bricks, same);
+        assert!(bricks[0].iter().all(|&(_, word)| word != 0));
+        assert_eq!((&by_cells[0].ends, &by_cells[0].triangles), (&by_bricks[0].ends, &by_bricks[0].triangles));
+        // The brick at (1, 1, 0), below x + y = 16, holds no cell of it.
+        let corner = morton::encode(1, 1, 0);
+        assert!(bricks[0].iter().all(|&(code, _)| code != corner));
     }
 
     /// The colours told a brick at a time, where `constant_over` answers, equal those asked point
