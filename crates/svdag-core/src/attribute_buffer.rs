@@ -14,7 +14,9 @@
 //! its walk add, a level, the counts of the real slots below the voxel's through the slot map (up
 //! to seven fields); in its own order the walk reads one field a level, as a DAG's does, and the
 //! buffer holds the colours and normals moved there (one walk over the voxels when the buffer is
-//! made, `tdag_reordered`; encoded again by the same codecs). A node's voxels are one span of
+//! made, `tdag_reordered`; encoded again by the same codecs; or apart, on another thread,
+//! [`AttributeBuffer::in_buffer_order`], and the buffer made from them with
+//! [`AttributeBuffer::from_buffer_order`]). A node's voxels are one span of
 //! either order; a node of a level of detail is coloured by the first voxel of its span (for a
 //! TDAG, below the table's level, possibly another voxel of the node than its first in Morton
 //! order).
@@ -159,33 +161,59 @@ impl AttributeBuffer {
         colours: Option<&EncodedColours>,
         normals: Option<&EncodedNormals>,
     ) -> Result<AttributeBuffer> {
-        Self::with_table_level(structure, colours, normals, None)
+        Self::with_table_level(structure, (colours, normals), VoxelOrder::Morton, None)
     }
 
-    /// [`new`](Self::new) with the rank table at `table_level` (at most the brick level and
-    /// [`RANK_TABLE_MAX_LEVEL`], at least 1 below a root that is not the brick) instead of
-    /// [`rank_table_level`]'s, for tests of every level.
-    fn with_table_level(
+    /// [`new`](Self::new) for colours and normals already in the buffer's voxel order, as
+    /// [`in_buffer_order`](Self::in_buffer_order) gives them (for an SVO or a DAG that is Morton
+    /// order, and this is `new`): a TDAG's buffer then skips the move of its attributes (a walk
+    /// over every voxel). What they are ordered by is not checked: in another order the tracer
+    /// finds other voxels' colours.
+    pub fn from_buffer_order(
         structure: &WordBuffer,
         colours: Option<&EncodedColours>,
         normals: Option<&EncodedNormals>,
+    ) -> Result<AttributeBuffer> {
+        Self::with_table_level(structure, (colours, normals), VoxelOrder::Buffer, None)
+    }
+
+    /// `colours` and `normals` (in Morton order, as a build and a file keep them) in the voxel
+    /// order of `structure`'s attribute buffer: a TDAG's moved there and encoded again by the
+    /// same codecs (the module docs; the same words [`new`](Self::new) holds), an SVO's or a
+    /// DAG's as they are (copies: Morton order is theirs). So that one thread moves them and
+    /// another makes the buffer with [`from_buffer_order`](Self::from_buffer_order) — the
+    /// browser's build worker and its page. Errors as [`new`](Self::new)'s.
+    pub fn in_buffer_order(
+        structure: &WordBuffer,
+        colours: Option<&EncodedColours>,
+        normals: Option<&EncodedNormals>,
+    ) -> Result<(Option<EncodedColours>, Option<EncodedNormals>)> {
+        check_attribute_counts(structure, colours, normals)?;
+        if structure.kind() != StructureKind::Tdag || (colours.is_none() && normals.is_none()) {
+            return Ok((colours.cloned(), normals.cloned()));
+        }
+        let counts = tdag_counts(structure, None);
+        let node_voxels = counts.tdag_voxels.expect("a TDAG's counts hold its nodes' voxels");
+        Ok(tdag_reordered(structure, &node_voxels, counts.table_level, colours, normals))
+    }
+
+    /// [`new`](Self::new) with the attributes in `order`, and the rank table at `table_level`
+    /// (at most the brick level and [`RANK_TABLE_MAX_LEVEL`], at least 1 below a root that is
+    /// not the brick) instead of [`rank_table_level`]'s, for tests of every level.
+    fn with_table_level(
+        structure: &WordBuffer,
+        (colours, normals): (Option<&EncodedColours>, Option<&EncodedNormals>),
+        order: VoxelOrder,
         table_level: Option<u32>,
     ) -> Result<AttributeBuffer> {
         let voxels = structure.voxel_count();
-        for given in [colours.map(|c| c.voxels), normals.map(|n| n.voxels())].into_iter().flatten() {
-            if given != voxels {
-                return Err(Error::ColourCount { colours: given, voxels });
-            }
-        }
+        check_attribute_counts(structure, colours, normals)?;
         let too_large = |words: u64| Error::TooLargeForAttributes { voxels, words, limit: ATTRIBUTE_BUFFER_MAX_WORDS };
-        if voxels > u64::from(u32::MAX) {
-            return Err(too_large(0));
-        }
         let Counts { fields: counts, table, table_level, tdag_voxels } = counts_of(structure, table_level);
-        // A TDAG's attributes in its own voxel order (the module docs): the given ones, which are
-        // in Morton order, moved to their voxels' ranks and encoded again by the same codecs.
+        // A TDAG's attributes in its own voxel order (the module docs): the given ones, when they
+        // are in Morton order, moved to their voxels' ranks and encoded again by the same codecs.
         let reordered = tdag_voxels
-            .filter(|_| colours.is_some() || normals.is_some())
+            .filter(|_| order == VoxelOrder::Morton && (colours.is_some() || normals.is_some()))
             .map(|node_voxels| tdag_reordered(structure, &node_voxels, table_level, colours, normals));
         let (colours, normals) = match &reordered {
             Some((c, n)) => (c.as_ref(), n.as_ref()),
@@ -233,6 +261,19 @@ impl AttributeBuffer {
             has_colours: colours.is_some(),
             has_normals: normals.is_some(),
         })
+    }
+
+    /// [`from_buffer_order`](Self::from_buffer_order) when there are colours or normals; `None`
+    /// when there are neither.
+    pub fn from_buffer_order_if_any(
+        structure: &WordBuffer,
+        colours: Option<&EncodedColours>,
+        normals: Option<&EncodedNormals>,
+    ) -> Result<Option<AttributeBuffer>> {
+        if colours.is_none() && normals.is_none() {
+            return Ok(None);
+        }
+        AttributeBuffer::from_buffer_order(structure, colours, normals).map(Some)
     }
 
     /// [`new`](Self::new) when there are colours or normals; `None` when there are neither
@@ -367,6 +408,34 @@ type TdagNodeVoxels = Vec<Vec<Vec<u32>>>;
 
 /// The voxel counts of `structure` and its rank table, at `table_level` where given, else at
 /// [`rank_table_level`]'s.
+/// In which voxel order an [`AttributeBuffer`] is handed its attributes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum VoxelOrder {
+    /// Morton order: a TDAG's are moved to its own.
+    Morton,
+    /// The buffer's own ([`AttributeBuffer::in_buffer_order`]).
+    Buffer,
+}
+
+/// [`Error::ColourCount`] when the colours or normals are not one a voxel of `structure`,
+/// [`Error::TooLargeForAttributes`] past `2^32 − 1` voxels.
+fn check_attribute_counts(
+    structure: &WordBuffer,
+    colours: Option<&EncodedColours>,
+    normals: Option<&EncodedNormals>,
+) -> Result<()> {
+    let voxels = structure.voxel_count();
+    for given in [colours.map(|c| c.voxels), normals.map(|n| n.voxels())].into_iter().flatten() {
+        if given != voxels {
+            return Err(Error::ColourCount { colours: given, voxels });
+        }
+    }
+    if voxels > u64::from(u32::MAX) {
+        return Err(Error::TooLargeForAttributes { voxels, words: 0, limit: ATTRIBUTE_BUFFER_MAX_WORDS });
+    }
+    Ok(())
+}
+
 fn counts_of(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
     match structure.kind() {
         StructureKind::Tdag => tdag_counts(structure, table_level),
@@ -929,6 +998,10 @@ mod tests {
             let colours = colours_for(voxels.len());
             for (s, normals) in structures.iter().flat_map(|s| normals_for(voxels.len()).map(|n| (s, n))) {
                 let buffer = AttributeBuffer::new(s, Some(&colours), Some(&normals)).unwrap();
+                // The attributes moved apart, and the buffer made from them, are the same words.
+                let (c, n) = AttributeBuffer::in_buffer_order(s, Some(&colours), Some(&normals)).unwrap();
+                let apart = AttributeBuffer::from_buffer_order(s, c.as_ref(), n.as_ref()).unwrap();
+                assert_eq!(apart.words(), buffer.words(), "{:?} depth {depth}: moved apart", s.kind());
                 let mut seen = vec![false; voxels.len()];
                 for (i, &code) in voxels.codes().iter().enumerate() {
                     let v = morton::decode(code);
@@ -970,7 +1043,13 @@ mod tests {
         let words = WordBuffer::from_tdag(&tdag).unwrap();
         let colours = colours_for(voxels.len());
         for table_level in 1..=depth - 2 {
-            let buffer = AttributeBuffer::with_table_level(&words, Some(&colours), None, Some(table_level)).unwrap();
+            let buffer = AttributeBuffer::with_table_level(
+                &words,
+                (Some(&colours), None),
+                VoxelOrder::Morton,
+                Some(table_level),
+            )
+            .unwrap();
             let mut moved = 0;
             for (i, &code) in voxels.codes().iter().enumerate() {
                 let v = morton::decode(code);
@@ -1005,7 +1084,9 @@ mod tests {
             for k in bl.min(1)..=bl.min(RANK_TABLE_MAX_LEVEL) {
                 for s in &structures {
                     let colours = colours_for(voxels.len());
-                    let buffer = AttributeBuffer::with_table_level(s, Some(&colours), None, Some(k)).unwrap();
+                    let buffer =
+                        AttributeBuffer::with_table_level(s, (Some(&colours), None), VoxelOrder::Morton, Some(k))
+                            .unwrap();
                     assert_eq!(buffer.words()[13], k);
                     let (w, a) = (s.words(), buffer.words());
                     let symmetric = buffer.symmetric();
@@ -1168,6 +1249,9 @@ mod tests {
         let voxels = random_voxels(4, 50, 9);
         let dag = WordBuffer::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash)).unwrap();
         let err = AttributeBuffer::new(&dag, Some(&colours_for(voxels.len() + 1)), None).unwrap_err();
+        assert!(matches!(err, Error::ColourCount { .. }), "{err}");
+        let tdag = WordBuffer::from_tdag(&Tdag::from_dag(&Svo::build(&voxels).reduce(Reducer::Hash))).unwrap();
+        let err = AttributeBuffer::in_buffer_order(&tdag, None, Some(&normals_for(voxels.len() - 1)[0])).unwrap_err();
         assert!(matches!(err, Error::ColourCount { .. }), "{err}");
     }
 }

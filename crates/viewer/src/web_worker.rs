@@ -10,11 +10,12 @@
 //!   bundled model), the depth for meshes;
 //! - worker → page: `{kind: "begin", stage, total}` and `{kind: "advance", units}` as the core
 //!   reports progress (advances gathered, at most one message every [`ADVANCE_INTERVAL_MS`]),
-//!   then one `{kind: "done", stats, note, dag, svo, tdag, colours, normals}` — the stats as
-//!   `svdag stats --json` text, each structure's words as a `Uint32Array` (or, for the SVO and
-//!   the TDAG, the text of why there are none), the colours and normals as
-//!   `{codec, voxels, words}` or null, their buffers transferred, not copied — or one
-//!   `{kind: "error", message}`.
+//!   then one `{kind: "done", stats, note, dag, svo, tdag, colours, normals, tdag_colours,
+//!   tdag_normals}` — the stats as `svdag stats --json` text, each structure's words as a
+//!   `Uint32Array` (or, for the SVO and the TDAG, the text of why there are none), the colours and
+//!   normals as `{codec, voxels, words}` or null (in Morton order; `tdag_colours` and
+//!   `tdag_normals` the same moved to the TDAG's voxel order, which the worker does so that the
+//!   page does not), their buffers transferred, not copied — or one `{kind: "error", message}`.
 //!
 //! The page checks what it receives as it checks a file (every word buffer, the colours and the
 //! normals through the core's validating constructors) and cancels by ending the worker.
@@ -118,14 +119,21 @@ fn done_message(parts: BuiltParts) -> (Object, Array) {
     let svo = structure(&parts.svo);
     let tdag = structure(&parts.tdag);
     let dag = words(parts.dag.words());
-    let colours = parts.colours.as_ref().map_or(JsValue::NULL, |c| {
-        object(&[("codec", c.codec.id().into()), ("voxels", (c.voxels as f64).into()), ("words", words(&c.words))])
-            .into()
-    });
-    let normals = parts.normals.as_ref().map_or(JsValue::NULL, |n| {
-        object(&[("codec", n.codec_id().into()), ("voxels", (n.voxels() as f64).into()), ("words", words(n.words()))])
-            .into()
-    });
+    let colours = |c: Option<&EncodedColours>| {
+        c.map_or(JsValue::NULL, |c| {
+            object(&[("codec", c.codec.id().into()), ("voxels", (c.voxels as f64).into()), ("words", words(&c.words))])
+                .into()
+        })
+    };
+    let normals = |n: Option<&EncodedNormals>| {
+        n.map_or(JsValue::NULL, |n| {
+            let words = words(n.words());
+            object(&[("codec", n.codec_id().into()), ("voxels", (n.voxels() as f64).into()), ("words", words)]).into()
+        })
+    };
+    let (tdag_colours, tdag_normals) =
+        (colours(parts.tdag_attributes.0.as_ref()), normals(parts.tdag_attributes.1.as_ref()));
+    let (colours, normals) = (colours(parts.colours.as_ref()), normals(parts.normals.as_ref()));
     let note = parts.colour_note.as_deref().map_or(JsValue::NULL, JsValue::from);
     let message = object(&[
         ("kind", "done".into()),
@@ -136,6 +144,8 @@ fn done_message(parts: BuiltParts) -> (Object, Array) {
         ("tdag", tdag),
         ("colours", colours),
         ("normals", normals),
+        ("tdag_colours", tdag_colours),
+        ("tdag_normals", tdag_normals),
     ]);
     (message, transfer)
 }
@@ -325,19 +335,25 @@ fn decode_done(data: &JsValue) -> Result<BuiltParts, BuildError> {
         let voxels = field(&v, "voxels").as_f64().ok_or_else(|| bad(k))? as u64;
         Ok(Some((codec, voxels, words(&field(&v, "words")).ok_or_else(|| bad(k))?)))
     };
-    let colours = attribute("colours")?
-        .map(|(codec, voxels, w)| {
-            let codec = ColourCodec::from_id(codec).ok_or_else(|| bad("colour codec"))?;
-            EncodedColours::from_words(codec, voxels, w).map_err(|e| bad(&format!("colours: {e}")))
-        })
-        .transpose()?;
-    let normals = attribute("normals")?
-        .map(|(codec, voxels, w)| {
-            EncodedNormals::from_words(codec, voxels, w).map_err(|e| bad(&format!("normals: {e}")))
-        })
-        .transpose()?;
+    let colours = |k: &str| -> Result<Option<EncodedColours>, BuildError> {
+        attribute(k)?
+            .map(|(codec, voxels, w)| {
+                let codec = ColourCodec::from_id(codec).ok_or_else(|| bad("colour codec"))?;
+                EncodedColours::from_words(codec, voxels, w).map_err(|e| bad(&format!("{k}: {e}")))
+            })
+            .transpose()
+    };
+    let normals = |k: &str| -> Result<Option<EncodedNormals>, BuildError> {
+        attribute(k)?
+            .map(|(codec, voxels, w)| {
+                EncodedNormals::from_words(codec, voxels, w).map_err(|e| bad(&format!("{k}: {e}")))
+            })
+            .transpose()
+    };
+    let tdag_attributes = (colours("tdag_colours")?, normals("tdag_normals")?);
+    let (colours, normals) = (colours("colours")?, normals("normals")?);
     let colour_note = field(data, "note").as_string();
-    Ok(BuiltParts { stats, dag, svo, tdag, colours, normals, colour_note })
+    Ok(BuiltParts { stats, dag, svo, tdag, colours, normals, tdag_attributes, colour_note })
 }
 
 /// A JavaScript error's text.

@@ -229,7 +229,8 @@ impl BuildJob {
 
 /// A finished build as plain parts: what the browser's worker hands to the page, and what
 /// [`Built`] is made of (the attribute buffers are made from the colours and normals for each
-/// structure, by [`into_built`](Self::into_built)).
+/// structure, by [`into_built`](Self::into_built); the TDAG's from its own copy of them, already
+/// moved to its voxel order where the build ran, so that the page's thread does not move them).
 pub(crate) struct BuiltParts {
     /// Per-level figures and timings, the input's name included.
     pub stats: Stats,
@@ -243,6 +244,9 @@ pub(crate) struct BuiltParts {
     pub colours: Option<EncodedColours>,
     /// The voxel normals, when the model has them.
     pub normals: Option<EncodedNormals>,
+    /// The colours and normals in the TDAG's voxel order
+    /// ([`AttributeBuffer::in_buffer_order`]), when there is a TDAG.
+    pub tdag_attributes: (Option<EncodedColours>, Option<EncodedNormals>),
     /// Why the model's colours were left out, when they were.
     pub colour_note: Option<String>,
 }
@@ -254,14 +258,21 @@ impl BuiltParts {
         stats.input = source.name();
         // A streamed build kept no SVO: rebuild it only when the budget allows.
         let svo = model.svo_buffer(budget).map_err(|e| e.to_string());
-        let tdag = model.tdag_buffer().cloned().map_err(|e| e.to_string());
+        let (colours, normals) = (model.colours(), model.normals());
+        let mut tdag_attributes = (None, None);
+        let tdag = model.tdag_buffer().cloned().map_err(|e| e.to_string()).and_then(|tdag| {
+            tdag_attributes =
+                AttributeBuffer::in_buffer_order(&tdag, colours, normals).map_err(|e| format!("colours: {e}"))?;
+            Ok(tdag)
+        });
         BuiltParts {
             stats,
             dag: model.dag().clone(),
             svo,
             tdag,
-            colours: model.colours().cloned(),
-            normals: model.normals().cloned(),
+            colours: colours.cloned(),
+            normals: normals.cloned(),
+            tdag_attributes,
             colour_note: model.colour_note().map(str::to_owned),
         }
     }
@@ -274,7 +285,12 @@ impl BuiltParts {
             Ok(Coloured { words, colours })
         };
         let svo = self.svo.and_then(coloured);
-        let tdag = self.tdag.and_then(coloured);
+        let (tdag_colours, tdag_normals) = (self.tdag_attributes.0.as_ref(), self.tdag_attributes.1.as_ref());
+        let tdag = self.tdag.and_then(|words| {
+            let colours = AttributeBuffer::from_buffer_order_if_any(&words, tdag_colours, tdag_normals)
+                .map_err(|e| format!("colours: {e}"))?;
+            Ok(Coloured { words, colours })
+        });
         let dag = coloured(self.dag).map_err(BuildError::Colours)?;
         Ok(Built { source, stats: self.stats, svo, tdag, dag, colour_note: self.colour_note })
     }
@@ -311,4 +327,27 @@ pub(crate) fn build_parts(source: &Source, depth: Depth, progress: &dyn Progress
 #[cfg(not(target_arch = "wasm32"))]
 fn build(source: Source, depth: Depth, progress: &dyn Progress) -> Result<Built, BuildError> {
     build_parts(&source, depth, progress)?.into_built(source)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The TDAG's attribute buffer made from the attributes moved where the build ran (the
+    /// browser's worker) holds the words the buffer made from the Morton-ordered ones holds; the
+    /// DAG's is made from those.
+    #[test]
+    fn the_tdag_buffer_from_the_moved_attributes_is_the_one_made_from_morton_order() {
+        let depth = Depth::new(7).unwrap();
+        let parts = build_parts(&Source::Default, depth, &svdag_core::NoProgress).unwrap();
+        let (colours, normals) = (parts.colours.clone(), parts.normals.clone());
+        assert!(colours.is_some() && normals.is_some(), "the bundled Spot has colours and normals");
+        assert!(parts.tdag_attributes.0.is_some() && parts.tdag_attributes.1.is_some());
+        let built = parts.into_built(Source::Default).unwrap();
+        let tdag = built.tdag.as_ref().unwrap();
+        let expected = AttributeBuffer::new(&tdag.words, colours.as_ref(), normals.as_ref()).unwrap();
+        assert_eq!(tdag.colours.as_ref().unwrap().words(), expected.words());
+        let dag = AttributeBuffer::new(&built.dag.words, colours.as_ref(), normals.as_ref()).unwrap();
+        assert_eq!(built.dag.colours.as_ref().unwrap().words(), dag.words());
+    }
 }
