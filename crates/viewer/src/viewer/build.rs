@@ -252,8 +252,9 @@ pub(crate) struct BuiltParts {
 }
 
 impl BuiltParts {
-    /// The parts of `model`, built from `source`.
-    fn of(model: Model, source: &Source, budget: &MemoryBudget) -> BuiltParts {
+    /// The parts of `model`, built from `source` (the TDAG's attributes' move shown as the
+    /// attributes' stage on `progress`).
+    fn of(model: Model, source: &Source, budget: &MemoryBudget, progress: &dyn Progress) -> BuiltParts {
         let mut stats = model.stats().clone();
         stats.input = source.name();
         // A streamed build kept no SVO: rebuild it only when the budget allows.
@@ -261,8 +262,13 @@ impl BuiltParts {
         let (colours, normals) = (model.colours(), model.normals());
         let mut tdag_attributes = (None, None);
         let tdag = model.tdag_buffer().cloned().map_err(|e| e.to_string()).and_then(|tdag| {
-            tdag_attributes =
-                AttributeBuffer::in_buffer_order(&tdag, colours, normals).map_err(|e| format!("colours: {e}"))?;
+            if colours.is_some() || normals.is_some() {
+                // A walk over every voxel (0.2 s at 2048³ on two cores): a stage of its own.
+                progress.begin(Stage::Attributes, 0);
+                tdag_attributes =
+                    AttributeBuffer::in_buffer_order(&tdag, colours, normals).map_err(|e| format!("colours: {e}"))?;
+                progress.finish(Stage::Attributes);
+            }
             Ok(tdag)
         });
         BuiltParts {
@@ -321,7 +327,7 @@ pub(crate) fn build_parts(source: &Source, depth: Depth, progress: &dyn Progress
     if progress.cancelled() {
         return Err(svdag_core::Error::Cancelled.into());
     }
-    Ok(BuiltParts::of(model, source, &budget))
+    Ok(BuiltParts::of(model, source, &budget, progress))
 }
 
 #[cfg(not(target_arch = "wasm32"))]
