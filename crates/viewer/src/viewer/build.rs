@@ -265,9 +265,9 @@ impl BuiltParts {
             if colours.is_some() || normals.is_some() {
                 // A walk over every voxel (0.2 s at 2048³ on two cores): a stage of its own.
                 progress.begin(Stage::Attributes, 0);
-                tdag_attributes =
-                    AttributeBuffer::in_buffer_order(&tdag, colours, normals).map_err(|e| format!("colours: {e}"))?;
+                let moved = AttributeBuffer::in_buffer_order(&tdag, colours, normals);
                 progress.finish(Stage::Attributes);
+                tdag_attributes = moved.map_err(|e| format!("colours: {e}"))?;
             }
             Ok(tdag)
         });
