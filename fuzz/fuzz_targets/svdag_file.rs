@@ -55,6 +55,12 @@ fuzz_target!(|data: &[u8]| {
         if (file.colours().is_some() || file.normals().is_some()) && file.voxels() <= 100_000 {
             let buffer = svdag_core::AttributeBuffer::new(file.buffer(), file.colours(), file.normals())
                 .expect("a loaded file's attributes fit the tracer");
+            // Moved apart (as the browser's worker does), the same buffer.
+            let (c, n) = svdag_core::AttributeBuffer::in_buffer_order(file.buffer(), file.colours(), file.normals())
+                .expect("the attributes move as they fit");
+            let apart = svdag_core::AttributeBuffer::from_buffer_order(file.buffer(), c.as_ref(), n.as_ref())
+                .expect("the moved attributes fit");
+            assert_eq!(apart.words(), buffer.words(), "the buffer from the moved attributes");
             for (i, v) in file.buffer().voxels().take(64).enumerate() {
                 let v = svdag_core::morton_decode(v);
                 assert_eq!(buffer.colour(file.buffer(), v), file.colours().and_then(|c| c.get(i as u64)), "each voxel its own colour");
