@@ -192,9 +192,14 @@ impl AttributeBuffer {
         if structure.kind() != StructureKind::Tdag || (colours.is_none() && normals.is_none()) {
             return Ok((colours.cloned(), normals.cloned()));
         }
-        let counts = tdag_counts(structure, None);
-        let node_voxels = counts.tdag_voxels.expect("a TDAG's counts hold its nodes' voxels");
-        Ok(tdag_reordered(structure, &node_voxels, counts.table_level, colours, normals))
+        // The order's cells are those of the rank table `new` would make: its level, from the
+        // voxels (a root that is the brick has one cell, level 0, and no nodes).
+        if structure.depth().brick_level() == 0 {
+            return Ok(tdag_reordered(structure, &[], 0, colours, normals));
+        }
+        let TdagVoxels { nodes, voxels, .. } = tdag_voxels(structure);
+        let level = rank_table_level(structure.depth(), u64::from(voxels));
+        Ok(tdag_reordered(structure, &nodes, level, colours, normals))
     }
 
     /// [`new`](Self::new) with the attributes in `order`, and the rank table at `table_level`
@@ -654,23 +659,26 @@ fn tdag_node_voxels(node_voxels: &[Vec<Vec<u32>>], level: u32, code: u32) -> u32
     node_voxels[level as usize][(code & ((1 << TDAG_CLASS_BITS) - 1)) as usize][(code >> TDAG_CLASS_BITS) as usize]
 }
 
-/// A TDAG's counts and rank table. The counts: per interior level a table entry (the level's
-/// field width, 0 above the rank table's level, then the bit position of each class's fields),
-/// then, class by class, node by node, each stored child reference's voxels, counted bottom-up
-/// from the bricks.
-fn tdag_counts(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
+/// A TDAG's voxels counted bottom-up from the bricks ([`tdag_voxels`]).
+struct TdagVoxels {
+    /// Per interior level, per class, for each stored child reference (node by node) the voxels
+    /// of the references stored before it in its node.
+    before: TdagNodeVoxels,
+    /// Per interior level, per class, each node's voxels.
+    nodes: TdagNodeVoxels,
+    /// The root's voxels (a 32-bit sum: a structure of more gets no buffer).
+    voxels: u32,
+}
+
+/// The voxel counts of the TDAG `structure` (whose root is not the brick) below each of its
+/// stored references and nodes: what its count fields hold and what the walks over its voxels
+/// ([`TdagRankWalk`]) read.
+fn tdag_voxels(structure: &WordBuffer) -> TdagVoxels {
     let words = structure.words();
     let bl = structure.depth().brick_level();
-    if bl == 0 {
-        // The root is the brick: no reference to count, one cell.
-        let mut fill = RankTableFill::new(StructureKind::Tdag, 0);
-        fill.cell(0, &[tdag_brick(0, 0), IDENTITY_MAP], 0);
-        return Counts { fields: Vec::new(), table: fill.table, table_level: 0, tdag_voxels: Some(Vec::new()) };
-    }
     let classes = TDAG_CLASSES as usize;
-    // Per level, per class: each reference's voxels, and each node's.
-    let mut per_level: Vec<Vec<Vec<u32>>> = vec![Vec::new(); bl as usize];
-    let mut node_voxels: Vec<Vec<Vec<u32>>> = vec![Vec::new(); bl as usize];
+    let mut before: TdagNodeVoxels = vec![Vec::new(); bl as usize];
+    let mut node_voxels: TdagNodeVoxels = vec![Vec::new(); bl as usize];
     for l in (0..bl).rev() {
         let d = tdag_level(l);
         let mut nodes = vec![Vec::new(); classes];
@@ -697,10 +705,26 @@ fn tdag_counts(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
             }
         }
         node_voxels[l as usize] = nodes;
-        per_level[l as usize] = refs;
+        before[l as usize] = refs;
     }
-    // The root's voxels (a 32-bit sum: a structure of more gets no buffer).
     let voxels = node_voxels[0].iter().flatten().fold(0u32, |a, &v| a.saturating_add(v));
+    TdagVoxels { before, nodes: node_voxels, voxels }
+}
+
+/// A TDAG's counts and rank table. The counts: per interior level a table entry (the level's
+/// field width, 0 above the rank table's level, then the bit position of each class's fields),
+/// then, class by class, node by node, each stored child reference's voxels, counted bottom-up
+/// from the bricks.
+fn tdag_counts(structure: &WordBuffer, table_level: Option<u32>) -> Counts {
+    let words = structure.words();
+    let bl = structure.depth().brick_level();
+    if bl == 0 {
+        // The root is the brick: no reference to count, one cell.
+        let mut fill = RankTableFill::new(StructureKind::Tdag, 0);
+        fill.cell(0, &[tdag_brick(0, 0), IDENTITY_MAP], 0);
+        return Counts { fields: Vec::new(), table: fill.table, table_level: 0, tdag_voxels: Some(Vec::new()) };
+    }
+    let TdagVoxels { before: per_level, nodes: node_voxels, voxels } = tdag_voxels(structure);
     let level = table_level.unwrap_or_else(|| rank_table_level(structure.depth(), u64::from(voxels)));
     let mut fill = RankTableFill::new(StructureKind::Tdag, level);
     let entry = TDAG_COUNT_ENTRY_WORDS as usize;
