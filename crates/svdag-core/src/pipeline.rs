@@ -7,7 +7,7 @@
 use crate::budget::{self, MemoryBudget};
 use crate::error::BudgetedWork;
 use crate::file::SvdagFile;
-use crate::mesh::{Mesh, extension};
+use crate::mesh::{LoadedMesh, Mesh, extension};
 use crate::progress::{BackgroundStage, Progress, Stage};
 use crate::stats::{Stats, Timings};
 use crate::voxelize::GridFrame;
@@ -635,9 +635,9 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
     match kind {
         InputKind::Mesh => {
             let (mesh, note) = load_mesh(path, options, progress, &mut t.load)?;
-            let mut model = build_mesh(name, mesh, options, progress)?;
+            let mut model = build_loaded_mesh(name, mesh, options, progress)?;
             model.set_load_time(t.load);
-            model.colour_note = model.colour_note.take().or(note);
+            model.colour_note = note.or(model.colour_note.take());
             Ok(model)
         }
         InputKind::Octree => {
@@ -675,27 +675,72 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
 }
 
 /// A mesh file, with its colours as `options.colours` asks (`Auto`: without them, and a note
-/// saying why, when they cannot be read); its load time into `load_ms`.
+/// saying why, when they cannot be read), its textures left to decode; its load time into
+/// `load_ms`.
 pub(crate) fn load_mesh(
     path: &Path,
     options: &BuildOptions,
     progress: &dyn Progress,
     load_ms: &mut f64,
-) -> Result<(Mesh, Option<String>)> {
+) -> Result<(LoadedMesh, Option<String>)> {
     require_depth(path, options)?;
     let mut note = None;
+    let geometry = || Mesh::load_geometry_within(path, &options.budget).map(LoadedMesh::complete);
     let mesh = timed(progress, Stage::Load, load_ms, || match options.colours {
-        ColourMode::None => Mesh::load_geometry_within(path, &options.budget),
-        ColourMode::Lossless | ColourMode::Lossy { .. } => Mesh::load_within(path, &options.budget),
-        ColourMode::Auto => match Mesh::load_within(path, &options.budget) {
+        ColourMode::None => geometry(),
+        ColourMode::Lossless | ColourMode::Lossy { .. } => Mesh::load_pending_within(path, &options.budget),
+        ColourMode::Auto => match Mesh::load_pending_within(path, &options.budget) {
             Err(e) if e.is_colour_problem() => {
                 note = Some(format!("colours left out: {e}"));
-                Mesh::load_geometry_within(path, &options.budget)
+                geometry()
             }
             other => other,
         },
     })?;
     Ok((mesh, note))
+}
+
+/// [`budget::estimate`] of a mesh as loaded: the textures it waits for counted as decoded (their
+/// texels from their headers).
+fn estimate_loaded(loaded: &LoadedMesh, frame: &GridFrame, depth: Depth, region_bits: u32) -> budget::Estimate {
+    let mut estimate = budget::estimate(&loaded.mesh, frame, depth, region_bits);
+    estimate.texture_texels += loaded.pending_texels();
+    estimate
+}
+
+/// [`load_mesh`], its textures decoded at once (for a build that has nothing to do meanwhile).
+pub(crate) fn load_complete_mesh(
+    path: &Path,
+    options: &BuildOptions,
+    progress: &dyn Progress,
+    load_ms: &mut f64,
+) -> Result<(Mesh, Option<String>)> {
+    let (mut mesh, mut note) = load_mesh(path, options, progress, load_ms)?;
+    let decoded = mesh.decode_textures(&options.budget);
+    complete_appearance(&mut mesh, decoded, options.colours, &mut note)?;
+    Ok((mesh.mesh, note))
+}
+
+/// `mesh`'s textures decoded and its appearance completed (`decoded`, from
+/// [`LoadedMesh::decode_textures`]), as `mode` asks: under `Auto` a texture that will not decode
+/// leaves the colours out (`false`), with a note saying why in `note`; otherwise it is the error.
+/// `true` where the mesh keeps its colours.
+fn complete_appearance(
+    mesh: &mut LoadedMesh,
+    decoded: Result<Vec<crate::Texture>>,
+    mode: ColourMode,
+    note: &mut Option<String>,
+) -> Result<bool> {
+    match decoded.and_then(|textures| mesh.install_textures(textures)) {
+        Ok(()) => Ok(true),
+        Err(e) if mode == ColourMode::Auto && e.is_colour_problem() => {
+            let left_out = format!("colours left out: {e}");
+            *note = Some(note.take().map_or(left_out.clone(), |n| format!("{n}; {left_out}")));
+            mesh.drop_appearance();
+            Ok(false)
+        }
+        Err(e) => Err(e),
+    }
 }
 
 /// The model of an `.svdag` file already read (`t` holds its load time).
@@ -792,7 +837,18 @@ pub fn build_mesh(
     options: &BuildOptions,
     progress: &dyn Progress,
 ) -> Result<Model> {
-    let name = name.into();
+    build_loaded_mesh(name.into(), LoadedMesh::complete(mesh), options, progress)
+}
+
+/// [`build_mesh`] of a mesh as loaded: textures that wait are decoded beside the first pass
+/// (which needs the geometry alone), where the build keeps the colours.
+fn build_loaded_mesh(
+    name: String,
+    mut loaded: LoadedMesh,
+    options: &BuildOptions,
+    progress: &dyn Progress,
+) -> Result<Model> {
+    let mesh = &loaded.mesh;
     let (frame, depth) = options.frame.resolve(&mesh.bounds(), options.depth)?;
     let depth = depth.ok_or_else(|| Error::DepthRequired { path: name.clone().into() })?;
     let mut t = Timings::default();
@@ -803,7 +859,7 @@ pub fn build_mesh(
     let mut coloured = mesh.appearance.is_some() && options.colours != ColourMode::None && !solid;
     let mut normals = options.normals != NormalMode::None && !solid;
     let region_bits = crate::stream::StreamOptions::default().region_bits;
-    let geometry = budget::estimate(&mesh, &frame, depth, region_bits);
+    let geometry = estimate_loaded(&loaded, &frame, depth, region_bits);
     let plan = |c, n| {
         budget::plan_build(&name, geometry.with_attributes(c, n), depth, options.path, &options.budget, options.force)
     };
@@ -834,15 +890,28 @@ pub fn build_mesh(
         }
         other => other?,
     };
-    let stream_options = crate::stream::StreamOptions { region_bits, colours: coloured, normals };
     if plan.streaming && solid {
         return Err(Error::SolidFill { path: name.into(), why: "solid fills are built in memory only (--in-memory)" });
     }
+    if !coloured {
+        // Nothing reads it (its textures are not even decoded).
+        loaded.drop_appearance();
+    }
     if plan.streaming {
+        // The textures decoded first (the streamed build's first pass is region by region),
+        // counted in `voxelize`.
+        let decode_start = Instant::now();
+        if coloured {
+            let decoded = loaded.decode_textures(&options.budget);
+            coloured = complete_appearance(&mut loaded, decoded, options.colours, &mut note)?;
+        }
+        let decode_ms = decode_start.elapsed().as_secs_f64() * 1e3;
+        let stream_options = crate::stream::StreamOptions { region_bits, colours: coloured, normals };
         let s = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
-            crate::stream::build_dag_streaming(&mesh, &frame, depth, &stream_options, progress)
+            crate::stream::build_dag_streaming(&loaded.mesh, &frame, depth, &stream_options, progress)
         })?;
-        drop(mesh);
+        t.voxelize += decode_ms;
+        drop(loaded);
         t.reduce = s.reduce_seconds * 1e3;
         let (colours, psnr) = encode_attribute_colours(s.colours, options.colours, &mut t, progress);
         let mut model = Model::new(name, InputKind::Mesh, frame, (None, None), s.dag, t, (&options.budget, progress))?;
@@ -854,14 +923,29 @@ pub fn build_mesh(
     // Geometry alone hands over its bricks, which the SVO is built from; with colours or normals
     // the bricks' triangles too, from which the voxels' attributes are computed while the SVO is
     // built and reduced (each side is parallel, and each fills the other's serial stretches).
-    let surface = timed(progress, Stage::Voxelize, &mut t.voxelize, || {
-        crate::voxelize::RasterizedSurface::new(&mesh, &frame, depth, (coloured, normals), progress)
-    })?;
+    // The textures are decoded meanwhile (on one core, the other taking the pass's first cells;
+    // Spot's took 7–8 ms before the pass, on one core of two).
+    let (decoded, surface) = rayon::join(
+        || coloured.then(|| loaded.decode_textures(&options.budget)),
+        || {
+            timed(progress, Stage::Voxelize, &mut t.voxelize, || {
+                crate::voxelize::RasterizedSurface::new(&loaded.mesh, &frame, depth, (coloured, normals), progress)
+            })
+        },
+    );
+    let mut surface = surface?;
+    if let Some(decoded) = decoded
+        && !complete_appearance(&mut loaded, decoded, options.colours, &mut note)?
+    {
+        coloured = false;
+        surface.leave_out_colours();
+    }
+    let mesh = &loaded.mesh;
     // The voxel set (8 bytes a voxel) is made for a solid fill only; the SVO is built from the
     // bricks, and a later export expands the DAG.
     let voxels = if solid {
         let t0 = Instant::now();
-        let filled = crate::fill_solid(&name, &mesh, &frame, &surface.voxel_set(), &options.budget)?;
+        let filled = crate::fill_solid(&name, mesh, &frame, &surface.voxel_set(), &options.budget)?;
         t.voxelize += t0.elapsed().as_secs_f64() * 1e3;
         Some(filled)
     } else {
@@ -877,7 +961,7 @@ pub fn build_mesh(
     let (attributes, structures) = rayon::join(
         || -> Result<_> {
             let start = Instant::now();
-            let values = surface.attributes(&background);
+            let values = surface.attributes(mesh, &background);
             // The colours' timing holds the values' computation and the encoding (which
             // `encode_attribute_colours` times alone; its stage is the background's, whose own
             // begin and finish are not passed on).
@@ -907,7 +991,7 @@ pub fn build_mesh(
         },
     );
     drop(surface);
-    drop(mesh);
+    drop(loaded);
     let (colours, psnr, normals, colours_ms) = attributes?;
     let (svo, buffer, mut stats, count_words) = structures?;
     t.colours = colours_ms;
@@ -923,6 +1007,21 @@ pub fn build_mesh(
 mod tests {
     use super::*;
     use crate::{Mesh, NoProgress};
+
+    /// A mesh whose textures wait is estimated as the mesh loaded whole.
+    #[test]
+    fn the_estimate_counts_the_textures_still_to_decode() {
+        let spot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models/spot.obj");
+        let budget = MemoryBudget::UNLIMITED;
+        let loaded = Mesh::load_pending_within(&spot, &budget).unwrap();
+        assert!(loaded.mesh.appearance.as_ref().is_some_and(|a| a.textures.is_empty()));
+        let whole = Mesh::load_within(&spot, &budget).unwrap();
+        let (frame, depth) = (GridFrame::enclosing(&whole.bounds()), Depth::new(9).unwrap());
+        let estimate = estimate_loaded(&loaded, &frame, depth, 7);
+        assert_eq!(estimate.texture_texels, 1024 * 1024);
+        assert_eq!(estimate, budget::estimate(&whole, &frame, depth, 7));
+        assert_eq!(loaded.finish(&budget).unwrap(), whole);
+    }
 
     fn tetrahedron() -> Model {
         let mesh = Mesh::from_parts(

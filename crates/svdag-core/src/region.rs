@@ -333,7 +333,7 @@ pub fn build_region(
     if InputKind::of(path)? != InputKind::Mesh {
         return Err(Error::BadRegion { region: region.to_string(), why: "region builds take a mesh input" });
     }
-    let mesh = crate::pipeline::load_mesh(path, options, progress, &mut 0.0)?;
+    let mesh = crate::pipeline::load_complete_mesh(path, options, progress, &mut 0.0)?;
     build_region_mesh(&path.display().to_string(), &mesh.0, options, region, progress)
 }
 

@@ -251,7 +251,7 @@ fn voxelize_surface(
         return Ok((surface.voxel_set(), (None, None)));
     }
     progress.begin(Stage::Attributes, surface.attribute_steps());
-    let values = surface.attributes(progress)?;
+    let values = surface.attributes(mesh, progress)?;
     progress.finish(Stage::Attributes);
     Ok((surface.voxel_set(), values))
 }
@@ -261,8 +261,9 @@ fn voxelize_surface(
 /// [`Binned::rasterize_attributed`]), from which [`RasterizedSurface::attributes`] gives the
 /// voxels' attributes (the second). The passes are apart so that a build can compute the
 /// attributes while it builds the SVO from the bricks (each fills the other's serial stretches).
-pub(crate) struct RasterizedSurface<'m> {
-    mesh: &'m Mesh,
+/// It holds no reference to the mesh, whose appearance a build may complete in between (its
+/// textures, decoded beside the first pass).
+pub(crate) struct RasterizedSurface {
     depth: Depth,
     binned: Binned,
     pub(crate) bricks: BrickParts,
@@ -272,16 +273,16 @@ pub(crate) struct RasterizedSurface<'m> {
     asked: (bool, bool),
 }
 
-impl<'m> RasterizedSurface<'m> {
+impl RasterizedSurface {
     /// Rasterises `mesh` (the [`Stage::Voxelize`] stage), keeping each brick's triangles where
     /// `(colours, normals)` asks for either.
     pub(crate) fn new(
-        mesh: &'m Mesh,
+        mesh: &Mesh,
         frame: &GridFrame,
         depth: Depth,
         asked: (bool, bool),
         progress: &dyn Progress,
-    ) -> Result<RasterizedSurface<'m>> {
+    ) -> Result<RasterizedSurface> {
         let binned = Binned::new(mesh, frame, depth);
         progress.begin(Stage::Voxelize, binned.cell_count() as u64);
         let cells = 0..binned.cell_count();
@@ -291,7 +292,16 @@ impl<'m> RasterizedSurface<'m> {
             (binned.rasterize_bricks(cells, progress)?, Vec::new())
         };
         progress.finish(Stage::Voxelize);
-        Ok(RasterizedSurface { mesh, depth, binned, bricks, touched, asked })
+        Ok(RasterizedSurface { depth, binned, bricks, touched, asked })
+    }
+
+    /// The colours no longer asked for (a texture that would not decode, under
+    /// `--colours auto`): the bricks' triangles are kept only where normals are.
+    pub(crate) fn leave_out_colours(&mut self) {
+        self.asked.0 = false;
+        if !self.asked.1 {
+            self.touched = Vec::new();
+        }
     }
 
     /// The voxels as a set of codes (8 bytes a voxel: made only where asked for).
@@ -306,9 +316,9 @@ impl<'m> RasterizedSurface<'m> {
     }
 
     /// The voxels' attributes asked for, `(colours, normals)`, in voxel order (the second pass
-    /// of [`Binned::rasterize_attributed`]), one [`Progress::advance`] a sub-cube.
-    pub(crate) fn attributes(&self, progress: &dyn Progress) -> Result<VoxelAttributeValues> {
-        let mesh = self.mesh;
+    /// of [`Binned::rasterize_attributed`]), one [`Progress::advance`] a sub-cube; `mesh` is
+    /// the one rasterised, its appearance complete.
+    pub(crate) fn attributes(&self, mesh: &Mesh, progress: &dyn Progress) -> Result<VoxelAttributeValues> {
         // Made only where asked for: the normals of every vertex, a white material for a plain mesh.
         let appearance = self.asked.0.then(|| SurfaceColours::new(mesh));
         let smooth = self.asked.1.then(|| SmoothNormals::new(mesh));

@@ -478,6 +478,23 @@ fn gltf_base_colour_texture_sampler_and_vertex_colours() {
     assert_eq!((a.corner_uvs.len(), a.corner_colours.len(), a.colour(0, [1.0 / 3.0; 3])), (6, 6, [255; 3]));
     // The same file without colours.
     assert!(Mesh::load_geometry(&path).unwrap().appearance.is_none());
+    // The textured triangle alone (the white one, in the same place, is every voxel's nearest),
+    // built from its file, whose texture the build decodes beside its first pass: the colours of
+    // the mesh loaded whole, its sampler's clamp kept (repeated, u = 1.25 is the left column's
+    // red, not green).
+    let mut textured = gltf.clone();
+    textured["meshes"][0]["primitives"] = serde_json::json!([gltf["meshes"][0]["primitives"][1]]);
+    let textured_path = dir.path().join("textured.gltf");
+    std::fs::write(&textured_path, textured.to_string()).unwrap();
+    let o = svdag_core::BuildOptions { depth: Some(svdag_core::Depth::new(4).unwrap()), ..Default::default() };
+    let from_file = svdag_core::build(&textured_path, &o, &svdag_core::NoProgress).unwrap();
+    let whole = Mesh::load(&textured_path).unwrap();
+    let built = svdag_core::build_mesh("t", whole.clone(), &o, &svdag_core::NoProgress).unwrap();
+    assert!(from_file.colours().is_some() && from_file.colours() == built.colours());
+    let mut repeated = whole;
+    repeated.appearance.as_mut().unwrap().textures[0].wrap = [Wrap::Repeat; 2];
+    let repeated = svdag_core::build_mesh("t", repeated, &o, &svdag_core::NoProgress).unwrap();
+    assert_ne!(repeated.colours(), from_file.colours());
     // A JPEG image (glTF's other core format) loads; one that is not really a JPEG is refused
     // with its name; a GIF is not read; the geometry loads whatever the image.
     let mut jpeg = gltf.clone();
@@ -638,21 +655,45 @@ mod pipeline {
         // Both required: the build stops.
         let both = BuildOptions { normals: svdag_core::NormalMode::Required, ..required };
         assert!(matches!(build_mesh_from(&both), Err(Error::OverBudget { .. })));
+        // From the file, whose texture is decoded in the build, its texels counted the same
+        // (from its header) in the estimate: the same choices.
+        let m = build(spot(), &required, &NoProgress).unwrap();
+        assert!(m.colours().is_some() && m.normals().is_none());
+        assert!(m.colour_note().is_some_and(|n| n.starts_with("normals left out")), "{:?}", m.colour_note());
+        assert!(matches!(build(spot(), &both, &NoProgress), Err(Error::OverBudget { .. })));
     }
 
     fn build_mesh_from(o: &BuildOptions) -> svdag_core::Result<svdag_core::Model> {
         svdag_core::build_mesh("spot", svdag_core::Mesh::load(spot()).unwrap(), o, &NoProgress)
     }
 
+    /// Textures that will not load: one refused from its first bytes, when the mesh is loaded;
+    /// truncated ones (PNG, JPEG), whose headers read and whose data does not, when the build
+    /// decodes them (beside its first pass in memory, before it when streamed). Either way a
+    /// note under `Auto`, with the geometry built; an error when colours are required.
     #[test]
     fn unloadable_colours_are_notes_under_auto_and_errors_when_required() {
-        let hostile =
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/hostile/obj-texture-not-png.obj");
-        let auto = build(&hostile, &options(ColourMode::Auto, BuildPath::Auto), &NoProgress).unwrap();
-        assert!(auto.colours().is_none());
-        assert!(auto.colour_note().is_some_and(|n| n.contains("only PNG and JPEG textures are read")));
-        let lossless = build(&hostile, &options(ColourMode::Lossless, BuildPath::Auto), &NoProgress);
-        assert!(lossless.as_ref().is_err_and(Error::is_colour_problem), "{lossless:?}");
+        let hostile = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/hostile");
+        for (file, why) in [
+            ("obj-texture-not-png.obj", "only PNG and JPEG textures are read"),
+            ("obj-texture-truncated.obj", "png-truncated-data.png"),
+            ("obj-texture-jpeg-truncated.obj", "jpeg-truncated-data.jpg"),
+        ] {
+            let geometry =
+                build(hostile.join(file), &options(ColourMode::None, BuildPath::InMemory), &NoProgress).unwrap();
+            for path in [BuildPath::InMemory, BuildPath::Streaming] {
+                let auto = build(hostile.join(file), &options(ColourMode::Auto, path), &NoProgress).unwrap();
+                assert!(auto.colours().is_none(), "{file} {path:?}");
+                assert!(
+                    auto.colour_note().is_some_and(|n| n.contains(why)),
+                    "{file} {path:?}: {:?}",
+                    auto.colour_note()
+                );
+                assert_eq!(auto.dag().words(), geometry.dag().words(), "{file} {path:?}");
+                let lossless = build(hostile.join(file), &options(ColourMode::Lossless, path), &NoProgress);
+                assert!(lossless.as_ref().is_err_and(Error::is_colour_problem), "{file} {path:?}: {lossless:?}");
+            }
+        }
     }
 }
 

@@ -273,7 +273,96 @@ const PNG_SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
 /// The first bytes of every JPEG file: a start-of-image marker, then another marker.
 const JPEG_SIGNATURE: &[u8] = b"\xff\xd8\xff";
 
+/// A texture file read, its format and size checked from its header (the size against the texel
+/// limit), its texels not yet decoded: what a mesh's loader leaves for [`PendingTexture::decode`],
+/// so that a build decodes its textures beside its first pass, which needs the geometry alone
+/// (Spot's 1024² PNG took 7–8 ms, on one core, before the pass began).
+#[derive(Clone, Debug)]
+pub(crate) struct PendingTexture {
+    /// The texture's name in errors.
+    name: String,
+    bytes: Vec<u8>,
+    /// Its texels, from its header.
+    texels: u64,
+    /// Its wrap modes (a glTF sampler's), given to the decoded texture.
+    pub(crate) wrap: [Wrap; 2],
+}
+
+impl PendingTexture {
+    /// Texture file `bytes` of mesh `mesh` (both named in errors), its header read: an error
+    /// where [`Texture::decode`] would give one from the header alone (a format other than PNG
+    /// or JPEG, a broken header, a size past `budget`'s texel limit).
+    pub(crate) fn read(mesh: &Path, name: &str, bytes: Vec<u8>, budget: &MemoryBudget) -> Result<PendingTexture> {
+        let (width, height) = Texture::size_from_header(mesh, name, &bytes, budget)?;
+        let texels = u64::from(width) * u64::from(height);
+        Ok(PendingTexture { name: name.to_owned(), bytes, texels, wrap: [Wrap::Repeat; 2] })
+    }
+
+    /// Its texels, as its header gives them.
+    pub(crate) fn texels(&self) -> u64 {
+        self.texels
+    }
+
+    /// The texture decoded ([`Texture::decode`]), with its wrap modes.
+    pub(crate) fn decode(&self, mesh: &Path, budget: &MemoryBudget) -> Result<Texture> {
+        let mut texture = Texture::decode(mesh, &self.name, &self.bytes, budget)?;
+        texture.wrap = self.wrap;
+        Ok(texture)
+    }
+}
+
+/// The decoder [`Texture::from_jpeg`] reads JPEG `bytes` with: strict, to its format's own bound
+/// (16-bit sizes, so that the decoder's check never refuses what the texel limit would allow),
+/// into RGB.
+fn jpeg_decoder(bytes: &[u8]) -> zune_jpeg::JpegDecoder<zune_jpeg::zune_core::bytestream::ZCursor<&[u8]>> {
+    use zune_jpeg::zune_core::{bytestream::ZCursor, colorspace::ColorSpace, options::DecoderOptions};
+    let options = DecoderOptions::default()
+        .set_strict_mode(true)
+        .set_max_width(usize::from(u16::MAX))
+        .set_max_height(usize::from(u16::MAX))
+        .jpeg_set_out_colorspace(ColorSpace::RGB);
+    zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), options)
+}
+
+/// The decoder [`Texture::from_png`] reads PNG `bytes` with: its memory bounded by `budget`'s
+/// texel limit.
+fn png_decoder<'b>(bytes: &'b [u8], budget: &MemoryBudget) -> png::Decoder<std::io::Cursor<&'b [u8]>> {
+    let max_texels = Limit::TextureTexels.max(budget);
+    png::Decoder::new_with_limits(
+        std::io::Cursor::new(bytes),
+        png::Limits { bytes: usize::try_from(max_texels.saturating_mul(8)).unwrap_or(usize::MAX) },
+    )
+}
+
+/// A JPEG's size from its frame header.
+fn jpeg_dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
+    let mut decoder = jpeg_decoder(bytes);
+    decoder.decode_headers().map_err(|e| e.to_string())?;
+    let (width, height) = decoder.dimensions().ok_or_else(|| "no frame header".to_owned())?;
+    Ok((width as u32, height as u32))
+}
+
 impl Texture {
+    /// The size (width, height) a texture file's header gives, checked against `budget`'s texel
+    /// limit: what [`Texture::decode`] checks before it decodes, and an error where it would give
+    /// one from the header alone. (What a loader reads of a texture, leaving the decoding to the
+    /// build; for fuzzing.)
+    #[doc(hidden)]
+    pub fn size_from_header(mesh: &Path, name: &str, bytes: &[u8], budget: &MemoryBudget) -> Result<(u32, u32)> {
+        let fail = |reason| texture_error(mesh, name, reason);
+        let (width, height) = if bytes.starts_with(PNG_SIGNATURE) {
+            let reader =
+                png_decoder(bytes, budget).read_info().map_err(|e| fail(ResourceProblem::Decode(e.to_string())))?;
+            (reader.info().width, reader.info().height)
+        } else if bytes.starts_with(JPEG_SIGNATURE) {
+            jpeg_dimensions(bytes).map_err(|e| fail(ResourceProblem::Decode(e)))?
+        } else {
+            return Err(fail(ResourceProblem::Unsupported("only PNG and JPEG textures are read")));
+        };
+        Limit::TextureTexels.check(u64::from(width) * u64::from(height), budget)?;
+        Ok((width, height))
+    }
+
     /// Decodes a texture file's `bytes` by its format, PNG ([`Texture::from_png`]) or JPEG
     /// ([`Texture::from_jpeg`]), told by its first bytes (a file's name can lie); any other
     /// format is [`ResourceProblem::Unsupported`]. Errors name the mesh (`mesh`) and the texture
@@ -294,17 +383,9 @@ impl Texture {
     /// early or breaks the format is an error, not an image patched with grey. Colour profiles
     /// and EXIF orientation are not applied (glTF asks for them to be ignored).
     pub fn from_jpeg(mesh: &Path, name: &str, bytes: &[u8], budget: &MemoryBudget) -> Result<Texture> {
-        use zune_jpeg::zune_core::{bytestream::ZCursor, colorspace::ColorSpace, options::DecoderOptions};
         let fail = |reason| texture_error(mesh, name, reason);
         let decode = |e: zune_jpeg::errors::DecodeErrors| fail(ResourceProblem::Decode(e.to_string()));
-        // The format's own bound (16-bit sizes), so that the decoder's check never refuses
-        // what the texel limit below would allow.
-        let options = DecoderOptions::default()
-            .set_strict_mode(true)
-            .set_max_width(usize::from(u16::MAX))
-            .set_max_height(usize::from(u16::MAX))
-            .jpeg_set_out_colorspace(ColorSpace::RGB);
-        let mut decoder = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), options);
+        let mut decoder = jpeg_decoder(bytes);
         decoder.decode_headers().map_err(decode)?;
         let (width, height) =
             decoder.dimensions().ok_or_else(|| fail(ResourceProblem::Decode("no frame header".into())))?;
@@ -323,11 +404,7 @@ impl Texture {
     pub fn from_png(mesh: &Path, name: &str, bytes: &[u8], budget: &MemoryBudget) -> Result<Texture> {
         let fail = |reason| texture_error(mesh, name, reason);
         let decode = |e: png::DecodingError| fail(ResourceProblem::Decode(e.to_string()));
-        let max_texels = Limit::TextureTexels.max(budget);
-        let mut decoder = png::Decoder::new_with_limits(
-            std::io::Cursor::new(bytes),
-            png::Limits { bytes: usize::try_from(max_texels.saturating_mul(8)).unwrap_or(usize::MAX) },
-        );
+        let mut decoder = png_decoder(bytes, budget);
         decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
         let mut reader = decoder.read_info().map_err(decode)?;
         let (width, height) = (reader.info().width, reader.info().height);

@@ -5,7 +5,7 @@
 //! budget). Buffers are read from data URIs, the GLB chunk, or files inside the glTF's folder
 //! (absolute URIs and `..` are refused), each within the input-size limit.
 
-use super::{Appearance, Material, Mesh, Texture, Wrap};
+use super::{Appearance, Material, Mesh, PendingTexture, Wrap};
 use crate::budget::{Limit, MemoryBudget};
 use crate::error::{GltfBufferProblem, GltfPrimitiveProblem, MeshProblem};
 use crate::{Error, Result};
@@ -15,8 +15,9 @@ use rustc_hash::FxHashMap;
 use std::path::Path;
 
 /// Loads the default scene (else the first) of the glTF file at `path`.
-/// With `colours`, also its materials, textures and vertex colours.
-pub(super) fn load(path: &Path, budget: &MemoryBudget, colours: bool) -> Result<Mesh> {
+/// With `colours`, also its materials, textures and vertex colours: the mesh without them, and
+/// apart its appearance with the textures it waits for (where anything colours it).
+pub(super) fn load(path: &Path, budget: &MemoryBudget, colours: bool) -> Result<(Mesh, ColouredBy)> {
     let bytes = crate::fsutil::read_input(path, budget)?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     from_slice(path, &bytes, base, budget, colours)
@@ -29,7 +30,7 @@ pub(super) fn from_slice(
     base: &Path,
     budget: &MemoryBudget,
     colours_too: bool,
-) -> Result<Mesh> {
+) -> Result<(Mesh, ColouredBy)> {
     let err = |problem: MeshProblem| Error::Mesh { path: path.to_owned(), problem };
     // The gltf crate subtracts the header size from the declared length unchecked.
     if bytes.starts_with(b"glTF") {
@@ -58,6 +59,7 @@ pub(super) fn from_slice(
         materials: FxHashMap::default(),
         uv_sets: Vec::new(),
         textures: FxHashMap::default(),
+        pending: Vec::new(),
         any_uv: false,
         any_colour: false,
     };
@@ -108,15 +110,17 @@ pub(super) fn from_slice(
             }
         }
     }
-    mesh.appearance = colours.finish();
-    Ok(mesh)
+    Ok((mesh, colours.finish()))
 }
+
+/// What colours a loaded mesh: its appearance, its textures (in order) still to decode.
+pub(super) type ColouredBy = Option<(Appearance, Vec<PendingTexture>)>;
 
 /// The colours of the primitives loaded so far (issue 11): each triangle's material (glTF
 /// `baseColorFactor` and `baseColorTexture`, the texture's `TEXCOORD_n` set and sampler wrap
 /// modes), its corners' texture coordinates and `COLOR_0` vertex colours. Textures are PNG or
 /// JPEG images (glTF's two core formats) from data URIs, files inside the glTF's folder or
-/// buffer views, each decoded once.
+/// buffer views, each read once (and decoded once, by [`super::LoadedMesh`]).
 struct Colours<'a> {
     path: &'a Path,
     base: &'a Path,
@@ -128,6 +132,8 @@ struct Colours<'a> {
     uv_sets: Vec<u32>,
     /// Appearance texture of each glTF texture loaded.
     textures: FxHashMap<usize, usize>,
+    /// The appearance's textures, read and not yet decoded.
+    pending: Vec<PendingTexture>,
     any_uv: bool,
     any_colour: bool,
 }
@@ -291,7 +297,7 @@ impl Colours<'_> {
             (None, None) => return Err(bad("image source", image_index).into()),
         };
         // By the bytes, not the declared `mimeType` (`image/png` or `image/jpeg`), which can lie.
-        let mut t = Texture::decode(self.path, &uri, &bytes, self.budget)?;
+        let mut t = PendingTexture::read(self.path, &uri, bytes, self.budget)?;
         if let Some(sampler) = texture.sampler.and_then(|s| root.samplers.get(s.value())) {
             let mode = |w: &Checked<json::texture::WrappingMode>| match w {
                 Checked::Valid(json::texture::WrappingMode::ClampToEdge) => Wrap::ClampToEdge,
@@ -300,15 +306,15 @@ impl Colours<'_> {
             };
             t.wrap = [mode(&sampler.wrap_s), mode(&sampler.wrap_t)];
         }
-        self.appearance.textures.push(t);
-        let t = self.appearance.textures.len() - 1;
+        self.pending.push(t);
+        let t = self.pending.len() - 1;
         self.textures.insert(index, t);
         Ok(t)
     }
 
     /// The appearance, if anything can colour the mesh.
-    fn finish(self) -> Option<Appearance> {
-        self.appearance.is_coloured().then_some(self.appearance)
+    fn finish(self) -> ColouredBy {
+        self.appearance.is_coloured().then_some((self.appearance, self.pending))
     }
 }
 

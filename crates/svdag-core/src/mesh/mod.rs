@@ -10,8 +10,8 @@ use crate::budget::{Limit, MemoryBudget};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
-pub(crate) use appearance::TriangleColour;
 pub use appearance::{Appearance, Material, Texture, Wrap, decode_srgb, encode_srgb};
+pub(crate) use appearance::{PendingTexture, TriangleColour};
 
 /// A triangle soup: positions and index triples, and optionally their surface colours.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -23,6 +23,77 @@ pub struct Mesh {
     /// Materials, textures and per-corner colour data; `None` for a mesh without any (then every
     /// voxel is uncoloured and no colours are stored).
     pub appearance: Option<Appearance>,
+}
+
+/// A mesh as its loader leaves it: its geometry checked, its textures read (their headers checked)
+/// but not yet decoded, its [`Appearance`] (where it has one) without them until
+/// [`LoadedMesh::install_textures`] gives it the [decoded](LoadedMesh::decode_textures) ones and
+/// checks it. A build decodes them beside its first pass, which needs the geometry alone; every
+/// public loader [finishes](LoadedMesh::finish) it at once.
+pub(crate) struct LoadedMesh {
+    /// The mesh; its appearance's `textures` empty while `textures` waits.
+    pub(crate) mesh: Mesh,
+    /// The mesh's name in errors.
+    path: PathBuf,
+    /// The textures the appearance's materials name, in their order; `None` once the appearance
+    /// is complete (or for a mesh that came complete).
+    textures: Option<Vec<PendingTexture>>,
+}
+
+impl LoadedMesh {
+    /// A mesh whose textures, if any, are decoded: nothing waits.
+    pub(crate) fn complete(mesh: Mesh) -> LoadedMesh {
+        LoadedMesh { mesh, path: PathBuf::new(), textures: None }
+    }
+
+    /// `mesh` (geometry checked, appearance not) with its appearance and the textures it waits for.
+    fn pending(mesh: Mesh, path: &Path, appearance: Option<(Appearance, Vec<PendingTexture>)>) -> LoadedMesh {
+        let (appearance, textures) = appearance.unzip();
+        LoadedMesh {
+            mesh: Mesh { appearance, ..mesh },
+            path: path.to_owned(),
+            textures: Some(textures.unwrap_or_default()),
+        }
+    }
+
+    /// The texels of the textures still to decode, from their headers (a build's memory estimate
+    /// counts them as if decoded).
+    pub(crate) fn pending_texels(&self) -> u64 {
+        self.textures.iter().flatten().map(PendingTexture::texels).sum()
+    }
+
+    /// The textures waiting, decoded (one a core where there are several); none where nothing
+    /// waits.
+    pub(crate) fn decode_textures(&self, budget: &MemoryBudget) -> Result<Vec<Texture>> {
+        use rayon::prelude::*;
+        let waiting = self.textures.as_deref().unwrap_or_default();
+        waiting.par_iter().map(|t| t.decode(&self.path, budget)).collect()
+    }
+
+    /// Gives the appearance its decoded `textures` (those of [`LoadedMesh::decode_textures`]) and
+    /// checks it as a loader does, where it waits for them: then nothing waits.
+    pub(crate) fn install_textures(&mut self, textures: Vec<Texture>) -> Result<()> {
+        if self.textures.take().is_some()
+            && let Some(a) = &mut self.mesh.appearance
+        {
+            a.textures = textures;
+            a.check(self.mesh.triangles.len(), &self.path)?;
+        }
+        Ok(())
+    }
+
+    /// Leaves the appearance out, and the textures with it.
+    pub(crate) fn drop_appearance(&mut self) {
+        self.mesh.appearance = None;
+        self.textures = None;
+    }
+
+    /// The mesh, its textures decoded and its appearance checked.
+    pub(crate) fn finish(mut self, budget: &MemoryBudget) -> Result<Mesh> {
+        let textures = self.decode_textures(budget)?;
+        self.install_textures(textures)?;
+        Ok(self.mesh)
+    }
 }
 
 /// Axis-aligned bounds of a mesh's positions.
@@ -65,14 +136,18 @@ impl Mesh {
     /// [`Mesh::load`] within `budget`: the file (and a glTF's buffers) must be regular files within
     /// the input limit, and the triangles after instancing within the triangle limit.
     pub fn load_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Mesh> {
-        let path = path.as_ref();
+        Self::load_pending_within(path.as_ref(), budget)?.finish(budget)
+    }
+
+    /// [`Mesh::load_within`], its textures left to decode.
+    pub(crate) fn load_pending_within(path: &Path, budget: &MemoryBudget) -> Result<LoadedMesh> {
         match extension(path).as_deref() {
             Some("obj") => Self::obj_within(path, budget, true),
             Some("gltf" | "glb") => Self::gltf_within(path, budget, true),
-            Some("ply") => Self::ply_within(path, budget, true),
+            Some("ply") => Self::ply_within(path, budget, true).map(LoadedMesh::complete),
             Some(ext @ ("stl" | "off")) => {
                 let bytes = crate::fsutil::read_input(path, budget)?;
-                Self::load_simple_from(ext, path, &bytes, budget)
+                Self::load_simple_from(ext, path, &bytes, budget).map(LoadedMesh::complete)
             }
             _ => Err(Error::UnsupportedFormat { path: path.to_owned() }),
         }
@@ -156,8 +231,8 @@ impl Mesh {
     pub fn load_geometry_within(path: impl AsRef<Path>, budget: &MemoryBudget) -> Result<Mesh> {
         let path = path.as_ref();
         let mut mesh = match extension(path).as_deref() {
-            Some("obj") => Self::obj_within(path, budget, false)?,
-            Some("gltf" | "glb") => Self::gltf_within(path, budget, false)?,
+            Some("obj") => Self::obj_within(path, budget, false)?.mesh,
+            Some("gltf" | "glb") => Self::gltf_within(path, budget, false)?.mesh,
             Some("ply") => Self::ply_within(path, budget, false)?,
             _ => Self::load_within(path, budget)?,
         };
@@ -179,24 +254,26 @@ impl Mesh {
     /// # Ok::<(), svdag_core::Error>(())
     /// ```
     pub fn load_obj(path: impl AsRef<Path>) -> Result<Mesh> {
-        Self::obj_within(path.as_ref(), &MemoryBudget::from_environment(), true)
+        let budget = MemoryBudget::from_environment();
+        Self::obj_within(path.as_ref(), &budget, true)?.finish(&budget)
     }
 
-    fn obj_within(path: &Path, budget: &MemoryBudget, colours: bool) -> Result<Mesh> {
+    /// An OBJ file, with its colours where `colours` asks (its textures left to decode).
+    fn obj_within(path: &Path, budget: &MemoryBudget, colours: bool) -> Result<LoadedMesh> {
         use std::io::Read;
         let (file, len) = crate::fsutil::open_input(path, budget)?;
-        let (mut mesh, materials) = Self::parse_obj(path, &mut std::io::BufReader::new(file.take(len)))?;
+        let (mesh, materials) = Self::parse_obj(path, &mut std::io::BufReader::new(file.take(len)))?;
         Limit::Triangles.check(mesh.triangles.len() as u64, budget)?;
         #[cfg(feature = "obj")]
         if colours {
             let folder = path.parent().unwrap_or(Path::new(""));
             let read = |uri: &str| crate::fsutil::read_inside(folder, uri, budget);
-            mesh.appearance = obj_appearance(path, &materials, budget, &read)?;
-            mesh.check(path)?;
+            let appearance = obj_appearance(path, &materials, budget, &read)?;
+            return Ok(LoadedMesh::pending(mesh, path, appearance));
         }
         #[cfg(not(feature = "obj"))]
-        let _ = (colours, materials, &mut mesh); // unused without the `obj` feature
-        Ok(mesh)
+        let _ = (colours, materials); // unused without the `obj` feature
+        Ok(LoadedMesh::complete(mesh))
     }
 
     /// Loads OBJ text from a reader: here, where the `obj` feature is off, always
@@ -243,14 +320,13 @@ impl Mesh {
         budget: &MemoryBudget,
     ) -> Result<Mesh> {
         let path = name.as_ref();
-        let (mut mesh, materials) = Self::parse_obj(path, reader)?;
+        let (mesh, materials) = Self::parse_obj(path, reader)?;
         Limit::Triangles.check(mesh.triangles.len() as u64, budget)?;
         let read = |uri: &str| {
             files(uri).ok_or_else(|| crate::error::ResourceProblem::Io(std::io::ErrorKind::NotFound.into()))
         };
-        mesh.appearance = obj_appearance(path, &materials, budget, &read)?;
-        mesh.check(path)?;
-        Ok(mesh)
+        let appearance = obj_appearance(path, &materials, budget, &read)?;
+        LoadedMesh::pending(mesh, path, appearance).finish(budget)
     }
 
     #[cfg(feature = "obj")]
@@ -270,15 +346,17 @@ impl Mesh {
     /// triangles, triangle strip or triangle fan counts, indexed or not; other modes are skipped.
     /// Without the `gltf` feature: [`MeshProblem::FormatDisabled`](crate::MeshProblem::FormatDisabled).
     pub fn load_gltf(path: impl AsRef<Path>) -> Result<Mesh> {
-        Self::gltf_within(path.as_ref(), &MemoryBudget::from_environment(), true)
+        let budget = MemoryBudget::from_environment();
+        Self::gltf_within(path.as_ref(), &budget, true)?.finish(&budget)
     }
 
-    fn gltf_within(path: &Path, budget: &MemoryBudget, colours: bool) -> Result<Mesh> {
+    /// A glTF file, with its colours where `colours` asks (its textures left to decode).
+    fn gltf_within(path: &Path, budget: &MemoryBudget, colours: bool) -> Result<LoadedMesh> {
         #[cfg(feature = "gltf")]
         {
-            let mesh = gltf_load::load(path, budget, colours)?;
+            let (mesh, appearance) = gltf_load::load(path, budget, colours)?;
             mesh.check(path)?;
-            Ok(mesh)
+            Ok(LoadedMesh::pending(mesh, path, appearance))
         }
         #[cfg(not(feature = "gltf"))]
         {
@@ -293,9 +371,9 @@ impl Mesh {
     pub fn load_gltf_from(name: &Path, bytes: &[u8], base: &Path, budget: &MemoryBudget) -> Result<Mesh> {
         #[cfg(feature = "gltf")]
         {
-            let mesh = gltf_load::from_slice(name, bytes, base, budget, true)?;
+            let (mesh, appearance) = gltf_load::from_slice(name, bytes, base, budget, true)?;
             mesh.check(name)?;
-            Ok(mesh)
+            LoadedMesh::pending(mesh, name, appearance).finish(budget)
         }
         #[cfg(not(feature = "gltf"))]
         {
@@ -362,7 +440,7 @@ fn obj_appearance(
     m: &obj_load::ObjMaterials,
     budget: &MemoryBudget,
     files: &dyn Fn(&str) -> std::result::Result<Vec<u8>, crate::error::ResourceProblem>,
-) -> Result<Option<Appearance>> {
+) -> Result<Option<(Appearance, Vec<PendingTexture>)>> {
     use crate::error::MeshProblem;
     if m.names.is_empty() {
         return Ok(None);
@@ -383,6 +461,7 @@ fn obj_appearance(
     }
     let mut appearance = Appearance::default();
     let mut texture_files: Vec<String> = Vec::new();
+    let mut textures = Vec::new();
     for name in &m.names {
         // The first library that defines a name wins, as in most readers.
         let (mat, dir) = defined.iter().find(|(d, _)| d.name == *name).ok_or_else(|| Error::Mesh {
@@ -398,7 +477,7 @@ fn obj_appearance(
                     Some(i) => i,
                     None => {
                         let bytes = read("texture", &uri)?;
-                        appearance.textures.push(Texture::decode(path, &uri, &bytes, budget)?);
+                        textures.push(PendingTexture::read(path, &uri, bytes, budget)?);
                         texture_files.push(uri);
                         texture_files.len() - 1
                     }
@@ -428,7 +507,7 @@ fn obj_appearance(
             })
             .collect();
     }
-    Ok(appearance.is_coloured().then_some(appearance))
+    Ok(appearance.is_coloured().then_some((appearance, textures)))
 }
 
 #[cfg(feature = "obj")]
