@@ -334,6 +334,16 @@ fn png_decoder<'b>(bytes: &'b [u8], budget: &MemoryBudget) -> png::Decoder<std::
     )
 }
 
+/// A texture's size as its header gives it, before anything is decoded: within `budget`'s
+/// texel limit, and not empty (a JPEG's height of 0, which a later DNL marker would give, is not
+/// read: a decoder then sizes its buffers by other means, fuzzing found one asking for 576 MB).
+fn check_size(mesh: &Path, name: &str, (width, height): (u32, u32), budget: &MemoryBudget) -> Result<()> {
+    if width == 0 || height == 0 {
+        return Err(texture_error(mesh, name, ResourceProblem::Decode("the header gives a size of no texels".into())));
+    }
+    Limit::TextureTexels.check(u64::from(width) * u64::from(height), budget)
+}
+
 /// A JPEG's size from its frame header.
 fn jpeg_dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
     let mut decoder = jpeg_decoder(bytes);
@@ -359,7 +369,7 @@ impl Texture {
         } else {
             return Err(fail(ResourceProblem::Unsupported("only PNG and JPEG textures are read")));
         };
-        Limit::TextureTexels.check(u64::from(width) * u64::from(height), budget)?;
+        check_size(mesh, name, (width, height), budget)?;
         Ok((width, height))
     }
 
@@ -390,10 +400,10 @@ impl Texture {
         let (width, height) =
             decoder.dimensions().ok_or_else(|| fail(ResourceProblem::Decode("no frame header".into())))?;
         let (width, height) = (width as u32, height as u32);
-        Limit::TextureTexels.check(u64::from(width) * u64::from(height), budget)?;
+        check_size(mesh, name, (width, height), budget)?;
         let samples = decoder.decode().map_err(decode)?;
         let texels: Vec<[u8; 4]> = samples.chunks_exact(3).map(|p| [p[0], p[1], p[2], 255]).collect();
-        if width == 0 || height == 0 || texels.len() as u64 != u64::from(width) * u64::from(height) {
+        if texels.len() as u64 != u64::from(width) * u64::from(height) {
             return Err(fail(ResourceProblem::Decode("fewer texels than the header announces".into())));
         }
         Ok(Texture { width, height, texels, wrap: [Wrap::Repeat; 2] })
@@ -408,7 +418,7 @@ impl Texture {
         decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
         let mut reader = decoder.read_info().map_err(decode)?;
         let (width, height) = (reader.info().width, reader.info().height);
-        Limit::TextureTexels.check(u64::from(width) * u64::from(height), budget)?;
+        check_size(mesh, name, (width, height), budget)?;
         let size =
             reader.output_buffer_size().ok_or_else(|| fail(ResourceProblem::Decode("image too large".into())))?;
         let mut buf = vec![0u8; size];
