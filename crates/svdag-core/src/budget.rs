@@ -342,6 +342,35 @@ pub fn octree_export_bytes(voxels: u64) -> u64 {
     voxels.saturating_mul(40)
 }
 
+/// Asks the kernel to back the whole 2 MiB pages of `buffer`, before it is first written, with
+/// transparent huge pages (Linux, where they are enabled for buffers that ask: one fault and one
+/// clearing a 2 MiB page instead of 512): for the large buffers that a build allocates fresh and
+/// writes once. Elsewhere, or where the kernel refuses, nothing changes: the advice is only about
+/// how the memory is backed, never what it holds.
+#[allow(unsafe_code)]
+pub(crate) fn advise_huge_pages<T>(buffer: &mut [T]) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE_PAGE: usize = 2 << 20;
+        let start = buffer.as_mut_ptr() as usize;
+        let end = start + std::mem::size_of_val(buffer);
+        let (first, last) = (start.next_multiple_of(HUGE_PAGE), end / HUGE_PAGE * HUGE_PAGE);
+        if last > first {
+            // SAFETY: `first..last` lies inside `buffer`, a live allocation that this borrow
+            // holds; MADV_HUGEPAGE changes how the kernel backs those pages, not their contents
+            // or their mapping (rustix's `madvise` is unsafe for advice such as MADV_DONTNEED,
+            // which discards contents; this one does not).
+            let advised = unsafe {
+                rustix::mm::madvise(first as *mut std::ffi::c_void, last - first, rustix::mm::Advice::LinuxHugepage)
+            };
+            // A kernel without transparent huge pages refuses (EINVAL): the buffer stays as it is.
+            let _ = advised;
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = buffer;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -49,7 +49,7 @@
 //! Without either, [`Mesh::load`] reports [`MeshProblem::FormatDisabled`] for that format;
 //! meshes can still be made with [`Mesh::from_parts`].
 #![deny(missing_docs)]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)] // One use, with its reason: `budget::advise_huge_pages`.
 
 mod attribute_buffer;
 mod binvox;

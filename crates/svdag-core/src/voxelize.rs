@@ -782,6 +782,9 @@ impl Binned {
         prepare: impl Fn(usize) -> A + Sync,
     ) -> Result<Vec<A::Value>> {
         let mut values = vec![A::Value::default(); touched.iter().map(|c| c.voxels).sum()];
+        // Fresh pages, every one written once (Spot's 35 MB at 2048³: 8,500 faults, a tenth of
+        // the pass's time in the kernel).
+        crate::budget::advise_huge_pages(&mut values);
         split_by_lengths(&mut values, touched.iter().map(|c| c.voxels))
             .into_par_iter()
             .zip(bricks)
