@@ -8,7 +8,8 @@
 //! [`Mesh`] → [`voxelize()`] → [`VoxelSet`] (sorted Morton codes) → [`Svo`] → [`Dag`] →
 //! [`WordBuffer`] (the GPU layout and the `.svdag` body) → [`SvdagFile`].
 //! [`build`] runs all of it for any input file (and [`build_bytes`] for a file's bytes, as a browser
-//! hands them over) and returns a [`Model`]; [`verify`] checks one;
+//! hands them over; `build_obj_with` for an OBJ and its files embedded in a program) and returns
+//! a [`Model`]; [`verify`] checks one;
 //! [`MemoryBudget`] decides what fits; [`render`] is the CPU twin of the GPU kernel.
 //! ooc_svo_builder's `.octree` files come in and go out through [`import_octree`] and
 //! [`export_octree`]; [`Stats`] gives the per-level figures.
@@ -108,6 +109,8 @@ pub use ooc::{
     export as export_octree, export_with_payload as export_octree_with_payload, import as import_octree,
     import_within as import_octree_within, read_header as read_octree_header,
 };
+#[cfg(feature = "obj")]
+pub use pipeline::build_obj_with;
 pub use pipeline::{
     BuildOptions, BuildPath, ColourMode, Fill, FrameOptions, InputKind, Model, NormalMode, build, build_bytes,
     build_mesh,

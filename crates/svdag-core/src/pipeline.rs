@@ -685,19 +685,76 @@ pub(crate) fn load_mesh(
 ) -> Result<(LoadedMesh, Option<String>)> {
     require_depth(path, options)?;
     let mut note = None;
-    let geometry = || Mesh::load_geometry_within(path, &options.budget).map(LoadedMesh::complete);
-    let mesh = timed(progress, Stage::Load, load_ms, || match options.colours {
+    let mesh = timed(progress, Stage::Load, load_ms, || {
+        load_as_asked(
+            options.colours,
+            &mut note,
+            || Mesh::load_pending_within(path, &options.budget),
+            || Mesh::load_geometry_within(path, &options.budget).map(LoadedMesh::complete),
+        )
+    })?;
+    Ok((mesh, note))
+}
+
+/// A mesh loaded by `coloured` (with its colours, its textures left to decode), or by `geometry`
+/// (without them) where `mode` is `None`, or where it is `Auto` and the colours cannot be read (a
+/// note saying why into `note`).
+fn load_as_asked(
+    mode: ColourMode,
+    note: &mut Option<String>,
+    coloured: impl FnOnce() -> Result<LoadedMesh>,
+    geometry: impl FnOnce() -> Result<LoadedMesh>,
+) -> Result<LoadedMesh> {
+    match mode {
         ColourMode::None => geometry(),
-        ColourMode::Lossless | ColourMode::Lossy { .. } => Mesh::load_pending_within(path, &options.budget),
-        ColourMode::Auto => match Mesh::load_pending_within(path, &options.budget) {
+        ColourMode::Lossless | ColourMode::Lossy { .. } => coloured(),
+        ColourMode::Auto => match coloured() {
             Err(e) if e.is_colour_problem() => {
-                note = Some(format!("colours left out: {e}"));
+                *note = Some(format!("colours left out: {e}"));
                 geometry()
             }
             other => other,
         },
+    }
+}
+
+/// Builds OBJ text `obj` whose material libraries and textures come from `files`, by their paths
+/// relative to the OBJ as written ([`Mesh::load_obj_with`]: a mesh embedded in a program, such as
+/// the viewer's bundled model), `name` labelling it: what [`build`] does with an OBJ file, colours
+/// as `options.colours` asks (`Auto`: without them, and a note saying why, when they cannot be
+/// read), the textures decoded beside the first pass.
+///
+/// ```
+/// use svdag_core::{BuildOptions, Depth, NoProgress, build_obj_with};
+/// let obj = b"mtllib m.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+/// let files = |name: &str| (name == "m.mtl").then(|| b"newmtl red\nKd 1 0 0\n".to_vec());
+/// let options = BuildOptions { depth: Some(Depth::new(5)?), ..Default::default() };
+/// let model = build_obj_with("m.obj", obj, &files, &options, &NoProgress)?;
+/// assert!(model.colours().is_some());
+/// # Ok::<(), svdag_core::Error>(())
+/// ```
+#[cfg(feature = "obj")]
+pub fn build_obj_with(
+    name: &str,
+    obj: &[u8],
+    files: &dyn Fn(&str) -> Option<Vec<u8>>,
+    options: &BuildOptions,
+    progress: &dyn Progress,
+) -> Result<Model> {
+    let path = Path::new(name);
+    let (mut load_ms, mut note) = (0.0, None);
+    let mesh = timed(progress, Stage::Load, &mut load_ms, || {
+        load_as_asked(
+            options.colours,
+            &mut note,
+            || Mesh::load_obj_pending_with(path, &mut &obj[..], files, &options.budget),
+            || Mesh::load_obj_from(path, &mut &obj[..]).map(LoadedMesh::complete),
+        )
     })?;
-    Ok((mesh, note))
+    let mut model = build_loaded_mesh(name.to_owned(), mesh, options, progress)?;
+    model.set_load_time(load_ms);
+    model.colour_note = note.or(model.colour_note.take());
+    Ok(model)
 }
 
 /// [`budget::estimate`] of a mesh as loaded: the textures it waits for counted as decoded (their

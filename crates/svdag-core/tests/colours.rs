@@ -667,6 +667,32 @@ mod pipeline {
         svdag_core::build_mesh("spot", svdag_core::Mesh::load(spot()).unwrap(), o, &NoProgress)
     }
 
+    /// An OBJ embedded in a program, its files given by a closure: the model of the same files
+    /// built from the folder; a texture that is not there leaves the colours out under `Auto`
+    /// (with a note) and stops a build that requires them.
+    #[test]
+    fn an_embedded_obj_builds_as_its_file_does() {
+        let folder = spot().parent().unwrap().to_owned();
+        let obj = std::fs::read(spot()).unwrap();
+        let files = |name: &str| std::fs::read(folder.join(name)).ok();
+        let o = options(ColourMode::Auto, BuildPath::InMemory);
+        let embedded = svdag_core::build_obj_with("spot.obj", &obj, &files, &o, &NoProgress).unwrap();
+        let from_file = build(spot(), &o, &NoProgress).unwrap();
+        assert!(embedded.colours().is_some() && embedded.colour_note().is_none());
+        assert_eq!(embedded.colours(), from_file.colours());
+        assert_eq!(embedded.dag().words(), from_file.dag().words());
+        let no_texture = |name: &str| (name == "spot.mtl").then(|| std::fs::read(folder.join(name)).unwrap());
+        let auto = svdag_core::build_obj_with("spot.obj", &obj, &no_texture, &o, &NoProgress).unwrap();
+        assert!(auto.colours().is_none() && auto.colour_note().is_some_and(|n| n.contains("spot_texture.png")));
+        assert_eq!(auto.dag().words(), from_file.dag().words());
+        let lossless = options(ColourMode::Lossless, BuildPath::InMemory);
+        let required = svdag_core::build_obj_with("spot.obj", &obj, &no_texture, &lossless, &NoProgress);
+        assert!(required.as_ref().is_err_and(Error::is_colour_problem), "{required:?}");
+        let none = options(ColourMode::None, BuildPath::InMemory);
+        let plain = svdag_core::build_obj_with("spot.obj", &obj, &no_texture, &none, &NoProgress).unwrap();
+        assert!(plain.colours().is_none() && plain.colour_note().is_none());
+    }
+
     /// Textures that will not load: one refused from its first bytes, when the mesh is loaded;
     /// truncated ones (PNG, JPEG), whose headers read and whose data does not, when the build
     /// decodes them (beside its first pass in memory, before it when streamed). Either way a

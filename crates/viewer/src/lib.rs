@@ -46,8 +46,21 @@ pub mod default_model {
 
     /// The mesh, with its colours.
     pub fn mesh() -> svdag_core::Result<svdag_core::Mesh> {
-        let files = |name: &str| FILES.iter().find(|(n, _)| *n == name).map(|(_, b)| b.to_vec());
         let budget = svdag_core::MemoryBudget::from_environment();
-        svdag_core::Mesh::load_obj_with(NAME, &mut std::io::Cursor::new(OBJ), &files, &budget)
+        svdag_core::Mesh::load_obj_with(NAME, &mut std::io::Cursor::new(OBJ), &file, &budget)
+    }
+
+    /// The model built as `options` asks, its load timed in its statistics: its texture decoded
+    /// beside the first pass, as a mesh file's is ([`svdag_core::build_obj_with`]).
+    pub fn build(
+        options: &svdag_core::BuildOptions,
+        progress: &dyn svdag_core::Progress,
+    ) -> svdag_core::Result<svdag_core::Model> {
+        svdag_core::build_obj_with(NAME, OBJ, &file, options, progress)
+    }
+
+    /// One of the files the OBJ names, by its name as written.
+    fn file(name: &str) -> Option<Vec<u8>> {
+        FILES.iter().find(|(n, _)| *n == name).map(|(_, b)| b.to_vec())
     }
 }

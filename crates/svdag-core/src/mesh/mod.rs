@@ -319,14 +319,24 @@ impl Mesh {
         files: &dyn Fn(&str) -> Option<Vec<u8>>,
         budget: &MemoryBudget,
     ) -> Result<Mesh> {
-        let path = name.as_ref();
+        Self::load_obj_pending_with(name.as_ref(), reader, files, budget)?.finish(budget)
+    }
+
+    /// [`Mesh::load_obj_with`], its textures left to decode.
+    #[cfg(feature = "obj")]
+    pub(crate) fn load_obj_pending_with(
+        path: &Path,
+        reader: &mut impl std::io::BufRead,
+        files: &dyn Fn(&str) -> Option<Vec<u8>>,
+        budget: &MemoryBudget,
+    ) -> Result<LoadedMesh> {
         let (mesh, materials) = Self::parse_obj(path, reader)?;
         Limit::Triangles.check(mesh.triangles.len() as u64, budget)?;
         let read = |uri: &str| {
             files(uri).ok_or_else(|| crate::error::ResourceProblem::Io(std::io::ErrorKind::NotFound.into()))
         };
         let appearance = obj_appearance(path, &materials, budget, &read)?;
-        LoadedMesh::pending(mesh, path, appearance).finish(budget)
+        Ok(LoadedMesh::pending(mesh, path, appearance))
     }
 
     #[cfg(feature = "obj")]

@@ -100,14 +100,7 @@ fn load_path(input: &InputArgs, path: Option<&Path>, bars: &Bars) -> Result<Mode
             }
             Ok(model)
         }
-        None => {
-            let t = std::time::Instant::now();
-            let mesh = default_model::mesh()?;
-            let load_ms = t.elapsed().as_secs_f64() * 1e3;
-            let mut model = svdag_core::build_mesh(default_model::NAME, mesh, &options, bars)?;
-            model.set_load_time(load_ms);
-            Ok(model)
-        }
+        None => Ok(default_model::build(&options, bars)?),
     }
 }
 

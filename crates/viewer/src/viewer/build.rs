@@ -310,14 +310,7 @@ pub(crate) fn build_parts(source: &Source, depth: Depth, progress: &dyn Progress
     let depth = source.has_free_depth().then_some(depth);
     let options = BuildOptions { depth, budget, normals: svdag_core::NormalMode::Auto, ..Default::default() };
     let model = match source {
-        Source::Default => {
-            let start = web_time::Instant::now();
-            let mesh = crate::default_model::mesh()?;
-            let load_ms = start.elapsed().as_secs_f64() * 1e3;
-            let mut model = svdag_core::build_mesh(crate::default_model::NAME, mesh, &options, progress)?;
-            model.set_load_time(load_ms);
-            model
-        }
+        Source::Default => crate::default_model::build(&options, progress)?,
         Source::Path(p) => svdag_core::build(p, &options, progress)?,
         Source::Bytes { name, bytes } => svdag_core::build_bytes(name, bytes, &options, progress)?,
         Source::Unreadable { name, why } => {
