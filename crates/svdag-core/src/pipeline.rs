@@ -637,7 +637,7 @@ pub fn build(path: impl AsRef<Path>, options: &BuildOptions, progress: &dyn Prog
             let (mesh, note) = load_mesh(path, options, progress, &mut t.load)?;
             let mut model = build_loaded_mesh(name, mesh, options, progress)?;
             model.set_load_time(t.load);
-            model.colour_note = note.or(model.colour_note.take());
+            model.colour_note = model.colour_note.take().or(note);
             Ok(model)
         }
         InputKind::Octree => {
@@ -753,7 +753,7 @@ pub fn build_obj_with(
     })?;
     let mut model = build_loaded_mesh(name.to_owned(), mesh, options, progress)?;
     model.set_load_time(load_ms);
-    model.colour_note = note.or(model.colour_note.take());
+    model.colour_note = model.colour_note.take().or(note);
     Ok(model)
 }
 
