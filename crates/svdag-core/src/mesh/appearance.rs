@@ -336,7 +336,8 @@ fn png_decoder<'b>(bytes: &'b [u8], budget: &MemoryBudget) -> png::Decoder<std::
 
 /// A texture's size as its header gives it, before anything is decoded: within `budget`'s
 /// texel limit, and not empty (a JPEG's height of 0, which a later DNL marker would give, is not
-/// read: a decoder then sizes its buffers by other means, fuzzing found one asking for 576 MB).
+/// read: the decoder then sizes its buffer for its largest height, which fuzzing found asking
+/// for 12.9 GB).
 fn check_size(mesh: &Path, name: &str, (width, height): (u32, u32), budget: &MemoryBudget) -> Result<()> {
     if width == 0 || height == 0 {
         return Err(texture_error(mesh, name, ResourceProblem::Decode("the header gives a size of no texels".into())));
@@ -344,12 +345,33 @@ fn check_size(mesh: &Path, name: &str, (width, height): (u32, u32), budget: &Mem
     Limit::TextureTexels.check(u64::from(width) * u64::from(height), budget)
 }
 
-/// A JPEG's size from its frame header.
-fn jpeg_dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
-    let mut decoder = jpeg_decoder(bytes);
+/// A JPEG's size from its frame header, which `decoder` reads (and keeps, for the decode).
+fn jpeg_dimensions<R: zune_jpeg::zune_core::bytestream::ZByteReaderTrait>(
+    decoder: &mut zune_jpeg::JpegDecoder<R>,
+) -> std::result::Result<(u32, u32), String> {
     decoder.decode_headers().map_err(|e| e.to_string())?;
     let (width, height) = decoder.dimensions().ok_or_else(|| "no frame header".to_owned())?;
     Ok((width as u32, height as u32))
+}
+
+/// The formats textures are read in, told by a file's first bytes (its name can lie).
+enum TextureFormat {
+    Png,
+    Jpeg,
+}
+
+impl TextureFormat {
+    /// The format of texture file `bytes`; any other is [`ResourceProblem::Unsupported`] (errors
+    /// name the mesh and the texture).
+    fn of(mesh: &Path, name: &str, bytes: &[u8]) -> Result<TextureFormat> {
+        if bytes.starts_with(PNG_SIGNATURE) {
+            Ok(TextureFormat::Png)
+        } else if bytes.starts_with(JPEG_SIGNATURE) {
+            Ok(TextureFormat::Jpeg)
+        } else {
+            Err(texture_error(mesh, name, ResourceProblem::Unsupported("only PNG and JPEG textures are read")))
+        }
+    }
 }
 
 impl Texture {
@@ -360,14 +382,15 @@ impl Texture {
     #[doc(hidden)]
     pub fn size_from_header(mesh: &Path, name: &str, bytes: &[u8], budget: &MemoryBudget) -> Result<(u32, u32)> {
         let fail = |reason| texture_error(mesh, name, reason);
-        let (width, height) = if bytes.starts_with(PNG_SIGNATURE) {
-            let reader =
-                png_decoder(bytes, budget).read_info().map_err(|e| fail(ResourceProblem::Decode(e.to_string())))?;
-            (reader.info().width, reader.info().height)
-        } else if bytes.starts_with(JPEG_SIGNATURE) {
-            jpeg_dimensions(bytes).map_err(|e| fail(ResourceProblem::Decode(e)))?
-        } else {
-            return Err(fail(ResourceProblem::Unsupported("only PNG and JPEG textures are read")));
+        let (width, height) = match TextureFormat::of(mesh, name, bytes)? {
+            TextureFormat::Png => {
+                let reader =
+                    png_decoder(bytes, budget).read_info().map_err(|e| fail(ResourceProblem::Decode(e.to_string())))?;
+                (reader.info().width, reader.info().height)
+            }
+            TextureFormat::Jpeg => {
+                jpeg_dimensions(&mut jpeg_decoder(bytes)).map_err(|e| fail(ResourceProblem::Decode(e)))?
+            }
         };
         check_size(mesh, name, (width, height), budget)?;
         Ok((width, height))
@@ -378,13 +401,10 @@ impl Texture {
     /// format is [`ResourceProblem::Unsupported`]. Errors name the mesh (`mesh`) and the texture
     /// (`name`).
     pub fn decode(mesh: &Path, name: &str, bytes: &[u8], budget: &MemoryBudget) -> Result<Texture> {
-        if bytes.starts_with(PNG_SIGNATURE) {
-            return Texture::from_png(mesh, name, bytes, budget);
+        match TextureFormat::of(mesh, name, bytes)? {
+            TextureFormat::Png => Texture::from_png(mesh, name, bytes, budget),
+            TextureFormat::Jpeg => Texture::from_jpeg(mesh, name, bytes, budget),
         }
-        if bytes.starts_with(JPEG_SIGNATURE) {
-            return Texture::from_jpeg(mesh, name, bytes, budget);
-        }
-        Err(texture_error(mesh, name, ResourceProblem::Unsupported("only PNG and JPEG textures are read")))
     }
 
     /// Decodes JPEG `bytes` (baseline or progressive, Huffman-coded; grey, YCbCr, RGB, CMYK or
@@ -396,10 +416,7 @@ impl Texture {
         let fail = |reason| texture_error(mesh, name, reason);
         let decode = |e: zune_jpeg::errors::DecodeErrors| fail(ResourceProblem::Decode(e.to_string()));
         let mut decoder = jpeg_decoder(bytes);
-        decoder.decode_headers().map_err(decode)?;
-        let (width, height) =
-            decoder.dimensions().ok_or_else(|| fail(ResourceProblem::Decode("no frame header".into())))?;
-        let (width, height) = (width as u32, height as u32);
+        let (width, height) = jpeg_dimensions(&mut decoder).map_err(|e| fail(ResourceProblem::Decode(e)))?;
         check_size(mesh, name, (width, height), budget)?;
         let samples = decoder.decode().map_err(decode)?;
         let texels: Vec<[u8; 4]> = samples.chunks_exact(3).map(|p| [p[0], p[1], p[2], 255]).collect();
